@@ -1,0 +1,194 @@
+//! Cubic spline kernel (MODEL.md §1).
+
+use nalgebra::Vector3;
+use std::f64::consts::PI;
+
+/// The 3D cubic spline kernel with support radius `h` (`h = 4 r`, MODEL.md §1).
+///
+/// `W = k(6q³ - 6q² + 1)` for `q ≤ ½`, `W = 2k(1-q)³` for `½ < q ≤ 1`, else 0,
+/// with `q = |x|/h` and `k = 8/(π h³)`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct CubicKernel {
+    h: f64,
+    inv_h: f64,
+    k: f64,
+    /// `6k/h`: the gradient's prefactor, `∇W = (6k/h) w'(q) x/|x|`.
+    l: f64,
+}
+
+impl CubicKernel {
+    /// Kernel with support radius `h`.
+    pub fn new(h: f64) -> Self {
+        assert!(
+            h > 0.0 && h.is_finite(),
+            "kernel support radius must be positive"
+        );
+        let k = 8.0 / (PI * h * h * h);
+        Self {
+            h,
+            inv_h: 1.0 / h,
+            k,
+            l: 6.0 * k / h,
+        }
+    }
+
+    /// Kernel for particles of radius `r` (`h = 4 r`).
+    pub fn for_particle_radius(r: f64) -> Self {
+        Self::new(4.0 * r)
+    }
+
+    /// Support radius.
+    #[inline]
+    pub fn h(&self) -> f64 {
+        self.h
+    }
+
+    /// `W(0)`.
+    #[inline]
+    pub fn w0(&self) -> f64 {
+        self.k
+    }
+
+    /// `W(r)` for a distance `r ≥ 0`.
+    #[inline]
+    pub fn w(&self, r: f64) -> f64 {
+        let q = r * self.inv_h;
+        if q <= 0.5 {
+            self.k * (6.0 * q * q * (q - 1.0) + 1.0)
+        } else if q <= 1.0 {
+            let a = 1.0 - q;
+            2.0 * self.k * a * a * a
+        } else {
+            0.0
+        }
+    }
+
+    /// `W(x)`.
+    #[inline]
+    pub fn w_vec(&self, x: &Vector3<f64>) -> f64 {
+        self.w(x.norm())
+    }
+
+    /// `∇W(x)`; zero at `x = 0` and outside the support.
+    #[inline]
+    pub fn grad(&self, x: &Vector3<f64>) -> Vector3<f64> {
+        let r2 = x.norm_squared();
+        if r2 <= 1e-24 * self.h * self.h || r2 > self.h * self.h {
+            return Vector3::zeros();
+        }
+        let r = r2.sqrt();
+        x * (self.grad_factor(r) / r)
+    }
+
+    /// `dW/dr` at distance `r` (non-positive).
+    #[inline]
+    pub fn grad_factor(&self, r: f64) -> f64 {
+        let q = r * self.inv_h;
+        if q <= 0.5 {
+            self.l * q * (3.0 * q - 2.0)
+        } else if q <= 1.0 {
+            let a = 1.0 - q;
+            -self.l * a * a
+        } else {
+            0.0
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use approx::assert_relative_eq;
+
+    fn lattice(r: f64, h: f64) -> Vec<Vector3<f64>> {
+        let d = 2.0 * r;
+        let n = (h / d).ceil() as i32 + 1;
+        let mut pts = Vec::new();
+        for i in -n..=n {
+            for j in -n..=n {
+                for k in -n..=n {
+                    pts.push(Vector3::new(i as f64, j as f64, k as f64) * d);
+                }
+            }
+        }
+        pts
+    }
+
+    #[test]
+    fn normalisation_on_a_regular_lattice() {
+        // Σ_j V⁰ W(x_i - x_j) = 1 within 1 % at the default sampling (V⁰ = (2r)³, h = 4r).
+        let r = 0.01;
+        let kernel = CubicKernel::for_particle_radius(r);
+        let v0 = (2.0 * r).powi(3);
+        let sum: f64 = lattice(r, kernel.h())
+            .iter()
+            .map(|x| v0 * kernel.w_vec(x))
+            .sum();
+        assert!((sum - 1.0).abs() < 0.01, "Σ V W = {sum}");
+    }
+
+    #[test]
+    fn gradient_sums_to_zero_on_a_symmetric_lattice() {
+        let r = 0.025;
+        let kernel = CubicKernel::for_particle_radius(r);
+        let sum: Vector3<f64> = lattice(r, kernel.h()).iter().map(|x| kernel.grad(x)).sum();
+        assert!(sum.norm() < 1e-9 * kernel.w0() / kernel.h(), "Σ ∇W = {sum}");
+    }
+
+    #[test]
+    fn integral_is_one() {
+        // ∫ W dV = ∫ 4π r² W(r) dr = 1 (midpoint rule).
+        let kernel = CubicKernel::new(0.7);
+        let n = 20000;
+        let dr = kernel.h() / n as f64;
+        let total: f64 = (0..n)
+            .map(|i| {
+                let r = (i as f64 + 0.5) * dr;
+                4.0 * PI * r * r * kernel.w(r) * dr
+            })
+            .sum();
+        assert_relative_eq!(total, 1.0, epsilon = 1e-6);
+    }
+
+    #[test]
+    fn gradient_matches_finite_differences() {
+        let kernel = CubicKernel::new(0.1);
+        let eps = 1e-7;
+        for x in [
+            Vector3::new(0.01, 0.02, -0.015),
+            Vector3::new(0.04, -0.03, 0.02),
+            Vector3::new(-0.06, 0.05, 0.0),
+            Vector3::new(0.0, 0.0, 0.049),
+        ] {
+            let g = kernel.grad(&x);
+            for axis in 0..3 {
+                let mut xp = x;
+                let mut xm = x;
+                xp[axis] += eps;
+                xm[axis] -= eps;
+                let fd = (kernel.w_vec(&xp) - kernel.w_vec(&xm)) / (2.0 * eps);
+                assert_relative_eq!(
+                    g[axis],
+                    fd,
+                    epsilon = 1e-5 * kernel.w0() / kernel.h(),
+                    max_relative = 1e-5
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn continuous_at_half_support_and_zero_outside() {
+        let kernel = CubicKernel::new(1.0);
+        assert_relative_eq!(kernel.w(0.5 - 1e-12), kernel.w(0.5 + 1e-12), epsilon = 1e-9);
+        assert_relative_eq!(
+            kernel.grad_factor(0.5 - 1e-12),
+            kernel.grad_factor(0.5 + 1e-12),
+            epsilon = 1e-9
+        );
+        assert_eq!(kernel.w(1.0 + 1e-9), 0.0);
+        assert_eq!(kernel.grad(&Vector3::new(1.1, 0.0, 0.0)), Vector3::zeros());
+        assert_eq!(kernel.grad(&Vector3::zeros()), Vector3::zeros());
+        assert_relative_eq!(kernel.w(0.0), kernel.w0());
+    }
+}

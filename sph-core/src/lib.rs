@@ -1,0 +1,20 @@
+//! Core of the porous SPH simulator: particle sets by phase (structure of
+//! arrays), materials and their volume factors (MODEL.md §2), the cubic
+//! spline kernel (§1), neighbourhood search, boundary sampling (Akinci 2012),
+//! scene files (SPlisHSPlasH JSON) and the [`block::Block`] trait that every
+//! physics crate implements.
+//!
+//! Depends on no other crate of the workspace; physics crates and the solver
+//! depend on it.
+
+pub mod block;
+pub mod boundary;
+pub mod kernel;
+pub mod material;
+pub mod neighbors;
+pub mod particles;
+pub mod scene;
+pub mod world;
+
+pub use nalgebra;
+pub use nalgebra::{Matrix3, Vector3};

@@ -1,0 +1,121 @@
+//! Neighbour lists in compressed-row form.
+
+/// Neighbours of each query point in compressed rows: row `i` is
+/// `indices[offsets[i]..offsets[i+1]]`.
+#[derive(Clone, Debug, Default, PartialEq, Eq)]
+pub struct NeighborList {
+    offsets: Vec<u32>,
+    indices: Vec<u32>,
+}
+
+impl NeighborList {
+    /// An empty list for `rows` query points.
+    pub fn empty(rows: usize) -> Self {
+        Self {
+            offsets: vec![0; rows + 1],
+            indices: Vec::new(),
+        }
+    }
+
+    /// Build from one vector per row.
+    pub fn from_rows(rows: &[Vec<u32>]) -> Self {
+        let mut offsets = Vec::with_capacity(rows.len() + 1);
+        let mut indices = Vec::with_capacity(rows.iter().map(Vec::len).sum());
+        offsets.push(0);
+        for r in rows {
+            indices.extend_from_slice(r);
+            offsets.push(indices.len() as u32);
+        }
+        Self { offsets, indices }
+    }
+
+    /// Build from raw compressed rows.
+    pub fn from_parts(offsets: Vec<u32>, indices: Vec<u32>) -> Self {
+        assert!(!offsets.is_empty() && offsets[0] == 0);
+        assert_eq!(*offsets.last().unwrap() as usize, indices.len());
+        Self { offsets, indices }
+    }
+
+    /// Number of rows (query points).
+    pub fn rows(&self) -> usize {
+        self.offsets.len() - 1
+    }
+
+    /// Total number of (query, neighbour) pairs.
+    pub fn pairs(&self) -> usize {
+        self.indices.len()
+    }
+
+    #[inline]
+    pub fn row(&self, i: usize) -> &[u32] {
+        &self.indices[self.offsets[i] as usize..self.offsets[i + 1] as usize]
+    }
+
+    /// Offset of row `i`'s first pair in the flat pair arrays.
+    #[inline]
+    pub fn row_start(&self, i: usize) -> usize {
+        self.offsets[i] as usize
+    }
+
+    pub fn offsets(&self) -> &[u32] {
+        &self.offsets
+    }
+
+    pub fn indices(&self) -> &[u32] {
+        &self.indices
+    }
+
+    /// The transposed list: row `j` holds every `i` that has `j` as neighbour,
+    /// for `cols` indexed points. Also returns, for each pair of the
+    /// transpose, the flat index of the same pair in `self`, so that per-pair
+    /// values computed once can be shared by both directions.
+    pub fn transpose(&self, cols: usize) -> (NeighborList, Vec<u32>) {
+        let mut counts = vec![0u32; cols + 1];
+        for &j in &self.indices {
+            counts[j as usize + 1] += 1;
+        }
+        for k in 0..cols {
+            counts[k + 1] += counts[k];
+        }
+        let offsets = counts.clone();
+        let mut fill = counts;
+        let mut indices = vec![0u32; self.indices.len()];
+        let mut source = vec![0u32; self.indices.len()];
+        for i in 0..self.rows() {
+            for p in self.row_start(i)..self.row_start(i + 1) {
+                let j = self.indices[p] as usize;
+                let slot = fill[j] as usize;
+                indices[slot] = i as u32;
+                source[slot] = p as u32;
+                fill[j] += 1;
+            }
+        }
+        (NeighborList { offsets, indices }, source)
+    }
+
+    /// Bytes held.
+    pub fn memory_bytes(&self) -> usize {
+        (self.offsets.capacity() + self.indices.capacity()) * std::mem::size_of::<u32>()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn transpose_maps_pairs_back() {
+        let list = NeighborList::from_rows(&[vec![1, 2], vec![], vec![0, 2]]);
+        let (t, src) = list.transpose(3);
+        assert_eq!(t.row(0), &[2]);
+        assert_eq!(t.row(1), &[0]);
+        assert_eq!(t.row(2), &[0, 2]);
+        for j in 0..3 {
+            for (k, &i) in t.row(j).iter().enumerate() {
+                let p = src[t.row_start(j) + k] as usize;
+                assert_eq!(list.indices()[p] as usize, j);
+                assert!(list.row_start(i as usize) <= p && p < list.row_start(i as usize + 1));
+            }
+        }
+    }
+}

@@ -1,0 +1,47 @@
+//! Neighbourhood search: neighbour lists in compressed rows, one interface,
+//! a uniform cell grid, a k-d tree (kiddo), and brute force for tests.
+
+mod brute;
+mod grid;
+mod kdtree;
+mod list;
+mod morton;
+
+pub use brute::BruteForce;
+pub use grid::UniformGrid;
+pub use kdtree::KdTreeSearch;
+pub use list::NeighborList;
+pub use morton::morton_order;
+
+use nalgebra::Vector3;
+
+/// A fixed-radius neighbour search over one indexed point set.
+///
+/// `build` indexes a set of points; `find` returns, for each query point, the
+/// indices of all indexed points at distance strictly less than the radius,
+/// sorted ascending. With `same_set`, the queries are the indexed points
+/// themselves and each point's own index is left out.
+pub trait NeighborSearch: Send + Sync {
+    fn name(&self) -> &'static str;
+    fn build(&mut self, points: &[Vector3<f64>], radius: f64);
+    fn find(&self, queries: &[Vector3<f64>], same_set: bool) -> NeighborList;
+}
+
+/// Which search to use.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum SearchKind {
+    #[default]
+    Grid,
+    KdTree,
+    BruteForce,
+}
+
+impl SearchKind {
+    pub fn create(self) -> Box<dyn NeighborSearch> {
+        match self {
+            SearchKind::Grid => Box::new(UniformGrid::default()),
+            SearchKind::KdTree => Box::new(KdTreeSearch::default()),
+            SearchKind::BruteForce => Box::new(BruteForce::default()),
+        }
+    }
+}

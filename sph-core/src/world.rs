@@ -1,0 +1,105 @@
+//! A scene turned into particles: what the solver starts from.
+
+use crate::material::{Aabb, Materials};
+use crate::particles::{BoundarySet, ParticleSet};
+use nalgebra::Vector3;
+
+/// How the non-pressure forces are solved (MODEL.md §5).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum SolveMode {
+    /// All blocks in one system (Algorithm 2).
+    #[default]
+    Coupled,
+    /// Viscosity and elasticity on their own, porous coupling explicit (Algorithm 1).
+    Split,
+}
+
+impl SolveMode {
+    pub fn name(self) -> &'static str {
+        match self {
+            SolveMode::Coupled => "coupled",
+            SolveMode::Split => "split",
+        }
+    }
+}
+
+/// Time step control (MODEL.md §5).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum TimeStepControl {
+    /// `cflMethod` 0: the fixed `timeStepSize`.
+    Fixed(f64),
+    /// `cflMethod` 1: `Δt = factor · 0.4 · 2r / max|v|` clamped to `[min, max]`.
+    Cfl {
+        factor: f64,
+        min: f64,
+        max: f64,
+        initial: f64,
+    },
+}
+
+/// Solver settings of a scene (`Configuration` and its `PIISPH` block).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Settings {
+    pub time_step: TimeStepControl,
+    /// Gravitational acceleration in m/s².
+    pub gravity: Vector3<f64>,
+    /// Simulated end time in s (`stopAt`; None: run until told).
+    pub stop_at: Option<f64>,
+    /// Pressure solve: iteration bounds and the allowed average density error in percent.
+    pub pressure_min_iterations: usize,
+    pub pressure_max_iterations: usize,
+    pub pressure_max_error_percent: f64,
+    /// Non-pressure CG: relative tolerance on the force residual and iteration cap.
+    pub cg_tolerance: f64,
+    pub cg_max_iterations: usize,
+    pub mode: SolveMode,
+    /// Porous viscosity (drag) coefficient μ_por in Pa s.
+    pub drag: f64,
+    /// Capillary coefficient C in N/m.
+    pub adhesion: f64,
+    /// Capillary falloff η with saturation.
+    pub adhesion_falloff: f64,
+}
+
+impl Default for Settings {
+    fn default() -> Self {
+        Self {
+            time_step: TimeStepControl::Fixed(1e-3),
+            gravity: Vector3::new(0.0, -9.81, 0.0),
+            stop_at: None,
+            pressure_min_iterations: 2,
+            pressure_max_iterations: 100,
+            pressure_max_error_percent: 0.05,
+            cg_tolerance: 1e-4,
+            cg_max_iterations: 100,
+            mode: SolveMode::Coupled,
+            drag: 0.0,
+            adhesion: 0.0,
+            adhesion_falloff: 0.0,
+        }
+    }
+}
+
+/// Everything the solver needs at t = 0.
+#[derive(Clone, Debug)]
+pub struct World {
+    /// Scene name (file stem or built-in name).
+    pub name: String,
+    /// Particle radius r in m (`h = 4 r`, `V⁰ = (2r)³`).
+    pub particle_radius: f64,
+    pub materials: Materials,
+    pub fluid: ParticleSet,
+    pub solid: ParticleSet,
+    pub boundary: BoundarySet,
+    pub settings: Settings,
+    /// The region particles may occupy (the container's inside, padded);
+    /// particles outside it are counted as lost.
+    pub domain: Option<Aabb>,
+}
+
+impl World {
+    /// Sampling volume `V⁰ = (2r)³` (MODEL.md §1).
+    pub fn sampling_volume(&self) -> f64 {
+        (2.0 * self.particle_radius).powi(3)
+    }
+}
