@@ -80,6 +80,19 @@ impl CubicKernel {
         x * (self.grad_factor(r) / r)
     }
 
+    /// The weight `w ≥ 0` of the kernel form of Weiler et al. 2018 used by
+    /// viscosity and drag (MODEL.md §3):
+    /// `((v_i - v_j)·x_ij) / (|x_ij|² + 0.01h²) ∇W_ij = -w x_ij x_ijᵀ (v_i - v_j)`.
+    #[inline]
+    pub fn viscous_weight(&self, x: &Vector3<f64>) -> f64 {
+        let r2 = x.norm_squared();
+        if r2 <= 1e-24 * self.h * self.h || r2 > self.h * self.h {
+            return 0.0;
+        }
+        let r = r2.sqrt();
+        -self.grad_factor(r) / r / (r2 + 0.01 * self.h * self.h)
+    }
+
     /// `dW/dr` at distance `r` (non-positive).
     #[inline]
     pub fn grad_factor(&self, r: f64) -> f64 {
@@ -175,6 +188,17 @@ mod tests {
                 );
             }
         }
+    }
+
+    #[test]
+    fn viscous_weight_reproduces_the_kernel_form() {
+        let kernel = CubicKernel::new(0.1);
+        let x = Vector3::new(0.02, -0.03, 0.01);
+        let dv = Vector3::new(0.3, 0.1, -0.7);
+        let direct = kernel.grad(&x) * (dv.dot(&x) / (x.norm_squared() + 0.01 * 0.01));
+        let via_weight = -(x * x.transpose()) * dv * kernel.viscous_weight(&x);
+        assert_relative_eq!(direct, via_weight, max_relative = 1e-12);
+        assert!(kernel.viscous_weight(&x) > 0.0);
     }
 
     #[test]

@@ -116,3 +116,64 @@ impl BoundarySet {
         self.body = gather(&self.body, order);
     }
 }
+
+/// All particles of a simulation. The dynamic particles are one set in
+/// unknown order: fluid particles `0..n_fluid`, then porous solid particles
+/// (so that [`crate::block::DofLayout`] slot `k` is dynamic particle `k`).
+#[derive(Clone, Debug, Default)]
+pub struct ParticleSystem {
+    pub dynamic: ParticleSet,
+    pub n_fluid: usize,
+    pub boundary: BoundarySet,
+}
+
+impl ParticleSystem {
+    /// Join the fluid and solid sets of a scene.
+    pub fn new(fluid: ParticleSet, solid: ParticleSet, boundary: BoundarySet) -> Self {
+        let n_fluid = fluid.len();
+        let mut dynamic = fluid;
+        let id_offset = n_fluid as u32;
+        dynamic.id.extend(solid.id.iter().map(|i| i + id_offset));
+        dynamic.material.extend_from_slice(&solid.material);
+        dynamic.object.extend_from_slice(&solid.object);
+        dynamic.position.extend_from_slice(&solid.position);
+        dynamic.velocity.extend_from_slice(&solid.velocity);
+        dynamic.mass.extend_from_slice(&solid.mass);
+        dynamic.pressure.extend_from_slice(&solid.pressure);
+        dynamic.fixed.extend_from_slice(&solid.fixed);
+        Self { dynamic, n_fluid, boundary }
+    }
+
+    pub fn n_solid(&self) -> usize {
+        self.dynamic.len() - self.n_fluid
+    }
+
+    pub fn n_dynamic(&self) -> usize {
+        self.dynamic.len()
+    }
+
+    pub fn fluid_range(&self) -> std::ops::Range<usize> {
+        0..self.n_fluid
+    }
+
+    pub fn solid_range(&self) -> std::ops::Range<usize> {
+        self.n_fluid..self.dynamic.len()
+    }
+
+    #[inline]
+    pub fn phase(&self, k: usize) -> Phase {
+        if k < self.n_fluid {
+            Phase::Fluid
+        } else {
+            Phase::Solid
+        }
+    }
+
+    pub fn layout(&self) -> crate::block::DofLayout {
+        crate::block::DofLayout::new(self.n_fluid, self.n_solid())
+    }
+
+    pub fn has_fixed(&self) -> bool {
+        self.dynamic.fixed.iter().any(|&f| f)
+    }
+}

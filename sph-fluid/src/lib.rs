@@ -1,1 +1,14 @@
-//! sph-fluid
+//! Fluid physics: densities with porous volume factors (MODEL.md §2), the
+//! implicit viscosity block of Weiler et al. 2018 (§3) and the porosity-aware
+//! IISPH pressure solver (§4).
+//!
+//! Depends only on `sph-core`; it knows nothing of the solver that sums its
+//! blocks nor of the elastic and porous crates.
+
+pub mod density;
+pub mod pressure;
+pub mod viscosity;
+
+pub use density::{DensityPairs, DensityParams};
+pub use pressure::{PressureReport, PressureSettings, PressureSolver};
+pub use viscosity::{viscosity_blocks, BoundaryViscosityBlock, ViscosityBlock};

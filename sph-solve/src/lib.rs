@@ -1,1 +1,23 @@
-//! sph-solve
+//! The solver: sums whatever blocks a scene needs into one operator
+//! (MODEL.md §3, Eq. 5), solves it with faer's matrix-free CG, and runs the
+//! coupled (Algorithm 2) and split (Algorithm 1) time steps with the
+//! pressure solve of `sph-fluid` (§4, §5).
+//!
+//! Depends on `sph-core` and the physics crates; nothing depends on it but
+//! the command line and the tests.
+
+pub mod assemble;
+pub mod cg;
+pub mod operator;
+pub mod precond;
+
+pub use cg::{CgReport, CgSettings};
+pub use operator::SystemOperator;
+pub use precond::PreconditionerKind;
+pub mod simulation;
+pub mod stats;
+pub mod timers;
+
+pub use simulation::{Simulation, SimulationOptions, StepError};
+pub use stats::{RunStats, StepReport};
+pub use timers::{PhaseKind, PhaseTimes};

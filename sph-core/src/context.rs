@@ -1,0 +1,24 @@
+//! What a block builder may read in one step: particles, neighbourhoods,
+//! per-step fields and the scene's constants, passed as one borrow.
+
+use crate::kernel::CubicKernel;
+use crate::material::Materials;
+use crate::neighborhoods::Neighborhoods;
+use crate::particles::ParticleSystem;
+use crate::world::Settings;
+
+/// The state of one step that the physics crates build their blocks from.
+#[derive(Clone, Copy)]
+pub struct StepContext<'a> {
+    pub particles: &'a ParticleSystem,
+    pub neighborhoods: &'a Neighborhoods,
+    /// Normalised density `ρ̂` per dynamic particle (MODEL.md §2).
+    pub density_hat: &'a [f64],
+    pub kernel: CubicKernel,
+    /// Sampling volume `V⁰ = (2r)³`.
+    pub volume0: f64,
+    pub materials: &'a Materials,
+    pub settings: &'a Settings,
+    /// This step's Δt in s.
+    pub dt: f64,
+}

@@ -1,0 +1,57 @@
+//! The neighbourhoods of one step, found once and shared by every pass.
+
+use crate::neighbors::{NeighborList, NeighborSearch};
+use crate::particles::ParticleSystem;
+
+/// Neighbours within the support radius `h` of every dynamic particle:
+/// among dynamic particles (rows sorted, so fluid neighbours `j < n_fluid`
+/// come before solid ones) and among boundary particles.
+#[derive(Clone, Debug, Default)]
+pub struct Neighborhoods {
+    pub dynamic: NeighborList,
+    pub boundary: NeighborList,
+}
+
+impl Neighborhoods {
+    /// Search with `dynamic_search` (rebuilt on the current positions) and an
+    /// already built boundary index.
+    pub fn find(
+        particles: &ParticleSystem,
+        h: f64,
+        dynamic_search: &mut dyn NeighborSearch,
+        boundary_search: Option<&dyn NeighborSearch>,
+    ) -> Self {
+        let positions = &particles.dynamic.position;
+        dynamic_search.build(positions, h);
+        let dynamic = dynamic_search.find(positions, true);
+        let boundary = match boundary_search {
+            Some(b) if !particles.boundary.is_empty() => b.find(positions, false),
+            _ => NeighborList::empty(positions.len()),
+        };
+        Self { dynamic, boundary }
+    }
+
+    /// Split of row `k` of `dynamic` into its fluid and solid neighbours.
+    #[inline]
+    pub fn split_row(&self, k: usize, n_fluid: usize) -> (&[u32], &[u32]) {
+        let row = self.dynamic.row(k);
+        let cut = row.partition_point(|&j| (j as usize) < n_fluid);
+        row.split_at(cut)
+    }
+}
+
+/// The rows `rows` of `list`, keeping the pairs `(i, j)` for which
+/// `keep(i, j)` holds; row `k` of the result is row `rows.start + k` of
+/// `list`, column indices are unchanged.
+pub fn filter_rows(
+    list: &NeighborList,
+    rows: std::ops::Range<usize>,
+    keep: impl Fn(usize, usize) -> bool + Sync,
+) -> NeighborList {
+    use rayon::prelude::*;
+    let kept: Vec<Vec<u32>> = rows
+        .into_par_iter()
+        .map(|i| list.row(i).iter().copied().filter(|&j| keep(i, j as usize)).collect())
+        .collect();
+    NeighborList::from_rows(&kept)
+}

@@ -1,0 +1,151 @@
+//! Normalised densities with overlapping phases (MODEL.md §2) and the
+//! per-pair data the pressure solve reuses.
+//!
+//! `ρ̂_i = c_i V⁰ W_0 + Σ_j f(i,j) V⁰ W_ij + Σ_b V_b W_ib`. One walk over the
+//! neighbourhoods computes the densities and stores, for every pair with
+//! `f(i,j) > 0`, the scaled gradient `f(i,j) V⁰ ∇W_ij` and the back factor
+//! `f(j,i) ρ⁰_j / ρ⁰_i`, so that the pressure iterations never evaluate the
+//! kernel again.
+
+use rayon::prelude::*;
+use sph_core::kernel::CubicKernel;
+use sph_core::material::{Materials, VolumeFactors};
+use sph_core::neighborhoods::Neighborhoods;
+use sph_core::neighbors::NeighborList;
+use sph_core::particles::ParticleSystem;
+use sph_core::Vector3;
+
+/// What the density walk needs besides the particles.
+#[derive(Clone, Debug)]
+pub struct DensityParams {
+    pub kernel: CubicKernel,
+    /// Sampling volume `V⁰ = (2r)³`.
+    pub volume0: f64,
+    pub factors: VolumeFactors,
+    /// Rest density per material.
+    pub density0: Vec<f64>,
+}
+
+impl DensityParams {
+    pub fn new(kernel: CubicKernel, particle_radius: f64, materials: &Materials) -> Self {
+        Self {
+            kernel,
+            volume0: (2.0 * particle_radius).powi(3),
+            factors: materials.volume_factors(),
+            density0: materials.iter().map(|m| m.density0).collect(),
+        }
+    }
+
+    /// `f(i,j)` and `f(j,i) ρ⁰_j/ρ⁰_i` for dynamic particles `i`, `j` (MODEL.md §2).
+    #[inline]
+    pub fn pair_factors(&self, particles: &ParticleSystem, i: usize, j: usize) -> (f64, f64) {
+        let set = &particles.dynamic;
+        let (mi, mj) = (set.material[i], set.material[j]);
+        let nf = particles.n_fluid;
+        let ratio = self.density0[mj as usize] / self.density0[mi as usize];
+        match (i < nf, j < nf) {
+            (true, true) => (1.0, ratio),
+            (true, false) => (self.factors.fluid_sees(mj), 0.0),
+            (false, true) => (self.factors.solid_sees_fluid(), self.factors.fluid_sees(mi) * ratio),
+            (false, false) => {
+                let same = set.object[i] == set.object[j];
+                (self.factors.solid_sees_solid(mi, same), self.factors.solid_sees_solid(mj, same) * ratio)
+            }
+        }
+    }
+}
+
+/// Densities of one step and the pair data for the pressure solve.
+#[derive(Clone, Debug, Default)]
+pub struct DensityPairs {
+    /// `ρ̂_i` per dynamic particle.
+    pub density_hat: Vec<f64>,
+    /// Pairs `(i, j)` with `f(i,j) > 0`.
+    pub list: NeighborList,
+    /// `f(i,j) V⁰ ∇W_ij` per pair of `list`.
+    pub grad: Vec<Vector3<f64>>,
+    /// `f(j,i) ρ⁰_j/ρ⁰_i` per pair of `list`.
+    pub back: Vec<f64>,
+    /// `Σ_b V_b ∇W_ib` per dynamic particle.
+    pub boundary_grad: Vec<Vector3<f64>>,
+    /// `Σ_b V_b v_b·∇W_ib` per dynamic particle (zero for static boundaries).
+    pub boundary_flux: Vec<f64>,
+}
+
+impl DensityPairs {
+    /// One fused walk over `neighborhoods` (MODEL.md §2).
+    pub fn compute(particles: &ParticleSystem, neighborhoods: &Neighborhoods, params: &DensityParams) -> Self {
+        let set = &particles.dynamic;
+        let kernel = params.kernel;
+        let v0 = params.volume0;
+        let boundary = &particles.boundary;
+        let rows: Vec<RowData> = (0..set.len())
+            .into_par_iter()
+            .map(|i| {
+                let xi = set.position[i];
+                let c_i = if i < particles.n_fluid { 1.0 } else { params.factors.self_factor(set.material[i]) };
+                let mut rho = c_i * v0 * kernel.w0();
+                let mut row = RowData::default();
+                for &j in neighborhoods.dynamic.row(i) {
+                    let j = j as usize;
+                    let (f, back) = params.pair_factors(particles, i, j);
+                    if f <= 0.0 {
+                        continue;
+                    }
+                    let x = xi - set.position[j];
+                    rho += f * v0 * kernel.w_vec(&x);
+                    row.neighbors.push(j as u32);
+                    row.grad.push(kernel.grad(&x) * (f * v0));
+                    row.back.push(back);
+                }
+                let mut gb = Vector3::zeros();
+                let mut flux = 0.0;
+                for &b in neighborhoods.boundary.row(i) {
+                    let b = b as usize;
+                    let x = xi - boundary.position[b];
+                    rho += boundary.volume[b] * kernel.w_vec(&x);
+                    let g = kernel.grad(&x) * boundary.volume[b];
+                    gb += g;
+                    flux += boundary.velocity[b].dot(&g);
+                }
+                row.density = rho;
+                row.boundary_grad = gb;
+                row.boundary_flux = flux;
+                row
+            })
+            .collect();
+        let mut out = DensityPairs {
+            density_hat: Vec::with_capacity(rows.len()),
+            boundary_grad: Vec::with_capacity(rows.len()),
+            boundary_flux: Vec::with_capacity(rows.len()),
+            ..Default::default()
+        };
+        let pairs: usize = rows.iter().map(|r| r.neighbors.len()).sum();
+        let mut offsets = Vec::with_capacity(rows.len() + 1);
+        let mut indices = Vec::with_capacity(pairs);
+        out.grad.reserve(pairs);
+        out.back.reserve(pairs);
+        offsets.push(0u32);
+        for r in rows {
+            out.density_hat.push(r.density);
+            out.boundary_grad.push(r.boundary_grad);
+            out.boundary_flux.push(r.boundary_flux);
+            indices.extend_from_slice(&r.neighbors);
+            out.grad.extend_from_slice(&r.grad);
+            out.back.extend_from_slice(&r.back);
+            offsets.push(indices.len() as u32);
+        }
+        out.list = NeighborList::from_parts(offsets, indices);
+        out
+    }
+}
+
+#[derive(Default)]
+struct RowData {
+    density: f64,
+    boundary_grad: Vector3<f64>,
+    boundary_flux: f64,
+    neighbors: Vec<u32>,
+    grad: Vec<Vector3<f64>>,
+    back: Vec<f64>,
+}

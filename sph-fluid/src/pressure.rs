@@ -1,0 +1,182 @@
+//! IISPH pressure solve with porous volume factors (MODEL.md §4; Ihmsen et
+//! al. 2014 in the form of Bender & Koschier 2017).
+//!
+//! Unknown: `p̃_i = p_i / (ρ⁰_i ρ̂_i²)` per dynamic particle. Relaxed Jacobi
+//! with ω = ½ and the reference's diagonal
+//! `α_i = 1 / (Δt² (Σ_j |f V⁰ ∇W_ij|² + |Σ_j f V⁰ ∇W_ij + Σ_b V_b ∇W_ib|²))`
+//! (for fluid-solid pairs it differs from the exact Jacobi diagonal, which
+//! would drop the first sum's solid terms because `f(s,i) = 0`).
+
+use crate::density::DensityPairs;
+use rayon::prelude::*;
+use sph_core::particles::ParticleSystem;
+use sph_core::Vector3;
+
+/// Iteration control (MODEL.md §4, Table 2 caption).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PressureSettings {
+    pub min_iterations: usize,
+    pub max_iterations: usize,
+    /// Allowed average density error per material, percent of ρ⁰.
+    pub max_error_percent: f64,
+    /// Fraction of last step's `p̃` to start from.
+    pub warm_start: f64,
+}
+
+impl Default for PressureSettings {
+    fn default() -> Self {
+        Self { min_iterations: 2, max_iterations: 100, max_error_percent: 0.05, warm_start: 0.5 }
+    }
+}
+
+/// Outcome of one pressure solve.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct PressureReport {
+    pub iterations: usize,
+    /// Largest (over materials) average density error, percent of ρ⁰.
+    pub density_error_avg_percent: f64,
+    /// Largest single-particle density error, percent of ρ⁰.
+    pub density_error_max_percent: f64,
+    /// Stopped at the iteration limit without reaching the tolerance.
+    pub hit_limit: bool,
+}
+
+/// Scratch and results of the pressure solve; kept between steps so that
+/// no step allocates.
+#[derive(Clone, Debug, Default)]
+pub struct PressureSolver {
+    /// `s_i = 1 - ρ̂_adv,i`.
+    source: Vec<f64>,
+    /// `α_i` (already divided by Δt²).
+    alpha: Vec<f64>,
+    /// Pressure acceleration `a_i` of the current iterate.
+    pub acceleration: Vec<Vector3<f64>>,
+    /// `(A p)_i` of the current iterate.
+    ap: Vec<f64>,
+}
+
+impl PressureSolver {
+    /// Solve for `p̃` (warm-started from `particles.dynamic.pressure`) given the
+    /// velocities after the non-pressure forces and gravity, and leave the
+    /// final pressure acceleration in [`PressureSolver::acceleration`]
+    /// (zero for fixed particles). `material_count` sizes the per-material
+    /// error average.
+    pub fn solve(
+        &mut self,
+        particles: &mut ParticleSystem,
+        pairs: &DensityPairs,
+        dt: f64,
+        settings: &PressureSettings,
+        material_count: usize,
+    ) -> PressureReport {
+        let n = particles.n_dynamic();
+        self.source.resize(n, 0.0);
+        self.alpha.resize(n, 0.0);
+        self.ap.resize(n, 0.0);
+        self.acceleration.resize(n, Vector3::zeros());
+        if n == 0 {
+            return PressureReport::default();
+        }
+        let set = &particles.dynamic;
+        let velocity = &set.velocity;
+        let dt2 = dt * dt;
+
+        // Advected density and diagonal (MODEL.md §4).
+        let boundary_rows = &pairs.boundary_grad;
+        self.source
+            .par_iter_mut()
+            .zip(self.alpha.par_iter_mut())
+            .enumerate()
+            .for_each(|(i, (s, alpha))| {
+                let start = pairs.list.row_start(i);
+                let vi = velocity[i];
+                let mut div = 0.0;
+                let mut sum_sq = 0.0;
+                let mut sum = boundary_rows[i];
+                for (k, &j) in pairs.list.row(i).iter().enumerate() {
+                    let g = pairs.grad[start + k];
+                    div += g.dot(&(vi - velocity[j as usize]));
+                    sum_sq += g.norm_squared();
+                    sum += g;
+                }
+                // Σ_b V_b (v_i - v_b)·∇W_ib = v_i·Σ_b V_b ∇W_ib - Σ_b V_b v_b·∇W_ib
+                let boundary_div = vi.dot(&boundary_rows[i]) - pairs.boundary_flux[i];
+                *s = 1.0 - (pairs.density_hat[i] + dt * (div + boundary_div));
+                let denom = dt2 * (sum_sq + sum.norm_squared());
+                *alpha = if denom > 0.0 { 1.0 / denom } else { 0.0 };
+            });
+
+        let pressure = &mut particles.dynamic.pressure;
+        pressure.par_iter_mut().for_each(|p| *p *= settings.warm_start);
+        let material = &particles.dynamic.material;
+        let fixed = &particles.dynamic.fixed;
+        let mut report = PressureReport::default();
+        let mut per_material = vec![(0.0f64, 0usize); material_count];
+        for m in material.iter() {
+            per_material[*m as usize].1 += 1;
+        }
+        loop {
+            pressure_acceleration(pressure, pairs, fixed, &mut self.acceleration);
+            let acc = &self.acceleration;
+            self.ap.par_iter_mut().enumerate().for_each(|(i, ap)| {
+                let start = pairs.list.row_start(i);
+                let ai = acc[i];
+                let mut sum = ai.dot(&boundary_rows[i]);
+                for (k, &j) in pairs.list.row(i).iter().enumerate() {
+                    sum += pairs.grad[start + k].dot(&(ai - acc[j as usize]));
+                }
+                *ap = dt2 * sum;
+            });
+            // Error of the current iterate, then the Jacobi update.
+            for e in per_material.iter_mut() {
+                e.0 = 0.0;
+            }
+            let mut max_err = 0.0f64;
+            for i in 0..n {
+                let err = (self.ap[i] - self.source[i]).max(0.0);
+                per_material[material[i] as usize].0 += err;
+                max_err = max_err.max(err);
+            }
+            let avg = per_material
+                .iter()
+                .filter(|(_, count)| *count > 0)
+                .map(|(sum, count)| sum / *count as f64)
+                .fold(0.0, f64::max);
+            report.density_error_avg_percent = 100.0 * avg;
+            report.density_error_max_percent = 100.0 * max_err;
+            let converged = report.density_error_avg_percent <= settings.max_error_percent;
+            if report.iterations >= settings.min_iterations && converged {
+                break;
+            }
+            if report.iterations >= settings.max_iterations {
+                report.hit_limit = true;
+                break;
+            }
+            let (source, alpha, ap) = (&self.source, &self.alpha, &self.ap);
+            pressure.par_iter_mut().enumerate().for_each(|(i, p)| {
+                *p = (*p - 0.5 * (source[i] - ap[i]) * alpha[i]).max(0.0);
+            });
+            report.iterations += 1;
+        }
+        report
+    }
+}
+
+/// `a_i = -Σ_j (p̃_i + f(j,i) (ρ⁰_j/ρ⁰_i) p̃_j) f(i,j) V⁰ ∇W_ij - p̃_i Σ_b V_b ∇W_ib`
+/// (MODEL.md §4); fixed particles get none.
+pub fn pressure_acceleration(pressure: &[f64], pairs: &DensityPairs, fixed: &[bool], out: &mut [Vector3<f64>]) {
+    out.par_iter_mut().enumerate().for_each(|(i, a)| {
+        if fixed[i] {
+            *a = Vector3::zeros();
+            return;
+        }
+        let start = pairs.list.row_start(i);
+        let pi = pressure[i];
+        let mut sum = pairs.boundary_grad[i] * pi;
+        for (k, &j) in pairs.list.row(i).iter().enumerate() {
+            sum += pairs.grad[start + k] * (pi + pairs.back[start + k] * pressure[j as usize]);
+        }
+        *a = -sum;
+    });
+}
+

@@ -1,0 +1,109 @@
+//! Jacobi and 3×3 block-Jacobi preconditioners for the non-pressure CG.
+
+use crate::operator::{as_vectors_mut, for_each_column};
+use faer::dyn_stack::{MemStack, StackReq};
+use faer::matrix_free::{LinOp, Precond};
+use faer::reborrow::ReborrowMut;
+use faer::{MatMut, MatRef, Par};
+use rayon::prelude::*;
+use sph_core::{Matrix3, Vector3};
+
+/// Which preconditioner the non-pressure CG uses.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum PreconditionerKind {
+    /// Inverse of the scalar diagonal.
+    Jacobi,
+    /// Inverse of each particle's 3×3 diagonal block.
+    #[default]
+    BlockJacobi,
+}
+
+impl PreconditionerKind {
+    pub fn name(self) -> &'static str {
+        match self {
+            PreconditionerKind::Jacobi => "jacobi",
+            PreconditionerKind::BlockJacobi => "block-jacobi",
+        }
+    }
+}
+
+/// `P⁻¹` as one 3×3 matrix per slot (diagonal for Jacobi).
+#[derive(Clone, Debug)]
+pub struct Preconditioner {
+    inverse: Vec<Matrix3<f64>>,
+}
+
+impl Preconditioner {
+    /// From the 3×3 diagonal blocks of the (positive definite) operator.
+    pub fn new(kind: PreconditionerKind, diagonal: &[Matrix3<f64>]) -> Self {
+        let inverse = diagonal
+            .par_iter()
+            .map(|d| match kind {
+                PreconditionerKind::Jacobi => Matrix3::from_diagonal(&d.diagonal().map(safe_reciprocal)),
+                PreconditionerKind::BlockJacobi => d
+                    .try_inverse()
+                    .filter(|m| m.iter().all(|v| v.is_finite()))
+                    .unwrap_or_else(|| Matrix3::from_diagonal(&d.diagonal().map(safe_reciprocal))),
+            })
+            .collect();
+        Self { inverse }
+    }
+
+    /// `out = P⁻¹ x`.
+    pub fn apply_slots(&self, x: &[Vector3<f64>], out: &mut [Vector3<f64>]) {
+        out.par_iter_mut().zip(x.par_iter()).zip(self.inverse.par_iter()).for_each(|((o, x), p)| *o = p * x);
+    }
+}
+
+fn safe_reciprocal(v: f64) -> f64 {
+    if v > 0.0 && v.is_finite() {
+        1.0 / v
+    } else {
+        1.0
+    }
+}
+
+impl LinOp<f64> for Preconditioner {
+    fn apply_scratch(&self, _rhs_ncols: usize, _par: Par) -> StackReq {
+        StackReq::EMPTY
+    }
+
+    fn nrows(&self) -> usize {
+        3 * self.inverse.len()
+    }
+
+    fn ncols(&self) -> usize {
+        3 * self.inverse.len()
+    }
+
+    fn apply(&self, out: MatMut<'_, f64>, rhs: MatRef<'_, f64>, _par: Par, _stack: &mut MemStack) {
+        for_each_column(out, rhs, |x, y| self.apply_slots(x, y));
+    }
+
+    fn conj_apply(&self, out: MatMut<'_, f64>, rhs: MatRef<'_, f64>, par: Par, stack: &mut MemStack) {
+        self.apply(out, rhs, par, stack);
+    }
+}
+
+impl Precond<f64> for Preconditioner {
+    fn apply_in_place_scratch(&self, _rhs_ncols: usize, _par: Par) -> StackReq {
+        StackReq::EMPTY
+    }
+
+    fn apply_in_place(&self, mut rhs: MatMut<'_, f64>, _par: Par, _stack: &mut MemStack) {
+        for c in 0..rhs.ncols() {
+            let n = rhs.nrows();
+            let mut col = rhs.rb_mut().col_mut(c);
+            let mut copy: Vec<f64> = (0..n).map(|r| col[r]).collect();
+            let v = as_vectors_mut(&mut copy);
+            v.par_iter_mut().zip(self.inverse.par_iter()).for_each(|(x, p)| *x = *p * *x);
+            for (r, value) in copy.iter().enumerate() {
+                col[r] = *value;
+            }
+        }
+    }
+
+    fn conj_apply_in_place(&self, rhs: MatMut<'_, f64>, par: Par, stack: &mut MemStack) {
+        self.apply_in_place(rhs, par, stack);
+    }
+}

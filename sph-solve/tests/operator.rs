@@ -1,0 +1,209 @@
+//! The block operator against its assembled sparse matrix: product,
+//! symmetry, positive definiteness, momentum conservation, and CG against a
+//! direct solve (MODEL.md §3).
+
+use rand::rngs::StdRng;
+use rand::{Rng, SeedableRng};
+use sph_core::block::Block;
+use sph_core::context::StepContext;
+use sph_core::kernel::CubicKernel;
+use sph_core::material::{Material, Materials};
+use sph_core::neighborhoods::Neighborhoods;
+use sph_core::neighbors::{BruteForce, NeighborSearch};
+use sph_core::particles::{BoundarySet, ParticleSet, ParticleSystem};
+use sph_core::world::Settings;
+use sph_core::Vector3;
+use sph_fluid::{viscosity_blocks, DensityPairs, DensityParams};
+use sph_solve::assemble::{assemble, asymmetry, direct_solve, multiply};
+use sph_solve::cg::{norm, solve_change, CgSettings};
+use sph_solve::{PreconditionerKind, SystemOperator};
+
+const R: f64 = 0.02;
+
+/// A jittered lattice of fluid with random velocities, plus a boundary floor.
+fn blob(seed: u64, n: usize, boundary_viscosity: f64) -> (ParticleSystem, Materials) {
+    let mut rng = StdRng::seed_from_u64(seed);
+    let mut fluid_material = Material::fluid("water", 1000.0, 0.05);
+    if let sph_core::material::MaterialKind::Fluid(f) = &mut fluid_material.kind {
+        f.boundary_viscosity = boundary_viscosity;
+    }
+    let materials = Materials::new(vec![fluid_material]);
+    let mut fluid = ParticleSet::default();
+    let mass = 1000.0 * (2.0 * R).powi(3);
+    for i in 0..n {
+        for j in 0..n {
+            for k in 0..n {
+                let jitter = Vector3::new(rng.gen_range(-0.3..0.3), rng.gen_range(-0.3..0.3), rng.gen_range(-0.3..0.3));
+                let p = (Vector3::new(i as f64, j as f64 + 1.0, k as f64) + jitter) * 2.0 * R;
+                fluid.push(0, 0, p, mass);
+                let v = fluid.velocity.len() - 1;
+                fluid.velocity[v] =
+                    Vector3::new(rng.gen_range(-1.0..1.0), rng.gen_range(-1.0..1.0), rng.gen_range(-1.0..1.0));
+            }
+        }
+    }
+    let mut boundary = BoundarySet::default();
+    for i in -1..=n as i32 {
+        for k in -1..=n as i32 {
+            boundary.position.push(Vector3::new(i as f64, 0.0, k as f64) * 2.0 * R);
+            boundary.velocity.push(Vector3::new(0.3, 0.0, 0.0));
+            boundary.volume.push((2.0 * R).powi(3));
+            boundary.body.push(0);
+        }
+    }
+    (ParticleSystem::new(fluid, ParticleSet::default(), boundary), materials)
+}
+
+struct Fixture {
+    particles: ParticleSystem,
+    materials: Materials,
+    neighborhoods: Neighborhoods,
+    density: DensityPairs,
+    kernel: CubicKernel,
+    settings: Settings,
+}
+
+fn fixture(seed: u64, n: usize, boundary_viscosity: f64) -> Fixture {
+    let (particles, materials) = blob(seed, n, boundary_viscosity);
+    let kernel = CubicKernel::for_particle_radius(R);
+    let mut search = BruteForce::default();
+    let mut boundary_search = BruteForce::default();
+    boundary_search.build(&particles.boundary.position, kernel.h());
+    let neighborhoods = Neighborhoods::find(&particles, kernel.h(), &mut search, Some(&boundary_search));
+    let density = DensityPairs::compute(&particles, &neighborhoods, &DensityParams::new(kernel, R, &materials));
+    Fixture { particles, materials, neighborhoods, density, kernel, settings: Settings::default() }
+}
+
+impl Fixture {
+    fn blocks(&self) -> Vec<Box<dyn Block>> {
+        viscosity_blocks(&StepContext {
+            particles: &self.particles,
+            neighborhoods: &self.neighborhoods,
+            density_hat: &self.density.density_hat,
+            kernel: self.kernel,
+            volume0: (2.0 * R).powi(3),
+            materials: &self.materials,
+            settings: &self.settings,
+            dt: 1e-3,
+        })
+    }
+}
+
+fn random_vectors(seed: u64, n: usize) -> Vec<Vector3<f64>> {
+    let mut rng = StdRng::seed_from_u64(seed);
+    (0..n).map(|_| Vector3::new(rng.gen_range(-1.0..1.0), rng.gen_range(-1.0..1.0), rng.gen_range(-1.0..1.0))).collect()
+}
+
+#[test]
+fn matrix_free_product_equals_assembled_matrix() {
+    let f = fixture(1, 5, 0.1);
+    let blocks = f.blocks();
+    assert_eq!(blocks.len(), 2, "viscosity and boundary viscosity");
+    let op = SystemOperator::new(&blocks, &f.particles.dynamic.mass, 1e-3, None);
+    let matrix = assemble(&op);
+    let x = random_vectors(2, f.particles.n_dynamic());
+    let mut free = vec![Vector3::zeros(); x.len()];
+    op.apply_slots(&x, &mut free);
+    let assembled = multiply(&matrix, &x);
+    let scale = norm(&free);
+    for (a, b) in free.iter().zip(&assembled) {
+        assert!((a - b).norm() <= 1e-12 * scale, "{a} vs {b}");
+    }
+}
+
+#[test]
+fn operator_is_symmetric_positive_definite() {
+    let f = fixture(3, 4, 0.1);
+    let blocks = f.blocks();
+    // A large Δt makes the force part dominate the mass part.
+    let op = SystemOperator::new(&blocks, &f.particles.dynamic.mass, 1.0, None);
+    let matrix = assemble(&op);
+    assert!(asymmetry(&matrix) < 1e-14, "asymmetry {}", asymmetry(&matrix));
+    for seed in 0..20 {
+        let x = random_vectors(seed, f.particles.n_dynamic());
+        let mut y = vec![Vector3::zeros(); x.len()];
+        op.apply_slots(&x, &mut y);
+        let quad: f64 = x.iter().zip(&y).map(|(a, b)| a.dot(b)).sum();
+        assert!(quad > 0.0, "xᵀ(M - ΔtA)x = {quad}");
+    }
+}
+
+#[test]
+fn viscosity_conserves_momentum_and_damps() {
+    let f = fixture(4, 5, 0.0);
+    let blocks = f.blocks();
+    assert_eq!(blocks.len(), 1);
+    let v = &f.particles.dynamic.velocity;
+    let mut force = vec![Vector3::zeros(); v.len()];
+    blocks[0].add_product(v, &mut force);
+    let total: Vector3<f64> = force.iter().sum();
+    let magnitude: f64 = force.iter().map(|x| x.norm()).sum();
+    assert!(magnitude > 0.0);
+    assert!(total.norm() <= 1e-12 * magnitude, "Σ f = {total}");
+    // Angular momentum too: the pair force is along x_ij.
+    let torque: Vector3<f64> = f.particles.dynamic.position.iter().zip(&force).map(|(x, f)| x.cross(f)).sum();
+    assert!(torque.norm() <= 1e-10 * magnitude, "Σ x × f = {torque}");
+    // Viscosity dissipates: vᵀ A v ≤ 0.
+    let power: f64 = v.iter().zip(&force).map(|(a, b)| a.dot(b)).sum();
+    assert!(power < 0.0);
+    // A rigid translation feels no viscous force.
+    let uniform = vec![Vector3::new(1.0, -2.0, 0.5); v.len()];
+    let mut none = vec![Vector3::zeros(); v.len()];
+    blocks[0].add_product(&uniform, &mut none);
+    assert!(norm(&none) <= 1e-12 * magnitude);
+}
+
+#[test]
+fn conjugate_gradient_reaches_the_direct_solution() {
+    let f = fixture(5, 5, 0.1);
+    let blocks = f.blocks();
+    let dt = 5e-3;
+    let op = SystemOperator::new(&blocks, &f.particles.dynamic.mass, dt, None);
+    let matrix = assemble(&op);
+    let rhs = random_vectors(6, f.particles.n_dynamic());
+    let exact = direct_solve(&matrix, &rhs);
+    for kind in [PreconditionerKind::Jacobi, PreconditionerKind::BlockJacobi] {
+        let mut x = vec![Vector3::zeros(); rhs.len()];
+        let settings = CgSettings { tolerance: 1e-10, max_iterations: 500, preconditioner: kind, ..Default::default() };
+        let report = solve_change(&op, &rhs, &mut x, 1.0, &settings).expect("SPD");
+        // The reported residual is the true one.
+        let mut ax = vec![Vector3::zeros(); x.len()];
+        op.apply_slots(&x, &mut ax);
+        let true_residual = ax.iter().zip(&rhs).map(|(a, b)| (a - b).norm_squared()).sum::<f64>().sqrt();
+        assert!(true_residual <= 2e-10 * norm(&rhs), "{kind:?}: true residual {true_residual}");
+        assert!(!report.hit_limit && report.iterations > 0);
+        assert!(report.force_residual <= 1e-10);
+        let err: f64 = x.iter().zip(&exact).map(|(a, b)| (a - b).norm_squared()).sum::<f64>().sqrt();
+        assert!(err <= 1e-8 * norm(&exact), "{kind:?}: |x - x*| = {err}");
+    }
+}
+
+#[test]
+fn fixed_slots_leave_the_system_and_keep_it_symmetric() {
+    let f = fixture(7, 4, 0.0);
+    let blocks = f.blocks();
+    let mut fixed = vec![false; f.particles.n_dynamic()];
+    for k in (0..fixed.len()).step_by(3) {
+        fixed[k] = true;
+    }
+    let op = SystemOperator::new(&blocks, &f.particles.dynamic.mass, 1e-2, Some(&fixed));
+    let matrix = assemble(&op);
+    assert!(asymmetry(&matrix) < 1e-14);
+    let mut rhs = random_vectors(8, fixed.len());
+    for (k, r) in rhs.iter_mut().enumerate() {
+        if fixed[k] {
+            *r = Vector3::zeros();
+        }
+    }
+    let mut x = vec![Vector3::zeros(); rhs.len()];
+    solve_change(&op, &rhs, &mut x, 1.0, &CgSettings { tolerance: 1e-10, max_iterations: 500, ..Default::default() })
+        .expect("SPD");
+    for k in 0..fixed.len() {
+        if fixed[k] {
+            assert!(x[k].norm() < 1e-12, "fixed slot {k} moved");
+        }
+    }
+    let exact = direct_solve(&matrix, &rhs);
+    let err: f64 = x.iter().zip(&exact).map(|(a, b)| (a - b).norm_squared()).sum::<f64>().sqrt();
+    assert!(err <= 1e-8 * norm(&exact));
+}
