@@ -21,4 +21,17 @@ pub struct StepContext<'a> {
     pub settings: &'a Settings,
     /// This step's Δt in s.
     pub dt: f64,
+    /// Porosity and saturation, when the scene has porous solids.
+    pub porous: Option<&'a PorousFields>,
+}
+
+/// Per-step porous fields (MODEL.md §2), indexed by dynamic particle.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct PorousFields {
+    /// Fluid porosity `φ_i` (guarded from below), meaningful for fluid
+    /// particles; 1 for solid particles.
+    pub porosity: Vec<f64>,
+    /// Solid saturation `S_s` in [0, 1], meaningful for solid particles; 0
+    /// for fluid particles.
+    pub saturation: Vec<f64>,
 }

@@ -8,9 +8,11 @@
 //! depend on it.
 
 pub mod block;
+pub mod context;
 pub mod boundary;
 pub mod kernel;
 pub mod material;
+pub mod neighborhoods;
 pub mod neighbors;
 pub mod particles;
 pub mod scene;

@@ -7,3 +7,15 @@
 //!
 //! Depends only on `sph-core` (the block trait, particles, materials); never
 //! on the fluid, porous or solver crates.
+//!
+//! Use: build [`ElasticSolids`] once at t = 0; every step call
+//! [`ElasticSolids::update_rotations`] on the current positions, then
+//! [`ElasticSolids::block`] for the step's [`ElasticityBlock`].
+
+pub mod block;
+pub mod rest;
+pub mod rotation;
+
+pub use block::{lame, saturated_lame, ElasticityBlock};
+pub use rest::ElasticSolids;
+pub use rotation::extract_rotation;

@@ -6,9 +6,11 @@
 //! blocks nor of the elastic and porous crates.
 
 pub mod density;
+pub mod explicit_viscosity;
 pub mod pressure;
 pub mod viscosity;
 
 pub use density::{DensityPairs, DensityParams};
 pub use pressure::{PressureReport, PressureSettings, PressureSolver};
-pub use viscosity::{viscosity_blocks, BoundaryViscosityBlock, ViscosityBlock};
+pub use explicit_viscosity::ExplicitViscosity;
+pub use viscosity::{viscosity_blocks, viscous_blocks, BoundaryViscosityBlock, ViscosityBlock};

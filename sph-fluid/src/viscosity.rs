@@ -1,50 +1,55 @@
-//! Implicit viscosity (Weiler et al. 2018, MODEL.md §3) as blocks of the
-//! non-pressure system.
+//! Viscosity in the kernel form of Weiler et al. 2018 (MODEL.md §3), as
+//! blocks of the non-pressure system.
 //!
-//! Fluid `i`, fluid `j` of the same material:
+//! Particles `i`, `j` of the same material:
 //! `f_i = (m_i/ρ_i) Σ_j d μ (m_j/ρ_j) ((v_i - v_j)·x_ij) / (|x_ij|² + 0.01h²) ∇W_ij`,
 //! `d = 10`, `μ = ν ρ⁰`. With `m/ρ = V⁰/ρ̂` the pair coefficient is
 //! `K_ij = d μ (V⁰/ρ̂_i)(V⁰/ρ̂_j) w_ij x_ij x_ijᵀ` (`CubicKernel::viscous_weight`),
 //! symmetric in `i, j`, so the block is symmetric and conserves momentum.
 //! Against boundaries the same form with `V_b`: the `v_i` part in `A`, the
 //! boundary velocity in `b`.
+//!
+//! The same two blocks serve the implicit fluid viscosity (fluid rows, the
+//! material's `viscosity`) and the explicit `Standard viscosity` of solids
+//! (solid rows, see [`crate::explicit_viscosity`]).
 
 use rayon::prelude::*;
 use sph_core::block::{Block, BlockEntry, PairCoefficient, PairRows};
 use sph_core::context::StepContext;
 use sph_core::neighborhoods::filter_rows;
 use sph_core::{Matrix3, Vector3};
+use std::ops::Range;
 
 /// `d` of the Weiler et al. 2018 form in 3D.
 pub const VISCOSITY_DIMENSION_FACTOR: f64 = 10.0;
 
-/// Fluid-fluid viscosity.
+/// Viscosity between dynamic particles of the same material.
 pub struct ViscosityBlock {
     rows: PairRows,
 }
 
 impl ViscosityBlock {
-    /// Pairs of fluid particles of the same material with `ν > 0`.
-    pub fn new(
-        ctx: &StepContext,
-    ) -> Self {
+    /// Pairs among the dynamic particles `rows` of the same material, with
+    /// kinematic viscosity `nu[material]` (pairs with `ν = 0` are dropped).
+    pub fn new(ctx: &StepContext, rows: Range<usize>, nu: &[f64]) -> Self {
         let StepContext { particles, neighborhoods, density_hat, kernel, volume0, materials, .. } = *ctx;
         let set = &particles.dynamic;
-        let mu: Vec<f64> = materials
-            .iter()
-            .map(|m| m.fluid_params().map_or(0.0, |f| f.viscosity * m.density0))
-            .collect();
-        let n_fluid = particles.n_fluid;
-        let list = filter_rows(&neighborhoods.dynamic, 0..n_fluid, |i, j| {
-            j < n_fluid && set.material[i] == set.material[j] && mu[set.material[i] as usize] > 0.0
+        let mu: Vec<f64> = materials.iter().zip(nu).map(|(m, nu)| nu * m.density0).collect();
+        let first = rows.start;
+        let range = rows.clone();
+        let list = filter_rows(&neighborhoods.dynamic, rows, |i, j| {
+            range.contains(&j) && set.material[i] == set.material[j] && mu[set.material[i] as usize] > 0.0
         });
-        let rows = PairRows::build(0, 0, &list, |i, j| {
+        let pairs = PairRows::build(first, 0, &list, |k, j| {
+            let i = first + k;
             let x = set.position[i] - set.position[j];
-            let scale = VISCOSITY_DIMENSION_FACTOR * mu[set.material[i] as usize] * (volume0 / density_hat[i])
+            let scale = VISCOSITY_DIMENSION_FACTOR
+                * mu[set.material[i] as usize]
+                * (volume0 / density_hat[i])
                 * (volume0 / density_hat[j]);
             PairCoefficient { iso: 0.0, aniso: scale * kernel.viscous_weight(&x), x }
         });
-        Self { rows }
+        Self { rows: pairs }
     }
 }
 
@@ -66,27 +71,25 @@ impl Block for ViscosityBlock {
     }
 }
 
-/// Fluid-boundary viscosity: `f_i = -D_i v_i + Σ_b K_ib v_b` with
+/// Viscosity against boundaries: `f_i = -D_i v_i + Σ_b K_ib v_b` with
 /// `D_i = Σ_b K_ib`, `K_ib = d μ_b (V⁰/ρ̂_i) V_b w_ib x_ib x_ibᵀ`.
 pub struct BoundaryViscosityBlock {
-    /// `D_i` per fluid particle.
+    first: usize,
+    /// `D_i` per row.
     diagonal: Vec<Matrix3<f64>>,
-    /// `Σ_b K_ib v_b` per fluid particle.
+    /// `Σ_b K_ib v_b` per row.
     rhs: Vec<Vector3<f64>>,
 }
 
 impl BoundaryViscosityBlock {
-    pub fn new(
-        ctx: &StepContext,
-    ) -> Self {
+    /// For the dynamic particles `rows`, with kinematic boundary viscosity `nu_b[material]`.
+    pub fn new(ctx: &StepContext, rows: Range<usize>, nu_b: &[f64]) -> Self {
         let StepContext { particles, neighborhoods, density_hat, kernel, volume0, materials, .. } = *ctx;
         let set = &particles.dynamic;
         let boundary = &particles.boundary;
-        let mu_b: Vec<f64> = materials
-            .iter()
-            .map(|m| m.fluid_params().map_or(0.0, |f| f.boundary_viscosity * m.density0))
-            .collect();
-        let (diagonal, rhs) = (0..particles.n_fluid)
+        let mu_b: Vec<f64> = materials.iter().zip(nu_b).map(|(m, nu)| nu * m.density0).collect();
+        let first = rows.start;
+        let (diagonal, rhs) = rows
             .into_par_iter()
             .map(|i| {
                 let mut d = Matrix3::zeros();
@@ -105,7 +108,7 @@ impl BoundaryViscosityBlock {
                 (d, r)
             })
             .unzip();
-        Self { diagonal, rhs }
+        Self { first, diagonal, rhs }
     }
 }
 
@@ -115,46 +118,56 @@ impl Block for BoundaryViscosityBlock {
     }
 
     fn add_product(&self, v: &[Vector3<f64>], out: &mut [Vector3<f64>]) {
-        out[..self.diagonal.len()]
+        let first = self.first;
+        out[first..first + self.diagonal.len()]
             .par_iter_mut()
             .zip(self.diagonal.par_iter())
             .enumerate()
-            .for_each(|(i, (o, d))| *o -= d * v[i]);
+            .for_each(|(k, (o, d))| *o -= d * v[first + k]);
     }
 
     fn add_rhs(&self, out: &mut [Vector3<f64>]) {
-        for (o, r) in out.iter_mut().zip(&self.rhs) {
+        for (o, r) in out[self.first..].iter_mut().zip(&self.rhs) {
             *o += r;
         }
     }
 
     fn add_diagonal(&self, out: &mut [Matrix3<f64>]) {
-        for (o, d) in out.iter_mut().zip(&self.diagonal) {
+        for (o, d) in out[self.first..].iter_mut().zip(&self.diagonal) {
             *o -= d;
         }
     }
 
     fn add_entries(&self, out: &mut Vec<BlockEntry>) {
-        for (i, d) in self.diagonal.iter().enumerate() {
-            out.push(BlockEntry { row: i, col: i, value: -d });
+        for (k, d) in self.diagonal.iter().enumerate() {
+            let row = self.first + k;
+            out.push(BlockEntry { row, col: row, value: -d });
         }
     }
 }
 
-/// The viscosity blocks a scene needs: none when no fluid material is viscous.
+/// The viscosity blocks the fluid needs: none when no fluid material is viscous.
 pub fn viscosity_blocks(ctx: &StepContext) -> Vec<Box<dyn Block>> {
     let StepContext { particles, materials, .. } = *ctx;
+    let nu: Vec<f64> = materials.iter().map(|m| m.fluid_params().map_or(0.0, |f| f.viscosity)).collect();
+    let nu_b: Vec<f64> = materials.iter().map(|m| m.fluid_params().map_or(0.0, |f| f.boundary_viscosity)).collect();
+    viscous_blocks(ctx, particles.fluid_range(), &nu, &nu_b)
+}
+
+/// Blocks for `rows` with per-material kinematic viscosities `nu` (among the
+/// rows) and `nu_b` (against boundaries); a zero viscosity builds nothing.
+pub fn viscous_blocks(ctx: &StepContext, rows: Range<usize>, nu: &[f64], nu_b: &[f64]) -> Vec<Box<dyn Block>> {
     let mut blocks: Vec<Box<dyn Block>> = Vec::new();
-    if particles.n_fluid == 0 {
+    if rows.is_empty() {
         return blocks;
     }
-    if materials.iter().any(|m| m.fluid_params().is_some_and(|f| f.viscosity > 0.0)) {
-        blocks.push(Box::new(ViscosityBlock::new(ctx)));
+    let set = &ctx.particles.dynamic;
+    let used = |table: &[f64]| set.material[rows.clone()].iter().any(|&m| table[m as usize] > 0.0);
+    if used(nu) {
+        blocks.push(Box::new(ViscosityBlock::new(ctx, rows.clone(), nu)));
     }
-    if !particles.boundary.is_empty()
-        && materials.iter().any(|m| m.fluid_params().is_some_and(|f| f.boundary_viscosity > 0.0))
-    {
-        blocks.push(Box::new(BoundaryViscosityBlock::new(ctx)));
+    if !ctx.particles.boundary.is_empty() && used(nu_b) {
+        blocks.push(Box::new(BoundaryViscosityBlock::new(ctx, rows, nu_b)));
     }
     blocks
 }

@@ -157,6 +157,7 @@ impl Simulation {
             materials: &self.materials,
             settings: &self.settings,
             dt,
+            porous: None,
         };
         let blocks = build_blocks(&ctx);
         let cg = self.solve_nonpressure(&blocks, dt)?;

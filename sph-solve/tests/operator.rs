@@ -85,6 +85,7 @@ impl Fixture {
             materials: &self.materials,
             settings: &self.settings,
             dt: 1e-3,
+            porous: None,
         })
     }
 }

@@ -6,6 +6,8 @@ mod grid;
 mod kdtree;
 mod list;
 mod morton;
+#[cfg(test)]
+mod tests;
 
 pub use brute::BruteForce;
 pub use grid::UniformGrid;

@@ -1,1 +1,253 @@
-//! Scene files (being written).
+//! Scene files in SPlisHSPlasH's JSON format (the subset the reference scenes
+//! and this project's built-in scenes use), turned into a [`World`]:
+//! `Configuration` (+ its `PIISPH` block), `Materials`, `FluidBlocks`
+//! sampled as MODEL.md §1 says, `RigidBodies` (static boxes) sampled with
+//! Akinci boundary particles (§1), and an optional one-line `Description`.
+//!
+//! Parsing walks `serde_json::Value`s so that every error names the file,
+//! the JSON path of the key and its value, on one line ([`SceneError`]).
+//! Keys this project does not use are listed once each in one warning.
+
+mod blocks;
+mod bodies;
+mod config;
+mod error;
+mod json;
+mod materials;
+mod placement;
+mod sample;
+#[cfg(test)]
+mod tests;
+
+pub use error::{SceneError, SceneErrorKind};
+
+use crate::boundary::{build_boundary_set, Shape};
+use crate::material::{Aabb, MaterialKind};
+use crate::neighbors::SearchKind;
+use crate::particles::ParticleSet;
+use crate::world::{SolveMode, World};
+use json::{Notes, Obj};
+use nalgebra::Vector3;
+use serde_json::Value;
+use std::path::Path;
+
+/// Command-line overrides applied on top of a scene file.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct SceneOverrides {
+    /// Another particle radius: same layout, other particle count.
+    pub particle_radius: Option<f64>,
+    /// Another non-pressure solve mode (MODEL.md §5).
+    pub mode: Option<SolveMode>,
+}
+
+/// A loaded scene: the world at t = 0 and what the loader has to say.
+#[derive(Clone, Debug)]
+pub struct LoadedScene {
+    pub world: World,
+    /// One line each: ignored keys (one line for all), stand-ins, empty blocks.
+    pub warnings: Vec<String>,
+    /// The file's top-level `Description`, if any.
+    pub description: Option<String>,
+}
+
+/// Top-level keys this project reads.
+const ROOT_KEYS: &[&str] = &[
+    "Description",
+    "Configuration",
+    "Materials",
+    "FluidBlocks",
+    "RigidBodies",
+];
+/// Top-level blocks that would add particles or motion this project cannot
+/// create: refused rather than ignored.
+const UNSUPPORTED_BLOCKS: &[&str] = &[
+    "FluidModels",
+    "Emitters",
+    "AnimationFields",
+    "TriangleModels",
+];
+
+/// Read and load a scene file.
+pub fn load_scene_file(path: &Path, overrides: &SceneOverrides) -> Result<LoadedScene, SceneError> {
+    let origin = path.display().to_string();
+    let text = std::fs::read_to_string(path).map_err(|e| {
+        SceneError::new(
+            SceneErrorKind::Io,
+            "",
+            format!("cannot read the scene file: {e}"),
+        )
+        .in_origin(&origin)
+    })?;
+    load_scene_str(&text, &origin, overrides)
+}
+
+/// Load a scene from JSON text; `origin` names it in messages (a file name)
+/// and its file stem becomes the world's name.
+pub fn load_scene_str(
+    text: &str,
+    origin: &str,
+    overrides: &SceneOverrides,
+) -> Result<LoadedScene, SceneError> {
+    load(text, origin, overrides).map_err(|e| e.in_origin(origin))
+}
+
+fn parse_json(text: &str) -> Result<Value, SceneError> {
+    serde_json::from_str(text).map_err(|e| {
+        let full = e.to_string();
+        let suffix = format!(" at line {} column {}", e.line(), e.column());
+        let msg = full.strip_suffix(&suffix).unwrap_or(&full);
+        SceneError::new(
+            SceneErrorKind::Syntax,
+            "",
+            format!(
+                "JSON syntax error at line {}, column {}: {msg}",
+                e.line(),
+                e.column()
+            ),
+        )
+    })
+}
+
+fn load(text: &str, origin: &str, overrides: &SceneOverrides) -> Result<LoadedScene, SceneError> {
+    let value = parse_json(text)?;
+    let root = Obj::new(&value, String::new())?;
+    let mut notes = Notes::default();
+    notes
+        .unused
+        .note(&root, &[ROOT_KEYS, UNSUPPORTED_BLOCKS].concat());
+    for key in UNSUPPORTED_BLOCKS {
+        let given = match root.raw(key) {
+            Some(Value::Array(a)) => !a.is_empty(),
+            Some(Value::Object(o)) => !o.is_empty(),
+            Some(Value::Null) | None => false,
+            Some(_) => true,
+        };
+        if given {
+            return Err(SceneError::new(
+                SceneErrorKind::Unsupported,
+                key,
+                "this project does not support this block",
+            ));
+        }
+    }
+    // One line, as `sph scenes` lists it.
+    let description = root
+        .string("Description")?
+        .map(|d| d.split_whitespace().collect::<Vec<_>>().join(" "));
+
+    let config = config::parse_configuration(&root, &mut notes)?;
+    let mut settings = config.settings;
+    let r = match overrides.particle_radius {
+        Some(r) if !(r.is_finite() && r > 0.0) => {
+            return Err(SceneError::invalid(
+                "overrides.particle_radius",
+                r,
+                "must be positive",
+            ))
+        }
+        Some(r) => r,
+        None => config.particle_radius,
+    };
+    if let Some(mode) = overrides.mode {
+        settings.mode = mode;
+    }
+
+    let materials = materials::parse_materials(&root, &mut notes)?;
+    let blocks = blocks::parse_blocks(&root, &materials, &mut notes)?;
+    let bodies = bodies::parse_bodies(&root, &mut notes)?;
+
+    // Refuse what would not fit before sampling anything.
+    let mut total = 0.0;
+    for b in &blocks {
+        let n = sample::block_count(b, r);
+        sample::check_memory(&b.path, n, "this block")?;
+        total += n;
+    }
+    for b in &bodies {
+        let n = b.shape.area() / (4.0 * r * r);
+        sample::check_memory(&b.path, n, "this body's boundary")?;
+        total += n;
+    }
+    sample::check_memory("", total, "the scene")?;
+
+    let v0 = (2.0 * r).powi(3);
+    let mut fluid = ParticleSet::default();
+    let mut solid = ParticleSet::default();
+    let mut objects = 0u32;
+    for b in &blocks {
+        let positions = sample::sample_block(b, r);
+        if positions.is_empty() {
+            notes.warnings.push(format!(
+                "{} is too thin for particle radius {r}: no particles",
+                b.path
+            ));
+            continue;
+        }
+        placement::check_placement(&b.path, &positions, &bodies, r)?;
+        let material = materials.get(b.material);
+        let mass = material.density0 * v0;
+        match &material.kind {
+            MaterialKind::Fluid(_) => {
+                for p in positions {
+                    fluid.push(b.material, 0, p, mass);
+                }
+            }
+            MaterialKind::PorousSolid(params) => {
+                for p in positions {
+                    solid.push(b.material, objects, p, mass);
+                    let fixed = params.fixed_boxes.iter().any(|f| f.contains(&p));
+                    if let Some(last) = solid.fixed.last_mut() {
+                        *last = fixed;
+                    }
+                }
+                objects += 1;
+            }
+        }
+    }
+    if fluid.is_empty() && solid.is_empty() {
+        return Err(SceneError::new(
+            SceneErrorKind::Empty,
+            "FluidBlocks",
+            format!("the scene has no fluid or solid particles at particle radius {r}"),
+        ));
+    }
+
+    let shapes: Vec<Shape> = bodies.iter().map(|b| b.shape).collect();
+    let mut search = SearchKind::default().create();
+    let boundary = build_boundary_set(&shapes, r, search.as_mut())
+        .map_err(|e| SceneError::new(SceneErrorKind::Invalid, "RigidBodies", e.to_string()))?;
+
+    if let Some(line) = notes.unused.warning() {
+        notes.warnings.insert(0, line);
+    }
+    let name = Path::new(origin)
+        .file_stem()
+        .and_then(|s| s.to_str())
+        .unwrap_or(origin)
+        .to_string();
+    let world = World {
+        name,
+        particle_radius: r,
+        materials,
+        fluid,
+        solid,
+        boundary,
+        settings,
+        domain: domain(&shapes, r),
+    };
+    Ok(LoadedScene {
+        world,
+        warnings: notes.warnings,
+        description,
+    })
+}
+
+/// The union of the containers' insides, padded by `2r` (None without a container).
+fn domain(shapes: &[Shape], r: f64) -> Option<Aabb> {
+    let pad = Vector3::repeat(2.0 * r);
+    shapes
+        .iter()
+        .filter_map(Shape::inside_bounds)
+        .map(|(min, max)| Aabb::new(min - pad, max + pad))
+        .reduce(|a, b| Aabb::new(a.min.inf(&b.min), a.max.sup(&b.max)))
+}

@@ -1,0 +1,108 @@
+//! Akinci et al. 2012 boundary volumes (MODEL.md §1):
+//! `V_b = 1 / (W_0 + Σ_{k∈B, k≠b} W_bk)` over all boundary particles.
+
+use crate::kernel::CubicKernel;
+use crate::neighbors::NeighborSearch;
+use nalgebra::Vector3;
+use rayon::prelude::*;
+
+/// The volume of every boundary particle from its boundary neighbours
+/// (self term included). `search` is rebuilt on `positions` with the
+/// kernel's support radius.
+pub fn boundary_volumes(
+    positions: &[Vector3<f64>],
+    kernel: &CubicKernel,
+    search: &mut dyn NeighborSearch,
+) -> Vec<f64> {
+    if positions.is_empty() {
+        return Vec::new();
+    }
+    search.build(positions, kernel.h());
+    let list = search.find(positions, true);
+    positions
+        .par_iter()
+        .enumerate()
+        .map(|(b, x)| {
+            let sum: f64 = list
+                .row(b)
+                .iter()
+                .map(|&k| kernel.w_vec(&(x - positions[k as usize])))
+                .sum();
+            1.0 / (kernel.w0() + sum)
+        })
+        .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::boundary::sample_box;
+    use crate::neighbors::BruteForce;
+
+    /// A 0.4 m container at r = 0.01: wall spacing exactly 2r.
+    fn container(r: f64) -> (Vec<Vector3<f64>>, Vec<f64>, CubicKernel) {
+        let kernel = CubicKernel::for_particle_radius(r);
+        let p = sample_box(
+            &Vector3::new(-0.2, 0.0, -0.2),
+            &Vector3::new(0.2, 0.4, 0.2),
+            r,
+        );
+        let v = boundary_volumes(&p, &kernel, &mut BruteForce::default());
+        (p, v, kernel)
+    }
+
+    #[test]
+    fn interior_face_particles_have_equal_volumes() {
+        let r = 0.01;
+        let (p, v, kernel) = container(r);
+        let h = kernel.h();
+        let face: Vec<f64> = p
+            .iter()
+            .zip(&v)
+            .filter(|(x, _)| x.y == 0.0 && x.x.abs() < 0.2 - h - 1e-9 && x.z.abs() < 0.2 - h - 1e-9)
+            .map(|(_, &v)| v)
+            .collect();
+        assert!(face.len() > 100);
+        let (lo, hi) = face
+            .iter()
+            .fold((f64::INFINITY, 0.0f64), |(a, b), &x| (a.min(x), b.max(x)));
+        assert!((hi - lo) / hi < 1e-9, "face volumes spread {lo}..{hi}");
+        // A flat layer at spacing d: V_b = 1 / Σ_plane W ≈ 1.427 d³.
+        let d3 = (2.0 * r).powi(3);
+        assert!((lo / d3 - 1.427).abs() < 0.01, "V_b / (2r)³ = {}", lo / d3);
+        // A corner particle has fewer neighbours than a face particle: larger volume.
+        let corner = p
+            .iter()
+            .position(|x| (x - Vector3::new(-0.2, 0.0, -0.2)).norm() < 1e-12)
+            .expect("corner sampled");
+        assert!(v[corner] > 1.1 * hi, "corner {} vs face {hi}", v[corner]);
+    }
+
+    #[test]
+    fn fluid_resting_one_spacing_above_the_floor_has_rest_density() {
+        // ρ̂_i = Σ_j V⁰ W_ij + Σ_b V_b W_ib (MODEL.md §2) for a fluid particle
+        // one spacing above the floor, its fluid neighbours on the lattice above.
+        let r = 0.01;
+        let d = 2.0 * r;
+        let (p, v, kernel) = container(r);
+        let xi = Vector3::new(0.0, d, 0.0);
+        let v0 = d * d * d;
+        let mut fluid = 0.0;
+        for i in -3..=3 {
+            for j in 0..=3 {
+                for k in -3..=3 {
+                    let xj = Vector3::new(i as f64 * d, (1 + j) as f64 * d, k as f64 * d);
+                    fluid += v0 * kernel.w_vec(&(xi - xj));
+                }
+            }
+        }
+        let boundary: f64 = p
+            .iter()
+            .zip(&v)
+            .map(|(xb, vb)| vb * kernel.w_vec(&(xi - xb)))
+            .sum();
+        assert!(fluid < 0.9, "fluid alone is deficient: {fluid}");
+        let density = fluid + boundary;
+        assert!((density - 1.0).abs() < 0.1, "ρ̂ = {density}");
+    }
+}

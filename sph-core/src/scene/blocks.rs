@@ -1,0 +1,82 @@
+//! The `FluidBlocks` array: boxes of particles of one material each
+//! (MODEL.md §1). `scale` multiplies `start`/`end`, `translation` shifts them.
+
+use super::error::SceneError;
+use super::json::{Notes, Obj};
+use crate::material::{MaterialId, Materials};
+use nalgebra::Vector3;
+
+type Result<T> = std::result::Result<T, SceneError>;
+
+const BLOCK_KEYS: &[&str] = &["id", "denseMode", "start", "end", "translation", "scale"];
+
+/// One block, in world coordinates.
+#[derive(Clone, Debug, PartialEq)]
+pub(crate) struct BlockSpec {
+    /// JSON path, e.g. `FluidBlocks[2]`.
+    pub path: String,
+    pub material: MaterialId,
+    pub min: Vector3<f64>,
+    pub max: Vector3<f64>,
+}
+
+pub(crate) fn fmt_vec(v: &Vector3<f64>) -> String {
+    format!("[{}, {}, {}]", v.x, v.y, v.z)
+}
+
+/// Parse every block of `root`, resolving material ids in `materials`.
+pub(crate) fn parse_blocks(
+    root: &Obj,
+    materials: &Materials,
+    notes: &mut Notes,
+) -> Result<Vec<BlockSpec>> {
+    root.array("FluidBlocks")?
+        .into_iter()
+        .map(|item| parse_block(&item.obj()?, materials, notes))
+        .collect()
+}
+
+fn parse_block(b: &Obj, materials: &Materials, notes: &mut Notes) -> Result<BlockSpec> {
+    notes.unused.note(b, BLOCK_KEYS);
+    let id = b.req_string("id")?;
+    let material = materials.find(id).ok_or_else(|| {
+        let known: Vec<&str> = materials.iter().map(|m| m.name.as_str()).collect();
+        SceneError::invalid(
+            &b.key_path("id"),
+            format!("\"{id}\""),
+            &format!("no material with this id (defined: {})", known.join(", ")),
+        )
+    })?;
+    let dense = b.int_or("denseMode", 0)?;
+    if dense != 0 {
+        return Err(SceneError::unsupported(
+            &b.key_path("denseMode"),
+            dense,
+            "only denseMode 0 (regular lattice) is supported",
+        ));
+    }
+    let start = b.req_vec3("start")?;
+    let end = b.req_vec3("end")?;
+    if (0..3).any(|a| end[a] <= start[a]) {
+        return Err(SceneError::invalid(
+            &b.key_path("end"),
+            fmt_vec(&end),
+            &format!("must exceed start {} on every axis", fmt_vec(&start)),
+        ));
+    }
+    let translation = b.vec3_or("translation", Vector3::zeros())?;
+    let scale = b.vec3_or("scale", Vector3::repeat(1.0))?;
+    if scale.iter().any(|&s| s <= 0.0) {
+        return Err(SceneError::invalid(
+            &b.key_path("scale"),
+            fmt_vec(&scale),
+            "must be positive on every axis",
+        ));
+    }
+    Ok(BlockSpec {
+        path: b.path().to_string(),
+        material,
+        min: start.component_mul(&scale) + translation,
+        max: end.component_mul(&scale) + translation,
+    })
+}

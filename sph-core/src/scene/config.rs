@@ -1,0 +1,239 @@
+//! The `Configuration` block: particle radius, time step control (MODEL.md
+//! §5), gravity, end time, boundary method and the `PIISPH` solver block
+//! (§3, §4, §6). Absent keys take SPlisHSPlasH's defaults.
+
+use super::error::SceneError;
+use super::json::{Notes, Obj};
+use crate::world::{Settings, SolveMode, TimeStepControl};
+use nalgebra::Vector3;
+use serde_json::{Map, Value};
+
+type Result<T> = std::result::Result<T, SceneError>;
+
+const CONFIG_KEYS: &[&str] = &[
+    "particleRadius",
+    "timeStepSize",
+    "gravitation",
+    "cflMethod",
+    "cflFactor",
+    "cflMinTimeStepSize",
+    "cflMaxTimeStepSize",
+    "stopAt",
+    "boundaryHandlingMethod",
+    "PIISPH",
+];
+
+const SOLVER_KEYS: &[&str] = &[
+    "minIterations",
+    "maxIterations",
+    "maxError",
+    "drag",
+    "adhesion",
+    "adhesionFalloff",
+    "mode",
+    "cgTolerance",
+    "cgMaxIterations",
+];
+
+/// SPlisHSPlasH defaults.
+const DEFAULT_RADIUS: f64 = 0.025;
+const DEFAULT_TIME_STEP: f64 = 0.001;
+/// SPlisHSPlasH's default `cflMethod` is 1 (CFL).
+const DEFAULT_CFL_METHOD: i64 = 1;
+
+/// What `Configuration` says.
+#[derive(Clone, Debug)]
+pub(crate) struct Config {
+    pub particle_radius: f64,
+    pub settings: Settings,
+}
+
+/// Parse `Configuration` of `root` (all defaults if it is absent).
+pub(crate) fn parse_configuration(root: &Obj, notes: &mut Notes) -> Result<Config> {
+    let empty = Value::Object(Map::new());
+    let c = match root.object("Configuration")? {
+        Some(c) => c,
+        None => Obj::new(&empty, "Configuration".to_string())?,
+    };
+    notes.unused.note(&c, CONFIG_KEYS);
+
+    let r = c.num_or("particleRadius", DEFAULT_RADIUS)?;
+    c.ensure(r > 0.0, "particleRadius", r, "must be positive")?;
+
+    let dt = c.num_or("timeStepSize", DEFAULT_TIME_STEP)?;
+    c.ensure(dt > 0.0, "timeStepSize", dt, "must be positive")?;
+    let time_step = match c.int_or("cflMethod", DEFAULT_CFL_METHOD)? {
+        0 => TimeStepControl::Fixed(dt),
+        1 => {
+            let factor = c.num_or("cflFactor", 0.5)?;
+            c.ensure(factor > 0.0, "cflFactor", factor, "must be positive")?;
+            let min = c.num_or("cflMinTimeStepSize", 1e-4)?;
+            c.ensure(min > 0.0, "cflMinTimeStepSize", min, "must be positive")?;
+            let max = c.num_or("cflMaxTimeStepSize", 5e-3)?;
+            c.ensure(
+                max >= min,
+                "cflMaxTimeStepSize",
+                max,
+                "must not be below cflMinTimeStepSize",
+            )?;
+            TimeStepControl::Cfl {
+                factor,
+                min,
+                max,
+                initial: dt.clamp(min, max),
+            }
+        }
+        m => {
+            return Err(SceneError::unsupported(
+                &c.key_path("cflMethod"),
+                m,
+                "only 0 (fixed time step) and 1 (CFL) are supported",
+            ))
+        }
+    };
+
+    let gravity = c.vec3_or("gravitation", Vector3::new(0.0, -9.81, 0.0))?;
+
+    // SPlisHSPlasH writes stopAt = -1 for "never".
+    let stop_at = match c.num("stopAt")? {
+        None => None,
+        Some(t) if t < 0.0 => None,
+        Some(t) => {
+            c.ensure(
+                t > 0.0,
+                "stopAt",
+                t,
+                "must be positive (or negative: no end)",
+            )?;
+            Some(t)
+        }
+    };
+
+    boundary_method(&c, notes)?;
+
+    let mut settings = Settings {
+        time_step,
+        gravity,
+        stop_at,
+        ..Settings::default()
+    };
+    if let Some(s) = c.object("PIISPH")? {
+        solver_block(&s, &mut settings, notes)?;
+    }
+    Ok(Config {
+        particle_radius: r,
+        settings,
+    })
+}
+
+/// `boundaryHandlingMethod`: 0 Akinci 2012 particles (what this project does),
+/// 1 density maps, 2 volume maps; boundary particles stand in for both maps
+/// (MODEL.md §1).
+fn boundary_method(c: &Obj, notes: &mut Notes) -> Result<()> {
+    let path = c.key_path("boundaryHandlingMethod");
+    match c.int_or("boundaryHandlingMethod", 0)? {
+        0 => {}
+        1 => notes.warnings.push(format!(
+            "{path} = 1 (density maps, Koschier & Bender 2017): boundary particles \
+             (Akinci et al. 2012) stand in for density maps"
+        )),
+        2 => notes.warnings.push(format!(
+            "{path} = 2 (volume maps, Bender et al. 2019): boundary particles \
+             (Akinci et al. 2012) stand in for volume maps"
+        )),
+        m => {
+            return Err(SceneError::unsupported(
+                &path,
+                m,
+                "boundary handling method must be 0, 1 or 2",
+            ))
+        }
+    }
+    Ok(())
+}
+
+/// `Configuration.PIISPH`: pressure solve bounds, porous coupling
+/// coefficients (MODEL.md §6) and this project's `mode`, `cgTolerance`,
+/// `cgMaxIterations`.
+fn solver_block(s: &Obj, settings: &mut Settings, notes: &mut Notes) -> Result<()> {
+    notes.unused.note(s, SOLVER_KEYS);
+    let d = Settings::default();
+
+    let min_it = s.int_or("minIterations", d.pressure_min_iterations as i64)?;
+    s.ensure(
+        min_it >= 0,
+        "minIterations",
+        min_it as f64,
+        "must not be negative",
+    )?;
+    let max_it = s.int_or("maxIterations", d.pressure_max_iterations as i64)?;
+    s.ensure(
+        max_it >= 1,
+        "maxIterations",
+        max_it as f64,
+        "must be at least 1",
+    )?;
+    s.ensure(
+        max_it >= min_it,
+        "maxIterations",
+        max_it as f64,
+        "must not be below minIterations",
+    )?;
+    let max_error = s.num_or("maxError", d.pressure_max_error_percent)?;
+    s.ensure(
+        max_error > 0.0,
+        "maxError",
+        max_error,
+        "must be positive (percent)",
+    )?;
+
+    let drag = s.num_or("drag", d.drag)?;
+    s.ensure(drag >= 0.0, "drag", drag, "must not be negative")?;
+    let adhesion = s.num_or("adhesion", d.adhesion)?;
+    s.ensure(
+        adhesion >= 0.0,
+        "adhesion",
+        adhesion,
+        "must not be negative",
+    )?;
+    let falloff = s.num_or("adhesionFalloff", d.adhesion_falloff)?;
+    s.ensure(
+        (0.0..=1.0).contains(&falloff),
+        "adhesionFalloff",
+        falloff,
+        "must be in [0, 1]",
+    )?;
+
+    let mode = match s.string("mode")? {
+        None => d.mode,
+        Some("coupled") => SolveMode::Coupled,
+        Some("split") => SolveMode::Split,
+        Some(other) => {
+            return Err(SceneError::invalid(
+                &s.key_path("mode"),
+                format!("\"{other}\""),
+                "must be \"coupled\" or \"split\"",
+            ))
+        }
+    };
+    let cg_tol = s.num_or("cgTolerance", d.cg_tolerance)?;
+    s.ensure(cg_tol > 0.0, "cgTolerance", cg_tol, "must be positive")?;
+    let cg_max = s.int_or("cgMaxIterations", d.cg_max_iterations as i64)?;
+    s.ensure(
+        cg_max >= 1,
+        "cgMaxIterations",
+        cg_max as f64,
+        "must be at least 1",
+    )?;
+
+    settings.pressure_min_iterations = min_it as usize;
+    settings.pressure_max_iterations = max_it as usize;
+    settings.pressure_max_error_percent = max_error;
+    settings.drag = drag;
+    settings.adhesion = adhesion;
+    settings.adhesion_falloff = falloff;
+    settings.mode = mode;
+    settings.cg_tolerance = cg_tol;
+    settings.cg_max_iterations = cg_max as usize;
+    Ok(())
+}

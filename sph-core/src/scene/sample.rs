@@ -1,0 +1,98 @@
+//! FluidBlock sampling exactly as the reference does it (MODEL.md §1): per
+//! axis `round((end - start)/2r) - 1` particles at spacing `2r`, the first at
+//! `start + 2r`; and the up-front memory estimate.
+
+use super::blocks::BlockSpec;
+use super::error::{SceneError, SceneErrorKind};
+use nalgebra::Vector3;
+
+/// Rough memory per particle (state, neighbour lists, solver vectors).
+pub(crate) const BYTES_PER_PARTICLE: f64 = 1024.0;
+/// Scenes estimated above this are refused before sampling.
+pub(crate) const MEMORY_LIMIT_BYTES: f64 = 20e9;
+
+/// Particles per axis (as floats, so huge counts do not overflow).
+pub(crate) fn axis_counts(
+    min: &Vector3<f64>,
+    max: &Vector3<f64>,
+    particle_radius: f64,
+) -> [f64; 3] {
+    let d = 2.0 * particle_radius;
+    std::array::from_fn(|a| (((max[a] - min[a]) / d).round() - 1.0).max(0.0))
+}
+
+/// Number of particles a block gets.
+pub(crate) fn block_count(block: &BlockSpec, particle_radius: f64) -> f64 {
+    axis_counts(&block.min, &block.max, particle_radius)
+        .iter()
+        .product()
+}
+
+/// Refuse `count` particles if they would need more than the memory limit.
+pub(crate) fn check_memory(path: &str, count: f64, what: &str) -> Result<(), SceneError> {
+    let bytes = count * BYTES_PER_PARTICLE;
+    if bytes.is_finite() && bytes <= MEMORY_LIMIT_BYTES {
+        return Ok(());
+    }
+    Err(SceneError::new(
+        SceneErrorKind::TooLarge,
+        path,
+        format!(
+            "{what} would need ~{count:.3e} particles, ~{:.1} GB at ~1 KB per particle \
+             (limit {:.0} GB); use a larger particle radius",
+            bytes / 1e9,
+            MEMORY_LIMIT_BYTES / 1e9
+        ),
+    ))
+}
+
+/// Particle positions of a block: x outermost, z innermost (as the reference).
+/// The caller has checked the count with [`check_memory`].
+pub(crate) fn sample_block(block: &BlockSpec, particle_radius: f64) -> Vec<Vector3<f64>> {
+    let d = 2.0 * particle_radius;
+    let [nx, ny, nz] = axis_counts(&block.min, &block.max, particle_radius).map(|n| n as usize);
+    let first = block.min + Vector3::repeat(d);
+    let mut out = Vec::with_capacity(nx * ny * nz);
+    for i in 0..nx {
+        for j in 0..ny {
+            for k in 0..nz {
+                out.push(first + Vector3::new(i as f64, j as f64, k as f64) * d);
+            }
+        }
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn block(min: [f64; 3], max: [f64; 3]) -> BlockSpec {
+        BlockSpec {
+            path: "FluidBlocks[0]".into(),
+            material: 0,
+            min: Vector3::from(min),
+            max: Vector3::from(max),
+        }
+    }
+
+    #[test]
+    fn counts_follow_the_reference_rule() {
+        // 0.99 / 0.02 = 49.5 rounds up: 49 particles.
+        let b = block([-0.47, 0.01, -0.47], [0.47, 1.0, 0.47]);
+        assert_eq!(axis_counts(&b.min, &b.max, 0.01), [46.0, 49.0, 46.0]);
+        let p = sample_block(&b, 0.01);
+        assert_eq!(p.len(), 46 * 49 * 46);
+        assert!((p[0] - Vector3::new(-0.45, 0.03, -0.45)).norm() < 1e-12);
+    }
+
+    #[test]
+    fn thin_blocks_are_empty_and_huge_ones_are_refused() {
+        let b = block([0.0; 3], [0.01, 1.0, 1.0]);
+        assert_eq!(block_count(&b, 0.01), 0.0);
+        let b = block([0.0; 3], [10.0; 3]);
+        let e = check_memory("FluidBlocks[0]", block_count(&b, 1e-4), "block").unwrap_err();
+        assert_eq!(e.kind, SceneErrorKind::TooLarge);
+        assert!(e.to_string().contains("GB"));
+    }
+}

@@ -1,0 +1,715 @@
+//! Tests of the scene loader: the reference scenes' particle counts (MODEL.md
+//! §1), the built-in scenes, every error class (one line naming file, key
+//! path and value), warnings and overrides.
+
+use super::*;
+use crate::material::MaterialKind;
+use crate::world::TimeStepControl;
+use serde_json::json;
+
+const REFERENCE: &str = concat!(
+    env!("CARGO_MANIFEST_DIR"),
+    "/../../shared/reference-scenes/"
+);
+const BUILTIN: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../scenes/");
+
+fn reference(name: &str, overrides: &SceneOverrides) -> LoadedScene {
+    let path = format!("{REFERENCE}{name}");
+    match load_scene_file(Path::new(&path), overrides) {
+        Ok(s) => s,
+        Err(e) => panic!("{e}"),
+    }
+}
+
+fn builtin(name: &str) -> LoadedScene {
+    let path = format!("{BUILTIN}{name}");
+    match load_scene_file(Path::new(&path), &SceneOverrides::default()) {
+        Ok(s) => s,
+        Err(e) => panic!("{e}"),
+    }
+}
+
+/// The unused-keys warning line, which must be the only one naming `key`.
+fn unused_line(scene: &LoadedScene) -> &str {
+    let lines: Vec<&String> = scene
+        .warnings
+        .iter()
+        .filter(|w| w.starts_with("ignored keys"))
+        .collect();
+    assert_eq!(lines.len(), 1, "{:?}", scene.warnings);
+    lines[0]
+}
+
+#[test]
+fn porous_climb_counts_and_settings() {
+    let s = reference("Porous_Climb.json", &SceneOverrides::default());
+    let w = &s.world;
+    assert_eq!(w.fluid.len(), 84_882);
+    assert_eq!(w.solid.len(), 103_684);
+    assert_eq!(w.name, "Porous_Climb");
+    assert_eq!(w.particle_radius, 0.01);
+    assert!(w.solid.object.iter().all(|&o| o == 0));
+    assert!(w.fluid.object.iter().all(|&o| o == 0));
+    assert!(w.solid.fixed.iter().all(|&f| !f));
+    assert_eq!(w.settings.time_step, TimeStepControl::Fixed(0.001));
+    assert_eq!(w.settings.drag, 1.0);
+    assert_eq!(w.settings.adhesion, 500.0);
+    assert_eq!(w.settings.adhesion_falloff, 0.5);
+    assert_eq!(w.settings.mode, SolveMode::Coupled);
+    let solid = w.materials.get(w.solid.material[0]);
+    let params = solid.solid_params().expect("solid");
+    assert_eq!(params.porosity, 0.6);
+    assert_eq!(params.youngs_modulus, 250_000.0);
+    assert_eq!(params.poissons_ratio, 0.33);
+    assert!(params.explicit_viscosity.is_none());
+    let fluid = w.materials.get(w.fluid.material[0]);
+    assert_eq!(fluid.fluid_params().expect("fluid").viscosity, 0.02);
+    // m = ρ⁰ (2r)³.
+    assert!((w.fluid.mass[0] - 1000.0 * 8e-6).abs() < 1e-15);
+    // Boundary: the 3 × 4 × 1 m container, volumes positive.
+    assert!(!w.boundary.is_empty());
+    assert!(w.boundary.volume.iter().all(|v| *v > 0.0 && v.is_finite()));
+    let domain = w.domain.expect("container");
+    assert!((domain.min - Vector3::new(-1.52, -0.02, -0.52)).norm() < 1e-12);
+    assert!((domain.max - Vector3::new(1.52, 4.02, 0.52)).norm() < 1e-12);
+    // Warnings: one line of unused keys, each once; volume maps stand-in.
+    let line = unused_line(&s);
+    for key in [
+        "numberOfStepsPerRenderUpdate",
+        "simulationMethod",
+        "particleAttributes",
+        "color",
+        "mapThickness",
+        "mapResolution",
+        "rotationAxis",
+    ] {
+        assert_eq!(line.matches(key).count(), 1, "{key} in {line}");
+    }
+    assert!(s
+        .warnings
+        .iter()
+        .any(|w| w.contains("boundaryHandlingMethod") && w.contains("volume maps")));
+    assert_eq!(s.description, None);
+}
+
+#[test]
+fn porous_seep_counts() {
+    let s = reference("Porous_Seep.json", &SceneOverrides::default());
+    assert_eq!(s.world.fluid.len(), 112_896);
+    assert_eq!(s.world.solid.len(), 112_896);
+    let solid = s.world.materials.get(s.world.solid.material[0]);
+    assert_eq!(solid.density0, 2000.0);
+    let ev = solid
+        .solid_params()
+        .and_then(|p| p.explicit_viscosity)
+        .expect("Standard viscosity");
+    assert_eq!(ev.viscosity, 0.01);
+    assert_eq!(ev.boundary_viscosity, 0.1);
+    assert_eq!(s.world.settings.drag, 5.0);
+}
+
+#[test]
+fn porous_float_counts() {
+    let s = reference("Porous_Float.json", &SceneOverrides::default());
+    assert_eq!(s.world.fluid.len(), 6_156);
+    assert_eq!(s.world.solid.len(), 1_089);
+    assert_eq!(s.world.particle_radius, 0.025);
+    // The fluid block's translation shifts it up by 1 cm: first particle at 0.05 + 0.01 + 2r.
+    let lowest = s
+        .world
+        .fluid
+        .position
+        .iter()
+        .map(|p| p.y)
+        .fold(f64::INFINITY, f64::min);
+    assert!((lowest - 0.11).abs() < 1e-12, "{lowest}");
+}
+
+#[test]
+fn radius_override_keeps_the_layout_with_fewer_particles() {
+    let coarse = reference(
+        "Porous_Climb.json",
+        &SceneOverrides {
+            particle_radius: Some(0.02),
+            mode: Some(SolveMode::Split),
+        },
+    );
+    let w = &coarse.world;
+    assert_eq!(w.particle_radius, 0.02);
+    assert_eq!(w.settings.mode, SolveMode::Split);
+    assert!(w.fluid.len() < 84_882 / 4 && !w.fluid.is_empty());
+    assert!(w.solid.len() < 103_684 / 4 && !w.solid.is_empty());
+    // Per axis round(L / 2r) - 1 at 2r = 0.04: fluid 21·10·23 per pool, solid 22·24·22.
+    assert_eq!(w.fluid.len(), 2 * 21 * 10 * 23);
+    assert_eq!(w.solid.len(), 22 * 24 * 22);
+    assert!((w.fluid.mass[0] - 1000.0 * 0.04f64.powi(3)).abs() < 1e-12);
+}
+
+#[test]
+fn builtin_dam_break_and_tank() {
+    let dam = builtin("dam_break.json");
+    assert_eq!(dam.world.fluid.len(), 16_128);
+    assert!(dam.world.solid.is_empty());
+    assert!(dam.warnings.is_empty(), "{:?}", dam.warnings);
+    assert!(dam
+        .description
+        .as_deref()
+        .is_some_and(|d| !d.contains('\n')));
+    assert_eq!(dam.world.settings.stop_at, Some(2.0));
+    assert_eq!(dam.world.settings.time_step, TimeStepControl::Fixed(0.001));
+    let water = dam
+        .world
+        .materials
+        .get(0)
+        .fluid_params()
+        .expect("fluid")
+        .viscosity;
+    assert_eq!(water, 0.01);
+    // The column stands in the corner at x = -0.8, y = 0, 3r from each wall.
+    let min = crate::material::Aabb::of_points(&dam.world.fluid.position).expect("particles");
+    assert!((min.min - Vector3::new(-0.77, 0.03, -0.27)).norm() < 1e-9);
+
+    let tank = builtin("tank.json");
+    assert_eq!(tank.world.fluid.len(), 8 * 7 * 8);
+    assert!(tank.warnings.is_empty(), "{:?}", tank.warnings);
+    assert_eq!(tank.world.settings.stop_at, Some(1.5));
+    // Symmetric: the pool covers the floor with the same gap (3r) to every
+    // wall, so no particle starts compressed by the boundary.
+    let b = crate::material::Aabb::of_points(&tank.world.fluid.position).expect("particles");
+    assert!((b.min - Vector3::new(-0.14, 0.06, -0.14)).norm() < 1e-9);
+    assert!((b.max - Vector3::new(0.14, 0.30, 0.14)).norm() < 1e-9);
+}
+
+/// A small valid scene (r = 5 cm): fluid pool and a porous block in a 1 m box.
+fn small() -> Value {
+    json!({
+        "Description": "small test scene",
+        "Configuration": {
+            "particleRadius": 0.05,
+            "timeStepSize": 0.001,
+            "cflMethod": 0,
+            "PIISPH": { "drag": 1.0, "adhesion": 10.0, "adhesionFalloff": 0.5 }
+        },
+        "Materials": [
+            { "id": "water", "density0": 1000, "PIISPH": { "viscosity": 0.01 } },
+            { "id": "sponge", "density0": 400, "PIISPH": {
+                "isFluid": false, "porosity": 0.6, "youngsModulus": 1e5, "poissonsRatio": 0.3 } }
+        ],
+        "RigidBodies": [
+            { "geometryFile": "../models/UnitBox.obj", "translation": [0, 0.5, 0],
+              "scale": [1, 1, 1], "isWall": true, "mapInvert": true }
+        ],
+        "FluidBlocks": [
+            { "id": "water", "start": [-0.4, 0.0, -0.4], "end": [0.4, 0.4, 0.4] },
+            { "id": "sponge", "start": [-0.2, 0.5, -0.2], "end": [0.2, 0.8, 0.2] }
+        ]
+    })
+}
+
+fn load_value(v: &Value) -> Result<LoadedScene, SceneError> {
+    load_scene_str(&v.to_string(), "test.json", &SceneOverrides::default())
+}
+
+/// Load `v`, expect an error of `kind` at `path` whose one-line message
+/// names the file, the path and shows `value`.
+fn expect_err(v: &Value, kind: SceneErrorKind, path: &str, value: &str) -> SceneError {
+    let e = match load_value(v) {
+        Ok(_) => panic!("expected an error at {path}"),
+        Err(e) => e,
+    };
+    let text = e.to_string();
+    assert_eq!(e.kind, kind, "{text}");
+    assert_eq!(e.path, path, "{text}");
+    assert!(text.starts_with("test.json: "), "{text}");
+    assert!(text.contains(path), "{text}");
+    assert!(text.contains(value), "{text} lacks {value}");
+    assert!(!text.contains('\n'), "{text}");
+    e
+}
+
+#[test]
+fn small_scene_loads() {
+    let s = load_value(&small()).expect("valid");
+    assert_eq!(s.world.fluid.len(), 7 * 3 * 7);
+    assert_eq!(s.world.solid.len(), 3 * 2 * 3);
+    assert_eq!(s.description.as_deref(), Some("small test scene"));
+    assert!(s.warnings.is_empty(), "{:?}", s.warnings);
+    assert_eq!(s.world.name, "test");
+    assert!((s.world.solid.mass[0] - 400.0 * 0.1f64.powi(3)).abs() < 1e-12);
+}
+
+#[test]
+fn syntax_errors_give_line_and_column() {
+    let e = load_scene_str(
+        "{\n  \"Configuration\": ,\n}",
+        "bad.json",
+        &SceneOverrides::default(),
+    )
+    .unwrap_err();
+    assert_eq!(e.kind, SceneErrorKind::Syntax);
+    let text = e.to_string();
+    assert!(text.starts_with("bad.json: "), "{text}");
+    assert!(text.contains("line 2, column"), "{text}");
+    // NaN is not JSON.
+    let e = load_scene_str(
+        "{\"Configuration\": {\"particleRadius\": NaN}}",
+        "n.json",
+        &SceneOverrides::default(),
+    )
+    .unwrap_err();
+    assert_eq!(e.kind, SceneErrorKind::Syntax);
+    let e = load_scene_str("[1, 2]", "a.json", &SceneOverrides::default()).unwrap_err();
+    assert_eq!(e.kind, SceneErrorKind::Type);
+}
+
+#[test]
+fn missing_file_is_an_io_error() {
+    let e =
+        load_scene_file(Path::new("/nonexistent/x.json"), &SceneOverrides::default()).unwrap_err();
+    assert_eq!(e.kind, SceneErrorKind::Io);
+    assert!(e.to_string().contains("/nonexistent/x.json"));
+}
+
+#[test]
+fn wrong_types_are_named() {
+    let mut v = small();
+    v["Configuration"]["particleRadius"] = json!("abc");
+    expect_err(
+        &v,
+        SceneErrorKind::Type,
+        "Configuration.particleRadius",
+        "\"abc\"",
+    );
+    let mut v = small();
+    v["Configuration"]["gravitation"] = json!([0, -9.81]);
+    expect_err(
+        &v,
+        SceneErrorKind::Type,
+        "Configuration.gravitation",
+        "[0,-9.81]",
+    );
+    let mut v = small();
+    v["FluidBlocks"][1]["start"] = json!([0, "x", 0]);
+    expect_err(&v, SceneErrorKind::Type, "FluidBlocks[1].start[1]", "\"x\"");
+    let mut v = small();
+    v["Materials"][1]["PIISPH"]["isFluid"] = json!("no");
+    expect_err(
+        &v,
+        SceneErrorKind::Type,
+        "Materials[1].PIISPH.isFluid",
+        "\"no\"",
+    );
+    let mut v = small();
+    v["Materials"] = json!({"id": "water"});
+    expect_err(&v, SceneErrorKind::Type, "Materials", "{\"id\":\"water\"}");
+}
+
+#[test]
+fn missing_required_keys_are_named() {
+    for key in ["start", "end", "id"] {
+        let mut v = small();
+        v["FluidBlocks"][0].as_object_mut().unwrap().remove(key);
+        let e = load_value(&v).unwrap_err();
+        assert_eq!(e.kind, SceneErrorKind::Missing, "{e}");
+        assert_eq!(e.path, format!("FluidBlocks[0].{key}"));
+    }
+    let mut v = small();
+    v["RigidBodies"][0]
+        .as_object_mut()
+        .unwrap()
+        .remove("geometryFile");
+    assert_eq!(
+        load_value(&v).unwrap_err().path,
+        "RigidBodies[0].geometryFile"
+    );
+}
+
+#[test]
+fn defaults_apply_when_keys_are_absent() {
+    let mut v = small();
+    v.as_object_mut().unwrap().remove("Configuration");
+    // SPlisHSPlasH defaults: r = 0.025, Δt = 1 ms with CFL (cflMethod 1).
+    let s = load_value(&v).expect("valid");
+    assert_eq!(s.world.particle_radius, 0.025);
+    assert_eq!(s.world.settings.gravity, Vector3::new(0.0, -9.81, 0.0));
+    assert_eq!(
+        s.world.settings.time_step,
+        TimeStepControl::Cfl {
+            factor: 0.5,
+            min: 1e-4,
+            max: 5e-3,
+            initial: 1e-3
+        }
+    );
+    assert_eq!(s.world.settings.cg_tolerance, 1e-4);
+    assert_eq!(s.world.settings.cg_max_iterations, 100);
+}
+
+#[test]
+fn unknown_material_id() {
+    let mut v = small();
+    v["FluidBlocks"][1]["id"] = json!("clay");
+    let e = expect_err(&v, SceneErrorKind::Invalid, "FluidBlocks[1].id", "\"clay\"");
+    assert!(e.to_string().contains("water, sponge"));
+}
+
+#[test]
+fn invalid_radius_and_time_step() {
+    for bad in [
+        json!(0),
+        json!(-0.01),
+        json!("NaN"),
+        json!("inf"),
+        json!("-Infinity"),
+    ] {
+        let mut v = small();
+        v["Configuration"]["particleRadius"] = bad.clone();
+        expect_err(
+            &v,
+            SceneErrorKind::Invalid,
+            "Configuration.particleRadius",
+            &bad.to_string(),
+        );
+        let mut v = small();
+        v["Configuration"]["timeStepSize"] = bad.clone();
+        expect_err(
+            &v,
+            SceneErrorKind::Invalid,
+            "Configuration.timeStepSize",
+            &bad.to_string(),
+        );
+    }
+    let mut v = small();
+    v["Configuration"]["cflMethod"] = json!(1);
+    v["Configuration"]["cflMaxTimeStepSize"] = json!(1e-5);
+    let shown = json!(1e-5).to_string();
+    expect_err(
+        &v,
+        SceneErrorKind::Invalid,
+        "Configuration.cflMaxTimeStepSize",
+        &shown,
+    );
+    let e = load_scene_str(
+        &small().to_string(),
+        "test.json",
+        &SceneOverrides {
+            particle_radius: Some(f64::NAN),
+            mode: None,
+        },
+    )
+    .unwrap_err();
+    assert!(e.to_string().contains("NaN"), "{e}");
+}
+
+#[test]
+fn invalid_material_parameters() {
+    let cases = [
+        (
+            "porosity",
+            json!(1.0),
+            "Materials[1].PIISPH.porosity",
+            "1.0",
+        ),
+        (
+            "porosity",
+            json!(-0.1),
+            "Materials[1].PIISPH.porosity",
+            "-0.1",
+        ),
+        (
+            "poissonsRatio",
+            json!(0.5),
+            "Materials[1].PIISPH.poissonsRatio",
+            "0.5",
+        ),
+        (
+            "poissonsRatio",
+            json!(-1.0),
+            "Materials[1].PIISPH.poissonsRatio",
+            "-1.0",
+        ),
+        (
+            "youngsModulus",
+            json!(0),
+            "Materials[1].PIISPH.youngsModulus",
+            "0",
+        ),
+        (
+            "youngsModulus",
+            json!("nan"),
+            "Materials[1].PIISPH.youngsModulus",
+            "\"nan\"",
+        ),
+    ];
+    for (key, value, path, shown) in cases {
+        let mut v = small();
+        v["Materials"][1]["PIISPH"][key] = value;
+        expect_err(&v, SceneErrorKind::Invalid, path, shown);
+    }
+    let mut v = small();
+    v["Materials"][0]["density0"] = json!(-1000);
+    expect_err(
+        &v,
+        SceneErrorKind::Invalid,
+        "Materials[0].density0",
+        "-1000",
+    );
+    let mut v = small();
+    v["Materials"][0]["PIISPH"]["viscosity"] = json!(-0.01);
+    expect_err(
+        &v,
+        SceneErrorKind::Invalid,
+        "Materials[0].PIISPH.viscosity",
+        "-0.01",
+    );
+    let mut v = small();
+    v["Materials"][0]["PIISPH"]["dynamicViscosity"] = json!(20);
+    expect_err(
+        &v,
+        SceneErrorKind::Invalid,
+        "Materials[0].PIISPH.dynamicViscosity",
+        "20",
+    );
+    let mut v = small();
+    v["Materials"][1]["PIISPH"]["fixedBoxMin"] = json!([0, 0, 0]);
+    expect_err(
+        &v,
+        SceneErrorKind::Missing,
+        "Materials[1].PIISPH.fixedBoxMax",
+        "missing",
+    );
+    let mut v = small();
+    v["Materials"][1]["id"] = json!("water");
+    expect_err(&v, SceneErrorKind::Invalid, "Materials[1].id", "\"water\"");
+}
+
+#[test]
+fn invalid_solver_parameters() {
+    for (key, value, shown) in [
+        ("drag", json!(-1), "-1"),
+        ("adhesion", json!(-5.0), "-5.0"),
+        ("adhesionFalloff", json!(1.5), "1.5"),
+        ("mode", json!("implicit"), "\"implicit\""),
+        ("cgTolerance", json!(0), "0"),
+        ("maxIterations", json!(1), "1"),
+    ] {
+        let mut v = small();
+        v["Configuration"]["PIISPH"]["minIterations"] = json!(2);
+        v["Configuration"]["PIISPH"][key] = value;
+        let path = format!("Configuration.PIISPH.{key}");
+        expect_err(&v, SceneErrorKind::Invalid, &path, shown);
+    }
+}
+
+#[test]
+fn dynamic_viscosity_and_project_keys() {
+    let mut v = small();
+    v["Materials"][0]["PIISPH"] = json!({ "dynamicViscosity": 20.0, "boundaryViscosity": 0.5 });
+    v["Configuration"]["PIISPH"]["mode"] = json!("split");
+    v["Configuration"]["PIISPH"]["cgTolerance"] = json!(1e-6);
+    v["Configuration"]["PIISPH"]["cgMaxIterations"] = json!(50);
+    v["Materials"][1]["PIISPH"]["fixedBoxMin"] = json!([-1, 0.5, -1]);
+    v["Materials"][1]["PIISPH"]["fixedBoxMax"] = json!([1, 0.65, 1]);
+    v["Materials"][1]["PIISPH"]["isCompressible"] = json!(true);
+    v["Materials"][1]["PIISPH"]["bloating"] = json!(0.1);
+    v["Materials"][1]["viscosityMethod"] = json!(1);
+    let s = load_value(&v).expect("valid");
+    let f = s
+        .world
+        .materials
+        .get(0)
+        .fluid_params()
+        .cloned()
+        .expect("fluid");
+    assert!((f.viscosity - 0.02).abs() < 1e-15);
+    assert_eq!(f.boundary_viscosity, 0.5);
+    assert_eq!(s.world.settings.mode, SolveMode::Split);
+    assert_eq!(s.world.settings.cg_tolerance, 1e-6);
+    assert_eq!(s.world.settings.cg_max_iterations, 50);
+    let MaterialKind::PorousSolid(p) = &s.world.materials.get(1).kind else {
+        panic!("solid expected")
+    };
+    assert!(p.compressible);
+    assert_eq!(p.bloating, 0.1);
+    assert_eq!(
+        p.explicit_viscosity,
+        Some(crate::material::ExplicitViscosity {
+            viscosity: 0.01,
+            boundary_viscosity: 0.0
+        })
+    );
+    // Lowest layer (y = 0.6) fixed, the upper one (y = 0.7) free.
+    let fixed = s.world.solid.fixed.iter().filter(|&&f| f).count();
+    assert_eq!(fixed, 9);
+    for (p, f) in s.world.solid.position.iter().zip(&s.world.solid.fixed) {
+        assert_eq!(*f, p.y < 0.65);
+    }
+}
+
+#[test]
+fn solid_blocks_are_separate_objects() {
+    let mut v = small();
+    v["FluidBlocks"]
+        .as_array_mut()
+        .unwrap()
+        .push(json!({ "id": "sponge", "start": [0.2, 0.5, 0.2], "end": [0.4, 0.8, 0.4] }));
+    let s = load_value(&v).expect("valid");
+    let objects: std::collections::BTreeSet<u32> = s.world.solid.object.iter().copied().collect();
+    assert_eq!(objects.into_iter().collect::<Vec<_>>(), vec![0, 1]);
+    assert_eq!(s.world.solid.len(), 18 + 2);
+}
+
+#[test]
+fn blocks_with_end_not_beyond_start() {
+    let mut v = small();
+    v["FluidBlocks"][0]["end"] = json!([0.4, 0.0, 0.4]);
+    expect_err(
+        &v,
+        SceneErrorKind::Invalid,
+        "FluidBlocks[0].end",
+        "[0.4, 0, 0.4]",
+    );
+    let mut v = small();
+    v["FluidBlocks"][0]["scale"] = json!([1, 0, 1]);
+    expect_err(
+        &v,
+        SceneErrorKind::Invalid,
+        "FluidBlocks[0].scale",
+        "[1, 0, 1]",
+    );
+}
+
+#[test]
+fn scenes_without_dynamic_particles() {
+    let mut v = small();
+    v.as_object_mut().unwrap().remove("FluidBlocks");
+    let e = load_value(&v).unwrap_err();
+    assert_eq!(e.kind, SceneErrorKind::Empty);
+    assert!(e.to_string().contains("FluidBlocks"));
+    // Blocks too thin for r give no particles: a warning each, then the error.
+    let mut v = small();
+    v["FluidBlocks"] = json!([{ "id": "water", "start": [0, 0, 0], "end": [0.1, 0.1, 0.1] }]);
+    assert_eq!(load_value(&v).unwrap_err().kind, SceneErrorKind::Empty);
+}
+
+#[test]
+fn huge_blocks_are_refused_up_front() {
+    let e = load_scene_file(
+        Path::new(&format!("{REFERENCE}Porous_Climb.json")),
+        &SceneOverrides {
+            particle_radius: Some(2e-4),
+            mode: None,
+        },
+    )
+    .unwrap_err();
+    assert_eq!(e.kind, SceneErrorKind::TooLarge);
+    assert_eq!(e.path, "FluidBlocks[0]");
+    let text = e.to_string();
+    assert!(
+        text.contains("Porous_Climb.json") && text.contains("GB"),
+        "{text}"
+    );
+}
+
+#[test]
+fn particles_too_close_to_or_inside_boundaries() {
+    // Through the floor of the container.
+    let mut v = small();
+    v["FluidBlocks"][0]["start"] = json!([-0.4, -0.2, -0.4]);
+    let e = expect_err(
+        &v,
+        SceneErrorKind::Placement,
+        "FluidBlocks[0]",
+        "RigidBodies[0]",
+    );
+    assert!(e.to_string().contains("particle 0"), "{e}");
+    // Closer than r = 0.05 to a wall: one particle per x at 0.46, 0.04 from x = 0.5.
+    let mut v = small();
+    v["FluidBlocks"][0]["end"] = json!([0.56, 0.4, 0.4]);
+    v["FluidBlocks"][0]["start"] = json!([0.36, 0.0, -0.4]);
+    expect_err(
+        &v,
+        SceneErrorKind::Placement,
+        "FluidBlocks[0]",
+        "closer than r",
+    );
+    // Inside an obstacle box.
+    let mut v = small();
+    v["RigidBodies"].as_array_mut().unwrap().push(json!({
+        "geometryFile": "UnitBox.obj", "translation": [0, 0.65, 0], "scale": [0.4, 0.4, 0.4]
+    }));
+    expect_err(
+        &v,
+        SceneErrorKind::Placement,
+        "FluidBlocks[1]",
+        "inside RigidBodies[1]",
+    );
+}
+
+#[test]
+fn unsupported_bodies() {
+    let mut v = small();
+    v["RigidBodies"][0]["geometryFile"] = json!("../models/bunny.obj");
+    expect_err(
+        &v,
+        SceneErrorKind::Unsupported,
+        "RigidBodies[0].geometryFile",
+        "bunny.obj",
+    );
+    let mut v = small();
+    v["RigidBodies"][0]["rotationAngle"] = json!(0.5);
+    expect_err(
+        &v,
+        SceneErrorKind::Unsupported,
+        "RigidBodies[0].rotationAngle",
+        "0.5",
+    );
+    let mut v = small();
+    v["RigidBodies"][0]["isDynamic"] = json!(true);
+    expect_err(
+        &v,
+        SceneErrorKind::Unsupported,
+        "RigidBodies[0].isDynamic",
+        "true",
+    );
+    let mut v = small();
+    v["FluidBlocks"][0]["denseMode"] = json!(1);
+    expect_err(
+        &v,
+        SceneErrorKind::Unsupported,
+        "FluidBlocks[0].denseMode",
+        "1",
+    );
+    let mut v = small();
+    v["Emitters"] = json!([{ "width": 5 }]);
+    expect_err(&v, SceneErrorKind::Unsupported, "Emitters", "Emitters");
+}
+
+#[test]
+fn unknown_keys_give_one_warning_line() {
+    let mut v = small();
+    v["Configuration"]["enableZSort"] = json!(true);
+    v["Configuration"]["PIISPH"]["someOption"] = json!(1);
+    v["RigidBodies"][0]["color"] = json!([1, 0, 0, 1]);
+    v["RigidBodies"].as_array_mut().unwrap().push(json!({
+        "geometryFile": "UnitBox.obj", "translation": [0, 0.95, 0], "scale": [0.1, 0.05, 0.1],
+        "color": [0, 1, 0, 1]
+    }));
+    v["Materials"][0]["PIISPH"]["porosity"] = json!(0.3);
+    let s = load_value(&v).expect("valid");
+    let line = unused_line(&s);
+    assert_eq!(line.matches("color").count(), 1, "{line}");
+    assert!(
+        line.contains("enableZSort") && line.contains("someOption"),
+        "{line}"
+    );
+    // A solid key on a fluid is its own warning, not an "unknown key".
+    assert!(!line.contains("porosity"), "{line}");
+    assert!(s
+        .warnings
+        .iter()
+        .any(|w| w.contains("Materials[0].PIISPH") && w.contains("porosity")));
+    assert!(s.warnings.iter().all(|w| !w.contains('\n')));
+    // The obstacle adds boundary particles with body id 1.
+    assert!(s.world.boundary.body.contains(&1));
+}

@@ -1,0 +1,365 @@
+//! The elasticity block of the non-pressure system (MODEL.md §3, Eq. 5;
+//! implicit corotated linear elasticity of Peer et al. 2018), on the
+//! solid-solid slots of the unknowns.
+//!
+//! With `g_ij = R_i L_i ∇W(x⁰_ij)` and the rest neighbours and volumes `V̄`:
+//! - product (velocity part, `A v`): `∇u_i = Δt Σ_j V̄_j (v_j - v_i) ⊗ g_ij`,
+//!   `ε = sym(∇u)`, `P_i = 2μ(S) ε + λ(S) tr(ε) I`,
+//!   `f_i = Σ_j V̄_i V̄_j (P_i g_ij - P_j g_ji)`; `A` contains `Δt` itself;
+//! - right-hand side (present deformation, `b`):
+//!   `F_i = I + Σ_j V̄_j ((x_j - x_i) - R_i (x⁰_j - x⁰_i)) ⊗ g_ij`,
+//!   `ε = sym(F) - I`, `P_i = 2μ(S) ε + λ(S) tr(ε) I - λ β S_i I` (dry `λ` in
+//!   the bloating term), same force sum;
+//! - Lamé `μ = E / (2(1+ν))`, `λ = Eν / ((1+ν)(1-2ν))`, softened
+//!   `μ(S) = max(1 + S σ_shear, 1e-3) μ`, `λ(S) = max(1 + S σ_vol, 1e-3) λ`.
+//!   The `λ tr(ε)` term carries `λ` (the public reference code drops it).
+//!
+//! Energy form of the operator: write `∇u_i = Δt Σ_k v_k ⊗ a_ik` with
+//! `a_ik = V̄_k g_ik` for a rest neighbour `k` and `a_ii = -Σ_j V̄_j g_ij`, i.e.
+//! `∇u_i = Δt G_i v` with `G_i` built from 9×3 pieces `w ↦ vec(w ⊗ a_ik)`, and
+//! `D_i` the isotropic map `X ↦ μ_i (X + Xᵀ) + λ_i tr(X) I`. Then
+//! `A = -Δt Σ_i V̄_i G_iᵀ D_i G_i` (symmetric, negative semi-definite; the
+//! force sum above is this form because rest neighbourhoods are symmetric).
+//! Its 3×3 entry `(k, l)` is `-Δt Σ_i V̄_i [μ_i ((a_ik·a_il) I + a_il a_ikᵀ) +
+//! λ_i a_ik a_ilᵀ]`; the diagonal uses this closed form, the entries are
+//! assembled from the explicit 9×3 pieces, and the product from the force
+//! sum, so the tests compare three derivations.
+//!
+//! Fixed particles need nothing here: the solver masks their slots.
+
+use crate::rest::{ElasticSolids, RestTopology};
+use nalgebra::{Matrix3, SMatrix, Vector3};
+use rayon::prelude::*;
+use sph_core::block::{Block, BlockEntry};
+use sph_core::context::StepContext;
+use sph_core::material::SolidParams;
+use std::sync::Arc;
+
+/// Softened moduli never drop below this fraction of the dry ones.
+pub const MIN_SOFTENING_FACTOR: f64 = 1e-3;
+
+/// Lamé parameters `(μ, λ)` from Young's modulus and Poisson's ratio.
+pub fn lame(youngs_modulus: f64, poissons_ratio: f64) -> (f64, f64) {
+    let e = youngs_modulus;
+    let nu = poissons_ratio;
+    let mu = e / (2.0 * (1.0 + nu));
+    let lambda = e * nu / ((1.0 + nu) * (1.0 - 2.0 * nu));
+    (mu, lambda)
+}
+
+/// The material law of a solid at saturation `s`: softened `(μ(S), λ(S))`
+/// and the bloating stress `λ β S` (dry `λ`).
+pub fn saturated_lame(params: &SolidParams, saturation: f64) -> (f64, f64, f64) {
+    let (mu, lambda) = lame(params.youngs_modulus, params.poissons_ratio);
+    let shear = (1.0 + saturation * params.softening_shear).max(MIN_SOFTENING_FACTOR);
+    let volume = (1.0 + saturation * params.softening_volume).max(MIN_SOFTENING_FACTOR);
+    (
+        shear * mu,
+        volume * lambda,
+        lambda * params.bloating * saturation,
+    )
+}
+
+/// The isotropic stress of a displacement (or velocity) gradient `X`:
+/// `2μ sym(X) + λ tr(X) I`.
+#[inline]
+fn isotropic_stress(x: &Matrix3<f64>, mu: f64, lambda: f64) -> Matrix3<f64> {
+    (x + x.transpose()) * mu + Matrix3::identity() * (lambda * x.trace())
+}
+
+/// One step's elasticity block over the solid slots.
+pub struct ElasticityBlock {
+    topology: Arc<RestTopology>,
+    /// Slot of solid 0 (the number of fluid particles).
+    offset: usize,
+    dt: f64,
+    /// `V̄_j g_ij` per rest pair `(i, j)`.
+    weighted_gradient: Vec<Vector3<f64>>,
+    /// `Σ_j V̄_j g_ij` per solid (`-a_ii`).
+    gradient_sum: Vec<Vector3<f64>>,
+    /// Softened Lamé parameters per solid.
+    mu: Vec<f64>,
+    lambda: Vec<f64>,
+    /// Forces of the present deformation per solid.
+    rhs: Vec<Vector3<f64>>,
+}
+
+impl ElasticSolids {
+    /// This step's block from the current rotations (call
+    /// [`ElasticSolids::update_rotations`] first), positions, materials and
+    /// saturations. None when there is no solid pair.
+    pub fn block(&self, ctx: &StepContext) -> Option<ElasticityBlock> {
+        let n = self.len();
+        let topology = &self.topology;
+        if n == 0 || topology.list.pairs() == 0 {
+            return None;
+        }
+        let particles = ctx.particles;
+        assert_eq!(
+            particles.n_solid(),
+            n,
+            "the solid particles changed since the elastic rest state was built"
+        );
+        let offset = particles.n_fluid;
+        let set = &particles.dynamic;
+        let x = &set.position[offset..];
+        let x0 = self.rest_positions();
+        let volume = &topology.volume;
+        let list = &topology.list;
+
+        let law: Vec<(f64, f64, f64)> = (0..n)
+            .into_par_iter()
+            .map(|s| {
+                let k = offset + s;
+                let saturation = ctx.porous.map_or(0.0, |p| p.saturation[k]);
+                match ctx.materials.get(set.material[k]).solid_params() {
+                    Some(params) => saturated_lame(params, saturation),
+                    None => (0.0, 0.0, 0.0),
+                }
+            })
+            .collect();
+        let rotation: Vec<Matrix3<f64>> =
+            (0..n).into_par_iter().map(|s| self.rotation(s)).collect();
+
+        let corrected = self.corrected_gradients();
+        let weighted_gradient: Vec<Vector3<f64>> = (0..n)
+            .into_par_iter()
+            .flat_map_iter(|i| {
+                let start = list.row_start(i);
+                let r = rotation[i];
+                list.row(i)
+                    .iter()
+                    .enumerate()
+                    .map(move |(k, &j)| r * corrected[start + k] * volume[j as usize])
+            })
+            .collect();
+        let gradient_sum: Vec<Vector3<f64>> = (0..n)
+            .into_par_iter()
+            .map(|i| {
+                let start = list.row_start(i);
+                weighted_gradient[start..start + list.row(i).len()]
+                    .iter()
+                    .sum()
+            })
+            .collect();
+
+        let mut block = ElasticityBlock {
+            topology: Arc::clone(topology),
+            offset,
+            dt: ctx.dt,
+            weighted_gradient,
+            gradient_sum,
+            mu: law.iter().map(|l| l.0).collect(),
+            lambda: law.iter().map(|l| l.1).collect(),
+            rhs: Vec::new(),
+        };
+
+        // Right-hand side: stresses of the present (corotated) deformation.
+        let stress: Vec<Matrix3<f64>> = (0..n)
+            .into_par_iter()
+            .map(|i| {
+                let start = list.row_start(i);
+                let r = rotation[i];
+                let mut displacement_gradient = Matrix3::zeros();
+                for (k, &j) in list.row(i).iter().enumerate() {
+                    let j = j as usize;
+                    let d = (x[j] - x[i]) - r * (x0[j] - x0[i]);
+                    displacement_gradient += d * block.weighted_gradient[start + k].transpose();
+                }
+                // ε = sym(I + H) - I = sym(H).
+                let (mu, lambda, bloating) = law[i];
+                let p = isotropic_stress(&displacement_gradient, mu, lambda)
+                    - Matrix3::identity() * bloating;
+                p * volume[i]
+            })
+            .collect();
+        block.rhs = (0..n)
+            .into_par_iter()
+            .map(|i| block.force(&stress, i))
+            .collect();
+        Some(block)
+    }
+}
+
+impl ElasticityBlock {
+    /// Number of solid slots.
+    pub fn len(&self) -> usize {
+        self.mu.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.mu.is_empty()
+    }
+
+    /// Slot of solid 0 in the unknowns.
+    pub fn offset(&self) -> usize {
+        self.offset
+    }
+
+    /// The right-hand side forces per solid (solid-local index).
+    pub fn rhs_forces(&self) -> &[Vector3<f64>] {
+        &self.rhs
+    }
+
+    /// Softened `(μ, λ)` of solid `s` this step.
+    pub fn moduli(&self, s: usize) -> (f64, f64) {
+        (self.mu[s], self.lambda[s])
+    }
+
+    /// `f_i = Σ_j V̄_i V̄_j (P_i g_ij - P_j g_ji)` from `q_j = V̄_j P_j`.
+    #[inline]
+    fn force(&self, q: &[Matrix3<f64>], i: usize) -> Vector3<f64> {
+        let list = &self.topology.list;
+        let start = list.row_start(i);
+        let mut f = q[i] * self.gradient_sum[i];
+        for (k, &j) in list.row(i).iter().enumerate() {
+            // weighted_gradient[reverse] = V̄_i g_ji.
+            let back = self.topology.reverse[start + k] as usize;
+            f -= q[j as usize] * self.weighted_gradient[back];
+        }
+        f
+    }
+
+    /// The pieces `(k, a_ik)` of `G_i`: `(i, -Σ_j V̄_j g_ij)` and `(j, V̄_j g_ij)`.
+    fn pieces(&self, i: usize) -> impl Iterator<Item = (usize, Vector3<f64>)> + '_ {
+        let list = &self.topology.list;
+        let start = list.row_start(i);
+        std::iter::once((i, -self.gradient_sum[i])).chain(
+            list.row(i)
+                .iter()
+                .enumerate()
+                .map(move |(k, &j)| (j as usize, self.weighted_gradient[start + k])),
+        )
+    }
+}
+
+/// The 9×3 piece `w ↦ vec(w ⊗ a)` (row-major `vec`: index `3 r + c`).
+fn gradient_piece(a: &Vector3<f64>) -> SMatrix<f64, 9, 3> {
+    let mut g = SMatrix::<f64, 9, 3>::zeros();
+    for r in 0..3 {
+        for c in 0..3 {
+            g[(3 * r + c, r)] = a[c];
+        }
+    }
+    g
+}
+
+/// The 9×9 isotropic map `vec(X) ↦ vec(μ (X + Xᵀ) + λ tr(X) I)`.
+fn constitutive_matrix(mu: f64, lambda: f64) -> SMatrix<f64, 9, 9> {
+    let mut d = SMatrix::<f64, 9, 9>::zeros();
+    for r in 0..3 {
+        for c in 0..3 {
+            let row = 3 * r + c;
+            d[(row, 3 * r + c)] += mu;
+            d[(row, 3 * c + r)] += mu;
+            if r == c {
+                for t in 0..3 {
+                    d[(row, 4 * t)] += lambda;
+                }
+            }
+        }
+    }
+    d
+}
+
+/// `μ ((a·a) I + a aᵀ) + λ a aᵀ`: the `(k, k)` piece of `G_iᵀ D_i G_i`.
+#[inline]
+fn diagonal_piece(a: &Vector3<f64>, mu: f64, lambda: f64) -> Matrix3<f64> {
+    Matrix3::identity() * (mu * a.norm_squared()) + a * a.transpose() * (mu + lambda)
+}
+
+impl Block for ElasticityBlock {
+    fn name(&self) -> &'static str {
+        "elasticity"
+    }
+
+    fn add_product(&self, v: &[Vector3<f64>], out: &mut [Vector3<f64>]) {
+        let n = self.len();
+        let list = &self.topology.list;
+        let volume = &self.topology.volume;
+        let vs = &v[self.offset..self.offset + n];
+        let dt = self.dt;
+        let stress: Vec<Matrix3<f64>> = (0..n)
+            .into_par_iter()
+            .map(|i| {
+                let start = list.row_start(i);
+                let mut grad = -vs[i] * self.gradient_sum[i].transpose();
+                for (k, &j) in list.row(i).iter().enumerate() {
+                    grad += vs[j as usize] * self.weighted_gradient[start + k].transpose();
+                }
+                isotropic_stress(&(grad * dt), self.mu[i], self.lambda[i]) * volume[i]
+            })
+            .collect();
+        out[self.offset..self.offset + n]
+            .par_iter_mut()
+            .enumerate()
+            .for_each(|(i, o)| *o += self.force(&stress, i));
+    }
+
+    fn add_rhs(&self, out: &mut [Vector3<f64>]) {
+        out[self.offset..self.offset + self.len()]
+            .par_iter_mut()
+            .zip(self.rhs.par_iter())
+            .for_each(|(o, r)| *o += r);
+    }
+
+    fn add_diagonal(&self, out: &mut [Matrix3<f64>]) {
+        let n = self.len();
+        let list = &self.topology.list;
+        let volume = &self.topology.volume;
+        let reverse = &self.topology.reverse;
+        let dt = self.dt;
+        out[self.offset..self.offset + n]
+            .par_iter_mut()
+            .enumerate()
+            .for_each(|(k, d)| {
+                // From i = k: a_kk = -Σ_j V̄_j g_kj.
+                let mut sum =
+                    diagonal_piece(&self.gradient_sum[k], self.mu[k], self.lambda[k]) * volume[k];
+                // From every i that has k as a rest neighbour: a_ik = V̄_k g_ik.
+                let start = list.row_start(k);
+                for (p, &i) in list.row(k).iter().enumerate() {
+                    let i = i as usize;
+                    let a = self.weighted_gradient[reverse[start + p] as usize];
+                    sum += diagonal_piece(&a, self.mu[i], self.lambda[i]) * volume[i];
+                }
+                *d -= sum * dt;
+            });
+    }
+
+    /// Assembled through the energy form with explicit 9×3 pieces of `G_i`;
+    /// entries are not merged (one per `(i, k, l)`), which is fine for the
+    /// small systems it is meant for.
+    fn add_entries(&self, out: &mut Vec<BlockEntry>) {
+        let n = self.len();
+        let volume = &self.topology.volume;
+        let dt = self.dt;
+        let offset = self.offset;
+        let per_row: Vec<Vec<BlockEntry>> = (0..n)
+            .into_par_iter()
+            .map(|i| {
+                let d = constitutive_matrix(self.mu[i], self.lambda[i]);
+                let pieces: Vec<(usize, SMatrix<f64, 9, 3>)> = self
+                    .pieces(i)
+                    .map(|(k, a)| (k, gradient_piece(&a)))
+                    .collect();
+                let scale = -dt * volume[i];
+                let mut entries = Vec::with_capacity(pieces.len() * pieces.len());
+                for (l, gl) in &pieces {
+                    let dgl = d * gl;
+                    for (k, gk) in &pieces {
+                        entries.push(BlockEntry {
+                            row: offset + k,
+                            col: offset + l,
+                            value: gk.transpose() * dgl * scale,
+                        });
+                    }
+                }
+                entries
+            })
+            .collect();
+        for entries in per_row {
+            out.extend(entries);
+        }
+    }
+}
