@@ -1,1 +1,32 @@
-fn main() {}
+//! `sph`: the command-line simulator. Parses the arguments and hands each
+//! subcommand to its module; errors become one `error: ...` line on stderr
+//! and an exit code (2 bad input, 1 simulation failure).
+
+mod bench;
+mod cli;
+mod error;
+mod output;
+mod progress;
+mod run;
+mod scenes;
+
+use clap::Parser;
+use cli::{Cli, Command, RunArgs, DEFAULT_SCENE};
+use std::process::ExitCode;
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let result = match cli.command {
+        Some(Command::Run(args)) => run::run(&args),
+        None => run::run(&RunArgs::defaults_for(DEFAULT_SCENE)),
+        Some(Command::Scenes) => scenes::list(),
+        Some(Command::Bench(args)) => bench::bench(&args),
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {e}");
+            ExitCode::from(e.exit_code())
+        }
+    }
+}

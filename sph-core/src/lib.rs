@@ -8,8 +8,8 @@
 //! depend on it.
 
 pub mod block;
-pub mod context;
 pub mod boundary;
+pub mod context;
 pub mod kernel;
 pub mod material;
 pub mod neighborhoods;

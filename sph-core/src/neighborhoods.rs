@@ -51,7 +51,13 @@ pub fn filter_rows(
     use rayon::prelude::*;
     let kept: Vec<Vec<u32>> = rows
         .into_par_iter()
-        .map(|i| list.row(i).iter().copied().filter(|&j| keep(i, j as usize)).collect())
+        .map(|i| {
+            list.row(i)
+                .iter()
+                .copied()
+                .filter(|&j| keep(i, j as usize))
+                .collect()
+        })
         .collect();
     NeighborList::from_rows(&kept)
 }

@@ -141,7 +141,11 @@ impl ParticleSystem {
         dynamic.mass.extend_from_slice(&solid.mass);
         dynamic.pressure.extend_from_slice(&solid.pressure);
         dynamic.fixed.extend_from_slice(&solid.fixed);
-        Self { dynamic, n_fluid, boundary }
+        Self {
+            dynamic,
+            n_fluid,
+            boundary,
+        }
     }
 
     pub fn n_solid(&self) -> usize {

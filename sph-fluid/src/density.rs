@@ -46,10 +46,16 @@ impl DensityParams {
         match (i < nf, j < nf) {
             (true, true) => (1.0, ratio),
             (true, false) => (self.factors.fluid_sees(mj), 0.0),
-            (false, true) => (self.factors.solid_sees_fluid(), self.factors.fluid_sees(mi) * ratio),
+            (false, true) => (
+                self.factors.solid_sees_fluid(),
+                self.factors.fluid_sees(mi) * ratio,
+            ),
             (false, false) => {
                 let same = set.object[i] == set.object[j];
-                (self.factors.solid_sees_solid(mi, same), self.factors.solid_sees_solid(mj, same) * ratio)
+                (
+                    self.factors.solid_sees_solid(mi, same),
+                    self.factors.solid_sees_solid(mj, same) * ratio,
+                )
             }
         }
     }
@@ -74,7 +80,11 @@ pub struct DensityPairs {
 
 impl DensityPairs {
     /// One fused walk over `neighborhoods` (MODEL.md §2).
-    pub fn compute(particles: &ParticleSystem, neighborhoods: &Neighborhoods, params: &DensityParams) -> Self {
+    pub fn compute(
+        particles: &ParticleSystem,
+        neighborhoods: &Neighborhoods,
+        params: &DensityParams,
+    ) -> Self {
         let set = &particles.dynamic;
         let kernel = params.kernel;
         let v0 = params.volume0;
@@ -83,7 +93,11 @@ impl DensityPairs {
             .into_par_iter()
             .map(|i| {
                 let xi = set.position[i];
-                let c_i = if i < particles.n_fluid { 1.0 } else { params.factors.self_factor(set.material[i]) };
+                let c_i = if i < particles.n_fluid {
+                    1.0
+                } else {
+                    params.factors.self_factor(set.material[i])
+                };
                 let mut rho = c_i * v0 * kernel.w0();
                 let mut row = RowData::default();
                 for &j in neighborhoods.dynamic.row(i) {

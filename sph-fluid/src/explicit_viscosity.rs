@@ -18,9 +18,16 @@ impl ExplicitViscosity {
     /// None when no solid material has an explicit viscosity.
     pub fn new(ctx: &StepContext) -> Option<Self> {
         let materials = ctx.materials;
-        let params = |m: &sph_core::material::Material| m.solid_params().and_then(|s| s.explicit_viscosity);
-        let nu: Vec<f64> = materials.iter().map(|m| params(m).map_or(0.0, |e| e.viscosity)).collect();
-        let nu_b: Vec<f64> = materials.iter().map(|m| params(m).map_or(0.0, |e| e.boundary_viscosity)).collect();
+        let params =
+            |m: &sph_core::material::Material| m.solid_params().and_then(|s| s.explicit_viscosity);
+        let nu: Vec<f64> = materials
+            .iter()
+            .map(|m| params(m).map_or(0.0, |e| e.viscosity))
+            .collect();
+        let nu_b: Vec<f64> = materials
+            .iter()
+            .map(|m| params(m).map_or(0.0, |e| e.boundary_viscosity))
+            .collect();
         let blocks = viscous_blocks(ctx, ctx.particles.solid_range(), &nu, &nu_b);
         (!blocks.is_empty()).then_some(Self { blocks })
     }

@@ -11,6 +11,6 @@ pub mod pressure;
 pub mod viscosity;
 
 pub use density::{DensityPairs, DensityParams};
-pub use pressure::{PressureReport, PressureSettings, PressureSolver};
 pub use explicit_viscosity::ExplicitViscosity;
+pub use pressure::{PressureReport, PressureSettings, PressureSolver};
 pub use viscosity::{viscosity_blocks, viscous_blocks, BoundaryViscosityBlock, ViscosityBlock};

@@ -25,7 +25,12 @@ pub struct PressureSettings {
 
 impl Default for PressureSettings {
     fn default() -> Self {
-        Self { min_iterations: 2, max_iterations: 100, max_error_percent: 0.05, warm_start: 0.5 }
+        Self {
+            min_iterations: 2,
+            max_iterations: 100,
+            max_error_percent: 0.05,
+            warm_start: 0.5,
+        }
     }
 }
 
@@ -107,7 +112,9 @@ impl PressureSolver {
             });
 
         let pressure = &mut particles.dynamic.pressure;
-        pressure.par_iter_mut().for_each(|p| *p *= settings.warm_start);
+        pressure
+            .par_iter_mut()
+            .for_each(|p| *p *= settings.warm_start);
         let material = &particles.dynamic.material;
         let fixed = &particles.dynamic.fixed;
         let mut report = PressureReport::default();
@@ -164,7 +171,12 @@ impl PressureSolver {
 
 /// `a_i = -Σ_j (p̃_i + f(j,i) (ρ⁰_j/ρ⁰_i) p̃_j) f(i,j) V⁰ ∇W_ij - p̃_i Σ_b V_b ∇W_ib`
 /// (MODEL.md §4); fixed particles get none.
-pub fn pressure_acceleration(pressure: &[f64], pairs: &DensityPairs, fixed: &[bool], out: &mut [Vector3<f64>]) {
+pub fn pressure_acceleration(
+    pressure: &[f64],
+    pairs: &DensityPairs,
+    fixed: &[bool],
+    out: &mut [Vector3<f64>],
+) {
     out.par_iter_mut().enumerate().for_each(|(i, a)| {
         if fixed[i] {
             *a = Vector3::zeros();
@@ -179,4 +191,3 @@ pub fn pressure_acceleration(pressure: &[f64], pairs: &DensityPairs, fixed: &[bo
         *a = -sum;
     });
 }
-

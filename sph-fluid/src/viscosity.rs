@@ -32,13 +32,27 @@ impl ViscosityBlock {
     /// Pairs among the dynamic particles `rows` of the same material, with
     /// kinematic viscosity `nu[material]` (pairs with `ν = 0` are dropped).
     pub fn new(ctx: &StepContext, rows: Range<usize>, nu: &[f64]) -> Self {
-        let StepContext { particles, neighborhoods, density_hat, kernel, volume0, materials, .. } = *ctx;
+        let StepContext {
+            particles,
+            neighborhoods,
+            density_hat,
+            kernel,
+            volume0,
+            materials,
+            ..
+        } = *ctx;
         let set = &particles.dynamic;
-        let mu: Vec<f64> = materials.iter().zip(nu).map(|(m, nu)| nu * m.density0).collect();
+        let mu: Vec<f64> = materials
+            .iter()
+            .zip(nu)
+            .map(|(m, nu)| nu * m.density0)
+            .collect();
         let first = rows.start;
         let range = rows.clone();
         let list = filter_rows(&neighborhoods.dynamic, rows, |i, j| {
-            range.contains(&j) && set.material[i] == set.material[j] && mu[set.material[i] as usize] > 0.0
+            range.contains(&j)
+                && set.material[i] == set.material[j]
+                && mu[set.material[i] as usize] > 0.0
         });
         let pairs = PairRows::build(first, 0, &list, |k, j| {
             let i = first + k;
@@ -47,7 +61,11 @@ impl ViscosityBlock {
                 * mu[set.material[i] as usize]
                 * (volume0 / density_hat[i])
                 * (volume0 / density_hat[j]);
-            PairCoefficient { iso: 0.0, aniso: scale * kernel.viscous_weight(&x), x }
+            PairCoefficient {
+                iso: 0.0,
+                aniso: scale * kernel.viscous_weight(&x),
+                x,
+            }
         });
         Self { rows: pairs }
     }
@@ -84,10 +102,22 @@ pub struct BoundaryViscosityBlock {
 impl BoundaryViscosityBlock {
     /// For the dynamic particles `rows`, with kinematic boundary viscosity `nu_b[material]`.
     pub fn new(ctx: &StepContext, rows: Range<usize>, nu_b: &[f64]) -> Self {
-        let StepContext { particles, neighborhoods, density_hat, kernel, volume0, materials, .. } = *ctx;
+        let StepContext {
+            particles,
+            neighborhoods,
+            density_hat,
+            kernel,
+            volume0,
+            materials,
+            ..
+        } = *ctx;
         let set = &particles.dynamic;
         let boundary = &particles.boundary;
-        let mu_b: Vec<f64> = materials.iter().zip(nu_b).map(|(m, nu)| nu * m.density0).collect();
+        let mu_b: Vec<f64> = materials
+            .iter()
+            .zip(nu_b)
+            .map(|(m, nu)| nu * m.density0)
+            .collect();
         let first = rows.start;
         let (diagonal, rhs) = rows
             .into_par_iter()
@@ -99,8 +129,15 @@ impl BoundaryViscosityBlock {
                     for &b in neighborhoods.boundary.row(i) {
                         let b = b as usize;
                         let x = set.position[i] - boundary.position[b];
-                        let scale = VISCOSITY_DIMENSION_FACTOR * mu * (volume0 / density_hat[i]) * boundary.volume[b];
-                        let k = PairCoefficient { iso: 0.0, aniso: scale * kernel.viscous_weight(&x), x };
+                        let scale = VISCOSITY_DIMENSION_FACTOR
+                            * mu
+                            * (volume0 / density_hat[i])
+                            * boundary.volume[b];
+                        let k = PairCoefficient {
+                            iso: 0.0,
+                            aniso: scale * kernel.viscous_weight(&x),
+                            x,
+                        };
                         d += k.matrix();
                         r += k.apply(&boundary.velocity[b]);
                     }
@@ -108,7 +145,11 @@ impl BoundaryViscosityBlock {
                 (d, r)
             })
             .unzip();
-        Self { first, diagonal, rhs }
+        Self {
+            first,
+            diagonal,
+            rhs,
+        }
     }
 }
 
@@ -141,28 +182,51 @@ impl Block for BoundaryViscosityBlock {
     fn add_entries(&self, out: &mut Vec<BlockEntry>) {
         for (k, d) in self.diagonal.iter().enumerate() {
             let row = self.first + k;
-            out.push(BlockEntry { row, col: row, value: -d });
+            out.push(BlockEntry {
+                row,
+                col: row,
+                value: -d,
+            });
         }
     }
 }
 
 /// The viscosity blocks the fluid needs: none when no fluid material is viscous.
 pub fn viscosity_blocks(ctx: &StepContext) -> Vec<Box<dyn Block>> {
-    let StepContext { particles, materials, .. } = *ctx;
-    let nu: Vec<f64> = materials.iter().map(|m| m.fluid_params().map_or(0.0, |f| f.viscosity)).collect();
-    let nu_b: Vec<f64> = materials.iter().map(|m| m.fluid_params().map_or(0.0, |f| f.boundary_viscosity)).collect();
+    let StepContext {
+        particles,
+        materials,
+        ..
+    } = *ctx;
+    let nu: Vec<f64> = materials
+        .iter()
+        .map(|m| m.fluid_params().map_or(0.0, |f| f.viscosity))
+        .collect();
+    let nu_b: Vec<f64> = materials
+        .iter()
+        .map(|m| m.fluid_params().map_or(0.0, |f| f.boundary_viscosity))
+        .collect();
     viscous_blocks(ctx, particles.fluid_range(), &nu, &nu_b)
 }
 
 /// Blocks for `rows` with per-material kinematic viscosities `nu` (among the
 /// rows) and `nu_b` (against boundaries); a zero viscosity builds nothing.
-pub fn viscous_blocks(ctx: &StepContext, rows: Range<usize>, nu: &[f64], nu_b: &[f64]) -> Vec<Box<dyn Block>> {
+pub fn viscous_blocks(
+    ctx: &StepContext,
+    rows: Range<usize>,
+    nu: &[f64],
+    nu_b: &[f64],
+) -> Vec<Box<dyn Block>> {
     let mut blocks: Vec<Box<dyn Block>> = Vec::new();
     if rows.is_empty() {
         return blocks;
     }
     let set = &ctx.particles.dynamic;
-    let used = |table: &[f64]| set.material[rows.clone()].iter().any(|&m| table[m as usize] > 0.0);
+    let used = |table: &[f64]| {
+        set.material[rows.clone()]
+            .iter()
+            .any(|&m| table[m as usize] > 0.0)
+    };
     if used(nu) {
         blocks.push(Box::new(ViscosityBlock::new(ctx, rows.clone(), nu)));
     }

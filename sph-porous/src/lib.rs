@@ -5,3 +5,133 @@
 //!
 //! Depends only on `sph-core`; the volume factors it relies on are material
 //! data there. Never on the fluid, elastic or solver crates.
+//!
+//! Per step: [`porous_fields`] (after the densities) gives the
+//! [`PorousFields`] that go into `StepContext::porous`; then
+//! [`porous_blocks`] gives every porous block the scene needs (coupled mode),
+//! or [`coupling_blocks`] (drag and capillary, for the split mode's explicit
+//! evaluation) and [`buoyancy_block`] separately. Drag and capillary share
+//! one [`FluidSolidPairs`] per call; a scene with both gets them fused in one
+//! [`PorousCouplingBlock`] (the same operator and right-hand side, one pass
+//! over the pairs per product instead of two).
+
+pub mod buoyancy;
+pub mod capillary;
+pub mod coupling;
+pub mod drag;
+pub mod fields;
+pub mod pairs;
+
+pub use buoyancy::BuoyancyBlock;
+pub use capillary::CapillaryBlock;
+pub use coupling::PorousCouplingBlock;
+pub use drag::{DragBlock, DRAG_DIMENSION_FACTOR};
+pub use fields::{needs_porous_fields, porous_fields, porous_fields_for, POROSITY_FLOOR};
+pub use pairs::FluidSolidPairs;
+pub use sph_core::context::PorousFields;
+
+use sph_core::block::Block;
+use sph_core::context::StepContext;
+
+/// Whether the scene has both phases that porous coupling joins.
+fn has_both_phases(ctx: &StepContext) -> bool {
+    ctx.particles.n_fluid > 0 && ctx.particles.n_solid() > 0
+}
+
+/// Every porous block this step needs (MODEL.md §3): drag (`μ_por > 0`) and
+/// capillary (`C > 0`) as in [`coupling_blocks`], then buoyancy; none
+/// without fluid or without solids. Drag and capillary need `ctx.porous` and
+/// are left out without it.
+pub fn porous_blocks(ctx: &StepContext) -> Vec<Box<dyn Block>> {
+    let mut blocks = coupling_blocks(ctx);
+    blocks.extend(buoyancy_block(ctx));
+    blocks
+}
+
+/// The drag and capillary blocks this step needs (those with an operator
+/// part), built over one shared [`FluidSolidPairs`]: one fused
+/// [`PorousCouplingBlock`] (`"drag+capillary"`) when both `μ_por > 0` and
+/// `C > 0`, else the one of [`DragBlock`] / [`CapillaryBlock`] that is
+/// needed. Empty without fluid, without solids, without `ctx.porous`, or when
+/// `μ_por = 0` and `C = 0`.
+pub fn coupling_blocks(ctx: &StepContext) -> Vec<Box<dyn Block>> {
+    let Some(fields) = ctx.porous else {
+        return Vec::new();
+    };
+    if !has_both_phases(ctx) {
+        return Vec::new();
+    }
+    let block: Box<dyn Block> = match (needs_drag(ctx), needs_capillary(ctx)) {
+        (false, false) => return Vec::new(),
+        (drag, capillary) => {
+            let pairs = FluidSolidPairs::from_context(ctx);
+            match (drag, capillary) {
+                (true, true) => Box::new(PorousCouplingBlock::new(ctx, fields, &pairs)),
+                (true, false) => Box::new(DragBlock::new(ctx, fields, &pairs)),
+                _ => Box::new(CapillaryBlock::new(ctx, fields, &pairs)),
+            }
+        }
+    };
+    vec![block]
+}
+
+/// As [`coupling_blocks`], but drag and capillary as separate blocks (over
+/// one shared [`FluidSolidPairs`]), e.g. to time them apart.
+pub fn separate_coupling_blocks(ctx: &StepContext) -> Vec<Box<dyn Block>> {
+    let mut blocks: Vec<Box<dyn Block>> = Vec::new();
+    let Some(fields) = ctx.porous else {
+        return blocks;
+    };
+    let (drag, capillary) = (needs_drag(ctx), needs_capillary(ctx));
+    if !has_both_phases(ctx) || !(drag || capillary) {
+        return blocks;
+    }
+    let pairs = FluidSolidPairs::from_context(ctx);
+    if drag {
+        blocks.push(Box::new(DragBlock::new(ctx, fields, &pairs)));
+    }
+    if capillary {
+        blocks.push(Box::new(CapillaryBlock::new(ctx, fields, &pairs)));
+    }
+    blocks
+}
+
+/// The drag block alone, if the scene needs it (`μ_por > 0`, both phases,
+/// `ctx.porous` set).
+pub fn drag_block(ctx: &StepContext) -> Option<Box<dyn Block>> {
+    let fields = ctx.porous?;
+    (has_both_phases(ctx) && needs_drag(ctx)).then(|| {
+        Box::new(DragBlock::new(
+            ctx,
+            fields,
+            &FluidSolidPairs::from_context(ctx),
+        )) as Box<dyn Block>
+    })
+}
+
+/// The capillary block alone, if the scene needs it (`C > 0`, both phases,
+/// `ctx.porous` set).
+pub fn capillary_block(ctx: &StepContext) -> Option<Box<dyn Block>> {
+    let fields = ctx.porous?;
+    (has_both_phases(ctx) && needs_capillary(ctx)).then(|| {
+        Box::new(CapillaryBlock::new(
+            ctx,
+            fields,
+            &FluidSolidPairs::from_context(ctx),
+        )) as Box<dyn Block>
+    })
+}
+
+/// The buoyancy block (right-hand side only) when the scene has fluid and
+/// solids. It reads the previous step's fluid pressures, not `ctx.porous`.
+pub fn buoyancy_block(ctx: &StepContext) -> Option<Box<dyn Block>> {
+    has_both_phases(ctx).then(|| Box::new(BuoyancyBlock::new(ctx)) as Box<dyn Block>)
+}
+
+fn needs_drag(ctx: &StepContext) -> bool {
+    ctx.settings.drag > 0.0
+}
+
+fn needs_capillary(ctx: &StepContext) -> bool {
+    ctx.settings.adhesion > 0.0
+}

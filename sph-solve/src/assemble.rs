@@ -37,17 +37,22 @@ pub fn assemble(op: &SystemOperator) -> SparseColMat<usize, f64> {
             *sum.entry((3 * k + a, 3 * k + a)).or_insert(0.0) += m;
         }
     }
-    let triplets: Vec<Triplet<usize, usize, f64>> =
-        sum.into_iter().map(|((row, col), val)| Triplet { row, col, val }).collect();
+    let triplets: Vec<Triplet<usize, usize, f64>> = sum
+        .into_iter()
+        .map(|((row, col), val)| Triplet { row, col, val })
+        .collect();
     let n = 3 * op.slots();
-    SparseColMat::try_new_from_triplets(n, n, &triplets).expect("indices are in range by construction")
+    SparseColMat::try_new_from_triplets(n, n, &triplets)
+        .expect("indices are in range by construction")
 }
 
 /// Product of an assembled matrix with a slot vector.
 pub fn multiply(matrix: &SparseColMat<usize, f64>, x: &[Vector3<f64>]) -> Vec<Vector3<f64>> {
     let xs = Col::from_fn(3 * x.len(), |r| x[r / 3][r % 3]);
     let y = matrix * &xs;
-    (0..x.len()).map(|k| Vector3::new(y[3 * k], y[3 * k + 1], y[3 * k + 2])).collect()
+    (0..x.len())
+        .map(|k| Vector3::new(y[3 * k], y[3 * k + 1], y[3 * k + 2]))
+        .collect()
 }
 
 /// Solve the assembled system directly (sparse Cholesky, LU if that fails).
@@ -55,9 +60,14 @@ pub fn direct_solve(matrix: &SparseColMat<usize, f64>, rhs: &[Vector3<f64>]) -> 
     let b = Col::from_fn(3 * rhs.len(), |r| rhs[r / 3][r % 3]);
     let x = match matrix.sp_cholesky(Side::Lower) {
         Ok(llt) => llt.solve(&b),
-        Err(_) => matrix.sp_lu().expect("assembled system is singular").solve(&b),
+        Err(_) => matrix
+            .sp_lu()
+            .expect("assembled system is singular")
+            .solve(&b),
     };
-    (0..rhs.len()).map(|k| Vector3::new(x[3 * k], x[3 * k + 1], x[3 * k + 2])).collect()
+    (0..rhs.len())
+        .map(|k| Vector3::new(x[3 * k], x[3 * k + 1], x[3 * k + 2]))
+        .collect()
 }
 
 /// Largest `|a_ij - a_ji|` relative to the largest entry.

@@ -10,7 +10,9 @@
 use crate::operator::{as_scalars, as_scalars_mut, SystemOperator};
 use crate::precond::{Preconditioner, PreconditionerKind};
 use faer::dyn_stack::{MemBuffer, MemStack};
-use faer::matrix_free::conjugate_gradient::{conjugate_gradient, conjugate_gradient_scratch, CgError, CgParams};
+use faer::matrix_free::conjugate_gradient::{
+    conjugate_gradient, conjugate_gradient_scratch, CgError, CgParams,
+};
 use faer::matrix_free::InitialGuessStatus;
 use faer::{ColRef, MatMut, Par};
 use rayon::prelude::*;
@@ -30,7 +32,12 @@ pub struct CgSettings {
 
 impl Default for CgSettings {
     fn default() -> Self {
-        Self { tolerance: 1e-4, max_iterations: 100, velocity_floor: 1e-9, preconditioner: PreconditionerKind::default() }
+        Self {
+            tolerance: 1e-4,
+            max_iterations: 100,
+            velocity_floor: 1e-9,
+            preconditioner: PreconditionerKind::default(),
+        }
     }
 }
 
@@ -57,7 +64,10 @@ impl std::fmt::Display for CgFailure {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         match self {
             CgFailure::NotPositiveDefinite { .. } => {
-                write!(f, "non-pressure CG: operator M - Δt A is not positive definite")
+                write!(
+                    f,
+                    "non-pressure CG: operator M - Δt A is not positive definite"
+                )
             }
         }
     }
@@ -82,7 +92,12 @@ pub fn solve_change(
     if rhs_norm <= floor {
         // Already solved: the forces are below the floor.
         delta.par_iter_mut().for_each(|d| *d = Vector3::zeros());
-        return Ok(CgReport { iterations: 0, force_residual: 0.0, momentum_residual: 0.0, hit_limit: false });
+        return Ok(CgReport {
+            iterations: 0,
+            force_residual: 0.0,
+            momentum_residual: 0.0,
+            hit_limit: false,
+        });
     }
     let precond = Preconditioner::new(settings.preconditioner, &op.diagonal());
     let params = CgParams {
@@ -101,7 +116,16 @@ pub fn solve_change(
     let rhs_col = ColRef::from_slice(as_scalars(rhs));
     let out = MatMut::from_column_major_slice_mut(as_scalars_mut(delta), n, 1);
     let mut iterations = 0usize;
-    let result = conjugate_gradient(out, &precond, op, rhs_col.as_mat(), params, |_| iterations += 1, par, stack);
+    let result = conjugate_gradient(
+        out,
+        &precond,
+        op,
+        rhs_col.as_mat(),
+        params,
+        |_| iterations += 1,
+        par,
+        stack,
+    );
     let reference = momentum_rhs_norm.max(f64::MIN_POSITIVE);
     match result {
         Ok(info) => Ok(CgReport {
@@ -116,7 +140,9 @@ pub fn solve_change(
             momentum_residual: abs_residual / reference,
             hit_limit: true,
         }),
-        Err(_) => Err(CgFailure::NotPositiveDefinite { iterations_allowed: settings.max_iterations }),
+        Err(_) => Err(CgFailure::NotPositiveDefinite {
+            iterations_allowed: settings.max_iterations,
+        }),
     }
 }
 

@@ -29,7 +29,10 @@ pub struct SystemOperator<'a> {
 impl std::fmt::Debug for SystemOperator<'_> {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.debug_struct("SystemOperator")
-            .field("blocks", &self.blocks.iter().map(|b| b.name()).collect::<Vec<_>>())
+            .field(
+                "blocks",
+                &self.blocks.iter().map(|b| b.name()).collect::<Vec<_>>(),
+            )
             .field("slots", &self.mass.len())
             .field("dt", &self.dt)
             .finish()
@@ -37,9 +40,20 @@ impl std::fmt::Debug for SystemOperator<'_> {
 }
 
 impl<'a> SystemOperator<'a> {
-    pub fn new(blocks: &'a [Box<dyn Block>], mass: &'a [f64], dt: f64, fixed: Option<&'a [bool]>) -> Self {
+    pub fn new(
+        blocks: &'a [Box<dyn Block>],
+        mass: &'a [f64],
+        dt: f64,
+        fixed: Option<&'a [bool]>,
+    ) -> Self {
         let n = mass.len();
-        Self { blocks, mass, dt, fixed, scratch: Mutex::new((vec![Vector3::zeros(); n], vec![Vector3::zeros(); n])) }
+        Self {
+            blocks,
+            mass,
+            dt,
+            fixed,
+            scratch: Mutex::new((vec![Vector3::zeros(); n], vec![Vector3::zeros(); n])),
+        }
     }
 
     pub fn slots(&self) -> usize {
@@ -78,7 +92,11 @@ impl<'a> SystemOperator<'a> {
         self.force_product(x, out);
         let dt = self.dt;
         out.par_iter_mut().enumerate().for_each(|(k, o)| {
-            *o = if self.is_fixed(k) { x[k] * self.mass[k] } else { x[k] * self.mass[k] - *o * dt };
+            *o = if self.is_fixed(k) {
+                x[k] * self.mass[k]
+            } else {
+                x[k] * self.mass[k] - *o * dt
+            };
         });
     }
 
@@ -90,7 +108,11 @@ impl<'a> SystemOperator<'a> {
         }
         d.par_iter_mut().enumerate().for_each(|(k, dk)| {
             let m = Matrix3::identity() * self.mass[k];
-            *dk = if self.is_fixed(k) { m } else { m - *dk * self.dt };
+            *dk = if self.is_fixed(k) {
+                m
+            } else {
+                m - *dk * self.dt
+            };
         });
         d
     }
@@ -108,7 +130,9 @@ pub fn as_vectors(values: &[f64]) -> &[Vector3<f64>] {
 pub fn as_vectors_mut(values: &mut [f64]) -> &mut [Vector3<f64>] {
     assert_eq!(values.len() % 3, 0);
     // SAFETY: as in `as_vectors`; the borrow is unique.
-    unsafe { std::slice::from_raw_parts_mut(values.as_mut_ptr() as *mut Vector3<f64>, values.len() / 3) }
+    unsafe {
+        std::slice::from_raw_parts_mut(values.as_mut_ptr() as *mut Vector3<f64>, values.len() / 3)
+    }
 }
 
 /// View `n` vectors as `3n` scalars.
@@ -133,10 +157,15 @@ pub(crate) fn for_each_column(
     let n = rhs.nrows();
     for c in 0..rhs.ncols() {
         let input = rhs.col(c);
-        let contiguous = input.try_as_col_major().is_some() && out.rb().col(c).try_as_col_major().is_some();
+        let contiguous =
+            input.try_as_col_major().is_some() && out.rb().col(c).try_as_col_major().is_some();
         if contiguous {
             let i = input.try_as_col_major().expect("checked contiguous");
-            let o = out.rb_mut().col_mut(c).try_as_col_major_mut().expect("checked contiguous");
+            let o = out
+                .rb_mut()
+                .col_mut(c)
+                .try_as_col_major_mut()
+                .expect("checked contiguous");
             f(as_vectors(i.as_slice()), as_vectors_mut(o.as_slice_mut()));
         } else {
             let copy_in: Vec<f64> = (0..n).map(|r| input[r]).collect();
@@ -167,7 +196,13 @@ impl LinOp<f64> for SystemOperator<'_> {
         for_each_column(out, rhs, |x, y| self.apply_slots(x, y));
     }
 
-    fn conj_apply(&self, out: MatMut<'_, f64>, rhs: MatRef<'_, f64>, par: Par, stack: &mut MemStack) {
+    fn conj_apply(
+        &self,
+        out: MatMut<'_, f64>,
+        rhs: MatRef<'_, f64>,
+        par: Par,
+        stack: &mut MemStack,
+    ) {
         // Real and symmetric: the conjugate is the operator itself.
         self.apply(out, rhs, par, stack);
     }

@@ -39,7 +39,9 @@ impl Preconditioner {
         let inverse = diagonal
             .par_iter()
             .map(|d| match kind {
-                PreconditionerKind::Jacobi => Matrix3::from_diagonal(&d.diagonal().map(safe_reciprocal)),
+                PreconditionerKind::Jacobi => {
+                    Matrix3::from_diagonal(&d.diagonal().map(safe_reciprocal))
+                }
                 PreconditionerKind::BlockJacobi => d
                     .try_inverse()
                     .filter(|m| m.iter().all(|v| v.is_finite()))
@@ -51,7 +53,10 @@ impl Preconditioner {
 
     /// `out = P⁻¹ x`.
     pub fn apply_slots(&self, x: &[Vector3<f64>], out: &mut [Vector3<f64>]) {
-        out.par_iter_mut().zip(x.par_iter()).zip(self.inverse.par_iter()).for_each(|((o, x), p)| *o = p * x);
+        out.par_iter_mut()
+            .zip(x.par_iter())
+            .zip(self.inverse.par_iter())
+            .for_each(|((o, x), p)| *o = p * x);
     }
 }
 
@@ -80,7 +85,13 @@ impl LinOp<f64> for Preconditioner {
         for_each_column(out, rhs, |x, y| self.apply_slots(x, y));
     }
 
-    fn conj_apply(&self, out: MatMut<'_, f64>, rhs: MatRef<'_, f64>, par: Par, stack: &mut MemStack) {
+    fn conj_apply(
+        &self,
+        out: MatMut<'_, f64>,
+        rhs: MatRef<'_, f64>,
+        par: Par,
+        stack: &mut MemStack,
+    ) {
         self.apply(out, rhs, par, stack);
     }
 }
@@ -96,7 +107,9 @@ impl Precond<f64> for Preconditioner {
             let mut col = rhs.rb_mut().col_mut(c);
             let mut copy: Vec<f64> = (0..n).map(|r| col[r]).collect();
             let v = as_vectors_mut(&mut copy);
-            v.par_iter_mut().zip(self.inverse.par_iter()).for_each(|(x, p)| *x = *p * *x);
+            v.par_iter_mut()
+                .zip(self.inverse.par_iter())
+                .for_each(|(x, p)| *x = *p * *x);
             for (r, value) in copy.iter().enumerate() {
                 col[r] = *value;
             }

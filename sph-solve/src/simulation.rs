@@ -1,21 +1,26 @@
 //! A running simulation: the particles, the solvers' state and the time step
 //! of MODEL.md §5 (Algorithm 2; Algorithm 1 behind [`SolveMode::Split`]).
 
-use crate::cg::{norm, solve_change, CgFailure, CgReport, CgSettings};
+use crate::cg::{solve_change, CgFailure, CgReport, CgSettings};
 use crate::operator::SystemOperator;
 use crate::stats::{RunStats, StepReport};
 use crate::timers::{PhaseClock, PhaseKind};
 use rayon::prelude::*;
 use sph_core::block::Block;
-use sph_core::context::StepContext;
+use sph_core::context::{PorousFields, StepContext};
 use sph_core::kernel::CubicKernel;
 use sph_core::material::{Aabb, Materials};
 use sph_core::neighborhoods::Neighborhoods;
 use sph_core::neighbors::{morton_order, NeighborSearch, SearchKind};
 use sph_core::particles::{gather, ParticleSystem};
-use sph_core::world::{Settings, TimeStepControl, World};
+use sph_core::world::{Settings, SolveMode, TimeStepControl, World};
 use sph_core::Vector3;
-use sph_fluid::{viscosity_blocks, DensityPairs, DensityParams, PressureSettings, PressureSolver};
+use sph_elastic::ElasticSolids;
+use sph_fluid::{
+    viscosity_blocks, DensityPairs, DensityParams, ExplicitViscosity, PressureSettings,
+    PressureSolver,
+};
+use sph_porous::{buoyancy_block, coupling_blocks, needs_porous_fields, porous_fields_for};
 
 /// Choices that are not part of the scene.
 #[derive(Clone, Debug, PartialEq)]
@@ -30,25 +35,42 @@ pub struct SimulationOptions {
 
 impl Default for SimulationOptions {
     fn default() -> Self {
-        Self { search: SearchKind::default(), cg: CgSettings::default(), cg_warm_start: true, reorder_every: 25 }
+        Self {
+            search: SearchKind::default(),
+            cg: CgSettings::default(),
+            cg_warm_start: true,
+            reorder_every: 25,
+        }
     }
 }
 
 /// Why a step could not be completed.
 #[derive(Clone, Debug, PartialEq)]
 pub enum StepError {
-    NonPressure { block_names: Vec<&'static str>, failure: CgFailure },
-    NotFinite { phase: &'static str, particle: usize },
+    NonPressure {
+        block_names: Vec<&'static str>,
+        failure: CgFailure,
+    },
+    NotFinite {
+        phase: &'static str,
+        particle: usize,
+    },
 }
 
 impl std::fmt::Display for StepError {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         match self {
-            StepError::NonPressure { block_names, failure } => {
+            StepError::NonPressure {
+                block_names,
+                failure,
+            } => {
                 write!(f, "{failure} (blocks: {})", block_names.join(", "))
             }
             StepError::NotFinite { phase, particle } => {
-                write!(f, "non-finite value after the {phase} in particle {particle}")
+                write!(
+                    f,
+                    "non-finite value after the {phase} in particle {particle}"
+                )
             }
         }
     }
@@ -70,6 +92,10 @@ pub struct Simulation {
     dynamic_search: Box<dyn NeighborSearch>,
     boundary_search: Box<dyn NeighborSearch>,
     pressure: PressureSolver,
+    /// Rest state and rotations of the porous solids (None without solids).
+    elastic: Option<ElasticSolids>,
+    /// Porosity and saturation of the last step (None without porous coupling).
+    pub porous: Option<PorousFields>,
     /// `v* - v` of the last non-pressure solve, per slot (CG warm start).
     previous_change: Vec<Vector3<f64>>,
     /// `ρ̂` of the last step, per dynamic particle.
@@ -105,6 +131,8 @@ impl Simulation {
             kernel,
             density_params,
             pressure: PressureSolver::default(),
+            elastic: None,
+            porous: None,
             previous_change: vec![Vector3::zeros(); n],
             density_hat: vec![1.0; n],
             time: 0.0,
@@ -112,14 +140,47 @@ impl Simulation {
             last: StepReport::default(),
         };
         sim.reorder_fluid();
+        if sim.particles.n_solid() > 0 {
+            sim.elastic = Some(ElasticSolids::new(&sim.particles, kernel));
+        }
+        sim.refresh_fields();
         sim
+    }
+
+    /// Densities (and porous fields) of the current state without stepping,
+    /// so that output at t = 0 shows real values.
+    pub fn refresh_fields(&mut self) {
+        let neighborhoods = Neighborhoods::find(
+            &self.particles,
+            self.kernel.h(),
+            self.dynamic_search.as_mut(),
+            Some(self.boundary_search.as_ref()),
+        );
+        let pairs = DensityPairs::compute(&self.particles, &neighborhoods, &self.density_params);
+        if needs_porous_fields(&self.particles) {
+            let ctx = StepContext {
+                particles: &self.particles,
+                neighborhoods: &neighborhoods,
+                density_hat: &pairs.density_hat,
+                kernel: self.kernel,
+                volume0: self.density_params.volume0,
+                materials: &self.materials,
+                settings: &self.settings,
+                dt: 0.0,
+                porous: None,
+            };
+            self.porous = Some(porous_fields_for(&ctx));
+        }
+        self.density_hat = pairs.density_hat;
     }
 
     /// Δt for the next step (MODEL.md §5).
     pub fn next_dt(&self) -> f64 {
         match self.settings.time_step {
             TimeStepControl::Fixed(dt) => dt,
-            TimeStepControl::Cfl { factor, min, max, .. } => {
+            TimeStepControl::Cfl {
+                factor, min, max, ..
+            } => {
                 let vmax = self.max_speed();
                 if vmax <= 0.0 {
                     max
@@ -134,7 +195,10 @@ impl Simulation {
     pub fn step(&mut self) -> Result<&StepReport, StepError> {
         let dt = self.next_dt();
         let mut clock = PhaseClock::start();
-        if self.options.reorder_every > 0 && self.stats.steps > 0 && self.stats.steps % self.options.reorder_every == 0 {
+        if self.options.reorder_every > 0
+            && self.stats.steps > 0
+            && self.stats.steps % self.options.reorder_every == 0
+        {
             self.reorder_fluid();
         }
         let neighborhoods = Neighborhoods::find(
@@ -148,7 +212,7 @@ impl Simulation {
         let pairs = DensityPairs::compute(&self.particles, &neighborhoods, &self.density_params);
         clock.lap(PhaseKind::Density);
 
-        let ctx = StepContext {
+        let mut ctx = StepContext {
             particles: &self.particles,
             neighborhoods: &neighborhoods,
             density_hat: &pairs.density_hat,
@@ -159,10 +223,23 @@ impl Simulation {
             dt,
             porous: None,
         };
-        let blocks = build_blocks(&ctx);
-        let cg = self.solve_nonpressure(&blocks, dt)?;
-        drop(blocks);
+        // Porosity, saturation and rotations only where the scene has solids.
+        let porous = needs_porous_fields(&self.particles).then(|| porous_fields_for(&ctx));
+        if let Some(elastic) = self.elastic.as_mut() {
+            elastic.update_rotations(&self.particles);
+        }
+        ctx.porous = porous.as_ref();
+        clock.lap(PhaseKind::Porous);
+
+        let plan = SolvePlan::build(&ctx, self.elastic.as_ref());
+        let explicit_viscosity = ExplicitViscosity::new(&ctx);
+        let cg = self.solve_nonpressure(plan, dt)?;
+        if let Some(explicit) = explicit_viscosity {
+            let set = &mut self.particles.dynamic;
+            explicit.apply(&mut set.velocity, &set.mass, &set.fixed, dt);
+        }
         clock.lap(PhaseKind::NonPressure);
+        self.porous = porous;
 
         self.apply_gravity(dt);
         let pressure_settings = PressureSettings {
@@ -171,84 +248,186 @@ impl Simulation {
             max_error_percent: self.settings.pressure_max_error_percent,
             ..Default::default()
         };
-        let pressure = self.pressure.solve(&mut self.particles, &pairs, dt, &pressure_settings, self.materials.len());
+        let pressure = self.pressure.solve(
+            &mut self.particles,
+            &pairs,
+            dt,
+            &pressure_settings,
+            self.materials.len(),
+        );
         clock.lap(PhaseKind::Pressure);
 
         self.integrate(dt);
         self.density_hat = pairs.density_hat;
         if let Some(particle) = self.first_non_finite() {
-            return Err(StepError::NotFinite { phase: "integration", particle });
+            return Err(StepError::NotFinite {
+                phase: "integration",
+                particle,
+            });
         }
         clock.lap(PhaseKind::Integration);
 
         self.time += dt;
-        self.last = StepReport { dt, cg, pressure, times: clock.finish() };
+        self.last = StepReport {
+            dt,
+            cg,
+            pressure,
+            times: clock.finish(),
+        };
         self.stats.record(&self.last);
         Ok(&self.last)
     }
 
-    /// The non-pressure solve of Eq. 5 in change form (see `cg`).
+    /// The non-pressure solves of a step: one system of all blocks
+    /// (coupled), or the fluid and solid systems on their own with the porous
+    /// coupling evaluated explicitly (split), MODEL.md §5.
     fn solve_nonpressure(
         &mut self,
-        blocks: &[Box<dyn Block>],
+        plan: SolvePlan,
         dt: f64,
     ) -> Result<Vec<(&'static str, CgReport)>, StepError> {
-        if blocks.is_empty() {
-            return Ok(Vec::new());
-        }
-        let set = &self.particles.dynamic;
-        let fixed = self.particles.has_fixed().then_some(&set.fixed[..]);
-        let op = SystemOperator::new(blocks, &set.mass, dt, fixed);
-        let v0 = &set.velocity;
-        // rhs = Δt (A v + b); momentum form M v + Δt b only for the report.
-        let mut force = vec![Vector3::zeros(); v0.len()];
-        op.force_product(v0, &mut force);
-        let mut b = vec![Vector3::zeros(); v0.len()];
-        for block in blocks {
-            block.add_rhs(&mut b);
-        }
-        let is_fixed = |k: usize| fixed.is_some_and(|f| f[k]);
-        let rhs: Vec<Vector3<f64>> = (0..v0.len())
-            .into_par_iter()
-            .map(|k| if is_fixed(k) { Vector3::zeros() } else { (force[k] + b[k]) * dt })
-            .collect();
-        let momentum: Vec<Vector3<f64>> =
-            (0..v0.len()).into_par_iter().map(|k| v0[k] * set.mass[k] + b[k] * dt).collect();
-        let mut delta = if self.options.cg_warm_start {
-            let mut d = self.previous_change.clone();
-            d.resize(v0.len(), Vector3::zeros());
-            for (k, dk) in d.iter_mut().enumerate() {
-                if is_fixed(k) {
-                    *dk = Vector3::zeros();
+        let n = self.particles.n_dynamic();
+        let mut reports = Vec::new();
+        let mut change = vec![Vector3::zeros(); n];
+        match plan {
+            SolvePlan::Coupled(blocks) => {
+                if !blocks.is_empty() {
+                    let excluded = self.particles.dynamic.fixed.clone();
+                    let report = self.solve_system(&blocks, None, &excluded, dt, &mut change)?;
+                    reports.push(("coupled", report));
                 }
             }
-            d
-        } else {
-            vec![Vector3::zeros(); v0.len()]
-        };
+            SolvePlan::Split {
+                fluid,
+                solid,
+                explicit,
+            } => {
+                // Drag and the capillary operator part at the start-of-step
+                // velocities, plus their right-hand sides (Algorithm 1).
+                let v0 = &self.particles.dynamic.velocity;
+                let mut coupling = vec![Vector3::zeros(); n];
+                for block in &explicit {
+                    block.add_product(v0, &mut coupling);
+                    block.add_rhs(&mut coupling);
+                }
+                let nf = self.particles.n_fluid;
+                let fixed = &self.particles.dynamic.fixed;
+                for (name, blocks, range) in [("fluid", &fluid, 0..nf), ("solid", &solid, nf..n)] {
+                    if range.is_empty() {
+                        continue;
+                    }
+                    // The other phase and fixed particles are not unknowns of this system.
+                    let excluded: Vec<bool> =
+                        (0..n).map(|k| fixed[k] || !range.contains(&k)).collect();
+                    if blocks.is_empty() {
+                        for k in range.clone() {
+                            if !excluded[k] {
+                                change[k] = coupling[k] * (dt / self.particles.dynamic.mass[k]);
+                            }
+                        }
+                        continue;
+                    }
+                    let report =
+                        self.solve_system(blocks, Some(&coupling), &excluded, dt, &mut change)?;
+                    reports.push((name, report));
+                }
+            }
+        }
+        let velocity = &mut self.particles.dynamic.velocity;
+        velocity
+            .par_iter_mut()
+            .zip(change.par_iter())
+            .for_each(|(v, d)| *v += d);
+        self.previous_change = change;
+        Ok(reports)
+    }
+
+    /// Solve `(M - Δt A) δ = Δt (A v + b + extra)` for the slots not
+    /// `excluded` (their rows and columns leave the system, their δ stays
+    /// 0), writing δ into those slots of `change`.
+    fn solve_system(
+        &self,
+        blocks: &[Box<dyn Block>],
+        extra_force: Option<&[Vector3<f64>]>,
+        excluded: &[bool],
+        dt: f64,
+        change: &mut [Vector3<f64>],
+    ) -> Result<CgReport, StepError> {
+        let set = &self.particles.dynamic;
+        let op = SystemOperator::new(blocks, &set.mass, dt, Some(excluded));
+        let v0 = &set.velocity;
+        // A v with the excluded velocities included (they are known and move
+        // to the right-hand side, MODEL.md §3), and b.
+        let mut product = vec![Vector3::zeros(); v0.len()];
+        let mut known = vec![Vector3::zeros(); v0.len()];
+        for block in blocks {
+            block.add_product(v0, &mut product);
+            block.add_rhs(&mut known);
+        }
+        if let Some(extra) = extra_force {
+            known
+                .par_iter_mut()
+                .zip(extra.par_iter())
+                .for_each(|(b, e)| *b += e);
+        }
+        let rhs: Vec<Vector3<f64>> = (0..v0.len())
+            .into_par_iter()
+            .map(|k| {
+                if excluded[k] {
+                    Vector3::zeros()
+                } else {
+                    (product[k] + known[k]) * dt
+                }
+            })
+            .collect();
+        // ‖M v + Δt b‖ over the unknowns: the reference's measure, for the report.
+        let momentum = (0..v0.len())
+            .into_par_iter()
+            .filter(|&k| !excluded[k])
+            .map(|k| (v0[k] * set.mass[k] + known[k] * dt).norm_squared())
+            .sum::<f64>()
+            .sqrt();
+        let warm = self.options.cg_warm_start;
+        let mut delta: Vec<Vector3<f64>> = (0..v0.len())
+            .map(|k| {
+                if excluded[k] || !warm {
+                    Vector3::zeros()
+                } else {
+                    self.previous_change.get(k).copied().unwrap_or_default()
+                }
+            })
+            .collect();
         let settings = CgSettings {
             tolerance: self.settings.cg_tolerance,
             max_iterations: self.settings.cg_max_iterations,
             ..self.options.cg
         };
-        let report = solve_change(&op, &rhs, &mut delta, norm(&momentum), &settings).map_err(|failure| {
-            StepError::NonPressure { block_names: blocks.iter().map(|b| b.name()).collect(), failure }
-        })?;
-        drop(op);
-        let velocity = &mut self.particles.dynamic.velocity;
-        velocity.par_iter_mut().zip(delta.par_iter()).for_each(|(v, d)| *v += d);
-        self.previous_change = delta;
-        Ok(vec![("coupled", report)])
+        let report =
+            solve_change(&op, &rhs, &mut delta, momentum, &settings).map_err(|failure| {
+                StepError::NonPressure {
+                    block_names: blocks.iter().map(|b| b.name()).collect(),
+                    failure,
+                }
+            })?;
+        for (k, d) in delta.into_iter().enumerate() {
+            if !excluded[k] {
+                change[k] = d;
+            }
+        }
+        Ok(report)
     }
 
     fn apply_gravity(&mut self, dt: f64) {
         let g = self.settings.gravity * dt;
         let set = &mut self.particles.dynamic;
-        set.velocity.par_iter_mut().zip(set.fixed.par_iter()).for_each(|(v, &fixed)| {
-            if !fixed {
-                *v += g;
-            }
-        });
+        set.velocity
+            .par_iter_mut()
+            .zip(set.fixed.par_iter())
+            .for_each(|(v, &fixed)| {
+                if !fixed {
+                    *v += g;
+                }
+            });
     }
 
     /// `v ← v + Δt a_p`, `x ← x + Δt v` (MODEL.md §4).
@@ -285,49 +464,162 @@ impl Simulation {
     fn first_non_finite(&self) -> Option<usize> {
         let set = &self.particles.dynamic;
         (0..set.len()).into_par_iter().find_first(|&k| {
-            !(set.position[k].iter().all(|v| v.is_finite()) && set.velocity[k].iter().all(|v| v.is_finite()))
+            !(set.position[k].iter().all(|v| v.is_finite())
+                && set.velocity[k].iter().all(|v| v.is_finite()))
         })
     }
 
     pub fn max_speed(&self) -> f64 {
-        self.particles.dynamic.velocity.par_iter().map(|v| v.norm()).reduce(|| 0.0, f64::max)
+        self.particles
+            .dynamic
+            .velocity
+            .par_iter()
+            .map(|v| v.norm())
+            .reduce(|| 0.0, f64::max)
     }
 
     pub fn kinetic_energy(&self) -> f64 {
         let set = &self.particles.dynamic;
-        set.velocity.par_iter().zip(set.mass.par_iter()).map(|(v, m)| 0.5 * m * v.norm_squared()).sum()
+        set.velocity
+            .par_iter()
+            .zip(set.mass.par_iter())
+            .map(|(v, m)| 0.5 * m * v.norm_squared())
+            .sum()
     }
 
     /// Density in kg/m³ of dynamic particle `k` at the last step.
     pub fn density(&self, k: usize) -> f64 {
-        self.materials.get(self.particles.dynamic.material[k]).density0 * self.density_hat[k]
+        self.materials
+            .get(self.particles.dynamic.material[k])
+            .density0
+            * self.density_hat[k]
     }
 
     /// Pressure in Pa of dynamic particle `k`: `p = ρ⁰ ρ̂² p̃` (MODEL.md §4).
     pub fn pressure_pa(&self, k: usize) -> f64 {
         let rho_hat = self.density_hat[k];
-        self.materials.get(self.particles.dynamic.material[k]).density0 * rho_hat * rho_hat
+        self.materials
+            .get(self.particles.dynamic.material[k])
+            .density0
+            * rho_hat
+            * rho_hat
             * self.particles.dynamic.pressure[k]
     }
 
     /// Dynamic particles outside the scene's domain.
     pub fn particles_outside_domain(&self) -> usize {
         match &self.domain {
-            Some(d) => self.particles.dynamic.position.par_iter().filter(|p| !d.contains(p)).count(),
+            Some(d) => self
+                .particles
+                .dynamic
+                .position
+                .par_iter()
+                .filter(|p| !d.contains(p))
+                .count(),
             None => 0,
         }
     }
 
+    /// Saturation `S_s` per dynamic particle (0 for fluid) of the last step;
+    /// None for scenes without porous coupling.
+    pub fn saturation(&self) -> Option<&[f64]> {
+        self.porous.as_ref().map(|p| &p.saturation[..])
+    }
+
+    /// Fluid porosity `φ_i` per dynamic particle (1 for solids) of the last
+    /// step; None for scenes without porous coupling.
+    pub fn porosity(&self) -> Option<&[f64]> {
+        self.porous.as_ref().map(|p| &p.porosity[..])
+    }
+
+    /// Average saturation over solid particles (0 without solids).
+    pub fn saturation_avg(&self) -> f64 {
+        match self.saturation() {
+            Some(s) if self.particles.n_solid() > 0 => {
+                s[self.particles.solid_range()].iter().sum::<f64>()
+                    / self.particles.n_solid() as f64
+            }
+            _ => 0.0,
+        }
+    }
+
+    /// Fraction of fluid particles inside porous solids: those with
+    /// `1 - Σ_s (1-φ⁰_s) V⁰ W_is < 0.999` (boundaries not counted).
+    pub fn fluid_in_solid(&self) -> f64 {
+        let (nf, ns) = (self.particles.n_fluid, self.particles.n_solid());
+        if nf == 0 || ns == 0 {
+            return 0.0;
+        }
+        let set = &self.particles.dynamic;
+        let mut search = self.options.search.create();
+        search.build(&set.position[nf..], self.kernel.h());
+        let list = search.find(&set.position[..nf], false);
+        let v0 = self.density_params.volume0;
+        let inside = (0..nf)
+            .into_par_iter()
+            .filter(|&i| {
+                let covered: f64 = list
+                    .row(i)
+                    .iter()
+                    .map(|&s| {
+                        let s = nf + s as usize;
+                        let fraction = 1.0 - self.materials.get(set.material[s]).porosity0();
+                        fraction * v0 * self.kernel.w_vec(&(set.position[i] - set.position[s]))
+                    })
+                    .sum();
+                1.0 - covered < 0.999
+            })
+            .count();
+        inside as f64 / nf as f64
+    }
+
     pub fn fluid_mass(&self) -> f64 {
-        self.particles.dynamic.mass[self.particles.fluid_range()].iter().sum()
+        self.particles.dynamic.mass[self.particles.fluid_range()]
+            .iter()
+            .sum()
     }
 
     pub fn solid_mass(&self) -> f64 {
-        self.particles.dynamic.mass[self.particles.solid_range()].iter().sum()
+        self.particles.dynamic.mass[self.particles.solid_range()]
+            .iter()
+            .sum()
     }
 }
 
-/// Every block the scene needs this step; nothing for terms it does not use.
-fn build_blocks(ctx: &StepContext) -> Vec<Box<dyn Block>> {
-    viscosity_blocks(ctx)
+/// The blocks of a step's non-pressure solve, grouped as the mode solves
+/// them; only the terms the scene uses are built (MODEL.md §3).
+enum SolvePlan {
+    Coupled(Vec<Box<dyn Block>>),
+    Split {
+        fluid: Vec<Box<dyn Block>>,
+        solid: Vec<Box<dyn Block>>,
+        /// Drag and capillary: evaluated at the start-of-step velocities.
+        explicit: Vec<Box<dyn Block>>,
+    },
+}
+
+impl SolvePlan {
+    fn build(ctx: &StepContext, elastic: Option<&ElasticSolids>) -> Self {
+        let fluid = viscosity_blocks(ctx);
+        let mut solid: Vec<Box<dyn Block>> = Vec::new();
+        if let Some(block) = elastic.and_then(|e| e.block(ctx)) {
+            solid.push(Box::new(block));
+        }
+        // Buoyancy is a right-hand side on the solid rows in both modes.
+        solid.extend(buoyancy_block(ctx));
+        let coupling = coupling_blocks(ctx);
+        match ctx.settings.mode {
+            SolveMode::Coupled => {
+                let mut all = fluid;
+                all.extend(solid);
+                all.extend(coupling);
+                SolvePlan::Coupled(all)
+            }
+            SolveMode::Split => SolvePlan::Split {
+                fluid,
+                solid,
+                explicit: coupling,
+            },
+        }
+    }
 }

@@ -22,12 +22,18 @@ impl StepReport {
 
     /// Largest honest (force) residual among the step's solves.
     pub fn force_residual(&self) -> f64 {
-        self.cg.iter().map(|(_, r)| r.force_residual).fold(0.0, f64::max)
+        self.cg
+            .iter()
+            .map(|(_, r)| r.force_residual)
+            .fold(0.0, f64::max)
     }
 
     /// Largest reference (momentum) residual among the step's solves.
     pub fn momentum_residual(&self) -> f64 {
-        self.cg.iter().map(|(_, r)| r.momentum_residual).fold(0.0, f64::max)
+        self.cg
+            .iter()
+            .map(|(_, r)| r.momentum_residual)
+            .fold(0.0, f64::max)
     }
 
     pub fn cg_hit_limit(&self) -> bool {
@@ -64,8 +70,9 @@ impl RunStats {
         self.cg_max_iterations_hit += step.cg_hit_limit() as usize;
         self.pressure_max_iterations_hit += step.pressure.hit_limit as usize;
         self.max_force_residual = self.max_force_residual.max(step.force_residual());
-        self.max_density_error_avg_percent =
-            self.max_density_error_avg_percent.max(step.pressure.density_error_avg_percent);
+        self.max_density_error_avg_percent = self
+            .max_density_error_avg_percent
+            .max(step.pressure.density_error_avg_percent);
     }
 
     /// Average over steps of a per-run total (0 with no steps).

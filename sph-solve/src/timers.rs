@@ -7,19 +7,27 @@ use std::time::Instant;
 pub enum PhaseKind {
     Neighbors,
     Density,
+    Porous,
     NonPressure,
     Pressure,
     Integration,
 }
 
 impl PhaseKind {
-    pub const ALL: [PhaseKind; 5] =
-        [PhaseKind::Neighbors, PhaseKind::Density, PhaseKind::NonPressure, PhaseKind::Pressure, PhaseKind::Integration];
+    pub const ALL: [PhaseKind; 6] = [
+        PhaseKind::Neighbors,
+        PhaseKind::Density,
+        PhaseKind::Porous,
+        PhaseKind::NonPressure,
+        PhaseKind::Pressure,
+        PhaseKind::Integration,
+    ];
 
     pub fn name(self) -> &'static str {
         match self {
             PhaseKind::Neighbors => "neighbour search",
             PhaseKind::Density => "density",
+            PhaseKind::Porous => "porosity, saturation, rotations",
             PhaseKind::NonPressure => "non-pressure solve",
             PhaseKind::Pressure => "pressure solve",
             PhaseKind::Integration => "integration",
@@ -30,7 +38,7 @@ impl PhaseKind {
 /// Seconds spent in each phase (of one step, or summed over a run).
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct PhaseTimes {
-    pub seconds: [f64; 5],
+    pub seconds: [f64; 6],
 }
 
 impl PhaseTimes {
@@ -57,7 +65,10 @@ pub struct PhaseClock {
 
 impl PhaseClock {
     pub fn start() -> Self {
-        Self { times: PhaseTimes::default(), last: Instant::now() }
+        Self {
+            times: PhaseTimes::default(),
+            last: Instant::now(),
+        }
     }
 
     /// Charge the time since the last lap to `phase`.

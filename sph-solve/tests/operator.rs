@@ -33,25 +33,37 @@ fn blob(seed: u64, n: usize, boundary_viscosity: f64) -> (ParticleSystem, Materi
     for i in 0..n {
         for j in 0..n {
             for k in 0..n {
-                let jitter = Vector3::new(rng.gen_range(-0.3..0.3), rng.gen_range(-0.3..0.3), rng.gen_range(-0.3..0.3));
+                let jitter = Vector3::new(
+                    rng.gen_range(-0.3..0.3),
+                    rng.gen_range(-0.3..0.3),
+                    rng.gen_range(-0.3..0.3),
+                );
                 let p = (Vector3::new(i as f64, j as f64 + 1.0, k as f64) + jitter) * 2.0 * R;
                 fluid.push(0, 0, p, mass);
                 let v = fluid.velocity.len() - 1;
-                fluid.velocity[v] =
-                    Vector3::new(rng.gen_range(-1.0..1.0), rng.gen_range(-1.0..1.0), rng.gen_range(-1.0..1.0));
+                fluid.velocity[v] = Vector3::new(
+                    rng.gen_range(-1.0..1.0),
+                    rng.gen_range(-1.0..1.0),
+                    rng.gen_range(-1.0..1.0),
+                );
             }
         }
     }
     let mut boundary = BoundarySet::default();
     for i in -1..=n as i32 {
         for k in -1..=n as i32 {
-            boundary.position.push(Vector3::new(i as f64, 0.0, k as f64) * 2.0 * R);
+            boundary
+                .position
+                .push(Vector3::new(i as f64, 0.0, k as f64) * 2.0 * R);
             boundary.velocity.push(Vector3::new(0.3, 0.0, 0.0));
             boundary.volume.push((2.0 * R).powi(3));
             boundary.body.push(0);
         }
     }
-    (ParticleSystem::new(fluid, ParticleSet::default(), boundary), materials)
+    (
+        ParticleSystem::new(fluid, ParticleSet::default(), boundary),
+        materials,
+    )
 }
 
 struct Fixture {
@@ -69,9 +81,21 @@ fn fixture(seed: u64, n: usize, boundary_viscosity: f64) -> Fixture {
     let mut search = BruteForce::default();
     let mut boundary_search = BruteForce::default();
     boundary_search.build(&particles.boundary.position, kernel.h());
-    let neighborhoods = Neighborhoods::find(&particles, kernel.h(), &mut search, Some(&boundary_search));
-    let density = DensityPairs::compute(&particles, &neighborhoods, &DensityParams::new(kernel, R, &materials));
-    Fixture { particles, materials, neighborhoods, density, kernel, settings: Settings::default() }
+    let neighborhoods =
+        Neighborhoods::find(&particles, kernel.h(), &mut search, Some(&boundary_search));
+    let density = DensityPairs::compute(
+        &particles,
+        &neighborhoods,
+        &DensityParams::new(kernel, R, &materials),
+    );
+    Fixture {
+        particles,
+        materials,
+        neighborhoods,
+        density,
+        kernel,
+        settings: Settings::default(),
+    }
 }
 
 impl Fixture {
@@ -92,7 +116,15 @@ impl Fixture {
 
 fn random_vectors(seed: u64, n: usize) -> Vec<Vector3<f64>> {
     let mut rng = StdRng::seed_from_u64(seed);
-    (0..n).map(|_| Vector3::new(rng.gen_range(-1.0..1.0), rng.gen_range(-1.0..1.0), rng.gen_range(-1.0..1.0))).collect()
+    (0..n)
+        .map(|_| {
+            Vector3::new(
+                rng.gen_range(-1.0..1.0),
+                rng.gen_range(-1.0..1.0),
+                rng.gen_range(-1.0..1.0),
+            )
+        })
+        .collect()
 }
 
 #[test]
@@ -119,7 +151,11 @@ fn operator_is_symmetric_positive_definite() {
     // A large Δt makes the force part dominate the mass part.
     let op = SystemOperator::new(&blocks, &f.particles.dynamic.mass, 1.0, None);
     let matrix = assemble(&op);
-    assert!(asymmetry(&matrix) < 1e-14, "asymmetry {}", asymmetry(&matrix));
+    assert!(
+        asymmetry(&matrix) < 1e-14,
+        "asymmetry {}",
+        asymmetry(&matrix)
+    );
     for seed in 0..20 {
         let x = random_vectors(seed, f.particles.n_dynamic());
         let mut y = vec![Vector3::zeros(); x.len()];
@@ -142,7 +178,14 @@ fn viscosity_conserves_momentum_and_damps() {
     assert!(magnitude > 0.0);
     assert!(total.norm() <= 1e-12 * magnitude, "Σ f = {total}");
     // Angular momentum too: the pair force is along x_ij.
-    let torque: Vector3<f64> = f.particles.dynamic.position.iter().zip(&force).map(|(x, f)| x.cross(f)).sum();
+    let torque: Vector3<f64> = f
+        .particles
+        .dynamic
+        .position
+        .iter()
+        .zip(&force)
+        .map(|(x, f)| x.cross(f))
+        .sum();
     assert!(torque.norm() <= 1e-10 * magnitude, "Σ x × f = {torque}");
     // Viscosity dissipates: vᵀ A v ≤ 0.
     let power: f64 = v.iter().zip(&force).map(|(a, b)| a.dot(b)).sum();
@@ -165,16 +208,34 @@ fn conjugate_gradient_reaches_the_direct_solution() {
     let exact = direct_solve(&matrix, &rhs);
     for kind in [PreconditionerKind::Jacobi, PreconditionerKind::BlockJacobi] {
         let mut x = vec![Vector3::zeros(); rhs.len()];
-        let settings = CgSettings { tolerance: 1e-10, max_iterations: 500, preconditioner: kind, ..Default::default() };
+        let settings = CgSettings {
+            tolerance: 1e-10,
+            max_iterations: 500,
+            preconditioner: kind,
+            ..Default::default()
+        };
         let report = solve_change(&op, &rhs, &mut x, 1.0, &settings).expect("SPD");
         // The reported residual is the true one.
         let mut ax = vec![Vector3::zeros(); x.len()];
         op.apply_slots(&x, &mut ax);
-        let true_residual = ax.iter().zip(&rhs).map(|(a, b)| (a - b).norm_squared()).sum::<f64>().sqrt();
-        assert!(true_residual <= 2e-10 * norm(&rhs), "{kind:?}: true residual {true_residual}");
+        let true_residual = ax
+            .iter()
+            .zip(&rhs)
+            .map(|(a, b)| (a - b).norm_squared())
+            .sum::<f64>()
+            .sqrt();
+        assert!(
+            true_residual <= 2e-10 * norm(&rhs),
+            "{kind:?}: true residual {true_residual}"
+        );
         assert!(!report.hit_limit && report.iterations > 0);
         assert!(report.force_residual <= 1e-10);
-        let err: f64 = x.iter().zip(&exact).map(|(a, b)| (a - b).norm_squared()).sum::<f64>().sqrt();
+        let err: f64 = x
+            .iter()
+            .zip(&exact)
+            .map(|(a, b)| (a - b).norm_squared())
+            .sum::<f64>()
+            .sqrt();
         assert!(err <= 1e-8 * norm(&exact), "{kind:?}: |x - x*| = {err}");
     }
 }
@@ -197,14 +258,29 @@ fn fixed_slots_leave_the_system_and_keep_it_symmetric() {
         }
     }
     let mut x = vec![Vector3::zeros(); rhs.len()];
-    solve_change(&op, &rhs, &mut x, 1.0, &CgSettings { tolerance: 1e-10, max_iterations: 500, ..Default::default() })
-        .expect("SPD");
+    solve_change(
+        &op,
+        &rhs,
+        &mut x,
+        1.0,
+        &CgSettings {
+            tolerance: 1e-10,
+            max_iterations: 500,
+            ..Default::default()
+        },
+    )
+    .expect("SPD");
     for k in 0..fixed.len() {
         if fixed[k] {
             assert!(x[k].norm() < 1e-12, "fixed slot {k} moved");
         }
     }
     let exact = direct_solve(&matrix, &rhs);
-    let err: f64 = x.iter().zip(&exact).map(|(a, b)| (a - b).norm_squared()).sum::<f64>().sqrt();
+    let err: f64 = x
+        .iter()
+        .zip(&exact)
+        .map(|(a, b)| (a - b).norm_squared())
+        .sum::<f64>()
+        .sqrt();
     assert!(err <= 1e-8 * norm(&exact));
 }

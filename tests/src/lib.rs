@@ -7,17 +7,37 @@ use std::path::PathBuf;
 
 /// Path of a built-in scene file.
 pub fn scene_path(name: &str) -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../scenes").join(format!("{name}.json"))
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("../scenes")
+        .join(format!("{name}.json"))
 }
 
 /// Path of one of the reference implementation's scene files in `../shared`.
 pub fn reference_scene_path(name: &str) -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../shared/reference-scenes").join(format!("{name}.json"))
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("../../shared/reference-scenes")
+        .join(format!("{name}.json"))
 }
 
-/// A simulation of a built-in scene, optionally at another particle radius.
+/// A simulation of a built-in scene (or a `.json` path), optionally at
+/// another particle radius.
 pub fn simulation(name: &str, radius: Option<f64>) -> Simulation {
-    let overrides = SceneOverrides { particle_radius: radius, ..Default::default() };
-    let loaded = load_scene_file(&scene_path(name), &overrides).unwrap_or_else(|e| panic!("{e}"));
+    simulation_with(
+        name,
+        SceneOverrides {
+            particle_radius: radius,
+            ..Default::default()
+        },
+    )
+}
+
+/// A simulation of a built-in scene (or a `.json` path) with overrides.
+pub fn simulation_with(name: &str, overrides: SceneOverrides) -> Simulation {
+    let path = if name.ends_with(".json") {
+        PathBuf::from(name)
+    } else {
+        scene_path(name)
+    };
+    let loaded = load_scene_file(&path, &overrides).unwrap_or_else(|e| panic!("{e}"));
     Simulation::new(loaded.world, SimulationOptions::default())
 }

@@ -16,7 +16,10 @@ fn tank_at_rest_stays_at_rest() {
             max_speed_after_settling = max_speed_after_settling.max(sim.max_speed());
         }
     }
-    assert!(max_speed_after_settling < 0.1, "largest speed after 1 s: {max_speed_after_settling} m/s");
+    assert!(
+        max_speed_after_settling < 0.1,
+        "largest speed after 1 s: {max_speed_after_settling} m/s"
+    );
     assert_eq!(sim.fluid_mass(), mass0);
     assert_eq!(sim.particles_outside_domain(), 0);
 }
@@ -31,17 +34,31 @@ fn dam_break_stays_incompressible_and_finite() {
     let mut total_pressure_iterations = 0;
     while sim.time < 2.0 - 1e-9 {
         let t = sim.time;
-        let report = sim.step().unwrap_or_else(|e| panic!("step failed at t = {t}: {e}"));
-        assert!(!report.pressure.hit_limit, "pressure solve hit its limit at t = {t}");
+        let report = sim
+            .step()
+            .unwrap_or_else(|e| panic!("step failed at t = {t}: {e}"));
+        assert!(
+            !report.pressure.hit_limit,
+            "pressure solve hit its limit at t = {t}"
+        );
         worst_avg = worst_avg.max(report.pressure.density_error_avg_percent);
         total_pressure_iterations += report.pressure.iterations;
     }
-    assert!(worst_avg <= 0.05, "worst average density error {worst_avg} %");
+    assert!(
+        worst_avg <= 0.05,
+        "worst average density error {worst_avg} %"
+    );
     assert!(total_pressure_iterations >= 2 * sim.stats.steps);
     assert_eq!(sim.stats.steps, 2000);
     assert_eq!(sim.particles_outside_domain(), 0);
     // The water has spread along the floor: its front passed the middle of the tank.
-    let front = sim.particles.dynamic.position.iter().map(|p| p.x).fold(f64::MIN, f64::max);
+    let front = sim
+        .particles
+        .dynamic
+        .position
+        .iter()
+        .map(|p| p.x)
+        .fold(f64::MIN, f64::max);
     assert!(front > 0.3, "front at x = {front}");
     assert!(sim.max_speed() < 10.0);
 }

@@ -1,0 +1,214 @@
+//! Command-line arguments of `sph` (clap derive).
+//!
+//! `sph` without a subcommand is `sph run dam_break` with every default.
+
+use clap::{Args, Parser, Subcommand, ValueEnum};
+use sph_core::world::SolveMode;
+use std::path::PathBuf;
+
+/// The scene `sph` runs when no subcommand is given.
+pub const DEFAULT_SCENE: &str = "dam_break";
+
+/// Strongly coupled SPH for fluids and porous elastic solids (Böttcher et al. 2025).
+#[derive(Debug, Parser)]
+#[command(name = "sph", version)]
+#[command(after_help = "Without a subcommand, `sph` runs `sph run dam_break` with its defaults.")]
+pub struct Cli {
+    #[command(subcommand)]
+    pub command: Option<Command>,
+}
+
+#[derive(Debug, Subcommand)]
+pub enum Command {
+    /// Run a scene and write its frames, timings and summary.
+    Run(RunArgs),
+    /// List the built-in scenes with their descriptions.
+    Scenes,
+    /// Time scenes at several resolutions and print a Markdown table.
+    Bench(BenchArgs),
+}
+
+/// Output file format of `sph run`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum Format {
+    /// Legacy binary VTK PolyData, one file per frame, plus `series.pvd` and `boundary.vtk`.
+    Vtk,
+    /// One CSV file per frame (`frame_NNNNN.csv`); boundary rows in the first frame only.
+    Csv,
+    /// No frames (timings and the summary only).
+    None,
+}
+
+/// The non-pressure solve (MODEL.md §5).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum ModeArg {
+    /// All blocks in one system (Algorithm 2).
+    Coupled,
+    /// Viscosity and elasticity on their own, porous coupling explicit (Algorithm 1).
+    Split,
+}
+
+impl From<ModeArg> for SolveMode {
+    fn from(m: ModeArg) -> Self {
+        match m {
+            ModeArg::Coupled => SolveMode::Coupled,
+            ModeArg::Split => SolveMode::Split,
+        }
+    }
+}
+
+#[derive(Debug, Clone, Args)]
+pub struct RunArgs {
+    /// A scene file (JSON) or the name of a built-in scene (see `sph scenes`),
+    /// e.g. `dam_break` or `capillary/c2500-eta0.7`.
+    #[arg(value_name = "SCENE", help_heading = "Scene")]
+    pub scene: String,
+
+    /// Override the scene's particle radius r in m.
+    #[arg(long, value_name = "R", value_parser = positive_f64, help_heading = "Scene")]
+    pub radius: Option<f64>,
+
+    /// Override the scene's non-pressure solve mode.
+    #[arg(long, value_enum, help_heading = "Scene")]
+    pub mode: Option<ModeArg>,
+
+    /// Run this many time steps.
+    #[arg(
+        long,
+        value_name = "N",
+        conflicts_with = "until",
+        help_heading = "Duration"
+    )]
+    pub steps: Option<usize>,
+
+    /// Run until this simulated time in s [default: the scene's stopAt, else 1 s].
+    #[arg(long, value_name = "T", value_parser = positive_f64, help_heading = "Duration")]
+    pub until: Option<f64>,
+
+    /// Output directory [default: out/<scene name>].
+    #[arg(long, value_name = "DIR", help_heading = "Output")]
+    pub out: Option<PathBuf>,
+
+    /// Frame file format.
+    #[arg(long, value_enum, default_value_t = Format::Vtk, help_heading = "Output")]
+    pub format: Format,
+
+    /// Write a frame every K steps [default: frames at t = 0 and every 1/25 s].
+    #[arg(long, value_name = "K", value_parser = clap::value_parser!(u64).range(1..), help_heading = "Output")]
+    pub every: Option<u64>,
+
+    /// Write a JSON summary of the run to this file.
+    #[arg(long, value_name = "FILE", help_heading = "Output")]
+    pub summary: Option<PathBuf>,
+
+    /// No progress bar and no timing table.
+    #[arg(short, long, help_heading = "Output")]
+    pub quiet: bool,
+
+    /// Worker threads [default: all cores].
+    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u64).range(1..), help_heading = "Performance")]
+    pub threads: Option<u64>,
+}
+
+impl RunArgs {
+    /// `sph run SCENE` with every other option at its default.
+    pub fn defaults_for(scene: &str) -> Self {
+        Self {
+            scene: scene.to_string(),
+            radius: None,
+            mode: None,
+            steps: None,
+            until: None,
+            out: None,
+            format: Format::Vtk,
+            every: None,
+            summary: None,
+            quiet: false,
+            threads: None,
+        }
+    }
+}
+
+#[derive(Debug, Clone, Args)]
+pub struct BenchArgs {
+    /// Scenes to time (files or built-in names), comma separated.
+    #[arg(long, value_name = "A,B", value_delimiter = ',', default_value = DEFAULT_SCENE, help_heading = "Scenes")]
+    pub scenes: Vec<String>,
+
+    /// Particle radii in m to run each scene at (repeat or comma separate).
+    #[arg(long, value_name = "R", value_delimiter = ',', num_args = 1.., value_parser = positive_f64,
+          default_values_t = [0.02, 0.01], help_heading = "Scenes")]
+    pub radius: Vec<f64>,
+
+    /// Override the scenes' non-pressure solve mode.
+    #[arg(long, value_enum, help_heading = "Scenes")]
+    pub mode: Option<ModeArg>,
+
+    /// Time steps per run.
+    #[arg(long, value_name = "N", default_value_t = 50, value_parser = clap::value_parser!(u64).range(1..), help_heading = "Run")]
+    pub steps: u64,
+
+    /// Worker threads [default: all cores].
+    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u64).range(1..), help_heading = "Run")]
+    pub threads: Option<u64>,
+
+    /// Also write the Markdown table to this file.
+    #[arg(long, value_name = "FILE.md", help_heading = "Output")]
+    pub out: Option<PathBuf>,
+
+    /// No per-run progress lines on stderr.
+    #[arg(short, long, help_heading = "Output")]
+    pub quiet: bool,
+}
+
+/// A finite number greater than zero.
+fn positive_f64(s: &str) -> Result<f64, String> {
+    let v: f64 = s
+        .trim()
+        .parse()
+        .map_err(|_| format!("`{s}` is not a number"))?;
+    if v.is_finite() && v > 0.0 {
+        Ok(v)
+    } else {
+        Err(format!("`{s}` must be a finite number greater than 0"))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use clap::CommandFactory;
+
+    #[test]
+    fn cli_definition_is_consistent() {
+        Cli::command().debug_assert();
+    }
+
+    #[test]
+    fn bench_radii_default_and_list() {
+        let cli = Cli::parse_from(["sph", "bench"]);
+        match cli.command {
+            Some(Command::Bench(b)) => {
+                assert_eq!(b.radius, vec![0.02, 0.01]);
+                assert_eq!(b.scenes, vec![DEFAULT_SCENE.to_string()]);
+                assert_eq!(b.steps, 50);
+            }
+            other => panic!("unexpected {other:?}"),
+        }
+        let cli = Cli::parse_from(["sph", "bench", "--radius", "0.05,0.04", "--scenes", "a,b"]);
+        match cli.command {
+            Some(Command::Bench(b)) => {
+                assert_eq!(b.radius, vec![0.05, 0.04]);
+                assert_eq!(b.scenes, vec!["a".to_string(), "b".to_string()]);
+            }
+            other => panic!("unexpected {other:?}"),
+        }
+    }
+
+    #[test]
+    fn steps_and_until_conflict() {
+        assert!(Cli::try_parse_from(["sph", "run", "x", "--steps", "3", "--until", "1"]).is_err());
+        assert!(Cli::try_parse_from(["sph", "run", "x", "--radius", "-1"]).is_err());
+        assert!(Cli::try_parse_from(["sph", "run", "x", "--every", "0"]).is_err());
+    }
+}

@@ -1,0 +1,214 @@
+//! Output of `sph run`: frames (VTK or CSV), the ParaView series file and the
+//! JSON summary. Every file is written to a temporary name in its directory
+//! and renamed into place, so no reader ever sees a half-written file.
+
+pub mod csv;
+pub mod summary;
+pub mod vtk;
+
+use crate::cli::Format;
+use crate::error::CliError;
+use sph_solve::Simulation;
+use std::fs;
+use std::io::Write;
+use std::path::{Path, PathBuf};
+
+/// Per-particle fields that the solver computes each step but does not (yet)
+/// expose. Each slice is indexed by dynamic particle (`0..n_fluid` fluid,
+/// then solid) and holds values for its phase only: saturation `S_s` for
+/// solid particles, porosity `φ_i` for fluid particles (MODEL.md §2).
+/// `None` means not available: CSV leaves the column empty, VTK leaves the
+/// array out.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct ParticleFields<'a> {
+    pub saturation: Option<&'a [f64]>,
+    pub porosity: Option<&'a [f64]>,
+}
+
+impl<'a> ParticleFields<'a> {
+    /// What `sim` offers: both `None` for scenes without porous coupling.
+    pub fn of(sim: &'a Simulation) -> Self {
+        let n = sim.particles.n_dynamic();
+        let fields = ParticleFields {
+            saturation: sim.saturation(),
+            porosity: sim.porosity(),
+        };
+        fields.checked(n)
+    }
+
+    /// Drop slices whose length does not match the particle count.
+    fn checked(self, n: usize) -> Self {
+        Self {
+            saturation: self.saturation.filter(|s| s.len() == n),
+            porosity: self.porosity.filter(|s| s.len() == n),
+        }
+    }
+}
+
+/// Writes the frames of one run into one directory.
+pub struct FrameWriter {
+    dir: PathBuf,
+    format: Format,
+    frames: usize,
+    /// `(time, file name)` of every frame so far, for `series.pvd`.
+    series: Vec<(f64, String)>,
+}
+
+impl FrameWriter {
+    /// Create `dir` (unless the format is `none`) and remove frames a
+    /// previous run left there, so that the directory holds one series.
+    pub fn create(dir: &Path, format: Format) -> Result<Self, CliError> {
+        if format != Format::None {
+            fs::create_dir_all(dir)
+                .map_err(|e| CliError::io("cannot create output directory", dir, &e))?;
+            if !dir.is_dir() {
+                return Err(CliError::input(format!(
+                    "output path {} is not a directory",
+                    dir.display()
+                )));
+            }
+            remove_stale_frames(dir)?;
+        }
+        Ok(Self {
+            dir: dir.to_path_buf(),
+            format,
+            frames: 0,
+            series: Vec::new(),
+        })
+    }
+
+    pub fn dir(&self) -> &Path {
+        &self.dir
+    }
+
+    /// Frames written so far.
+    pub fn frames(&self) -> usize {
+        self.frames
+    }
+
+    /// Write the current state of `sim` as the next frame.
+    pub fn write(&mut self, sim: &Simulation) -> Result<(), CliError> {
+        let fields = ParticleFields::of(sim);
+        let index = self.frames;
+        match self.format {
+            Format::None => return Ok(()),
+            Format::Vtk => {
+                if index == 0 && !sim.particles.boundary.is_empty() {
+                    let bytes = vtk::encode(vtk::boundary_dataset(sim)).map_err(|e| {
+                        CliError::input(format!("cannot encode {}: {e}", vtk::BOUNDARY_FILE))
+                    })?;
+                    write_atomic(&self.dir.join(vtk::BOUNDARY_FILE), &bytes)?;
+                }
+                let name = format!("frame_{index:05}.vtk");
+                let bytes = vtk::encode(vtk::frame_dataset(sim, &fields))
+                    .map_err(|e| CliError::input(format!("cannot encode {name}: {e}")))?;
+                write_atomic(&self.dir.join(&name), &bytes)?;
+                self.series.push((sim.time, name));
+                write_atomic(
+                    &self.dir.join(vtk::SERIES_FILE),
+                    vtk::pvd_xml(&self.series).as_bytes(),
+                )?;
+            }
+            Format::Csv => {
+                let name = format!("frame_{index:05}.csv");
+                let text = csv::frame_csv(sim, &fields, index == 0);
+                write_atomic(&self.dir.join(&name), text.as_bytes())?;
+            }
+        }
+        self.frames += 1;
+        Ok(())
+    }
+}
+
+/// Is `name` one of the files a run writes (`frame_NNNNN.vtk|csv`,
+/// `series.pvd`, `boundary.vtk`)?
+fn is_run_output(name: &str) -> bool {
+    if name == vtk::SERIES_FILE || name == vtk::BOUNDARY_FILE {
+        return true;
+    }
+    let Some(rest) = name.strip_prefix("frame_") else {
+        return false;
+    };
+    let Some(digits) = rest
+        .strip_suffix(".vtk")
+        .or_else(|| rest.strip_suffix(".csv"))
+    else {
+        return false;
+    };
+    digits.len() >= 5 && digits.bytes().all(|b| b.is_ascii_digit())
+}
+
+fn remove_stale_frames(dir: &Path) -> Result<(), CliError> {
+    let entries =
+        fs::read_dir(dir).map_err(|e| CliError::io("cannot read output directory", dir, &e))?;
+    for entry in entries.flatten() {
+        let name = entry.file_name();
+        let Some(name) = name.to_str() else { continue };
+        if is_run_output(name) && entry.file_type().is_ok_and(|t| t.is_file()) {
+            let path = entry.path();
+            fs::remove_file(&path)
+                .map_err(|e| CliError::io("cannot remove old frame", &path, &e))?;
+        }
+    }
+    Ok(())
+}
+
+/// Write `bytes` to `path` through a temporary file in the same directory
+/// and a rename, so `path` is either absent, the old file, or complete.
+pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), CliError> {
+    let dir = match path.parent() {
+        Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
+        _ => PathBuf::from("."),
+    };
+    let file_name = path
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_else(|| "output".into());
+    let tmp = dir.join(format!(".{file_name}.tmp-{}", std::process::id()));
+    let result = (|| -> std::io::Result<()> {
+        let mut f = fs::File::create(&tmp)?;
+        f.write_all(bytes)?;
+        f.flush()?;
+        drop(f);
+        fs::rename(&tmp, path)
+    })();
+    result.map_err(|e| {
+        let _ = fs::remove_file(&tmp);
+        CliError::io("cannot write", path, &e)
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn recognises_own_files_only() {
+        assert!(is_run_output("frame_00000.vtk"));
+        assert!(is_run_output("frame_12345.csv"));
+        assert!(is_run_output("frame_123456.csv"));
+        assert!(is_run_output("series.pvd"));
+        assert!(!is_run_output("frame_1.vtk"));
+        assert!(!is_run_output("frame_0000a.vtk"));
+        assert!(!is_run_output("summary.json"));
+        assert!(!is_run_output("notes_00000.vtk"));
+    }
+
+    #[test]
+    fn atomic_write_replaces_and_leaves_no_temp() {
+        let dir = std::env::temp_dir().join(format!("sph-cli-atomic-{}", std::process::id()));
+        fs::create_dir_all(&dir).unwrap();
+        let path = dir.join("a.txt");
+        write_atomic(&path, b"one").unwrap();
+        write_atomic(&path, b"two").unwrap();
+        assert_eq!(fs::read_to_string(&path).unwrap(), "two");
+        let names: Vec<_> = fs::read_dir(&dir)
+            .unwrap()
+            .flatten()
+            .map(|e| e.file_name())
+            .collect();
+        assert_eq!(names.len(), 1);
+        assert!(write_atomic(&path.join("below-a-file"), b"x").is_err());
+        let _ = fs::remove_dir_all(&dir);
+    }
+}

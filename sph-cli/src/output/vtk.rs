@@ -1,0 +1,233 @@
+//! Legacy VTK frames (binary, big endian, `vtkio` 0.6): PolyData with one
+//! vertex cell per particle, and the ParaView collection `series.pvd`.
+//!
+//! A frame holds the dynamic particles (fluid, then solid) with point data
+//! `velocity` (m/s), `density` (kg/m³), `pressure` (Pa), `phase`
+//! (0 fluid, 1 solid), `id`, and `saturation` / `porosity` when the solver
+//! provides them. The static boundary particles are written once, to
+//! `boundary.vtk` (`velocity`, `phase` = 2, `id`, `volume` in m³).
+
+use super::ParticleFields;
+use sph_core::particles::Phase;
+use sph_solve::Simulation;
+use std::fmt::Write as _;
+use vtkio::model::{
+    Attribute, Attributes, ByteOrder, DataSet, IOBuffer, PolyDataPiece, Version, VertexNumbers, Vtk,
+};
+
+/// The boundary particles, written with the first frame.
+pub const BOUNDARY_FILE: &str = "boundary.vtk";
+/// The ParaView collection of all frames.
+pub const SERIES_FILE: &str = "series.pvd";
+
+/// The phase ids of the `phase` array.
+pub fn phase_id(phase: Phase) -> i32 {
+    match phase {
+        Phase::Fluid => 0,
+        Phase::Solid => 1,
+        Phase::Boundary => 2,
+    }
+}
+
+/// The dynamic particles of `sim` as one PolyData data set.
+pub fn frame_dataset(sim: &Simulation, fields: &ParticleFields) -> Vtk {
+    let ps = &sim.particles;
+    let set = &ps.dynamic;
+    let n = set.len();
+    let velocity: Vec<f32> = set
+        .velocity
+        .iter()
+        .flat_map(|v| [v.x as f32, v.y as f32, v.z as f32])
+        .collect();
+    let density: Vec<f32> = (0..n).map(|k| sim.density(k) as f32).collect();
+    let pressure: Vec<f32> = (0..n).map(|k| sim.pressure_pa(k) as f32).collect();
+    let phase: Vec<i32> = (0..n).map(|k| phase_id(ps.phase(k))).collect();
+    let id: Vec<i32> = set.id.iter().map(|&i| i as i32).collect();
+    let mut point = vec![
+        Attribute::vectors("velocity").with_data(velocity),
+        Attribute::scalars("density", 1).with_data(density),
+        Attribute::scalars("pressure", 1).with_data(pressure),
+        Attribute::scalars("phase", 1).with_data(phase),
+        Attribute::scalars("id", 1).with_data(id),
+    ];
+    // Saturation of solids (0 for others), porosity of fluids (1 for others).
+    if let Some(s) = fields.saturation {
+        let data: Vec<f32> = (0..n)
+            .map(|k| {
+                if ps.phase(k) == Phase::Solid {
+                    s[k] as f32
+                } else {
+                    0.0
+                }
+            })
+            .collect();
+        point.push(Attribute::scalars("saturation", 1).with_data(data));
+    }
+    if let Some(p) = fields.porosity {
+        let data: Vec<f32> = (0..n)
+            .map(|k| {
+                if ps.phase(k) == Phase::Fluid {
+                    p[k] as f32
+                } else {
+                    1.0
+                }
+            })
+            .collect();
+        point.push(Attribute::scalars("porosity", 1).with_data(data));
+    }
+    poly_data(
+        format!("{} t = {:.6} s", sim.name, sim.time),
+        &set.position,
+        point,
+    )
+}
+
+/// The boundary particles of `sim` as one PolyData data set.
+pub fn boundary_dataset(sim: &Simulation) -> Vtk {
+    let b = &sim.particles.boundary;
+    let n = b.len();
+    let velocity: Vec<f32> = b
+        .velocity
+        .iter()
+        .flat_map(|v| [v.x as f32, v.y as f32, v.z as f32])
+        .collect();
+    let point = vec![
+        Attribute::vectors("velocity").with_data(velocity),
+        Attribute::scalars("phase", 1).with_data(vec![phase_id(Phase::Boundary); n]),
+        Attribute::scalars("id", 1).with_data((0..n as i32).collect::<Vec<i32>>()),
+        Attribute::scalars("volume", 1)
+            .with_data(b.volume.iter().map(|&v| v as f32).collect::<Vec<f32>>()),
+    ];
+    poly_data(format!("{} boundary", sim.name), &b.position, point)
+}
+
+fn poly_data(title: String, positions: &[sph_core::Vector3<f64>], point: Vec<Attribute>) -> Vtk {
+    let n = positions.len();
+    let points: Vec<f32> = positions
+        .iter()
+        .flat_map(|p| [p.x as f32, p.y as f32, p.z as f32])
+        .collect();
+    let mut vertices = Vec::with_capacity(2 * n);
+    for k in 0..n as u32 {
+        vertices.extend_from_slice(&[1, k]);
+    }
+    let piece = PolyDataPiece {
+        points: IOBuffer::from(points),
+        verts: Some(VertexNumbers::Legacy {
+            num_cells: n as u32,
+            vertices,
+        }),
+        data: Attributes {
+            point,
+            cell: Vec::new(),
+        },
+        ..Default::default()
+    };
+    Vtk {
+        version: Version::new((4, 2)),
+        title: title.replace(['\n', '\r'], " "),
+        byte_order: ByteOrder::BigEndian,
+        data: DataSet::inline(piece),
+        file_path: None,
+    }
+}
+
+/// Binary legacy bytes of `vtk`.
+pub fn encode(vtk: Vtk) -> Result<Vec<u8>, String> {
+    let mut bytes = Vec::new();
+    vtk.write_legacy(&mut bytes).map_err(|e| format!("{e:?}"))?;
+    Ok(bytes)
+}
+
+/// The ParaView collection of `(time, file)` frames.
+pub fn pvd_xml(frames: &[(f64, String)]) -> String {
+    let mut s = String::from(
+        "<?xml version=\"1.0\"?>\n<VTKFile type=\"Collection\" version=\"0.1\" byte_order=\"LittleEndian\">\n  <Collection>\n",
+    );
+    for (t, file) in frames {
+        let _ = writeln!(
+            s,
+            "    <DataSet timestep=\"{t}\" group=\"\" part=\"0\" file=\"{}\"/>",
+            xml_escape(file)
+        );
+    }
+    s.push_str("  </Collection>\n</VTKFile>\n");
+    s
+}
+
+fn xml_escape(s: &str) -> String {
+    s.replace('&', "&amp;")
+        .replace('"', "&quot;")
+        .replace('<', "&lt;")
+        .replace('>', "&gt;")
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn pvd_lists_frames_with_times() {
+        let xml = pvd_xml(&[
+            (0.0, "frame_00000.vtk".into()),
+            (0.04, "frame_00001.vtk".into()),
+        ]);
+        assert!(xml.contains("timestep=\"0\" group=\"\" part=\"0\" file=\"frame_00000.vtk\""));
+        assert!(xml.contains("timestep=\"0.04\""));
+        assert_eq!(xml.matches("<DataSet").count(), 2);
+    }
+
+    #[test]
+    fn poly_data_encodes_vertices_and_arrays() {
+        let pos = vec![
+            sph_core::Vector3::new(0.0, 1.0, 2.0),
+            sph_core::Vector3::new(3.0, 4.0, 5.0),
+        ];
+        let vtk = poly_data(
+            "test".into(),
+            &pos,
+            vec![Attribute::scalars("density", 1).with_data(vec![1000.0f32, 999.0])],
+        );
+        let bytes = encode(vtk).unwrap();
+        let text = String::from_utf8_lossy(&bytes);
+        assert!(text.starts_with("# vtk DataFile Version 4.2\ntest\nBINARY\n"));
+        assert!(text.contains("DATASET POLYDATA"));
+        assert!(text.contains("POINTS 2 float"));
+        assert!(text.contains("VERTICES 2 4"));
+        assert!(text.contains("POINT_DATA 2"));
+        assert!(text.contains("SCALARS density float 1"));
+    }
+
+    #[test]
+    fn binary_frame_parses_back() {
+        let pos = vec![
+            sph_core::Vector3::new(0.5, 1.0, 2.0),
+            sph_core::Vector3::new(3.0, 4.0, 5.0),
+        ];
+        let vtk = poly_data(
+            "round trip".into(),
+            &pos,
+            vec![
+                Attribute::vectors("velocity").with_data(vec![1.0f32, 2.0, 3.0, 4.0, 5.0, 6.0]),
+                Attribute::scalars("phase", 1).with_data(vec![0i32, 1]),
+            ],
+        );
+        let bytes = encode(vtk).unwrap();
+        let back = Vtk::parse_legacy_be(&bytes[..]).unwrap();
+        match back.data {
+            DataSet::PolyData { pieces, .. } => {
+                let Some(vtkio::model::Piece::Inline(piece)) = pieces.into_iter().next() else {
+                    panic!("no inline piece")
+                };
+                assert_eq!(piece.num_points(), 2);
+                assert_eq!(piece.num_verts(), 2);
+                assert_eq!(piece.data.point.len(), 2);
+                assert_eq!(
+                    piece.points.cast_into::<f32>().unwrap(),
+                    vec![0.5, 1.0, 2.0, 3.0, 4.0, 5.0]
+                );
+            }
+            other => panic!("not poly data: {other:?}"),
+        }
+    }
+}

@@ -1,0 +1,324 @@
+//! `sph run`: load a scene, step it to the end while writing frames and a
+//! progress bar, then print the timing table and write the summary.
+
+use crate::cli::{Format, RunArgs};
+use crate::error::CliError;
+use crate::output::summary::{RunInfo, Summary};
+use crate::output::FrameWriter;
+use crate::progress::{End, Progress};
+use crate::scenes;
+use sph_core::scene::{LoadedScene, SceneOverrides};
+use sph_core::world::TimeStepControl;
+use sph_solve::{PhaseKind, Simulation, SimulationOptions, StepError};
+use std::fmt::Write as _;
+use std::io::Write as _;
+use std::path::Path;
+use std::time::Instant;
+
+/// Simulated end time when neither the flags nor the scene give one.
+const DEFAULT_END_TIME: f64 = 1.0;
+/// Frames per simulated second without `--every`.
+const FRAMES_PER_SECOND: f64 = 25.0;
+
+/// Build the global rayon pool; returns the number of worker threads.
+pub fn setup_threads(threads: Option<u64>) -> Result<usize, CliError> {
+    if let Some(n) = threads {
+        let n = usize::try_from(n)
+            .map_err(|_| CliError::input(format!("--threads {n} is too large")))?;
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(n)
+            .build_global()
+            .map_err(|e| CliError::input(format!("cannot start {n} worker threads: {e}")))?;
+    }
+    Ok(rayon::current_num_threads())
+}
+
+/// Print the loader's warnings, once each, to stderr.
+pub fn print_warnings(warnings: &[String]) {
+    for w in warnings {
+        eprintln!("warning: {w}");
+    }
+}
+
+/// Check the time step control of a loaded scene before running it.
+pub fn check_time_step(control: &TimeStepControl) -> Result<(), CliError> {
+    let ok = match *control {
+        TimeStepControl::Fixed(dt) => dt.is_finite() && dt > 0.0,
+        TimeStepControl::Cfl {
+            factor, min, max, ..
+        } => [factor, min, max].iter().all(|v| v.is_finite() && *v > 0.0) && min <= max,
+    };
+    if ok {
+        Ok(())
+    } else {
+        Err(CliError::input(format!(
+            "the scene's time step control {control:?} is not usable"
+        )))
+    }
+}
+
+/// When frames are written.
+enum FrameSchedule {
+    /// Every this many steps (and at step 0).
+    EverySteps(u64),
+    /// At t = 0 and every `interval` s of simulated time.
+    EveryTime { interval: f64, next: f64 },
+}
+
+impl FrameSchedule {
+    fn new(every: Option<u64>) -> Self {
+        match every {
+            Some(k) => FrameSchedule::EverySteps(k.max(1)),
+            None => {
+                let interval = 1.0 / FRAMES_PER_SECOND;
+                FrameSchedule::EveryTime {
+                    interval,
+                    next: interval,
+                }
+            }
+        }
+    }
+
+    /// Is a frame due after the step just taken?
+    fn due(&mut self, sim: &Simulation) -> bool {
+        match self {
+            FrameSchedule::EverySteps(k) => (sim.stats.steps as u64) % *k == 0,
+            FrameSchedule::EveryTime { interval, next } => {
+                // Slack of a fraction of a step against summed round-off.
+                let t = sim.time + 1e-3 * sim.last.dt;
+                if t >= *next {
+                    *next = ((t / *interval).floor() + 1.0) * *interval;
+                    true
+                } else {
+                    false
+                }
+            }
+        }
+    }
+}
+
+pub fn run(args: &RunArgs) -> Result<(), CliError> {
+    let started = Instant::now();
+    let threads = setup_threads(args.threads)?;
+    let scene = scenes::resolve(&args.scene)?;
+    let overrides = SceneOverrides {
+        particle_radius: args.radius,
+        mode: args.mode.map(Into::into),
+    };
+    let LoadedScene {
+        world,
+        warnings,
+        description,
+    } = scenes::load(&scene, &overrides)?;
+    print_warnings(&warnings);
+    check_time_step(&world.settings.time_step)?;
+
+    let end = match (args.steps, args.until) {
+        (Some(n), _) => End::Steps(n),
+        (None, Some(t)) => End::Time(t),
+        (None, None) => End::Time(
+            world
+                .settings
+                .stop_at
+                .filter(|t| t.is_finite() && *t > 0.0)
+                .unwrap_or(DEFAULT_END_TIME),
+        ),
+    };
+    let out_dir = args
+        .out
+        .clone()
+        .unwrap_or_else(|| Path::new("out").join(&scene.name));
+    if let Some(summary) = &args.summary {
+        ensure_parent(summary)?;
+    }
+    let mut writer = FrameWriter::create(&out_dir, args.format)?;
+
+    let mut sim = Simulation::new(world, SimulationOptions::default());
+    let mut info = RunInfo {
+        scene_file: scene.path.display().to_string(),
+        description,
+        warnings,
+        threads,
+        end_time: match end {
+            End::Time(t) => Some(t),
+            End::Steps(_) => None,
+        },
+        ..Default::default()
+    };
+
+    let mut progress = Progress::new(end, args.quiet);
+    let mut schedule = FrameSchedule::new(args.every);
+    let outcome = step_loop(&mut sim, end, &mut writer, &mut schedule, &mut progress);
+    progress.finish();
+
+    info.frames = writer.frames();
+    info.wall_s = started.elapsed().as_secs_f64();
+    let failure = match outcome {
+        Ok(()) => None,
+        Err(LoopError::Step(e)) => {
+            info.non_finite = matches!(e, StepError::NotFinite { .. });
+            info.error = Some(e.to_string());
+            Some(CliError::Simulation(format!(
+                "step {} at t = {:.6} s failed: {e}",
+                sim.stats.steps + 1,
+                sim.time
+            )))
+        }
+        Err(LoopError::Output(e)) => {
+            info.error = Some(e.to_string());
+            Some(e)
+        }
+    };
+
+    if !args.quiet {
+        let stdout = std::io::stdout();
+        let frames_dir = (args.format != Format::None).then_some(writer.dir());
+        let _ = stdout
+            .lock()
+            .write_all(report(&sim, &info, frames_dir).as_bytes());
+    }
+    if let Some(path) = &args.summary {
+        let summary = Summary::collect(&sim, &info);
+        if let Err(e) = summary.write(path) {
+            // The run's own failure is the more important message.
+            match failure {
+                Some(f) => {
+                    eprintln!("error: {e}");
+                    return Err(f);
+                }
+                None => return Err(e),
+            }
+        }
+    }
+    match failure {
+        Some(f) => Err(f),
+        None => Ok(()),
+    }
+}
+
+enum LoopError {
+    Step(StepError),
+    Output(CliError),
+}
+
+fn step_loop(
+    sim: &mut Simulation,
+    end: End,
+    writer: &mut FrameWriter,
+    schedule: &mut FrameSchedule,
+    progress: &mut Progress,
+) -> Result<(), LoopError> {
+    writer.write(sim).map_err(LoopError::Output)?;
+    let mut last_written = 0usize;
+    while !end.reached(sim) {
+        if let Err(e) = sim.step() {
+            return Err(LoopError::Step(e));
+        }
+        if schedule.due(sim) {
+            writer.write(sim).map_err(LoopError::Output)?;
+            last_written = sim.stats.steps;
+        }
+        progress.update(sim);
+    }
+    // The final state, unless it is already the last frame.
+    if last_written != sim.stats.steps {
+        writer.write(sim).map_err(LoopError::Output)?;
+    }
+    Ok(())
+}
+
+/// Create the directory that will hold `file`.
+fn ensure_parent(file: &Path) -> Result<(), CliError> {
+    if file.is_dir() {
+        return Err(CliError::input(format!(
+            "summary path {} is a directory",
+            file.display()
+        )));
+    }
+    match file.parent() {
+        Some(p) if !p.as_os_str().is_empty() => {
+            std::fs::create_dir_all(p).map_err(|e| CliError::io("cannot create directory", p, &e))
+        }
+        _ => Ok(()),
+    }
+}
+
+/// The end-of-run report: counts, timing table by phase, iterations.
+pub fn report(sim: &Simulation, info: &RunInfo, out_dir: Option<&Path>) -> String {
+    let stats = &sim.stats;
+    let ps = &sim.particles;
+    let mut s = String::new();
+    let _ = writeln!(
+        s,
+        "{}: {} fluid, {} solid, {} boundary particles; r = {} m; {} mode; {} threads",
+        sim.name,
+        ps.n_fluid,
+        ps.n_solid(),
+        ps.boundary.len(),
+        sim.particle_radius,
+        sim.settings.mode.name(),
+        info.threads
+    );
+    let _ = writeln!(
+        s,
+        "{} steps to t = {:.4} s (mean Δt {:.4} ms) in {:.2} s wall{}",
+        stats.steps,
+        sim.time,
+        1e3 * stats.per_step(stats.sim_time),
+        info.wall_s,
+        match out_dir {
+            Some(d) => format!("; {} frames in {}", info.frames, d.display()),
+            None => String::new(),
+        }
+    );
+    let total = stats.times.total();
+    let _ = writeln!(s);
+    let _ = writeln!(
+        s,
+        "{:<20} {:>12} {:>10} {:>7}",
+        "phase", "total ms", "ms/step", "%"
+    );
+    for phase in PhaseKind::ALL {
+        let t = stats.times.get(phase);
+        let pct = if total > 0.0 { 100.0 * t / total } else { 0.0 };
+        let _ = writeln!(
+            s,
+            "{:<20} {:>12.1} {:>10.3} {:>7.1}",
+            phase.name(),
+            1e3 * t,
+            1e3 * stats.per_step(t),
+            pct
+        );
+    }
+    let _ = writeln!(
+        s,
+        "{:<20} {:>12.1} {:>10.3} {:>7.1}",
+        "step",
+        1e3 * total,
+        1e3 * stats.per_step(total),
+        100.0
+    );
+    let _ = writeln!(s);
+    let _ = writeln!(
+        s,
+        "non-pressure CG: {:.2} iterations/step (max {}, {} steps at the cap), max force residual {:.2e}",
+        stats.per_step(stats.cg_iterations as f64),
+        stats.max_cg_iterations,
+        stats.cg_max_iterations_hit,
+        stats.max_force_residual
+    );
+    let _ = writeln!(
+        s,
+        "pressure: {:.2} iterations/step (max {}, {} steps at the cap); last density error {:.4} % avg, {:.4} % max",
+        stats.per_step(stats.pressure_iterations as f64),
+        stats.max_pressure_iterations,
+        stats.pressure_max_iterations_hit,
+        sim.last.pressure.density_error_avg_percent,
+        sim.last.pressure.density_error_max_percent
+    );
+    let outside = sim.particles_outside_domain();
+    if outside > 0 {
+        let _ = writeln!(s, "{outside} particles outside the domain");
+    }
+    s
+}

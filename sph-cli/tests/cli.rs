@@ -1,0 +1,451 @@
+//! End-to-end tests of the `sph` binary on a tiny scene (75 fluid particles
+//! at r = 5 cm in a unit box) written to a temporary directory.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+use std::sync::atomic::{AtomicUsize, Ordering};
+
+const TINY_SCENE: &str = r#"{
+	"Description": "Tiny test scene: a small block of water in a unit box",
+	"Configuration": {
+		"particleRadius": 0.05,
+		"timeStepSize": 0.001,
+		"cflMethod": 0,
+		"stopAt": 0.01,
+		"boundaryHandlingMethod": 0
+	},
+	"Materials": [ { "id": "water", "density0": 1000, "PIISPH": { "viscosity": 0.01 } } ],
+	"RigidBodies": [
+		{ "geometryFile": "UnitBox.obj", "translation": [0, 0.5, 0], "scale": [1, 1, 1], "isWall": true, "mapInvert": true }
+	],
+	"FluidBlocks": [ { "id": "water", "start": [-0.3, 0.0, -0.3], "end": [0.3, 0.4, 0.3] } ]
+}
+"#;
+/// 5 x 3 x 5 particles (MODEL.md §1 sampling).
+const TINY_FLUID: usize = 75;
+
+/// A fresh, empty directory for one test.
+fn temp_dir(tag: &str) -> PathBuf {
+    static COUNTER: AtomicUsize = AtomicUsize::new(0);
+    let n = COUNTER.fetch_add(1, Ordering::Relaxed);
+    let dir = std::env::temp_dir().join(format!("sph-cli-test-{}-{tag}-{n}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).expect("create temp dir");
+    dir
+}
+
+/// A temp dir holding `tiny.json`; returns (dir, scene path).
+fn tiny_scene(tag: &str) -> (PathBuf, PathBuf) {
+    let dir = temp_dir(tag);
+    let scene = dir.join("tiny.json");
+    std::fs::write(&scene, TINY_SCENE).expect("write scene");
+    (dir, scene)
+}
+
+fn sph(args: &[&str]) -> Output {
+    sph_env(args, &[])
+}
+
+fn sph_env(args: &[&str], env: &[(&str, &Path)]) -> Output {
+    let mut cmd = Command::new(env!("CARGO_BIN_EXE_sph"));
+    cmd.args(args).env_remove("SPH_SCENES_DIR");
+    for (k, v) in env {
+        cmd.env(k, v);
+    }
+    cmd.output().expect("run sph")
+}
+
+fn s(p: &Path) -> &str {
+    p.to_str().expect("utf-8 temp path")
+}
+
+fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+fn assert_ok(o: &Output) {
+    assert_eq!(
+        o.status.code(),
+        Some(0),
+        "stderr:\n{}\nstdout:\n{}",
+        stderr(o),
+        String::from_utf8_lossy(&o.stdout)
+    );
+}
+
+/// Exit code 2 and exactly one line on stderr, an `error:` naming `needle`.
+fn assert_input_error(o: &Output, needle: &str) {
+    assert_eq!(o.status.code(), Some(2), "stderr:\n{}", stderr(o));
+    let err = stderr(o);
+    let lines: Vec<&str> = err.lines().collect();
+    assert_eq!(lines.len(), 1, "expected one line, got:\n{err}");
+    assert!(lines[0].starts_with("error: "), "{err}");
+    assert!(lines[0].contains(needle), "`{needle}` not named in: {err}");
+    assert!(!err.contains("panicked"), "{err}");
+}
+
+fn sorted_files(dir: &Path, ext: &str) -> Vec<String> {
+    let mut v: Vec<String> = std::fs::read_dir(dir)
+        .expect("read dir")
+        .flatten()
+        .filter_map(|e| e.file_name().into_string().ok())
+        .filter(|n| n.ends_with(ext))
+        .collect();
+    v.sort();
+    v
+}
+
+#[test]
+fn csv_frames_have_header_and_rows() {
+    let (dir, scene) = tiny_scene("csv");
+    let out = dir.join("frames");
+    let o = sph(&[
+        "run",
+        s(&scene),
+        "--steps",
+        "3",
+        "--every",
+        "1",
+        "--format",
+        "csv",
+        "--out",
+        s(&out),
+        "-q",
+    ]);
+    assert_ok(&o);
+    assert!(o.stdout.is_empty(), "-q prints nothing on stdout");
+    let files = sorted_files(&out, ".csv");
+    assert_eq!(
+        files,
+        [
+            "frame_00000.csv",
+            "frame_00001.csv",
+            "frame_00002.csv",
+            "frame_00003.csv"
+        ]
+    );
+    for (i, f) in files.iter().enumerate() {
+        let text = std::fs::read_to_string(out.join(f)).unwrap();
+        let mut lines = text.lines();
+        assert_eq!(
+            lines.next(),
+            Some("phase,id,x,y,z,vx,vy,vz,density,pressure,saturation,porosity")
+        );
+        let rows: Vec<Vec<&str>> = lines.map(|l| l.split(',').collect()).collect();
+        assert!(
+            rows.iter().all(|r| r.len() == 12),
+            "{f}: every row has 12 fields"
+        );
+        let fluid = rows.iter().filter(|r| r[0] == "fluid").count();
+        let boundary = rows.iter().filter(|r| r[0] == "boundary").count();
+        assert_eq!(fluid, TINY_FLUID, "{f}");
+        if i == 0 {
+            assert!(boundary > 0, "boundary rows in the first frame");
+        } else {
+            assert_eq!(boundary, 0, "{f}: boundary rows only in the first frame");
+        }
+        for r in rows.iter().filter(|r| r[0] == "fluid") {
+            let density: f64 = r[8].parse().expect("density is a number");
+            assert!(density > 0.0 && density.is_finite());
+            for c in &r[2..8] {
+                assert!(c.parse::<f64>().is_ok_and(f64::is_finite), "{f}: {c}");
+            }
+        }
+    }
+    // No temporary files left behind.
+    assert!(std::fs::read_dir(&out)
+        .unwrap()
+        .flatten()
+        .all(|e| !e.file_name().to_string_lossy().starts_with('.')));
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn vtk_frames_boundary_and_series() {
+    let (dir, scene) = tiny_scene("vtk");
+    let out = dir.join("vtk");
+    let o = sph(&[
+        "run",
+        s(&scene),
+        "--steps",
+        "2",
+        "--every",
+        "1",
+        "--out",
+        s(&out),
+        "-q",
+    ]);
+    assert_ok(&o);
+    let files = sorted_files(&out, ".vtk");
+    assert_eq!(
+        files,
+        [
+            "boundary.vtk",
+            "frame_00000.vtk",
+            "frame_00001.vtk",
+            "frame_00002.vtk"
+        ]
+    );
+    for f in &files {
+        let bytes = std::fs::read(out.join(f)).unwrap();
+        let text = String::from_utf8_lossy(&bytes);
+        assert!(text.starts_with("# vtk DataFile Version"), "{f}");
+        assert!(text.contains("DATASET POLYDATA"), "{f}");
+    }
+    let frame =
+        String::from_utf8_lossy(&std::fs::read(out.join("frame_00001.vtk")).unwrap()).into_owned();
+    assert!(frame.contains(&format!("POINTS {TINY_FLUID} float")));
+    for name in ["velocity", "density", "pressure", "phase", "id"] {
+        assert!(frame.contains(name), "array {name} in frame");
+    }
+    let pvd = std::fs::read_to_string(out.join("series.pvd")).unwrap();
+    assert!(pvd.contains("type=\"Collection\""));
+    assert_eq!(pvd.matches("<DataSet ").count(), 3);
+    assert!(pvd.contains("file=\"frame_00002.vtk\""));
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn default_frames_every_25th_of_a_second() {
+    let (dir, scene) = tiny_scene("schedule");
+    let out = dir.join("frames");
+    let o = sph(&[
+        "run",
+        s(&scene),
+        "--until",
+        "0.1",
+        "--format",
+        "csv",
+        "--out",
+        s(&out),
+        "-q",
+    ]);
+    assert_ok(&o);
+    // t = 0, 0.04, 0.08 and the final state at 0.1.
+    assert_eq!(sorted_files(&out, ".csv").len(), 4);
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn summary_has_keys_and_is_finite() {
+    let (dir, scene) = tiny_scene("summary");
+    let summary = dir.join("nested").join("summary.json");
+    let o = sph(&[
+        "run",
+        s(&scene),
+        "--steps",
+        "3",
+        "--format",
+        "none",
+        "--summary",
+        s(&summary),
+        "--threads",
+        "1",
+    ]);
+    assert_ok(&o);
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    for phase in [
+        "neighbour search",
+        "density",
+        "non-pressure solve",
+        "pressure solve",
+        "integration",
+    ] {
+        assert!(
+            stdout.contains(phase),
+            "timing table lists {phase}:\n{stdout}"
+        );
+    }
+    let text = std::fs::read_to_string(&summary).expect("summary written");
+    let v: serde_json::Value = serde_json::from_str(&text).expect("summary is JSON");
+    for key in [
+        "scene",
+        "fluid_particles",
+        "solid_particles",
+        "boundary_particles",
+        "steps",
+        "sim_time",
+        "dt_avg_ms",
+        "step_ms",
+        "neighbor_ms",
+        "nonpressure_ms",
+        "nonpressure_iterations",
+        "pressure_ms",
+        "pressure_iterations",
+        "density_error_avg_percent",
+        "density_error_max_percent",
+        "max_speed",
+        "kinetic_energy",
+        "finite",
+        "fluid_mass",
+        "solid_mass",
+        "mode",
+        "particle_radius",
+        "cg_max_iterations_hit",
+        "pressure_max_iterations_hit",
+        "max_cg_iterations",
+        "max_pressure_iterations",
+        "nonpressure_residual_max",
+        "particles_outside_domain",
+        "threads",
+        "warnings",
+    ] {
+        assert!(v.get(key).is_some(), "summary key {key} missing:\n{text}");
+    }
+    assert_eq!(v["finite"], serde_json::Value::Bool(true));
+    assert_eq!(v["steps"], 3);
+    assert_eq!(v["fluid_particles"], TINY_FLUID);
+    assert_eq!(v["solid_particles"], 0);
+    assert_eq!(v["threads"], 1);
+    assert_eq!(v["scene"], "tiny");
+    assert_eq!(v["mode"], "coupled");
+    assert!(
+        (v["fluid_mass"].as_f64().unwrap() - TINY_FLUID as f64 * 1000.0 * 0.1f64.powi(3)).abs()
+            < 1e-9
+    );
+    assert!((v["sim_time"].as_f64().unwrap() - 0.003).abs() < 1e-12);
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn bad_scene_path_is_one_line_exit_2() {
+    let dir = temp_dir("badpath");
+    let missing = dir.join("no-such-scene.json");
+    let o = sph(&["run", s(&missing), "--steps", "1", "--format", "none"]);
+    assert_input_error(&o, "no-such-scene");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn broken_scene_is_one_line_exit_2() {
+    let dir = temp_dir("broken");
+    let scene = dir.join("broken.json");
+    std::fs::write(&scene, "{ \"Configuration\": { \"particleRadius\": -1 } }").unwrap();
+    let o = sph(&["run", s(&scene), "--steps", "1", "--format", "none"]);
+    assert_input_error(&o, "broken.json");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn unwritable_out_is_one_line_exit_2() {
+    let (dir, scene) = tiny_scene("unwritable");
+    let file = dir.join("a-file");
+    std::fs::write(&file, "not a directory").unwrap();
+    let out = file.join("frames");
+    let o = sph(&["run", s(&scene), "--steps", "1", "--out", s(&out), "-q"]);
+    assert_input_error(&o, "a-file");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn bad_flags_exit_2() {
+    let o = sph(&["run", "x", "--steps", "2", "--until", "1"]);
+    assert_eq!(o.status.code(), Some(2));
+    let o = sph(&["run", "x", "--format", "xml"]);
+    assert_eq!(o.status.code(), Some(2));
+}
+
+#[test]
+fn builtin_names_and_listing_use_scenes_dir() {
+    let (dir, _) = tiny_scene("builtin");
+    std::fs::create_dir_all(dir.join("family")).unwrap();
+    std::fs::write(dir.join("family").join("variant-a.json"), TINY_SCENE).unwrap();
+    let env = [("SPH_SCENES_DIR", dir.as_path())];
+    let o = sph_env(&["scenes"], &env);
+    assert_ok(&o);
+    let listing = String::from_utf8_lossy(&o.stdout);
+    let lines: Vec<&str> = listing.lines().collect();
+    assert_eq!(lines.len(), 2, "{listing}");
+    assert!(lines[0].starts_with("family/variant-a "));
+    assert!(lines[1].starts_with("tiny "));
+    assert!(lines[1].contains("Tiny test scene"));
+
+    let summary = dir.join("s.json");
+    let o = sph_env(
+        &[
+            "run",
+            "family/variant-a",
+            "--steps",
+            "1",
+            "--format",
+            "none",
+            "-q",
+            "--summary",
+            s(&summary),
+        ],
+        &env,
+    );
+    assert_ok(&o);
+    let v: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&summary).unwrap()).unwrap();
+    assert_eq!(v["scene"], "family/variant-a");
+    let o = sph_env(&["run", "nope", "--steps", "1"], &env);
+    assert_input_error(&o, "nope");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn bench_writes_markdown_table() {
+    let (dir, scene) = tiny_scene("bench");
+    let md = dir.join("bench.md");
+    let o = sph(&[
+        "bench",
+        "--scenes",
+        s(&scene),
+        "--radius",
+        "0.05",
+        "--steps",
+        "2",
+        "--out",
+        s(&md),
+        "-q",
+    ]);
+    assert_ok(&o);
+    let table = std::fs::read_to_string(&md).unwrap();
+    assert_eq!(table, String::from_utf8_lossy(&o.stdout));
+    let rows: Vec<&str> = table
+        .lines()
+        .filter(|l| l.starts_with("| tiny |"))
+        .collect();
+    assert_eq!(rows.len(), 1, "{table}");
+    assert!(rows[0].contains(&format!("| {TINY_FLUID} |")), "{table}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn non_finite_run_exits_1_with_summary() {
+    // Absurd gravity and Δt: the second step overflows to infinity.
+    let dir = temp_dir("nonfinite");
+    let scene = dir.join("blow.json");
+    let text = TINY_SCENE.replace(
+        "\"timeStepSize\": 0.001",
+        "\"timeStepSize\": 1.0, \"gravitation\": [0, -1e308, 0]",
+    );
+    assert_ne!(text, TINY_SCENE);
+    std::fs::write(&scene, text).unwrap();
+    let summary = dir.join("summary.json");
+    let o = sph(&[
+        "run",
+        s(&scene),
+        "--steps",
+        "5",
+        "--format",
+        "none",
+        "-q",
+        "--summary",
+        s(&summary),
+    ]);
+    assert_eq!(o.status.code(), Some(1), "stderr:\n{}", stderr(&o));
+    let err = stderr(&o);
+    assert_eq!(
+        err.lines().filter(|l| l.starts_with("error: ")).count(),
+        1,
+        "{err}"
+    );
+    assert!(err.contains("non-finite"), "{err}");
+    let v: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&summary).unwrap()).unwrap();
+    assert_eq!(v["finite"], serde_json::Value::Bool(false));
+    assert!(v["steps"].as_u64().unwrap() < 5);
+    let _ = std::fs::remove_dir_all(&dir);
+}
