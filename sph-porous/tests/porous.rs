@@ -221,6 +221,13 @@ impl Fixture {
     }
 }
 
+/// Drag and capillary apart, then fused.
+fn all_coupling_blocks(f: &Fixture) -> Vec<Box<dyn Block>> {
+    let mut blocks = separate_coupling_blocks(&f.ctx());
+    blocks.extend(coupling_blocks(&f.ctx()));
+    blocks
+}
+
 fn product(block: &dyn Block, v: &[Vector3<f64>]) -> Vec<Vector3<f64>> {
     let mut out = vec![Vector3::zeros(); v.len()];
     block.add_product(v, &mut out);
@@ -263,9 +270,9 @@ fn magnitude(v: &[Vector3<f64>]) -> f64 {
 #[test]
 fn product_and_diagonal_equal_the_assembled_entries() {
     let f = Fixture::overlap(1, 4, 6, true);
-    let blocks = coupling_blocks(&f.ctx());
+    let blocks = all_coupling_blocks(&f);
     let names: Vec<_> = blocks.iter().map(|b| b.name()).collect();
-    assert_eq!(names, ["drag", "capillary"]);
+    assert_eq!(names, ["drag", "capillary", "drag+capillary"]);
     for block in &blocks {
         let a = dense(block.as_ref(), f.n());
         assert!(a.amax() > 0.0, "{}: no entries", block.name());
@@ -298,7 +305,7 @@ fn product_and_diagonal_equal_the_assembled_entries() {
 #[test]
 fn coupling_operators_are_symmetric_and_negative_semidefinite() {
     let f = Fixture::overlap(2, 3, 5, true);
-    for block in coupling_blocks(&f.ctx()) {
+    for block in all_coupling_blocks(&f) {
         let a = dense(block.as_ref(), f.n());
         let largest = a.amax();
         assert!(largest > 0.0);
@@ -332,7 +339,7 @@ fn coupling_operators_are_symmetric_and_negative_semidefinite() {
 fn coupling_conserves_momentum() {
     let f = Fixture::overlap(3, 4, 6, true);
     let x = &f.particles.dynamic.position;
-    for block in coupling_blocks(&f.ctx()) {
+    for block in all_coupling_blocks(&f) {
         let v = &f.particles.dynamic.velocity;
         let mut force = product(block.as_ref(), v);
         let b = rhs(block.as_ref(), f.n());
@@ -368,12 +375,48 @@ fn coupling_conserves_momentum() {
 }
 
 #[test]
+fn fused_block_is_drag_plus_capillary() {
+    let f = Fixture::overlap(14, 4, 6, true);
+    let separate = separate_coupling_blocks(&f.ctx());
+    let fused = coupling_blocks(&f.ctx());
+    assert_eq!(fused.len(), 1);
+    let fused = fused[0].as_ref();
+    let n = f.n();
+    let v = random_vectors(15, n);
+    let (mut a, mut b, mut d) = (
+        vec![Vector3::zeros(); n],
+        vec![Vector3::zeros(); n],
+        vec![Matrix3::zeros(); n],
+    );
+    for block in &separate {
+        block.add_product(&v, &mut a);
+        block.add_rhs(&mut b);
+        block.add_diagonal(&mut d);
+    }
+    let mut fd = vec![Matrix3::zeros(); n];
+    fused.add_diagonal(&mut fd);
+    let (fa, fb) = (product(fused, &v), rhs(fused, n));
+    for k in 0..n {
+        assert!((fa[k] - a[k]).norm() <= 1e-12 * magnitude(&a));
+        assert!((fb[k] - b[k]).norm() <= 1e-12 * magnitude(&b));
+        assert!((fd[k] - d[k]).amax() <= 1e-12 * d.iter().map(|m| m.amax()).fold(0.0, f64::max));
+    }
+    let sum = dense(separate[0].as_ref(), n) + dense(separate[1].as_ref(), n);
+    assert!((dense(fused, n) - &sum).amax() <= 1e-12 * sum.amax());
+}
+
+#[test]
 fn solid_rows_are_the_transpose_of_the_fluid_rows() {
     let f = Fixture::overlap(4, 4, 6, true);
     let ns = f.particles.n_solid();
     let drag = f.drag();
     let capillary = f.capillary();
-    for (fluid, solid) in [drag.rows(), capillary.rows()] {
+    let fused = PorousCouplingBlock::new(
+        &f.ctx(),
+        &f.fields,
+        &FluidSolidPairs::from_context(&f.ctx()),
+    );
+    for (fluid, solid) in [drag.rows(), capillary.rows(), fused.rows()] {
         assert!(!fluid.coefficients.is_empty());
         let t = fluid.transposed(ns);
         assert_eq!(t.list, solid.list);
@@ -705,10 +748,7 @@ fn blocks_a_scene_does_not_need_are_not_built() {
         adhesion: 0.0,
         ..all.clone()
     };
-    assert_eq!(
-        names(&all, Some(&f.fields)),
-        ["drag", "capillary", "buoyancy"]
-    );
+    assert_eq!(names(&all, Some(&f.fields)), ["drag+capillary", "buoyancy"]);
     assert_eq!(names(&no_drag, Some(&f.fields)), ["capillary", "buoyancy"]);
     assert_eq!(names(&no_capillary, Some(&f.fields)), ["drag", "buoyancy"]);
     assert_eq!(names(&neither, Some(&f.fields)), ["buoyancy"]);
@@ -721,6 +761,17 @@ fn blocks_a_scene_does_not_need_are_not_built() {
     assert!(capillary_block(&f.ctx_with(&no_capillary, Some(&f.fields))).is_none());
     assert_eq!(drag_block(&f.ctx()).unwrap().name(), "drag");
     assert_eq!(capillary_block(&f.ctx()).unwrap().name(), "capillary");
+    let separate: Vec<_> = separate_coupling_blocks(&f.ctx())
+        .iter()
+        .map(|b| b.name())
+        .collect();
+    assert_eq!(separate, ["drag", "capillary"]);
+    let only: Vec<_> = separate_coupling_blocks(&f.ctx_with(&no_drag, Some(&f.fields)))
+        .iter()
+        .map(|b| b.name())
+        .collect();
+    assert_eq!(only, ["capillary"]);
+    assert!(separate_coupling_blocks(&f.ctx_with(&neither, Some(&f.fields))).is_empty());
     assert_eq!(
         coupling_blocks(&f.ctx_with(&neither, Some(&f.fields))).len(),
         0
@@ -835,21 +886,6 @@ fn timing_at_scale() {
         particles.n_solid(),
         pairs.len()
     );
-    time("map_pairs (x only)", &mut || {
-        drop(pairs.map_pairs(|i, s| particles.dynamic.position[i] - particles.dynamic.position[s]))
-    });
-    let coefficients = pairs.map_pairs(|i, s| sph_core::block::PairCoefficient {
-        iso: 1.0,
-        aniso: 0.0,
-        x: particles.dynamic.position[i] - particles.dynamic.position[s],
-    });
-    time("to_solid_order", &mut || {
-        drop(pairs.to_solid_order(&coefficients))
-    });
-    time("pair_rows", &mut || {
-        drop(pairs.pair_rows(coefficients.clone()))
-    });
-    time("clone coefficients", &mut || drop(coefficients.clone()));
     time("DragBlock::new", &mut || {
         drop(DragBlock::new(&ctx, &fields, &pairs))
     });
@@ -857,10 +893,14 @@ fn timing_at_scale() {
         drop(CapillaryBlock::new(&ctx, &fields, &pairs))
     });
     time("BuoyancyBlock::new", &mut || drop(BuoyancyBlock::new(&ctx)));
-    time("porous_blocks (all three)", &mut || {
+    time("PorousCouplingBlock::new", &mut || {
+        drop(PorousCouplingBlock::new(&ctx, &fields, &pairs))
+    });
+    time("porous_blocks (fused + buoyancy)", &mut || {
         drop(porous_blocks(&ctx))
     });
-    let blocks = porous_blocks(&ctx);
+    let mut blocks = separate_coupling_blocks(&ctx);
+    blocks.extend(porous_blocks(&ctx));
     let v = particles.dynamic.velocity.clone();
     let mut out = vec![Vector3::zeros(); v.len()];
     for b in &blocks {

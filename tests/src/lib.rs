@@ -41,3 +41,38 @@ pub fn simulation_with(name: &str, overrides: SceneOverrides) -> Simulation {
     let loaded = load_scene_file(&path, &overrides).unwrap_or_else(|e| panic!("{e}"));
     Simulation::new(loaded.world, SimulationOptions::default())
 }
+
+/// A scene file as JSON, to be changed by a test before loading.
+pub fn scene_json(path: &std::path::Path) -> serde_json::Value {
+    let text = std::fs::read_to_string(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    serde_json::from_str(&text).unwrap_or_else(|e| panic!("{}: {e}", path.display()))
+}
+
+/// A simulation of a scene given as JSON.
+pub fn simulation_from_json(name: &str, scene: &serde_json::Value, overrides: SceneOverrides) -> Simulation {
+    let loaded = sph_core::scene::load_scene_str(&scene.to_string(), &format!("{name}.json"), &overrides)
+        .unwrap_or_else(|e| panic!("{e}"));
+    Simulation::new(loaded.world, SimulationOptions::default())
+}
+
+/// Run until `t` (simulated seconds), panicking with the time on a failed step.
+pub fn run_until(sim: &mut Simulation, t: f64) {
+    while sim.time < t - 1e-9 {
+        let now = sim.time;
+        if let Err(e) = sim.step() {
+            panic!("{}: step failed at t = {now:.4}: {e}", sim.name);
+        }
+    }
+}
+
+/// Mean position of the solid particles.
+pub fn solid_centre(sim: &Simulation) -> sph_core::Vector3<f64> {
+    let solids = &sim.particles.dynamic.position[sim.particles.solid_range()];
+    solids.iter().sum::<sph_core::Vector3<f64>>() / solids.len().max(1) as f64
+}
+
+/// Mean position of the fluid particles.
+pub fn fluid_centre(sim: &Simulation) -> sph_core::Vector3<f64> {
+    let fluid = &sim.particles.dynamic.position[sim.particles.fluid_range()];
+    fluid.iter().sum::<sph_core::Vector3<f64>>() / fluid.len().max(1) as f64
+}
