@@ -150,27 +150,9 @@ impl Simulation {
     /// Densities (and porous fields) of the current state without stepping,
     /// so that output at t = 0 shows real values.
     pub fn refresh_fields(&mut self) {
-        let neighborhoods = Neighborhoods::find(
-            &self.particles,
-            self.kernel.h(),
-            self.dynamic_search.as_mut(),
-            Some(self.boundary_search.as_ref()),
-        );
+        let neighborhoods = self.find_neighborhoods();
         let pairs = DensityPairs::compute(&self.particles, &neighborhoods, &self.density_params);
-        if needs_porous_fields(&self.particles) {
-            let ctx = StepContext {
-                particles: &self.particles,
-                neighborhoods: &neighborhoods,
-                density_hat: &pairs.density_hat,
-                kernel: self.kernel,
-                volume0: self.density_params.volume0,
-                materials: &self.materials,
-                settings: &self.settings,
-                dt: 0.0,
-                porous: None,
-            };
-            self.porous = Some(porous_fields_for(&ctx));
-        }
+        self.porous = self.porous_fields(&neighborhoods, &pairs, 0.0);
         self.density_hat = pairs.density_hat;
     }
 
@@ -201,34 +183,15 @@ impl Simulation {
         {
             self.reorder_fluid();
         }
-        let neighborhoods = Neighborhoods::find(
-            &self.particles,
-            self.kernel.h(),
-            self.dynamic_search.as_mut(),
-            Some(self.boundary_search.as_ref()),
-        );
+        let neighborhoods = self.find_neighborhoods();
         clock.lap(PhaseKind::Neighbors);
 
         let pairs = DensityPairs::compute(&self.particles, &neighborhoods, &self.density_params);
         clock.lap(PhaseKind::Density);
 
-        let mut ctx = StepContext {
-            particles: &self.particles,
-            neighborhoods: &neighborhoods,
-            density_hat: &pairs.density_hat,
-            kernel: self.kernel,
-            volume0: self.density_params.volume0,
-            materials: &self.materials,
-            settings: &self.settings,
-            dt,
-            porous: None,
-        };
         // Porosity, saturation and rotations only where the scene has solids.
-        let porous = needs_porous_fields(&self.particles).then(|| porous_fields_for(&ctx));
-        if let Some(elastic) = self.elastic.as_mut() {
-            elastic.update_rotations(&self.particles);
-        }
-        ctx.porous = porous.as_ref();
+        let porous = self.porous_fields(&neighborhoods, &pairs, dt);
+        let ctx = self.context(&neighborhoods, &pairs, porous.as_ref(), dt);
         clock.lap(PhaseKind::Porous);
 
         let plan = SolvePlan::build(&ctx, self.elastic.as_ref());
@@ -276,6 +239,65 @@ impl Simulation {
         };
         self.stats.record(&self.last);
         Ok(&self.last)
+    }
+
+    fn find_neighborhoods(&mut self) -> Neighborhoods {
+        Neighborhoods::find(
+            &self.particles,
+            self.kernel.h(),
+            self.dynamic_search.as_mut(),
+            Some(self.boundary_search.as_ref()),
+        )
+    }
+
+    /// Porosity and saturation (when the scene has fluid and solids), and
+    /// the solids' rotations brought up to date.
+    fn porous_fields(
+        &mut self,
+        neighborhoods: &Neighborhoods,
+        pairs: &DensityPairs,
+        dt: f64,
+    ) -> Option<PorousFields> {
+        let porous = needs_porous_fields(&self.particles)
+            .then(|| porous_fields_for(&self.context(neighborhoods, pairs, None, dt)));
+        if let Some(elastic) = self.elastic.as_mut() {
+            elastic.update_rotations(&self.particles);
+        }
+        porous
+    }
+
+    fn context<'a>(
+        &'a self,
+        neighborhoods: &'a Neighborhoods,
+        pairs: &'a DensityPairs,
+        porous: Option<&'a PorousFields>,
+        dt: f64,
+    ) -> StepContext<'a> {
+        StepContext {
+            particles: &self.particles,
+            neighborhoods,
+            density_hat: &pairs.density_hat,
+            kernel: self.kernel,
+            volume0: self.density_params.volume0,
+            materials: &self.materials,
+            settings: &self.settings,
+            dt,
+            porous,
+        }
+    }
+
+    /// Every block of the coupled non-pressure system (Eq. 5) for the
+    /// current state and the given Δt, with the slot masses: for tests and
+    /// diagnostics of the operator a step would solve.
+    pub fn coupled_blocks(&mut self, dt: f64) -> Vec<Box<dyn Block>> {
+        let neighborhoods = self.find_neighborhoods();
+        let pairs = DensityPairs::compute(&self.particles, &neighborhoods, &self.density_params);
+        let porous = self.porous_fields(&neighborhoods, &pairs, dt);
+        let ctx = self.context(&neighborhoods, &pairs, porous.as_ref(), dt);
+        let mut blocks = viscosity_blocks(&ctx);
+        blocks.extend(solid_blocks(&ctx, self.elastic.as_ref()));
+        blocks.extend(coupling_blocks(&ctx));
+        blocks
     }
 
     /// The non-pressure solves of a step: one system of all blocks
@@ -586,6 +608,16 @@ impl Simulation {
     }
 }
 
+/// Elasticity and buoyancy (a right-hand side on the solid rows in both modes).
+fn solid_blocks(ctx: &StepContext, elastic: Option<&ElasticSolids>) -> Vec<Box<dyn Block>> {
+    let mut solid: Vec<Box<dyn Block>> = Vec::new();
+    if let Some(block) = elastic.and_then(|e| e.block(ctx)) {
+        solid.push(Box::new(block));
+    }
+    solid.extend(buoyancy_block(ctx));
+    solid
+}
+
 /// The blocks of a step's non-pressure solve, grouped as the mode solves
 /// them; only the terms the scene uses are built (MODEL.md §3).
 enum SolvePlan {
@@ -601,12 +633,7 @@ enum SolvePlan {
 impl SolvePlan {
     fn build(ctx: &StepContext, elastic: Option<&ElasticSolids>) -> Self {
         let fluid = viscosity_blocks(ctx);
-        let mut solid: Vec<Box<dyn Block>> = Vec::new();
-        if let Some(block) = elastic.and_then(|e| e.block(ctx)) {
-            solid.push(Box::new(block));
-        }
-        // Buoyancy is a right-hand side on the solid rows in both modes.
-        solid.extend(buoyancy_block(ctx));
+        let solid = solid_blocks(ctx, elastic);
         let coupling = coupling_blocks(ctx);
         match ctx.settings.mode {
             SolveMode::Coupled => {

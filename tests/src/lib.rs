@@ -49,9 +49,14 @@ pub fn scene_json(path: &std::path::Path) -> serde_json::Value {
 }
 
 /// A simulation of a scene given as JSON.
-pub fn simulation_from_json(name: &str, scene: &serde_json::Value, overrides: SceneOverrides) -> Simulation {
-    let loaded = sph_core::scene::load_scene_str(&scene.to_string(), &format!("{name}.json"), &overrides)
-        .unwrap_or_else(|e| panic!("{e}"));
+pub fn simulation_from_json(
+    name: &str,
+    scene: &serde_json::Value,
+    overrides: SceneOverrides,
+) -> Simulation {
+    let loaded =
+        sph_core::scene::load_scene_str(&scene.to_string(), &format!("{name}.json"), &overrides)
+            .unwrap_or_else(|e| panic!("{e}"));
     Simulation::new(loaded.world, SimulationOptions::default())
 }
 

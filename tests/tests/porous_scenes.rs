@@ -7,11 +7,15 @@
 use serde_json::json;
 use sph_core::scene::SceneOverrides;
 use sph_tests::{
-    fluid_centre, reference_scene_path, run_until, scene_json, scene_path, simulation_from_json, solid_centre,
+    fluid_centre, reference_scene_path, run_until, scene_json, scene_path, simulation_from_json,
+    solid_centre,
 };
 
 fn coarse(radius: f64) -> SceneOverrides {
-    SceneOverrides { particle_radius: Some(radius), ..Default::default() }
+    SceneOverrides {
+        particle_radius: Some(radius),
+        ..Default::default()
+    }
 }
 
 #[test]
@@ -33,9 +37,19 @@ fn porous_block_rests_on_the_floor_of_an_empty_box() {
     let end = solid_centre(&sim);
     let r = sim.particle_radius;
     // It may settle by the initial gap (r) but must not drift or explode.
-    assert!((end.y - start.y).abs() < 1.5 * r, "centre moved from {start} to {end}");
-    assert!((end.x - start.x).abs() < 0.05 * r && (end.z - start.z).abs() < 0.05 * r, "drift {start} -> {end}");
-    assert!(sim.max_speed() < 0.05, "still moving at {} m/s", sim.max_speed());
+    assert!(
+        (end.y - start.y).abs() < 1.5 * r,
+        "centre moved from {start} to {end}"
+    );
+    assert!(
+        (end.x - start.x).abs() < 0.05 * r && (end.z - start.z).abs() < 0.05 * r,
+        "drift {start} -> {end}"
+    );
+    assert!(
+        sim.max_speed() < 0.05,
+        "still moving at {} m/s",
+        sim.max_speed()
+    );
     assert_eq!(sim.stats.cg_max_iterations_hit, 0);
 }
 
@@ -59,9 +73,18 @@ fn capillary_action_draws_fluid_in_and_more_with_larger_adhesion() {
     let weak = capillary_fraction_over_time(500.0, &times);
     let strong = capillary_fraction_over_time(2500.0, &times);
     assert!(weak.windows(2).all(|w| w[1] >= w[0]), "C = 500: {weak:?}");
-    assert!(strong.windows(2).all(|w| w[1] >= w[0]), "C = 2500: {strong:?}");
-    assert!(strong[2] > strong[0] && strong[2] > 0.0, "C = 2500: {strong:?}");
-    assert!(strong[2] > weak[2], "C = 2500 {strong:?} vs C = 500 {weak:?}");
+    assert!(
+        strong.windows(2).all(|w| w[1] >= w[0]),
+        "C = 2500: {strong:?}"
+    );
+    assert!(
+        strong[2] > strong[0] && strong[2] > 0.0,
+        "C = 2500: {strong:?}"
+    );
+    assert!(
+        strong[2] > weak[2],
+        "C = 2500 {strong:?} vs C = 500 {weak:?}"
+    );
 }
 
 /// Porous_Seep at 4 cm: height of the fluid's centre after `t` with the given drag.
@@ -78,7 +101,10 @@ fn seep_fluid_height(drag: f64, t: f64) -> f64 {
 fn higher_drag_slows_seepage() {
     let free = seep_fluid_height(5.0, 0.4);
     let draggy = seep_fluid_height(50.0, 0.4);
-    assert!(draggy > free, "fluid centre at {draggy} m with drag 50 vs {free} m with drag 5");
+    assert!(
+        draggy > free,
+        "fluid centre at {draggy} m with drag 50 vs {free} m with drag 5"
+    );
 }
 
 fn buoyancy_final_height(variant: &str) -> (f64, f64) {
@@ -94,7 +120,16 @@ fn light_block_floats_and_heavy_block_sinks() {
     let (start, light) = buoyancy_final_height("light");
     let (_, heavy) = buoyancy_final_height("heavy");
     // The water surface of the Float scene is near y = 1.06 m; the block is 0.5 m tall.
-    assert!(light > heavy + 0.1, "light block at {light} m, heavy at {heavy} m (start {start} m)");
-    assert!(heavy < 0.45, "heavy block should rest near the floor, at {heavy} m");
-    assert!(light > 0.7, "light block should float near the surface, at {light} m");
+    assert!(
+        light > heavy + 0.1,
+        "light block at {light} m, heavy at {heavy} m (start {start} m)"
+    );
+    assert!(
+        heavy < 0.45,
+        "heavy block should rest near the floor, at {heavy} m"
+    );
+    assert!(
+        light > 0.7,
+        "light block should float near the surface, at {light} m"
+    );
 }

@@ -1,0 +1,131 @@
+//! The coupled operator `M - Δt A` of Eq. 5 with every block of a porous
+//! scene (viscosity, elasticity, drag, capillary, buoyancy) on real states:
+//! matrix-free product equals the assembled matrix, symmetric positive
+//! definite, momentum-conserving, and CG reaches the direct solution.
+
+use serde_json::json;
+use sph_core::scene::SceneOverrides;
+use sph_core::Vector3;
+use sph_solve::assemble::{assemble, asymmetry, direct_solve, multiply};
+use sph_solve::cg::{norm, solve_change, CgSettings};
+use sph_solve::{Simulation, SystemOperator};
+use sph_tests::{run_until, scene_json, scene_path, simulation_from_json};
+
+/// The capillary scene at 8 cm (a few hundred particles) with strong drag
+/// and adhesion, advanced until fluid and solid overlap.
+fn porous_state() -> Simulation {
+    let mut scene = scene_json(&scene_path("capillary"));
+    scene["Configuration"]["PIISPH"]["drag"] = json!(5.0);
+    scene["Configuration"]["PIISPH"]["adhesion"] = json!(2500.0);
+    let mut sim = simulation_from_json(
+        "capillary",
+        &scene,
+        SceneOverrides {
+            particle_radius: Some(0.08),
+            ..Default::default()
+        },
+    );
+    run_until(&mut sim, 0.05);
+    sim
+}
+
+fn random_vectors(seed: u64, n: usize) -> Vec<Vector3<f64>> {
+    // A small deterministic generator: no dependency needed.
+    let mut state = seed
+        .wrapping_mul(6364136223846793005)
+        .wrapping_add(1442695040888963407);
+    let mut next = move || {
+        state = state
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        ((state >> 11) as f64 / (1u64 << 53) as f64) * 2.0 - 1.0
+    };
+    (0..n)
+        .map(|_| Vector3::new(next(), next(), next()))
+        .collect()
+}
+
+#[test]
+fn coupled_operator_is_symmetric_positive_definite_and_matches_its_matrix() {
+    let mut sim = porous_state();
+    let dt = 1e-3;
+    let blocks = sim.coupled_blocks(dt);
+    let names: Vec<&str> = blocks.iter().map(|b| b.name()).collect();
+    assert!(
+        names.contains(&"viscosity") && names.contains(&"elasticity"),
+        "{names:?}"
+    );
+    assert!(
+        names.iter().any(|n| n.contains("drag")) && names.iter().any(|n| n.contains("capillary")),
+        "{names:?}"
+    );
+    let mass = sim.particles.dynamic.mass.clone();
+    let n = mass.len();
+    for step_size in [dt, 0.05] {
+        let op = SystemOperator::new(&blocks, &mass, step_size, None);
+        let matrix = assemble(&op);
+        assert!(
+            asymmetry(&matrix) < 1e-12,
+            "asymmetry {}",
+            asymmetry(&matrix)
+        );
+        for seed in 0..10 {
+            let x = random_vectors(seed, n);
+            let mut free = vec![Vector3::zeros(); n];
+            op.apply_slots(&x, &mut free);
+            let assembled = multiply(&matrix, &x);
+            let diff: f64 = free
+                .iter()
+                .zip(&assembled)
+                .map(|(a, b)| (a - b).norm_squared())
+                .sum::<f64>()
+                .sqrt();
+            assert!(diff <= 1e-10 * norm(&free), "product differs by {diff}");
+            let quad: f64 = x.iter().zip(&free).map(|(a, b)| a.dot(b)).sum();
+            assert!(quad > 0.0, "xᵀ(M - ΔtA)x = {quad} at Δt = {step_size}");
+        }
+        let rhs = random_vectors(99, n);
+        let exact = direct_solve(&matrix, &rhs);
+        let mut x = vec![Vector3::zeros(); n];
+        let settings = CgSettings {
+            tolerance: 1e-10,
+            max_iterations: 2000,
+            ..Default::default()
+        };
+        let report = solve_change(&op, &rhs, &mut x, 1.0, &settings).expect("SPD");
+        assert!(!report.hit_limit);
+        let err: f64 = x
+            .iter()
+            .zip(&exact)
+            .map(|(a, b)| (a - b).norm_squared())
+            .sum::<f64>()
+            .sqrt();
+        assert!(err <= 1e-7 * norm(&exact), "CG vs direct: {err}");
+    }
+}
+
+#[test]
+fn coupled_forces_conserve_momentum() {
+    let mut sim = porous_state();
+    let blocks = sim.coupled_blocks(1e-3);
+    let v = sim.particles.dynamic.velocity.clone();
+    let mut scale = 0.0;
+    for block in &blocks {
+        let mut f = vec![Vector3::zeros(); v.len()];
+        block.add_product(&v, &mut f);
+        // Buoyancy is the one-step-late reaction of the fluid pressure: its
+        // partner is the pressure solve, so it alone does not sum to zero.
+        if block.name() != "buoyancy" {
+            block.add_rhs(&mut f);
+        }
+        let total: Vector3<f64> = f.iter().sum();
+        let magnitude: f64 = f.iter().map(|x| x.norm()).sum();
+        scale += magnitude;
+        assert!(
+            total.norm() <= 1e-10 * magnitude.max(1e-30),
+            "{}: Σ f = {total} of {magnitude}",
+            block.name()
+        );
+    }
+    assert!(scale > 0.0);
+}
