@@ -26,6 +26,8 @@ pub enum Command {
     Scenes,
     /// Time scenes at several resolutions and print a Markdown table.
     Bench(BenchArgs),
+    /// Draw CSV frames of `sph run --format csv` as PNG pictures.
+    Render(crate::render::RenderArgs),
 }
 
 /// Output file format of `sph run`.
@@ -97,6 +99,10 @@ pub struct RunArgs {
     #[arg(long, value_name = "K", value_parser = clap::value_parser!(u64).range(1..), help_heading = "Output")]
     pub every: Option<u64>,
 
+    /// Also write a PNG picture to `png/frame_NNNNN.png` every K steps (and at the end).
+    #[arg(long, value_name = "K", value_parser = clap::value_parser!(u64).range(1..), help_heading = "Output")]
+    pub png_every: Option<u64>,
+
     /// Write a JSON summary of the run to this file.
     #[arg(long, value_name = "FILE", help_heading = "Output")]
     pub summary: Option<PathBuf>,
@@ -122,6 +128,7 @@ impl RunArgs {
             out: None,
             format: Format::Vtk,
             every: None,
+            png_every: None,
             summary: None,
             quiet: false,
             threads: None,

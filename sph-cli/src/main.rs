@@ -7,6 +7,7 @@ mod cli;
 mod error;
 mod output;
 mod progress;
+mod render;
 mod run;
 mod scenes;
 
@@ -21,6 +22,7 @@ fn main() -> ExitCode {
         None => run::run(&RunArgs::defaults_for(DEFAULT_SCENE)),
         Some(Command::Scenes) => scenes::list(),
         Some(Command::Bench(args)) => bench::bench(&args),
+        Some(Command::Render(args)) => render::command::render_frames(&args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

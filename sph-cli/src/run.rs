@@ -6,6 +6,7 @@ use crate::error::CliError;
 use crate::output::summary::{RunInfo, Summary};
 use crate::output::FrameWriter;
 use crate::progress::{End, Progress};
+use crate::render::live::PngFrames;
 use crate::scenes;
 use sph_core::scene::{LoadedScene, SceneOverrides};
 use sph_core::world::TimeStepControl;
@@ -132,6 +133,7 @@ pub fn run(args: &RunArgs) -> Result<(), CliError> {
         ensure_parent(summary)?;
     }
     let mut writer = FrameWriter::create(&out_dir, args.format)?;
+    let mut pngs = PngFrames::create(&out_dir, args.png_every)?;
 
     let mut sim = Simulation::new(world, SimulationOptions::default());
     let mut info = RunInfo {
@@ -148,7 +150,14 @@ pub fn run(args: &RunArgs) -> Result<(), CliError> {
 
     let mut progress = Progress::new(end, args.quiet);
     let mut schedule = FrameSchedule::new(args.every);
-    let outcome = step_loop(&mut sim, end, &mut writer, &mut schedule, &mut progress);
+    let outcome = step_loop(
+        &mut sim,
+        end,
+        &mut writer,
+        &mut schedule,
+        &mut progress,
+        &mut pngs,
+    );
     progress.finish();
 
     info.frames = writer.frames();
@@ -207,8 +216,10 @@ fn step_loop(
     writer: &mut FrameWriter,
     schedule: &mut FrameSchedule,
     progress: &mut Progress,
+    pngs: &mut PngFrames,
 ) -> Result<(), LoopError> {
     writer.write(sim).map_err(LoopError::Output)?;
+    pngs.step(sim).map_err(LoopError::Output)?;
     let mut last_written = 0usize;
     while !end.reached(sim) {
         if let Err(e) = sim.step() {
@@ -218,12 +229,14 @@ fn step_loop(
             writer.write(sim).map_err(LoopError::Output)?;
             last_written = sim.stats.steps;
         }
+        pngs.step(sim).map_err(LoopError::Output)?;
         progress.update(sim);
     }
     // The final state, unless it is already the last frame.
     if last_written != sim.stats.steps {
         writer.write(sim).map_err(LoopError::Output)?;
     }
+    pngs.finish(sim).map_err(LoopError::Output)?;
     Ok(())
 }
 

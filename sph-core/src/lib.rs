@@ -15,6 +15,7 @@ pub mod material;
 pub mod neighborhoods;
 pub mod neighbors;
 pub mod particles;
+pub mod reduce;
 pub mod scene;
 pub mod world;
 

@@ -16,6 +16,7 @@ use faer::matrix_free::conjugate_gradient::{
 use faer::matrix_free::InitialGuessStatus;
 use faer::{ColRef, MatMut, Par};
 use rayon::prelude::*;
+use sph_core::reduce::sum_by;
 use sph_core::Vector3;
 
 /// Stopping rule and start of the CG.
@@ -87,7 +88,7 @@ pub fn solve_change(
         return Ok(CgReport::default());
     }
     let rhs_norm = norm(rhs);
-    let mass_norm = op.mass.par_iter().map(|m| 3.0 * m * m).sum::<f64>().sqrt();
+    let mass_norm = sum_by(op.mass, |m| 3.0 * m * m).sqrt();
     let floor = settings.velocity_floor * mass_norm;
     if rhs_norm <= floor {
         // Already solved: the forces are below the floor.
@@ -148,5 +149,5 @@ pub fn solve_change(
 
 /// Euclidean norm of a slot vector.
 pub fn norm(v: &[Vector3<f64>]) -> f64 {
-    v.par_iter().map(|x| x.norm_squared()).sum::<f64>().sqrt()
+    sum_by(v, |x| x.norm_squared()).sqrt()
 }

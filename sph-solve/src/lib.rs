@@ -8,6 +8,7 @@
 
 pub mod assemble;
 pub mod cg;
+pub mod checkpoint;
 pub mod operator;
 pub mod precond;
 

@@ -13,6 +13,7 @@ use sph_core::material::{Aabb, Materials};
 use sph_core::neighborhoods::Neighborhoods;
 use sph_core::neighbors::{morton_order, NeighborSearch, SearchKind};
 use sph_core::particles::{gather, ParticleSystem};
+use sph_core::reduce::sum_indexed;
 use sph_core::world::{Settings, SolveMode, TimeStepControl, World};
 use sph_core::Vector3;
 use sph_elastic::ElasticSolids;
@@ -97,7 +98,7 @@ pub struct Simulation {
     /// Porosity and saturation of the last step (None without porous coupling).
     pub porous: Option<PorousFields>,
     /// `v* - v` of the last non-pressure solve, per slot (CG warm start).
-    previous_change: Vec<Vector3<f64>>,
+    pub(crate) previous_change: Vec<Vector3<f64>>,
     /// `ρ̂` of the last step, per dynamic particle.
     pub density_hat: Vec<f64>,
     pub time: f64,
@@ -403,12 +404,14 @@ impl Simulation {
             })
             .collect();
         // ‖M v + Δt b‖ over the unknowns: the reference's measure, for the report.
-        let momentum = (0..v0.len())
-            .into_par_iter()
-            .filter(|&k| !excluded[k])
-            .map(|k| (v0[k] * set.mass[k] + known[k] * dt).norm_squared())
-            .sum::<f64>()
-            .sqrt();
+        let momentum = sum_indexed(v0.len(), |k| {
+            if excluded[k] {
+                0.0
+            } else {
+                (v0[k] * set.mass[k] + known[k] * dt).norm_squared()
+            }
+        })
+        .sqrt();
         let warm = self.options.cg_warm_start;
         let mut delta: Vec<Vector3<f64>> = (0..v0.len())
             .map(|k| {
@@ -502,11 +505,9 @@ impl Simulation {
 
     pub fn kinetic_energy(&self) -> f64 {
         let set = &self.particles.dynamic;
-        set.velocity
-            .par_iter()
-            .zip(set.mass.par_iter())
-            .map(|(v, m)| 0.5 * m * v.norm_squared())
-            .sum()
+        sum_indexed(set.len(), |k| {
+            0.5 * set.mass[k] * set.velocity[k].norm_squared()
+        })
     }
 
     /// Density in kg/m³ of dynamic particle `k` at the last step.
@@ -539,6 +540,20 @@ impl Simulation {
                 .filter(|p| !d.contains(p))
                 .count(),
             None => 0,
+        }
+    }
+
+    /// Rotations of the solid particles (empty without solids).
+    pub fn rotations(&self) -> &[sph_core::nalgebra::UnitQuaternion<f64>] {
+        self.elastic.as_ref().map_or(&[], |e| e.rotations())
+    }
+
+    pub(crate) fn set_rotations(
+        &mut self,
+        rotations: Vec<sph_core::nalgebra::UnitQuaternion<f64>>,
+    ) {
+        if let Some(e) = self.elastic.as_mut() {
+            e.set_rotations(rotations);
         }
     }
 

@@ -2,7 +2,7 @@
 //! at one coarse resolution: time per step, CG iterations, density error,
 //! and the largest fixed Δt each mode survives for 0.5 s, at several drags.
 //!
-//! `cargo run --release -p sph-tests --example coupled_vs_split -- [radius] [drag,drag,..]`
+//! `cargo run --release -p sph-tests --example coupled_vs_split -- [radius] [drag,..] [Δt ms,..]`
 
 use serde_json::json;
 use sph_core::scene::SceneOverrides;
@@ -66,7 +66,10 @@ fn main() {
         .get(2)
         .map(|s| s.split(',').filter_map(|d| d.parse().ok()).collect())
         .unwrap_or_else(|| vec![1.0, 50.0, 500.0]);
-    let steps_ms = [1.0, 2.0, 4.0, 8.0, 12.0, 16.0];
+    let steps_ms: Vec<f64> = args
+        .get(3)
+        .map(|s| s.split(',').filter_map(|d| d.parse().ok()).collect())
+        .unwrap_or_else(|| vec![1.0, 2.0, 4.0, 8.0, 12.0, 16.0, 24.0, 32.0]);
     println!(
         "capillary scene, r = {radius} m, threads = {}",
         rayon::current_num_threads()

@@ -20,6 +20,13 @@ pub(crate) struct BlockSpec {
     pub max: Vector3<f64>,
 }
 
+impl BlockSpec {
+    /// The block's box in world coordinates, for messages.
+    pub(crate) fn extent(&self) -> String {
+        format!("{}..{}", fmt_vec(&self.min), fmt_vec(&self.max))
+    }
+}
+
 pub(crate) fn fmt_vec(v: &Vector3<f64>) -> String {
     format!("[{}, {}, {}]", v.x, v.y, v.z)
 }
@@ -41,10 +48,15 @@ fn parse_block(b: &Obj, materials: &Materials, notes: &mut Notes) -> Result<Bloc
     let id = b.req_string("id")?;
     let material = materials.find(id).ok_or_else(|| {
         let known: Vec<&str> = materials.iter().map(|m| m.name.as_str()).collect();
+        let defined = if known.is_empty() {
+            "the scene defines no Materials".to_string()
+        } else {
+            format!("defined: {}", known.join(", "))
+        };
         SceneError::invalid(
             &b.key_path("id"),
             format!("\"{id}\""),
-            &format!("no material with this id (defined: {})", known.join(", ")),
+            &format!("no material with this id ({defined})"),
         )
     })?;
     let dense = b.int_or("denseMode", 0)?;
@@ -73,10 +85,19 @@ fn parse_block(b: &Obj, materials: &Materials, notes: &mut Notes) -> Result<Bloc
             "must be positive on every axis",
         ));
     }
+    let min = start.component_mul(&scale) + translation;
+    let max = end.component_mul(&scale) + translation;
+    if !(min.iter().chain(max.iter()).all(|c| c.is_finite())) {
+        return Err(SceneError::invalid(
+            b.path(),
+            format!("{}..{}", fmt_vec(&min), fmt_vec(&max)),
+            "start and end, scaled and translated, overflow to infinity",
+        ));
+    }
     Ok(BlockSpec {
         path: b.path().to_string(),
         material,
-        min: start.component_mul(&scale) + translation,
-        max: end.component_mul(&scale) + translation,
+        min,
+        max,
     })
 }

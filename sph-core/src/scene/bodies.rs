@@ -83,6 +83,13 @@ fn parse_body(b: &Obj, notes: &mut Notes) -> Result<BodySpec> {
     }
     let min = translation - scale * 0.5;
     let max = translation + scale * 0.5;
+    if !(min.iter().chain(max.iter()).all(|c| c.is_finite())) {
+        return Err(SceneError::invalid(
+            b.path(),
+            format!("{}..{}", fmt_vec(&min), fmt_vec(&max)),
+            "translation and scale overflow to infinity",
+        ));
+    }
     let shape = if is_wall && invert {
         Shape::container_box(min, max)
     } else {

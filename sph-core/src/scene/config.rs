@@ -38,6 +38,23 @@ const SOLVER_KEYS: &[&str] = &[
 /// SPlisHSPlasH defaults.
 const DEFAULT_RADIUS: f64 = 0.025;
 const DEFAULT_TIME_STEP: f64 = 0.001;
+/// Particle radii outside `[MIN_RADIUS, MAX_RADIUS]` m are refused: below,
+/// particle volumes `(2r)³` and masses underflow towards 0; above, kernel
+/// support and volumes overflow. Nothing this simulator models needs either.
+pub(crate) const MIN_RADIUS: f64 = 1e-9;
+pub(crate) const MAX_RADIUS: f64 = 1e6;
+
+/// The error message for a radius outside the range, or None.
+pub(crate) fn radius_problem(r: f64) -> Option<&'static str> {
+    if !(r > 0.0) {
+        Some("must be positive")
+    } else if !(MIN_RADIUS..=MAX_RADIUS).contains(&r) {
+        Some("must be between 1e-9 m and 1e6 m")
+    } else {
+        None
+    }
+}
+
 /// SPlisHSPlasH's default `cflMethod` is 1 (CFL).
 const DEFAULT_CFL_METHOD: i64 = 1;
 
@@ -58,7 +75,9 @@ pub(crate) fn parse_configuration(root: &Obj, notes: &mut Notes) -> Result<Confi
     notes.unused.note(&c, CONFIG_KEYS);
 
     let r = c.num_or("particleRadius", DEFAULT_RADIUS)?;
-    c.ensure(r > 0.0, "particleRadius", r, "must be positive")?;
+    if let Some(problem) = radius_problem(r) {
+        c.ensure(false, "particleRadius", r, problem)?;
+    }
 
     let dt = c.num_or("timeStepSize", DEFAULT_TIME_STEP)?;
     c.ensure(dt > 0.0, "timeStepSize", dt, "must be positive")?;

@@ -70,6 +70,13 @@ pub(crate) fn parse_materials(root: &Obj, notes: &mut Notes) -> Result<Materials
 fn parse_material(m: &Obj, notes: &mut Notes) -> Result<Material> {
     notes.unused.note(m, MATERIAL_KEYS);
     let name = m.req_string("id")?.to_string();
+    if name.trim().is_empty() {
+        return Err(SceneError::invalid(
+            &m.key_path("id"),
+            format!("\"{name}\""),
+            "must not be empty",
+        ));
+    }
     let density0 = m.num_or("density0", DEFAULT_DENSITY)?;
     m.ensure(density0 > 0.0, "density0", density0, "must be positive")?;
     let viscosity_method = m.int_or("viscosityMethod", 0)?;

@@ -67,18 +67,66 @@ const UNSUPPORTED_BLOCKS: &[&str] = &[
     "TriangleModels",
 ];
 
+/// Scene files larger than this are refused before reading (the reference
+/// scenes are a few KB).
+pub const MAX_SCENE_FILE_BYTES: u64 = 64 << 20;
+
 /// Read and load a scene file.
 pub fn load_scene_file(path: &Path, overrides: &SceneOverrides) -> Result<LoadedScene, SceneError> {
     let origin = path.display().to_string();
-    let text = std::fs::read_to_string(path).map_err(|e| {
-        SceneError::new(
-            SceneErrorKind::Io,
-            "",
-            format!("cannot read the scene file: {e}"),
-        )
-        .in_origin(&origin)
-    })?;
+    let text = read_scene_text(path).map_err(|e| e.in_origin(&origin))?;
     load_scene_str(&text, &origin, overrides)
+}
+
+/// The text of a scene file: a regular file of at most
+/// [`MAX_SCENE_FILE_BYTES`] bytes of UTF-8.
+fn read_scene_text(path: &Path) -> Result<String, SceneError> {
+    let io = |message: String| SceneError::new(SceneErrorKind::Io, "", message);
+    let meta =
+        std::fs::metadata(path).map_err(|e| io(format!("cannot read the scene file: {e}")))?;
+    if meta.is_dir() {
+        return Err(io("cannot read the scene file: it is a directory".into()));
+    }
+    if !meta.is_file() {
+        return Err(io(
+            "cannot read the scene file: not a regular file (a device, pipe or socket)".into(),
+        ));
+    }
+    if meta.len() > MAX_SCENE_FILE_BYTES {
+        return Err(io(format!(
+            "the scene file has {} bytes, more than the {} MiB a scene file may have",
+            meta.len(),
+            MAX_SCENE_FILE_BYTES >> 20
+        )));
+    }
+    let mut bytes = Vec::new();
+    std::fs::File::open(path)
+        .and_then(|f| {
+            use std::io::Read;
+            f.take(MAX_SCENE_FILE_BYTES + 1).read_to_end(&mut bytes)
+        })
+        .map_err(|e| io(format!("cannot read the scene file: {e}")))?;
+    if bytes.len() as u64 > MAX_SCENE_FILE_BYTES {
+        return Err(io(format!(
+            "the scene file is larger than the {} MiB a scene file may have",
+            MAX_SCENE_FILE_BYTES >> 20
+        )));
+    }
+    String::from_utf8(bytes).map_err(|e| {
+        let at = e.utf8_error().valid_up_to();
+        let text = String::from_utf8_lossy(&e.as_bytes()[..at]);
+        let line = text.matches('\n').count() + 1;
+        let column = text.rsplit('\n').next().map_or(0, |l| l.chars().count()) + 1;
+        SceneError::new(
+            SceneErrorKind::Syntax,
+            "",
+            format!(
+                "not UTF-8 text: invalid byte 0x{:02x} at line {line}, column {column} \
+                 (byte offset {at})",
+                e.as_bytes()[at]
+            ),
+        )
+    })
 }
 
 /// Load a scene from JSON text; `origin` names it in messages (a file name)
@@ -88,6 +136,8 @@ pub fn load_scene_str(
     origin: &str,
     overrides: &SceneOverrides,
 ) -> Result<LoadedScene, SceneError> {
+    // A byte order mark (as some Windows editors write) is not an error.
+    let text = text.strip_prefix('\u{feff}').unwrap_or(text);
     load(text, origin, overrides).map_err(|e| e.in_origin(origin))
 }
 
@@ -138,14 +188,12 @@ fn load(text: &str, origin: &str, overrides: &SceneOverrides) -> Result<LoadedSc
     let config = config::parse_configuration(&root, &mut notes)?;
     let mut settings = config.settings;
     let r = match overrides.particle_radius {
-        Some(r) if !(r.is_finite() && r > 0.0) => {
-            return Err(SceneError::invalid(
-                "overrides.particle_radius",
-                r,
-                "must be positive",
-            ))
+        Some(r) => {
+            if let Some(problem) = config::radius_problem(r) {
+                return Err(SceneError::invalid("overrides.particle_radius", r, problem));
+            }
+            r
         }
-        Some(r) => r,
         None => config.particle_radius,
     };
     if let Some(mode) = overrides.mode {
@@ -160,15 +208,15 @@ fn load(text: &str, origin: &str, overrides: &SceneOverrides) -> Result<LoadedSc
     let mut total = 0.0;
     for b in &blocks {
         let n = sample::block_count(b, r);
-        sample::check_memory(&b.path, n, "this block")?;
+        sample::check_memory(&b.path, Some(b.extent()), n, "this block", r)?;
         total += n;
     }
     for b in &bodies {
-        let n = b.shape.area() / (4.0 * r * r);
-        sample::check_memory(&b.path, n, "this body's boundary")?;
+        let n = sample::body_count(&b.shape, r);
+        sample::check_memory(&b.path, None, n, "this body's boundary", r)?;
         total += n;
     }
-    sample::check_memory("", total, "the scene")?;
+    sample::check_memory("", None, total, "the scene", r)?;
 
     let v0 = (2.0 * r).powi(3);
     let mut fluid = ParticleSet::default();
@@ -183,7 +231,7 @@ fn load(text: &str, origin: &str, overrides: &SceneOverrides) -> Result<LoadedSc
             ));
             continue;
         }
-        placement::check_placement(&b.path, &positions, &bodies, r)?;
+        placement::check_placement(b, &positions, &bodies, r)?;
         let material = materials.get(b.material);
         let mass = material.density0 * v0;
         match &material.kind {

@@ -4,6 +4,7 @@
 //! surfaces), on the fluid side of each obstacle, and inside a container if
 //! the scene has one.
 
+use super::blocks::BlockSpec;
 use super::bodies::BodySpec;
 use super::error::{SceneError, SceneErrorKind};
 use crate::boundary::Side;
@@ -44,10 +45,10 @@ fn violation(p: &Vector3<f64>, bodies: &[BodySpec], r: f64) -> Option<String> {
     None
 }
 
-/// Error naming `block_path` for the first particle of `positions` that
-/// violates the placement rules.
+/// Error naming the block (its path and box) for the first particle of
+/// `positions` that violates the placement rules.
 pub(crate) fn check_placement(
-    block_path: &str,
+    block: &BlockSpec,
     positions: &[Vector3<f64>],
     bodies: &[BodySpec],
     particle_radius: f64,
@@ -69,13 +70,14 @@ pub(crate) fn check_placement(
                 .count();
             Err(SceneError::new(
                 SceneErrorKind::Placement,
-                block_path,
+                &block.path,
                 format!(
                     "particle {i} at {} {why} ({bad} of {} particles of this block misplaced)",
                     fmt_point(&positions[i]),
                     positions.len()
                 ),
-            ))
+            )
+            .with_value(block.extent()))
         }
     }
 }

@@ -4,12 +4,31 @@
 
 use super::blocks::BlockSpec;
 use super::error::{SceneError, SceneErrorKind};
+use crate::boundary::{Geometry, Shape};
 use nalgebra::Vector3;
 
 /// Rough memory per particle (state, neighbour lists, solver vectors).
 pub(crate) const BYTES_PER_PARTICLE: f64 = 1024.0;
-/// Scenes estimated above this are refused before sampling.
+/// Scenes estimated above this are refused before sampling (lower where
+/// the machine has less memory, see [`memory_limit_bytes`]).
 pub(crate) const MEMORY_LIMIT_BYTES: f64 = 20e9;
+
+/// The machine's physical memory in bytes (Linux `/proc/meminfo`), if known.
+fn physical_memory_bytes() -> Option<f64> {
+    let text = std::fs::read_to_string("/proc/meminfo").ok()?;
+    let line = text.lines().find(|l| l.starts_with("MemTotal:"))?;
+    let kb: f64 = line.split_whitespace().nth(1)?.parse().ok()?;
+    (kb.is_finite() && kb > 0.0).then_some(kb * 1024.0)
+}
+
+/// The memory a scene may need: [`MEMORY_LIMIT_BYTES`], or the machine's
+/// physical memory where that is less.
+pub(crate) fn memory_limit_bytes() -> f64 {
+    static LIMIT: std::sync::OnceLock<f64> = std::sync::OnceLock::new();
+    *LIMIT.get_or_init(|| {
+        physical_memory_bytes().map_or(MEMORY_LIMIT_BYTES, |m| m.min(MEMORY_LIMIT_BYTES))
+    })
+}
 
 /// Particles per axis (as floats, so huge counts do not overflow).
 pub(crate) fn axis_counts(
@@ -28,22 +47,60 @@ pub(crate) fn block_count(block: &BlockSpec, particle_radius: f64) -> f64 {
         .product()
 }
 
-/// Refuse `count` particles if they would need more than the memory limit.
-pub(crate) fn check_memory(path: &str, count: f64, what: &str) -> Result<(), SceneError> {
+/// Boundary particles a body gets: exactly the lattice points that
+/// [`crate::boundary::sample_box`] puts on a box's surface (segments of at
+/// most `2r` per edge, which a thin long box has many more of than its area
+/// says), else one per `(2r)²` of surface.
+pub(crate) fn body_count(shape: &Shape, particle_radius: f64) -> f64 {
+    let d = 2.0 * particle_radius;
+    match shape.geometry {
+        Geometry::Box { min, max } => {
+            // Segments per axis as the sampler counts them (an upper bound
+            // by one where round-off decides).
+            let n: [f64; 3] = std::array::from_fn(|a| {
+                let l = max[a] - min[a];
+                if l > 0.0 {
+                    (l / d).ceil().max(1.0)
+                } else {
+                    0.0
+                }
+            });
+            let all: f64 = n.iter().map(|k| k + 1.0).product();
+            let inner: f64 = n.iter().map(|k| (k - 1.0).max(0.0)).product();
+            all - inner
+        }
+        _ => shape.area() / (d * d),
+    }
+}
+
+/// Refuse `count` particles if they would need more than the memory limit;
+/// the message gives the estimate.
+pub(crate) fn check_memory(
+    path: &str,
+    value: Option<String>,
+    count: f64,
+    what: &str,
+    particle_radius: f64,
+) -> Result<(), SceneError> {
     let bytes = count * BYTES_PER_PARTICLE;
-    if bytes.is_finite() && bytes <= MEMORY_LIMIT_BYTES {
+    let limit = memory_limit_bytes();
+    if bytes.is_finite() && bytes <= limit {
         return Ok(());
     }
-    Err(SceneError::new(
+    let e = SceneError::new(
         SceneErrorKind::TooLarge,
         path,
         format!(
-            "{what} would need ~{count:.3e} particles, ~{:.1} GB at ~1 KB per particle \
-             (limit {:.0} GB); use a larger particle radius",
+            "{what} would need ~{count:.3e} particles at particle radius {particle_radius} m, \
+             ~{:.3e} GB at ~1 KB per particle (limit {:.1} GB); use a larger particle radius",
             bytes / 1e9,
-            MEMORY_LIMIT_BYTES / 1e9
+            limit / 1e9
         ),
-    ))
+    );
+    Err(match value {
+        Some(v) => e.with_value(v),
+        None => e,
+    })
 }
 
 /// Particle positions of a block: x outermost, z innermost (as the reference).
@@ -91,7 +148,8 @@ mod tests {
         let b = block([0.0; 3], [0.01, 1.0, 1.0]);
         assert_eq!(block_count(&b, 0.01), 0.0);
         let b = block([0.0; 3], [10.0; 3]);
-        let e = check_memory("FluidBlocks[0]", block_count(&b, 1e-4), "block").unwrap_err();
+        let e =
+            check_memory("FluidBlocks[0]", None, block_count(&b, 1e-4), "block", 1e-4).unwrap_err();
         assert_eq!(e.kind, SceneErrorKind::TooLarge);
         assert!(e.to_string().contains("GB"));
     }

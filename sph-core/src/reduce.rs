@@ -1,0 +1,56 @@
+//! Deterministic parallel reductions: the same inputs give bitwise the same
+//! sum whatever the thread count or scheduling, so two runs of a scene agree
+//! bit for bit (rayon's `sum` splits work adaptively and may reassociate).
+
+use rayon::prelude::*;
+
+/// Values per chunk: fixed, so the association order never changes.
+const CHUNK: usize = 4096;
+
+/// `Σ f(x)` over `values`, summed chunk by chunk in parallel and the chunk
+/// sums in order.
+pub fn sum_by<T: Sync>(values: &[T], f: impl Fn(&T) -> f64 + Sync) -> f64 {
+    let partial: Vec<f64> = values
+        .par_chunks(CHUNK)
+        .map(|c| c.iter().map(&f).sum::<f64>())
+        .collect();
+    partial.iter().sum()
+}
+
+/// `Σ f(i)` for `i` in `0..n`, deterministically.
+pub fn sum_indexed(n: usize, f: impl Fn(usize) -> f64 + Sync) -> f64 {
+    let chunks = n.div_ceil(CHUNK);
+    let partial: Vec<f64> = (0..chunks)
+        .into_par_iter()
+        .map(|c| (c * CHUNK..((c + 1) * CHUNK).min(n)).map(&f).sum::<f64>())
+        .collect();
+    partial.iter().sum()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn sums_are_exact_and_independent_of_threads() {
+        let values: Vec<f64> = (0..100_000)
+            .map(|i| ((i * 7919) % 1000) as f64 * 1e-3 + 1e-9 * i as f64)
+            .collect();
+        let one = rayon::ThreadPoolBuilder::new()
+            .num_threads(1)
+            .build()
+            .unwrap();
+        let four = rayon::ThreadPoolBuilder::new()
+            .num_threads(4)
+            .build()
+            .unwrap();
+        let a = one.install(|| sum_by(&values, |v| v * v));
+        let b = four.install(|| sum_by(&values, |v| v * v));
+        assert_eq!(a.to_bits(), b.to_bits());
+        let c = four.install(|| sum_indexed(values.len(), |i| values[i] * values[i]));
+        assert_eq!(a.to_bits(), c.to_bits());
+        let exact: f64 = values.iter().map(|v| v * v).sum();
+        assert!((a - exact).abs() <= 1e-9 * exact);
+        assert_eq!(sum_by(&[] as &[f64], |v| *v), 0.0);
+    }
+}
