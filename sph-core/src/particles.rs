@@ -41,6 +41,12 @@ pub struct ParticleSet {
     pub pressure: Vec<f64>,
     /// Fixed particles are not unknowns and do not move (MODEL.md §3).
     pub fixed: Vec<bool>,
+    /// Compression above rest density that the pressure solve tolerates,
+    /// `ρ̂ ≤ 1 + allowance`: the particle's initial excess (a block sampled
+    /// next to a wall or inside a porous solid), decaying to 0 within a
+    /// fraction of a second so that it is removed gently instead of in one
+    /// step (a soft start; 0 for every particle that starts uncompressed).
+    pub compression_allowance: Vec<f64>,
 }
 
 impl ParticleSet {
@@ -62,6 +68,7 @@ impl ParticleSet {
         self.mass.push(mass);
         self.pressure.push(0.0);
         self.fixed.push(false);
+        self.compression_allowance.push(0.0);
     }
 
     /// Reorder every array so that new index `k` holds old particle `order[k]`.
@@ -75,6 +82,7 @@ impl ParticleSet {
         self.mass = gather(&self.mass, order);
         self.pressure = gather(&self.pressure, order);
         self.fixed = gather(&self.fixed, order);
+        self.compression_allowance = gather(&self.compression_allowance, order);
     }
 
     pub fn total_mass(&self) -> f64 {
@@ -141,6 +149,9 @@ impl ParticleSystem {
         dynamic.mass.extend_from_slice(&solid.mass);
         dynamic.pressure.extend_from_slice(&solid.pressure);
         dynamic.fixed.extend_from_slice(&solid.fixed);
+        dynamic
+            .compression_allowance
+            .extend_from_slice(&solid.compression_allowance);
         Self {
             dynamic,
             n_fluid,

@@ -1,7 +1,9 @@
 //! IISPH pressure solve with porous volume factors (MODEL.md §4; Ihmsen et
 //! al. 2014 in the form of Bender & Koschier 2017).
 //!
-//! Unknown: `p̃_i = p_i / (ρ⁰_i ρ̂_i²)` per dynamic particle. Relaxed Jacobi
+//! Unknown: `p̃_i = p_i / (ρ⁰_i ρ̂_i²)` per dynamic particle. The target is
+//! `ρ̂ = 1`, raised by a particle's `compression_allowance` while a soft start
+//! removes compression it was sampled with. Relaxed Jacobi
 //! with ω = ½ and the reference's diagonal
 //! `α_i = 1 / (Δt² (Σ_j |f V⁰ ∇W_ij|² + |Σ_j f V⁰ ∇W_ij + Σ_b V_b ∇W_ib|²))`
 //! (for fluid-solid pairs it differs from the exact Jacobi diagonal, which
@@ -84,6 +86,7 @@ impl PressureSolver {
         }
         let set = &particles.dynamic;
         let velocity = &set.velocity;
+        let allowance = &set.compression_allowance;
         let dt2 = dt * dt;
 
         // Advected density and diagonal (MODEL.md §4).
@@ -106,7 +109,7 @@ impl PressureSolver {
                 }
                 // Σ_b V_b (v_i - v_b)·∇W_ib = v_i·Σ_b V_b ∇W_ib - Σ_b V_b v_b·∇W_ib
                 let boundary_div = vi.dot(&boundary_rows[i]) - pairs.boundary_flux[i];
-                *s = 1.0 - (pairs.density_hat[i] + dt * (div + boundary_div));
+                *s = 1.0 + allowance[i] - (pairs.density_hat[i] + dt * (div + boundary_div));
                 let denom = dt2 * (sum_sq + sum.norm_squared());
                 *alpha = if denom > 0.0 { 1.0 / denom } else { 0.0 };
             });

@@ -133,6 +133,7 @@ impl Simulation {
         w.vectors(&set.position)?;
         w.vectors(&set.velocity)?;
         w.f64s(&set.pressure)?;
+        w.f64s(&set.compression_allowance)?;
         w.vectors(&self.previous_change)?;
         w.f64s(&self.density_hat)?;
         // The output fields of the last step (they were computed from the
@@ -193,6 +194,7 @@ impl Simulation {
         let position = r.vectors(Some(n), "positions")?;
         let velocity = r.vectors(Some(n), "velocities")?;
         let pressure = r.f64s(Some(n), "pressures")?;
+        let allowance = r.f64s(Some(n), "compression allowance")?;
         let previous_change = r.vectors(Some(n), "CG warm start")?;
         let density_hat = r.f64s(Some(n), "densities")?;
         let porosity = r.f64s(None, "porosity")?;
@@ -223,6 +225,7 @@ impl Simulation {
         set.position = position;
         set.velocity = velocity;
         set.pressure = pressure;
+        set.compression_allowance = allowance;
         self.previous_change = previous_change;
         self.density_hat = density_hat;
         let quaternions = rotations

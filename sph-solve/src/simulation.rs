@@ -23,6 +23,9 @@ use sph_fluid::{
 };
 use sph_porous::{buoyancy_block, coupling_blocks, needs_porous_fields, porous_fields_for};
 
+/// Time constant in s of the soft start that removes initial compression.
+pub const SOFT_START_TIME: f64 = 0.05;
+
 /// Choices that are not part of the scene.
 #[derive(Clone, Debug, PartialEq)]
 pub struct SimulationOptions {
@@ -145,6 +148,11 @@ impl Simulation {
             sim.elastic = Some(ElasticSolids::new(&sim.particles, kernel));
         }
         sim.refresh_fields();
+        // Soft start: compression the particles were sampled with (next to
+        // walls, inside porous solids) is tolerated at first and removed
+        // over SOFT_START_TIME instead of in the first step.
+        let excess: Vec<f64> = sim.density_hat.iter().map(|r| (r - 1.0).max(0.0)).collect();
+        sim.particles.dynamic.compression_allowance = excess;
         sim
     }
 
@@ -222,6 +230,7 @@ impl Simulation {
         clock.lap(PhaseKind::Pressure);
 
         self.integrate(dt);
+        self.relax_compression_allowance(dt);
         self.density_hat = pairs.density_hat;
         if let Some(particle) = self.first_non_finite() {
             return Err(StepError::NotFinite {
@@ -440,6 +449,18 @@ impl Simulation {
             }
         }
         Ok(report)
+    }
+
+    /// Let the soft start's allowance decay: `a ← a·exp(-Δt/τ)`, zero below 1e-7.
+    fn relax_compression_allowance(&mut self, dt: f64) {
+        let factor = (-dt / SOFT_START_TIME).exp();
+        self.particles
+            .dynamic
+            .compression_allowance
+            .par_iter_mut()
+            .for_each(|a| {
+                *a = if *a * factor < 1e-7 { 0.0 } else { *a * factor };
+            });
     }
 
     fn apply_gravity(&mut self, dt: f64) {

@@ -105,10 +105,20 @@ pub(crate) fn check_memory(
 
 /// Particle positions of a block: x outermost, z innermost (as the reference).
 /// The caller has checked the count with [`check_memory`].
+///
+/// The count per axis is the reference's (MODEL.md §1); the lattice is
+/// centred in the block, which puts the first particle at `start + 2r`
+/// exactly when `(end - start)/2r` is a whole number (every reference scene
+/// at its own radius). Otherwise, e.g. with a coarser `--radius`, the
+/// reference rule would leave a gap of only r on the far side and start the
+/// particles next to a wall compressed (Akinci boundaries count the wall
+/// layer fully), so the rounding slack is split between both sides.
 pub(crate) fn sample_block(block: &BlockSpec, particle_radius: f64) -> Vec<Vector3<f64>> {
     let d = 2.0 * particle_radius;
-    let [nx, ny, nz] = axis_counts(&block.min, &block.max, particle_radius).map(|n| n as usize);
-    let first = block.min + Vector3::repeat(d);
+    let counts = axis_counts(&block.min, &block.max, particle_radius);
+    let [nx, ny, nz] = counts.map(|n| n as usize);
+    let span = Vector3::from_fn(|a, _| (counts[a] - 1.0).max(0.0) * d);
+    let first = (block.min + block.max - span) * 0.5;
     let mut out = Vec::with_capacity(nx * ny * nz);
     for i in 0..nx {
         for j in 0..ny {
@@ -140,7 +150,12 @@ mod tests {
         assert_eq!(axis_counts(&b.min, &b.max, 0.01), [46.0, 49.0, 46.0]);
         let p = sample_block(&b, 0.01);
         assert_eq!(p.len(), 46 * 49 * 46);
-        assert!((p[0] - Vector3::new(-0.45, 0.03, -0.45)).norm() < 1e-12);
+        // A whole number of spacings (x, z): the first particle at start + 2r,
+        // as the reference. 49.5 spacings (y): the slack is split, so the
+        // lattice sits r/2 lower than the reference's and both gaps are 1.5r.
+        assert!((p[0] - Vector3::new(-0.45, 0.025, -0.45)).norm() < 1e-12);
+        let last = p[p.len() - 1];
+        assert!((last - Vector3::new(0.45, 0.985, 0.45)).norm() < 1e-12);
     }
 
     #[test]
