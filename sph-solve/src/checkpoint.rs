@@ -165,6 +165,7 @@ impl Simulation {
         w.f64(s.max_force_residual)?;
         w.f64(s.max_density_error_avg_percent)?;
         w.f64s(&s.times.seconds)?;
+        w.u64s(self.ejected.iter().map(|&id| id as u64))?;
         w.0.flush()
     }
 
@@ -213,6 +214,7 @@ impl Simulation {
         let max_force_residual = r.f64()?;
         let max_density_error_avg_percent = r.f64()?;
         let seconds = r.f64s(Some(PhaseTimes::default().seconds.len()), "timers")?;
+        let ejected = r.u64s(None, "ejected particles")?;
         if material.iter().any(|&m| m as usize >= self.materials.len()) {
             return Err(CheckpointError::Mismatch("unknown material index".into()));
         }
@@ -234,6 +236,7 @@ impl Simulation {
             .collect();
         self.set_rotations(quaternions);
         self.time = time;
+        self.ejected = ejected.into_iter().map(|id| id as u32).collect();
         let mut times = PhaseTimes::default();
         times.seconds.copy_from_slice(&seconds);
         self.stats = RunStats {

@@ -105,6 +105,9 @@ pub struct Simulation {
     /// `ρ̂` of the last step, per dynamic particle.
     pub density_hat: Vec<f64>,
     pub time: f64,
+    /// Ids of particles that were ever faster than a free fall from the top
+    /// of the domain, `√(2 |g| H)`: ejected by the solver, not by physics.
+    pub(crate) ejected: std::collections::BTreeSet<u32>,
     pub stats: RunStats,
     pub last: StepReport,
 }
@@ -140,6 +143,7 @@ impl Simulation {
             previous_change: vec![Vector3::zeros(); n],
             density_hat: vec![1.0; n],
             time: 0.0,
+            ejected: Default::default(),
             stats: RunStats::default(),
             last: StepReport::default(),
         };
@@ -231,6 +235,7 @@ impl Simulation {
 
         self.integrate(dt);
         self.relax_compression_allowance(dt);
+        self.record_ejected();
         self.density_hat = pairs.density_hat;
         if let Some(particle) = self.first_non_finite() {
             return Err(StepError::NotFinite {
@@ -449,6 +454,36 @@ impl Simulation {
             }
         }
         Ok(report)
+    }
+
+    /// `√(2 |g| H)` with H the height of the domain along gravity (of the
+    /// particles at t = 0 without a container).
+    pub fn free_fall_speed(&self) -> f64 {
+        let g = self.settings.gravity.norm();
+        let height = match &self.domain {
+            Some(d) if g > 0.0 => ((d.max - d.min).dot(&self.settings.gravity).abs() / g).max(0.0),
+            _ => 0.0,
+        };
+        (2.0 * g * height).sqrt()
+    }
+
+    /// Particles ever faster than [`Simulation::free_fall_speed`].
+    pub fn ejected_particles(&self) -> usize {
+        self.ejected.len()
+    }
+
+    fn record_ejected(&mut self) {
+        let limit = self.free_fall_speed();
+        if limit <= 0.0 {
+            return;
+        }
+        let set = &self.particles.dynamic;
+        let fast: Vec<u32> = (0..set.len())
+            .into_par_iter()
+            .filter(|&k| set.velocity[k].norm() > limit)
+            .map(|k| set.id[k])
+            .collect();
+        self.ejected.extend(fast);
     }
 
     /// Let the soft start's allowance decay: `a ← a·exp(-Δt/τ)`, zero below 1e-7.

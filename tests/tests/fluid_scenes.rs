@@ -51,6 +51,12 @@ fn dam_break_stays_incompressible_and_finite() {
     assert!(total_pressure_iterations >= 2 * sim.stats.steps);
     assert_eq!(sim.stats.steps, 2000);
     assert_eq!(sim.particles_outside_domain(), 0);
+    assert_eq!(
+        sim.ejected_particles(),
+        0,
+        "faster than {} m/s",
+        sim.free_fall_speed()
+    );
     // The water has spread along the floor: its front passed the middle of the tank.
     let front = sim
         .particles

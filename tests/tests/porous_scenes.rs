@@ -94,6 +94,13 @@ fn seep_fluid_height(drag: f64, t: f64) -> f64 {
     let mut sim = simulation_from_json("seep", &scene, coarse(0.04));
     run_until(&mut sim, t);
     assert_eq!(sim.particles_outside_domain(), 0);
+    // The reference implementation ejected fluid faster than free fall here.
+    assert_eq!(
+        sim.ejected_particles(),
+        0,
+        "faster than {} m/s",
+        sim.free_fall_speed()
+    );
     fluid_centre(&sim).y
 }
 

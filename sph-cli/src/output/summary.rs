@@ -71,6 +71,8 @@ pub struct Summary {
     pub fluid_mass: f64,
     pub solid_mass: f64,
     pub particles_outside_domain: usize,
+    /// Particles that were ever faster than a free fall from the top of the domain.
+    pub ejected_particles: usize,
     /// Average saturation of the solid particles.
     pub saturation_avg: f64,
     /// Fraction of fluid particles inside porous solids.
@@ -129,6 +131,7 @@ impl Summary {
             fluid_mass: sim.fluid_mass() + 0.0,
             solid_mass: sim.solid_mass() + 0.0,
             particles_outside_domain: sim.particles_outside_domain(),
+            ejected_particles: sim.ejected_particles(),
             saturation_avg: sim.saturation_avg(),
             fluid_in_solid: sim.fluid_in_solid(),
             frames: info.frames,
