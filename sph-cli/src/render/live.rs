@@ -80,7 +80,7 @@ impl PngFrames {
     /// Write a picture if one is due at the current step (step 0 and every K).
     pub fn step(&mut self, sim: &Simulation) -> Result<(), CliError> {
         match self.every {
-            Some(k) if (sim.stats.steps as u64) % k == 0 => self.write(sim),
+            Some(k) if (sim.stats.steps as u64).is_multiple_of(k) => self.write(sim),
             _ => Ok(()),
         }
     }

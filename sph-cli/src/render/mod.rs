@@ -309,9 +309,10 @@ impl Camera {
         } else {
             1.0
         };
-        let mut eu = hi[0] - lo[0];
-        let mut ev = hi[1] - lo[1];
-        if !(eu > 0.0) && !(ev > 0.0) {
+        // Extents on screen; zero (or NaN) along both falls back to a square.
+        let positive = |e: f64| if e > 0.0 && e.is_finite() { e } else { 0.0 };
+        let (mut eu, mut ev) = (positive(hi[0] - lo[0]), positive(hi[1] - lo[1]));
+        if eu == 0.0 && ev == 0.0 {
             eu = fallback;
             ev = fallback;
         }
