@@ -79,86 +79,103 @@ pub struct DensityPairs {
 }
 
 impl DensityPairs {
-    /// One fused walk over `neighborhoods` (MODEL.md §2).
-    pub fn compute(
-        particles: &ParticleSystem,
-        neighborhoods: &Neighborhoods,
-        params: &DensityParams,
-    ) -> Self {
-        let set = &particles.dynamic;
-        let kernel = params.kernel;
-        let v0 = params.volume0;
-        let boundary = &particles.boundary;
-        let rows: Vec<RowData> = (0..set.len())
+    /// One fused walk over `neighborhoods` (MODEL.md §2), in parallel over
+    /// chunks of rows that each fill their own buffers (no allocation per
+    /// particle), joined in order.
+    pub fn compute(particles: &ParticleSystem, neighborhoods: &Neighborhoods, params: &DensityParams) -> Self {
+        let n = particles.n_dynamic();
+        let chunks: Vec<ChunkData> = (0..n.div_ceil(ROWS_PER_CHUNK))
             .into_par_iter()
-            .map(|i| {
-                let xi = set.position[i];
-                let c_i = if i < particles.n_fluid {
-                    1.0
-                } else {
-                    params.factors.self_factor(set.material[i])
-                };
-                let mut rho = c_i * v0 * kernel.w0();
-                let mut row = RowData::default();
-                for &j in neighborhoods.dynamic.row(i) {
-                    let j = j as usize;
-                    let (f, back) = params.pair_factors(particles, i, j);
-                    if f <= 0.0 {
-                        continue;
-                    }
-                    let x = xi - set.position[j];
-                    rho += f * v0 * kernel.w_vec(&x);
-                    row.neighbors.push(j as u32);
-                    row.grad.push(kernel.grad(&x) * (f * v0));
-                    row.back.push(back);
+            .map(|c| {
+                let rows = c * ROWS_PER_CHUNK..((c + 1) * ROWS_PER_CHUNK).min(n);
+                let mut chunk = ChunkData::default();
+                for i in rows {
+                    walk_row(particles, neighborhoods, params, i, &mut chunk);
                 }
-                let mut gb = Vector3::zeros();
-                let mut flux = 0.0;
-                for &b in neighborhoods.boundary.row(i) {
-                    let b = b as usize;
-                    let x = xi - boundary.position[b];
-                    rho += boundary.volume[b] * kernel.w_vec(&x);
-                    let g = kernel.grad(&x) * boundary.volume[b];
-                    gb += g;
-                    flux += boundary.velocity[b].dot(&g);
-                }
-                row.density = rho;
-                row.boundary_grad = gb;
-                row.boundary_flux = flux;
-                row
+                chunk
             })
             .collect();
+        let pairs: usize = chunks.iter().map(|c| c.neighbors.len()).sum();
         let mut out = DensityPairs {
-            density_hat: Vec::with_capacity(rows.len()),
-            boundary_grad: Vec::with_capacity(rows.len()),
-            boundary_flux: Vec::with_capacity(rows.len()),
+            density_hat: Vec::with_capacity(n),
+            boundary_grad: Vec::with_capacity(n),
+            boundary_flux: Vec::with_capacity(n),
+            grad: Vec::with_capacity(pairs),
+            back: Vec::with_capacity(pairs),
             ..Default::default()
         };
-        let pairs: usize = rows.iter().map(|r| r.neighbors.len()).sum();
-        let mut offsets = Vec::with_capacity(rows.len() + 1);
+        let mut offsets = Vec::with_capacity(n + 1);
         let mut indices = Vec::with_capacity(pairs);
-        out.grad.reserve(pairs);
-        out.back.reserve(pairs);
         offsets.push(0u32);
-        for r in rows {
-            out.density_hat.push(r.density);
-            out.boundary_grad.push(r.boundary_grad);
-            out.boundary_flux.push(r.boundary_flux);
-            indices.extend_from_slice(&r.neighbors);
-            out.grad.extend_from_slice(&r.grad);
-            out.back.extend_from_slice(&r.back);
-            offsets.push(indices.len() as u32);
+        for chunk in chunks {
+            let base = indices.len() as u32;
+            offsets.extend(chunk.row_ends.iter().map(|e| base + e));
+            indices.extend_from_slice(&chunk.neighbors);
+            out.grad.extend_from_slice(&chunk.grad);
+            out.back.extend_from_slice(&chunk.back);
+            out.density_hat.extend_from_slice(&chunk.density);
+            out.boundary_grad.extend_from_slice(&chunk.boundary_grad);
+            out.boundary_flux.extend_from_slice(&chunk.boundary_flux);
         }
         out.list = NeighborList::from_parts(offsets, indices);
         out
     }
 }
 
+/// Rows handled by one parallel task.
+const ROWS_PER_CHUNK: usize = 512;
+
+/// The density and pair data of one row, appended to `chunk`.
+fn walk_row(
+    particles: &ParticleSystem,
+    neighborhoods: &Neighborhoods,
+    params: &DensityParams,
+    i: usize,
+    chunk: &mut ChunkData,
+) {
+    let set = &particles.dynamic;
+    let boundary = &particles.boundary;
+    let kernel = params.kernel;
+    let v0 = params.volume0;
+    let xi = set.position[i];
+    let c_i = if i < particles.n_fluid { 1.0 } else { params.factors.self_factor(set.material[i]) };
+    let mut rho = c_i * v0 * kernel.w0();
+    for &j in neighborhoods.dynamic.row(i) {
+        let j = j as usize;
+        let (f, back) = params.pair_factors(particles, i, j);
+        if f <= 0.0 {
+            continue;
+        }
+        let x = xi - set.position[j];
+        rho += f * v0 * kernel.w_vec(&x);
+        chunk.neighbors.push(j as u32);
+        chunk.grad.push(kernel.grad(&x) * (f * v0));
+        chunk.back.push(back);
+    }
+    let mut gb = Vector3::zeros();
+    let mut flux = 0.0;
+    for &b in neighborhoods.boundary.row(i) {
+        let b = b as usize;
+        let x = xi - boundary.position[b];
+        rho += boundary.volume[b] * kernel.w_vec(&x);
+        let g = kernel.grad(&x) * boundary.volume[b];
+        gb += g;
+        flux += boundary.velocity[b].dot(&g);
+    }
+    chunk.density.push(rho);
+    chunk.boundary_grad.push(gb);
+    chunk.boundary_flux.push(flux);
+    chunk.row_ends.push(chunk.neighbors.len() as u32);
+}
+
+/// Buffers of one chunk of rows.
 #[derive(Default)]
-struct RowData {
-    density: f64,
-    boundary_grad: Vector3<f64>,
-    boundary_flux: f64,
+struct ChunkData {
+    density: Vec<f64>,
+    boundary_grad: Vec<Vector3<f64>>,
+    boundary_flux: Vec<f64>,
+    /// End of each row within this chunk's pairs.
+    row_ends: Vec<u32>,
     neighbors: Vec<u32>,
     grad: Vec<Vector3<f64>>,
     back: Vec<f64>,

@@ -27,7 +27,7 @@ impl PhaseKind {
         match self {
             PhaseKind::Neighbors => "neighbour search",
             PhaseKind::Density => "density",
-            PhaseKind::Porous => "porosity, saturation, rotations",
+            PhaseKind::Porous => "porous fields",
             PhaseKind::NonPressure => "non-pressure solve",
             PhaseKind::Pressure => "pressure solve",
             PhaseKind::Integration => "integration",
