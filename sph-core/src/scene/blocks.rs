@@ -1,7 +1,7 @@
 //! The `FluidBlocks` array: boxes of particles of one material each
 //! (MODEL.md §1). `scale` multiplies `start`/`end`, `translation` shifts them.
 
-use super::error::SceneError;
+use super::error::{quoted, SceneError};
 use super::json::{Notes, Obj};
 use crate::material::{MaterialId, Materials};
 use nalgebra::Vector3;
@@ -47,7 +47,7 @@ fn parse_block(b: &Obj, materials: &Materials, notes: &mut Notes) -> Result<Bloc
     notes.unused.note(b, BLOCK_KEYS);
     let id = b.req_string("id")?;
     let material = materials.find(id).ok_or_else(|| {
-        let known: Vec<&str> = materials.iter().map(|m| m.name.as_str()).collect();
+        let known: Vec<String> = materials.iter().map(|m| quoted(&m.name)).collect();
         let defined = if known.is_empty() {
             "the scene defines no Materials".to_string()
         } else {
@@ -55,7 +55,7 @@ fn parse_block(b: &Obj, materials: &Materials, notes: &mut Notes) -> Result<Bloc
         };
         SceneError::invalid(
             &b.key_path("id"),
-            format!("\"{id}\""),
+            quoted(id),
             &format!("no material with this id ({defined})"),
         )
     })?;

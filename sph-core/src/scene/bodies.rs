@@ -3,9 +3,9 @@
 //! with boundary particles (MODEL.md §1).
 
 use super::blocks::fmt_vec;
-use super::error::SceneError;
+use super::error::{quoted, SceneError};
 use super::json::{Notes, Obj};
-use crate::boundary::Shape;
+use crate::boundary::{Geometry, Shape};
 use nalgebra::Vector3;
 use std::path::Path;
 
@@ -31,6 +31,16 @@ pub(crate) struct BodySpec {
     pub shape: Shape,
 }
 
+impl BodySpec {
+    /// The body's box, for messages.
+    pub(crate) fn extent(&self) -> String {
+        match self.shape.geometry {
+            Geometry::Box { min, max } => format!("{}..{}", fmt_vec(&min), fmt_vec(&max)),
+            _ => format!("{:?}", self.shape.geometry),
+        }
+    }
+}
+
 pub(crate) fn parse_bodies(root: &Obj, notes: &mut Notes) -> Result<Vec<BodySpec>> {
     root.array("RigidBodies")?
         .into_iter()
@@ -45,7 +55,7 @@ fn parse_body(b: &Obj, notes: &mut Notes) -> Result<BodySpec> {
     if file_name != Some(UNIT_BOX) {
         return Err(SceneError::unsupported(
             &b.key_path("geometryFile"),
-            format!("\"{file}\""),
+            quoted(file),
             "only the built-in UnitBox.obj is supported (no mesh files are read)",
         ));
     }

@@ -2,7 +2,7 @@
 //! §5), gravity, end time, boundary method and the `PIISPH` solver block
 //! (§3, §4, §6). Absent keys take SPlisHSPlasH's defaults.
 
-use super::error::SceneError;
+use super::error::{quoted, SceneError};
 use super::json::{Notes, Obj};
 use crate::world::{Settings, SolveMode, TimeStepControl};
 use nalgebra::Vector3;
@@ -46,7 +46,7 @@ pub(crate) const MAX_RADIUS: f64 = 1e6;
 
 /// The error message for a radius outside the range, or None.
 pub(crate) fn radius_problem(r: f64) -> Option<&'static str> {
-    if !(r > 0.0) {
+    if r.is_nan() || r <= 0.0 {
         Some("must be positive")
     } else if !(MIN_RADIUS..=MAX_RADIUS).contains(&r) {
         Some("must be between 1e-9 m and 1e6 m")
@@ -230,7 +230,7 @@ fn solver_block(s: &Obj, settings: &mut Settings, notes: &mut Notes) -> Result<(
         Some(other) => {
             return Err(SceneError::invalid(
                 &s.key_path("mode"),
-                format!("\"{other}\""),
+                quoted(other),
                 "must be \"coupled\" or \"split\"",
             ))
         }

@@ -83,16 +83,37 @@ impl SceneError {
     }
 }
 
-fn one_line(text: &str) -> String {
-    text.split_whitespace().collect::<Vec<_>>().join(" ")
+/// `text` on one line: runs of whitespace (line breaks included) become one
+/// space, other control characters are escaped (`\u{1b}`), so that nothing
+/// a scene file holds can break the line or drive a terminal.
+pub(crate) fn one_line(text: &str) -> String {
+    escape_controls(&text.split_whitespace().collect::<Vec<_>>().join(" "))
+}
+
+/// `text` with control characters and line or paragraph separators escaped.
+pub(crate) fn escape_controls(text: &str) -> String {
+    let mut out = String::with_capacity(text.len());
+    for c in text.chars() {
+        if c.is_control() || matches!(c, '\u{2028}' | '\u{2029}') {
+            out.extend(c.escape_default());
+        } else {
+            out.push(c);
+        }
+    }
+    out
+}
+
+/// A string as a JSON string literal (quoted, escaped), for messages.
+pub(crate) fn quoted(s: &str) -> String {
+    serde_json::Value::String(s.to_string()).to_string()
 }
 
 impl fmt::Display for SceneError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         let origin = if self.origin.is_empty() {
-            "<scene>"
+            "<scene>".to_string()
         } else {
-            &self.origin
+            escape_controls(&self.origin)
         };
         write!(f, "{origin}: ")?;
         if !self.path.is_empty() {
@@ -128,5 +149,13 @@ mod tests {
         );
         let e = SceneError::new(SceneErrorKind::Type, "x", "two\nlines");
         assert!(!e.to_string().contains('\n'));
+        // Nothing in a file name, value or message breaks the line.
+        let e = SceneError::invalid("Materials[0].id", quoted("a\nb\u{1b}[2J"), "bad\u{2028}id")
+            .in_origin("dir\nname/a.json");
+        let text = e.to_string();
+        assert_eq!(text.lines().count(), 1, "{text}");
+        assert!(!text.contains('\u{1b}'), "{text}");
+        assert!(text.starts_with("dir\\nname/a.json: "), "{text}");
+        assert!(text.contains("\"a\\nb\\u001b[2J\""), "{text}");
     }
 }

@@ -2,7 +2,7 @@
 //! every error names the key (`Materials[1].PIISPH.porosity`) and its value;
 //! and the collector of keys this project does not use.
 
-use super::error::{SceneError, SceneErrorKind};
+use super::error::{escape_controls, quoted, SceneError, SceneErrorKind};
 use nalgebra::Vector3;
 use serde_json::{Map, Value};
 
@@ -255,8 +255,20 @@ impl Unused {
     }
 
     pub fn add(&mut self, name: &str) {
-        if !self.names.iter().any(|n| n == name) {
-            self.names.push(name.to_string());
+        // Keys are the file's: shown quoted where they hold more than a
+        // plain name, so that the warning stays one line.
+        let plain = !name.is_empty()
+            && name
+                .chars()
+                .all(|c| c == ' ' || !(c.is_control() || c.is_whitespace()));
+        let name = if plain {
+            name.to_string()
+        } else {
+            quoted(name)
+        };
+        let name = escape_controls(&name);
+        if !self.names.contains(&name) {
+            self.names.push(name);
         }
     }
 

@@ -2,7 +2,7 @@
 //! §3) and porous elastic solids (porosity, Young's modulus, Poisson's ratio,
 //! saturation effects, fixed boxes, explicit `Standard viscosity`; §3, §6).
 
-use super::error::{SceneError, SceneErrorKind};
+use super::error::{quoted, SceneError, SceneErrorKind};
 use super::json::{Notes, Obj};
 use crate::material::{
     Aabb, ExplicitViscosity, FluidParams, Material, MaterialKind, Materials, SolidParams,
@@ -60,7 +60,7 @@ pub(crate) fn parse_materials(root: &Obj, notes: &mut Notes) -> Result<Materials
                 &m.key_path("id"),
                 "a material of this id is already defined",
             )
-            .with_value(format!("\"{}\"", material.name)));
+            .with_value(quoted(&material.name)));
         }
         list.push(material);
     }
@@ -73,7 +73,7 @@ fn parse_material(m: &Obj, notes: &mut Notes) -> Result<Material> {
     if name.trim().is_empty() {
         return Err(SceneError::invalid(
             &m.key_path("id"),
-            format!("\"{name}\""),
+            quoted(&name),
             "must not be empty",
         ));
     }

@@ -213,7 +213,7 @@ fn load(text: &str, origin: &str, overrides: &SceneOverrides) -> Result<LoadedSc
     }
     for b in &bodies {
         let n = sample::body_count(&b.shape, r);
-        sample::check_memory(&b.path, None, n, "this body's boundary", r)?;
+        sample::check_memory(&b.path, Some(b.extent()), n, "this body's boundary", r)?;
         total += n;
     }
     sample::check_memory("", None, total, "the scene", r)?;

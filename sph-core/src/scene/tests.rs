@@ -350,7 +350,7 @@ fn unknown_material_id() {
     let mut v = small();
     v["FluidBlocks"][1]["id"] = json!("clay");
     let e = expect_err(&v, SceneErrorKind::Invalid, "FluidBlocks[1].id", "\"clay\"");
-    assert!(e.to_string().contains("water, sponge"));
+    assert!(e.to_string().contains("\"water\", \"sponge\""), "{e}");
 }
 
 #[test]
