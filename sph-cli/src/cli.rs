@@ -2,7 +2,7 @@
 //!
 //! `sph` without a subcommand is `sph run dam_break` with every default.
 
-use clap::{Args, Parser, Subcommand, ValueEnum};
+use clap::{Args, CommandFactory, Parser, Subcommand, ValueEnum};
 use sph_core::world::SolveMode;
 use std::path::PathBuf;
 
@@ -10,12 +10,31 @@ use std::path::PathBuf;
 pub const DEFAULT_SCENE: &str = "dam_break";
 
 /// Strongly coupled SPH for fluids and porous elastic solids (Böttcher et al. 2025).
-#[derive(Debug, Parser)]
+// `Args` + the two impls below are what `#[derive(Parser)]` writes, except
+// that `parse` reports a bad flag on one line (see `parse_args_or_exit`).
+#[derive(Debug, Args)]
 #[command(name = "sph", version)]
 #[command(after_help = "Without a subcommand, `sph` runs `sph run dam_break` with its defaults.")]
 pub struct Cli {
     #[command(subcommand)]
     pub command: Option<Command>,
+}
+
+impl CommandFactory for Cli {
+    fn command() -> clap::Command {
+        <Self as Args>::augment_args(clap::Command::new("sph"))
+    }
+
+    fn command_for_update() -> clap::Command {
+        <Self as Args>::augment_args_for_update(clap::Command::new("sph"))
+    }
+}
+
+impl Parser for Cli {
+    /// Bad flags and values: one `error:` line and exit code 2.
+    fn parse() -> Self {
+        crate::error::parse_args_or_exit()
+    }
 }
 
 #[derive(Debug, Subcommand)]
@@ -63,28 +82,48 @@ impl From<ModeArg> for SolveMode {
 pub struct RunArgs {
     /// A scene file (JSON) or the name of a built-in scene (see `sph scenes`),
     /// e.g. `dam_break` or `capillary/c2500-eta0.7`.
-    #[arg(value_name = "SCENE", help_heading = "Scene")]
-    pub scene: String,
+    #[arg(
+        value_name = "SCENE",
+        required_unless_present = "resume",
+        help_heading = "Scene"
+    )]
+    pub scene: Option<String>,
 
     /// Override the scene's particle radius r in m.
-    #[arg(long, value_name = "R", value_parser = positive_f64, help_heading = "Scene")]
+    #[arg(long, value_name = "R", value_parser = positive_f64, allow_negative_numbers = true, help_heading = "Scene")]
     pub radius: Option<f64>,
 
     /// Override the scene's non-pressure solve mode.
     #[arg(long, value_enum, help_heading = "Scene")]
     pub mode: Option<ModeArg>,
 
+    /// Continue the run whose output directory (or its `checkpoint/`) is
+    /// DIR from its last checkpoint, with the options it was started with.
+    #[arg(
+        long,
+        value_name = "DIR",
+        conflicts_with = "scene",
+        help_heading = "Duration"
+    )]
+    pub resume: Option<PathBuf>,
+
+    /// Write a checkpoint (`OUT/checkpoint/`) every K steps; Ctrl-C always writes one.
+    #[arg(long, value_name = "K", value_parser = clap::value_parser!(u64).range(1..), allow_negative_numbers = true, help_heading = "Duration")]
+    pub checkpoint_every: Option<u64>,
+
     /// Run this many time steps.
     #[arg(
         long,
         value_name = "N",
         conflicts_with = "until",
+        value_parser = positive_count,
+        allow_negative_numbers = true,
         help_heading = "Duration"
     )]
     pub steps: Option<usize>,
 
     /// Run until this simulated time in s [default: the scene's stopAt, else 1 s].
-    #[arg(long, value_name = "T", value_parser = positive_f64, help_heading = "Duration")]
+    #[arg(long, value_name = "T", value_parser = positive_f64, allow_negative_numbers = true, help_heading = "Duration")]
     pub until: Option<f64>,
 
     /// Output directory [default: out/<scene name>].
@@ -96,11 +135,11 @@ pub struct RunArgs {
     pub format: Format,
 
     /// Write a frame every K steps [default: frames at t = 0 and every 1/25 s].
-    #[arg(long, value_name = "K", value_parser = clap::value_parser!(u64).range(1..), help_heading = "Output")]
+    #[arg(long, value_name = "K", value_parser = clap::value_parser!(u64).range(1..), allow_negative_numbers = true, help_heading = "Output")]
     pub every: Option<u64>,
 
     /// Also write a PNG picture to `png/frame_NNNNN.png` every K steps (and at the end).
-    #[arg(long, value_name = "K", value_parser = clap::value_parser!(u64).range(1..), help_heading = "Output")]
+    #[arg(long, value_name = "K", value_parser = clap::value_parser!(u64).range(1..), allow_negative_numbers = true, help_heading = "Output")]
     pub png_every: Option<u64>,
 
     /// Write a JSON summary of the run to this file.
@@ -112,7 +151,7 @@ pub struct RunArgs {
     pub quiet: bool,
 
     /// Worker threads [default: all cores].
-    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u64).range(1..), help_heading = "Performance")]
+    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u64).range(1..), allow_negative_numbers = true, help_heading = "Performance")]
     pub threads: Option<u64>,
 }
 
@@ -120,7 +159,9 @@ impl RunArgs {
     /// `sph run SCENE` with every other option at its default.
     pub fn defaults_for(scene: &str) -> Self {
         Self {
-            scene: scene.to_string(),
+            scene: Some(scene.to_string()),
+            resume: None,
+            checkpoint_every: None,
             radius: None,
             mode: None,
             steps: None,
@@ -144,7 +185,7 @@ pub struct BenchArgs {
 
     /// Particle radii in m to run each scene at (repeat or comma separate).
     #[arg(long, value_name = "R", value_delimiter = ',', num_args = 1.., value_parser = positive_f64,
-          default_values_t = [0.02, 0.01], help_heading = "Scenes")]
+          allow_negative_numbers = true, default_values_t = [0.02, 0.01], help_heading = "Scenes")]
     pub radius: Vec<f64>,
 
     /// Override the scenes' non-pressure solve mode.
@@ -152,11 +193,11 @@ pub struct BenchArgs {
     pub mode: Option<ModeArg>,
 
     /// Time steps per run.
-    #[arg(long, value_name = "N", default_value_t = 50, value_parser = clap::value_parser!(u64).range(1..), help_heading = "Run")]
+    #[arg(long, value_name = "N", default_value_t = 50, value_parser = clap::value_parser!(u64).range(1..), allow_negative_numbers = true, help_heading = "Run")]
     pub steps: u64,
 
     /// Worker threads [default: all cores].
-    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u64).range(1..), help_heading = "Run")]
+    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u64).range(1..), allow_negative_numbers = true, help_heading = "Run")]
     pub threads: Option<u64>,
 
     /// Also write the Markdown table to this file.
@@ -166,6 +207,15 @@ pub struct BenchArgs {
     /// No per-run progress lines on stderr.
     #[arg(short, long, help_heading = "Output")]
     pub quiet: bool,
+}
+
+/// A whole number of at least 1.
+fn positive_count(s: &str) -> Result<usize, String> {
+    match s.trim().parse::<usize>() {
+        Ok(n) if n >= 1 => Ok(n),
+        Ok(_) => Err(format!("`{s}` must be at least 1")),
+        Err(_) => Err(format!("`{s}` is not a whole number of at least 1")),
+    }
 }
 
 /// A finite number greater than zero.

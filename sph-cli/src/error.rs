@@ -11,6 +11,8 @@ pub enum CliError {
     Input(String),
     /// The simulation failed (non-finite state, failed solve).
     Simulation(String),
+    /// Stopped by Ctrl-C after saving frame, checkpoint and summary.
+    Interrupted(String),
 }
 
 impl CliError {
@@ -27,6 +29,7 @@ impl CliError {
         match self {
             CliError::Input(_) => 2,
             CliError::Simulation(_) => 1,
+            CliError::Interrupted(_) => 130,
         }
     }
 }
@@ -34,7 +37,7 @@ impl CliError {
 impl fmt::Display for CliError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         let msg = match self {
-            CliError::Input(m) | CliError::Simulation(m) => m,
+            CliError::Input(m) | CliError::Simulation(m) | CliError::Interrupted(m) => m,
         };
         // Keep it to one line whatever the source said.
         let mut first = true;
@@ -50,3 +53,53 @@ impl fmt::Display for CliError {
 }
 
 impl std::error::Error for CliError {}
+
+/// Parse the process's arguments as `C`. A bad flag or value is reported as
+/// every other bad input is: one `error: ...` line on stderr and exit code 2
+/// (clap's own report spans several lines: usage, tips, a pointer to
+/// `--help`). `--help` and `--version` print as clap prints them.
+pub fn parse_args_or_exit<C: clap::Parser>() -> C {
+    use clap::error::ErrorKind;
+    match C::try_parse() {
+        Ok(c) => c,
+        Err(e) => match e.kind() {
+            ErrorKind::DisplayHelp
+            | ErrorKind::DisplayVersion
+            | ErrorKind::DisplayHelpOnMissingArgumentOrSubcommand => e.exit(),
+            _ => {
+                eprintln!("error: {}", clap_error_line(&e));
+                std::process::exit(2)
+            }
+        },
+    }
+}
+
+/// A clap error as one line: its message, value and tips, without the usage
+/// and the pointer to `--help` (which the line ends with, in short).
+pub fn clap_error_line(e: &clap::Error) -> String {
+    let text = e.render().to_string();
+    let mut line = String::new();
+    for part in text
+        .lines()
+        .map(str::trim)
+        .filter(|l| !l.is_empty())
+        .filter(|l| !l.starts_with("Usage:") && !l.starts_with("For more information"))
+    {
+        let part = part.strip_prefix("error:").map_or(part, str::trim_start);
+        if !line.is_empty() {
+            // A list after "...:" or "[possible values: ...]" continues the
+            // sentence; a tip is a sentence of its own.
+            line.push_str(if line.ends_with(':') || part.starts_with('[') {
+                " "
+            } else {
+                "; "
+            });
+        }
+        line.push_str(part);
+    }
+    if line.is_empty() {
+        line = e.kind().to_string();
+    }
+    line.push_str(" (see --help)");
+    line
+}

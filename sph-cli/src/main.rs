@@ -1,6 +1,6 @@
 //! `sph`: the command-line simulator. Parses the arguments and hands each
 //! subcommand to its module; errors become one `error: ...` line on stderr
-//! and an exit code (2 bad input, 1 simulation failure).
+//! and an exit code (2 bad input, 1 simulation failure, 130 Ctrl-C).
 
 mod bench;
 mod cli;
@@ -8,6 +8,7 @@ mod error;
 mod output;
 mod progress;
 mod render;
+mod resume;
 mod run;
 mod scenes;
 

@@ -7,9 +7,10 @@ use crate::output::summary::{RunInfo, Summary};
 use crate::output::FrameWriter;
 use crate::progress::{End, Progress};
 use crate::render::live::PngFrames;
+use crate::resume::{self, Interrupt, RunRecord};
 use crate::scenes;
 use sph_core::scene::{LoadedScene, SceneOverrides};
-use sph_core::world::TimeStepControl;
+use sph_core::world::{SolveMode, TimeStepControl};
 use sph_solve::{PhaseKind, Simulation, SimulationOptions, StepError};
 use std::fmt::Write as _;
 use std::io::Write as _;
@@ -24,8 +25,18 @@ const FRAMES_PER_SECOND: f64 = 25.0;
 /// Build the global rayon pool; returns the number of worker threads.
 pub fn setup_threads(threads: Option<u64>) -> Result<usize, CliError> {
     if let Some(n) = threads {
+        // Far more threads than cores only slow every parallel loop down
+        // (5000 on 2 cores: minutes for one step of a tiny scene).
+        let cores = std::thread::available_parallelism().map_or(1, |c| c.get());
+        let max = (8 * cores).max(64);
         let n = usize::try_from(n)
-            .map_err(|_| CliError::input(format!("--threads {n} is too large")))?;
+            .ok()
+            .filter(|&n| n <= max)
+            .ok_or_else(|| {
+                CliError::input(format!(
+                    "--threads {n}: at most {max} (8 per core on {cores} cores)"
+                ))
+            })?;
         rayon::ThreadPoolBuilder::new()
             .num_threads(n)
             .build_global()
@@ -100,8 +111,25 @@ impl FrameSchedule {
 
 pub fn run(args: &RunArgs) -> Result<(), CliError> {
     let started = Instant::now();
+    // A resumed run takes its options from the checkpoint record.
+    let resumed = args
+        .resume
+        .as_deref()
+        .map(resume::read_record)
+        .transpose()?;
+    let args = &match &resumed {
+        Some((_, record)) => args_from_record(args, record)?,
+        None => args.clone(),
+    };
     let threads = setup_threads(args.threads)?;
-    let scene = scenes::resolve(&args.scene)?;
+    let scene_arg = args
+        .scene
+        .as_deref()
+        .ok_or_else(|| CliError::input("no scene given"))?;
+    let mut scene = scenes::resolve(scene_arg)?;
+    if let Some((_, record)) = &resumed {
+        scene.name = record.scene_name.clone();
+    }
     let overrides = SceneOverrides {
         particle_radius: args.radius,
         mode: args.mode.map(Into::into),
@@ -111,7 +139,6 @@ pub fn run(args: &RunArgs) -> Result<(), CliError> {
         warnings,
         description,
     } = scenes::load(&scene, &overrides)?;
-    print_warnings(&warnings);
     check_time_step(&world.settings.time_step)?;
 
     let end = match (args.steps, args.until) {
@@ -132,10 +159,20 @@ pub fn run(args: &RunArgs) -> Result<(), CliError> {
     if let Some(summary) = &args.summary {
         ensure_parent(summary)?;
     }
-    let mut writer = FrameWriter::create(&out_dir, args.format)?;
+    let mut writer = match &resumed {
+        Some((_, record)) => {
+            FrameWriter::resume(&out_dir, args.format, record.frames, record.series.clone())?
+        }
+        None => FrameWriter::create(&out_dir, args.format)?,
+    };
     let mut pngs = PngFrames::create(&out_dir, args.png_every)?;
+    // After every check of the input, so that bad input is one error line.
+    print_warnings(&warnings);
 
     let mut sim = Simulation::new(world, SimulationOptions::default());
+    if let Some((base, record)) = &resumed {
+        resume::restore_state(&mut sim, base, record)?;
+    }
     let mut info = RunInfo {
         scene_file: scene.path.display().to_string(),
         description,
@@ -150,6 +187,33 @@ pub fn run(args: &RunArgs) -> Result<(), CliError> {
 
     let mut progress = Progress::new(end, args.quiet);
     let mut schedule = FrameSchedule::new(args.every);
+    if let (FrameSchedule::EveryTime { next, .. }, Some((_, record))) = (&mut schedule, &resumed) {
+        if let Some(t) = record.next_frame_time {
+            *next = t;
+        }
+    }
+    let long_run = LongRun {
+        record: RunRecord {
+            scene_file: scene.path.clone(),
+            scene_name: scene.name.clone(),
+            radius: args.radius,
+            mode: args.mode.map(|m| SolveMode::from(m).name().to_string()),
+            end_steps: args.steps,
+            end_time: args.until,
+            format: resume::format_name(args.format).to_string(),
+            every: args.every,
+            png_every: args.png_every,
+            checkpoint_every: args.checkpoint_every,
+            summary: args.summary.clone(),
+            out: out_dir.clone(),
+            frames: 0,
+            series: Vec::new(),
+            next_frame_time: None,
+            steps: 0,
+        },
+        interrupt: Interrupt::install(),
+        resumed: resumed.is_some(),
+    };
     let outcome = step_loop(
         &mut sim,
         end,
@@ -157,6 +221,7 @@ pub fn run(args: &RunArgs) -> Result<(), CliError> {
         &mut schedule,
         &mut progress,
         &mut pngs,
+        &long_run,
     );
     progress.finish();
 
@@ -176,6 +241,15 @@ pub fn run(args: &RunArgs) -> Result<(), CliError> {
         Err(LoopError::Output(e)) => {
             info.error = Some(e.to_string());
             Some(e)
+        }
+        Err(LoopError::Interrupted) => {
+            info.error = Some("interrupted by Ctrl-C".into());
+            Some(CliError::Interrupted(format!(
+                "interrupted at t = {:.6} s after step {}; resume with `sph run --resume {}`",
+                sim.time,
+                sim.stats.steps,
+                out_dir.display()
+            )))
         }
     };
 
@@ -208,6 +282,72 @@ pub fn run(args: &RunArgs) -> Result<(), CliError> {
 enum LoopError {
     Step(StepError),
     Output(CliError),
+    Interrupted,
+}
+
+/// Checkpointing and Ctrl-C for the step loop.
+struct LongRun {
+    /// The run's options; frame and step state are filled in when saved.
+    record: RunRecord,
+    interrupt: Interrupt,
+    /// Resumed from a checkpoint: its frame at this state is already written.
+    resumed: bool,
+}
+
+impl LongRun {
+    fn save(
+        &self,
+        sim: &Simulation,
+        writer: &FrameWriter,
+        schedule: &FrameSchedule,
+    ) -> Result<(), CliError> {
+        let mut record = self.record.clone();
+        record.frames = writer.frames();
+        record.series = writer.series().to_vec();
+        record.next_frame_time = match schedule {
+            FrameSchedule::EveryTime { next, .. } => Some(*next),
+            FrameSchedule::EverySteps(_) => None,
+        };
+        record.steps = sim.stats.steps;
+        resume::write_checkpoint(sim, &record)
+    }
+
+    fn checkpoint_due(&self, sim: &Simulation) -> bool {
+        self.record
+            .checkpoint_every
+            .is_some_and(|k| sim.stats.steps as u64 % k == 0)
+    }
+}
+
+/// The options of a resumed run: those it was started with, plus this
+/// command's threads and quietness.
+fn args_from_record(args: &RunArgs, record: &resume::RunRecord) -> Result<RunArgs, CliError> {
+    let mode = match record.mode.as_deref() {
+        None => None,
+        Some("coupled") => Some(crate::cli::ModeArg::Coupled),
+        Some("split") => Some(crate::cli::ModeArg::Split),
+        Some(other) => {
+            return Err(CliError::input(format!(
+                "checkpoint record: mode = {other:?} is not coupled or split"
+            )))
+        }
+    };
+    Ok(RunArgs {
+        scene: Some(record.scene_file.display().to_string()),
+        resume: None,
+        checkpoint_every: record.checkpoint_every,
+        radius: record.radius,
+        mode,
+        steps: record.end_steps,
+        until: record.end_time,
+        out: Some(record.out.clone()),
+        format: record.format()?,
+        every: record.every,
+        png_every: record.png_every,
+        summary: record.summary.clone(),
+        quiet: args.quiet,
+        threads: args.threads,
+    })
 }
 
 fn step_loop(
@@ -217,10 +357,13 @@ fn step_loop(
     schedule: &mut FrameSchedule,
     progress: &mut Progress,
     pngs: &mut PngFrames,
+    long_run: &LongRun,
 ) -> Result<(), LoopError> {
-    writer.write(sim).map_err(LoopError::Output)?;
-    pngs.step(sim).map_err(LoopError::Output)?;
-    let mut last_written = 0usize;
+    if !long_run.resumed {
+        writer.write(sim).map_err(LoopError::Output)?;
+        pngs.step(sim).map_err(LoopError::Output)?;
+    }
+    let mut last_written = sim.stats.steps;
     while !end.reached(sim) {
         if let Err(e) = sim.step() {
             return Err(LoopError::Step(e));
@@ -231,6 +374,21 @@ fn step_loop(
         }
         pngs.step(sim).map_err(LoopError::Output)?;
         progress.update(sim);
+        if long_run.interrupt.requested() {
+            // Finish cleanly: the frame of this state, a checkpoint, then the summary.
+            if last_written != sim.stats.steps {
+                writer.write(sim).map_err(LoopError::Output)?;
+            }
+            long_run
+                .save(sim, writer, schedule)
+                .map_err(LoopError::Output)?;
+            return Err(LoopError::Interrupted);
+        }
+        if long_run.checkpoint_due(sim) {
+            long_run
+                .save(sim, writer, schedule)
+                .map_err(LoopError::Output)?;
+        }
     }
     // The final state, unless it is already the last frame.
     if last_written != sim.stats.steps {

@@ -77,6 +77,33 @@ impl FrameWriter {
         })
     }
 
+    /// Go on writing the series of a resumed run: `frames` frames exist,
+    /// `series` lists them for `series.pvd`; nothing is removed.
+    pub fn resume(
+        dir: &Path,
+        format: Format,
+        frames: usize,
+        series: Vec<(f64, String)>,
+    ) -> Result<Self, CliError> {
+        if format != Format::None && !dir.is_dir() {
+            return Err(CliError::input(format!(
+                "output directory {} of the resumed run is missing",
+                dir.display()
+            )));
+        }
+        Ok(Self {
+            dir: dir.to_path_buf(),
+            format,
+            frames,
+            series,
+        })
+    }
+
+    /// `(time, file)` of the VTK frames written so far.
+    pub fn series(&self) -> &[(f64, String)] {
+        &self.series
+    }
+
     pub fn dir(&self) -> &Path {
         &self.dir
     }
