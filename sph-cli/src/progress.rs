@@ -81,6 +81,15 @@ impl Progress {
         self.bar.set_position(pos);
     }
 
+    /// A warning on stderr that does not tear the bar (printed even with -q).
+    pub fn warn(&self, message: &str) {
+        if self.bar.is_hidden() {
+            eprintln!("warning: {message}");
+        } else {
+            self.bar.suspend(|| eprintln!("warning: {message}"));
+        }
+    }
+
     pub fn finish(&self) {
         self.bar.finish_and_clear();
     }

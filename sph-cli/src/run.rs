@@ -285,6 +285,53 @@ enum LoopError {
     Interrupted,
 }
 
+/// Warns while running when a solver stops at its iteration cap or
+/// particles leave the domain: the first time, then at most every
+/// `WARN_EVERY` steps with the count so far.
+#[derive(Default)]
+struct Watch {
+    last_warned_step: Option<usize>,
+    outside: usize,
+}
+
+const WARN_EVERY: usize = 500;
+
+impl Watch {
+    fn check(&mut self, sim: &Simulation, progress: &Progress) {
+        let step = sim.stats.steps;
+        let due = self.last_warned_step.is_none_or(|s| step >= s + WARN_EVERY);
+        let report = &sim.last;
+        if due && (report.cg_hit_limit() || report.pressure.hit_limit) {
+            let solver = if report.cg_hit_limit() {
+                "non-pressure CG"
+            } else {
+                "pressure solve"
+            };
+            progress.warn(&format!(
+                "step {step} (t = {:.4} s): the {solver} stopped at its iteration cap ({} CG, {} pressure iterations; \
+                 {} CG and {} pressure caps so far), density error {:.4} %",
+                sim.time,
+                report.cg_iterations(),
+                report.pressure.iterations,
+                sim.stats.cg_max_iterations_hit,
+                sim.stats.pressure_max_iterations_hit,
+                report.pressure.density_error_avg_percent
+            ));
+            self.last_warned_step = Some(step);
+        }
+        if step % 100 == 0 {
+            let outside = sim.particles_outside_domain();
+            if outside > self.outside {
+                progress.warn(&format!(
+                    "step {step} (t = {:.4} s): {outside} particles have left the domain",
+                    sim.time
+                ));
+                self.outside = outside;
+            }
+        }
+    }
+}
+
 /// Checkpointing and Ctrl-C for the step loop.
 struct LongRun {
     /// The run's options; frame and step state are filled in when saved.
@@ -364,6 +411,7 @@ fn step_loop(
         pngs.step(sim).map_err(LoopError::Output)?;
     }
     let mut last_written = sim.stats.steps;
+    let mut watch = Watch::default();
     while !end.reached(sim) {
         if let Err(e) = sim.step() {
             return Err(LoopError::Step(e));
@@ -374,6 +422,7 @@ fn step_loop(
         }
         pngs.step(sim).map_err(LoopError::Output)?;
         progress.update(sim);
+        watch.check(sim, progress);
         if long_run.interrupt.requested() {
             // Finish cleanly: the frame of this state, a checkpoint, then the summary.
             if last_written != sim.stats.steps {

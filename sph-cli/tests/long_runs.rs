@@ -179,3 +179,43 @@ fn ctrl_c_finishes_the_step_and_saves_everything() {
     assert!(frames >= 2, "first and last frame");
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn iteration_caps_are_warned_about_while_running_and_counted() {
+    let dir = temp_dir("caps");
+    let scene = write_scene(&dir);
+    // Two pressure iterations cannot reach 1e-6 % once the water has landed.
+    let text = std::fs::read_to_string(&scene).unwrap().replace(
+        r#""PIISPH": { "drag": 1.0,"#,
+        r#""PIISPH": { "minIterations": 2, "maxIterations": 2, "maxError": 1e-6, "drag": 1.0,"#,
+    );
+    std::fs::write(&scene, text).unwrap();
+    let summary = dir.join("summary.json");
+    let out = sph(&[
+        "run",
+        scene.to_str().unwrap(),
+        "--steps",
+        "200",
+        "--format",
+        "none",
+        "-q",
+        "--summary",
+        summary.to_str().unwrap(),
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        stderr
+            .lines()
+            .any(|l| l.starts_with("warning: step") && l.contains("iteration cap")),
+        "{stderr}"
+    );
+    let s: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&summary).unwrap()).unwrap();
+    assert!(s["pressure_max_iterations_hit"].as_u64().unwrap() > 0);
+    let _ = std::fs::remove_dir_all(&dir);
+}
