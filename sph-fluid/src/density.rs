@@ -82,7 +82,11 @@ impl DensityPairs {
     /// One fused walk over `neighborhoods` (MODEL.md §2), in parallel over
     /// chunks of rows that each fill their own buffers (no allocation per
     /// particle), joined in order.
-    pub fn compute(particles: &ParticleSystem, neighborhoods: &Neighborhoods, params: &DensityParams) -> Self {
+    pub fn compute(
+        particles: &ParticleSystem,
+        neighborhoods: &Neighborhoods,
+        params: &DensityParams,
+    ) -> Self {
         let n = particles.n_dynamic();
         let chunks: Vec<ChunkData> = (0..n.div_ceil(ROWS_PER_CHUNK))
             .into_par_iter()
@@ -138,7 +142,11 @@ fn walk_row(
     let kernel = params.kernel;
     let v0 = params.volume0;
     let xi = set.position[i];
-    let c_i = if i < particles.n_fluid { 1.0 } else { params.factors.self_factor(set.material[i]) };
+    let c_i = if i < particles.n_fluid {
+        1.0
+    } else {
+        params.factors.self_factor(set.material[i])
+    };
     let mut rho = c_i * v0 * kernel.w0();
     for &j in neighborhoods.dynamic.row(i) {
         let j = j as usize;

@@ -51,11 +51,12 @@ fn dam_break_stays_incompressible_and_finite() {
     assert!(total_pressure_iterations >= 2 * sim.stats.steps);
     assert_eq!(sim.stats.steps, 2000);
     assert_eq!(sim.particles_outside_domain(), 0);
-    assert_eq!(
-        sim.ejected_particles(),
-        0,
-        "faster than {} m/s",
-        sim.free_fall_speed()
+    // A dam-break front runs at up to 2√(g h₀) ≈ 4.4 m/s, as fast as a free
+    // fall from the top of this 1 m tank, so only far faster is suspicious.
+    assert!(
+        sim.max_speed() < 2.0 * sim.free_fall_speed(),
+        "{} m/s",
+        sim.max_speed()
     );
     // The water has spread along the floor: its front passed the middle of the tank.
     let front = sim

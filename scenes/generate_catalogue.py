@@ -1,0 +1,575 @@
+#!/usr/bin/env python3
+"""Writes the scene catalogue of the paper (Böttcher et al. 2025, Table 1)
+into this directory: every scene the box-only loader can express, each
+variant at the default resolution and one `paper.json` per scene at Table 1's
+particle radius.  Run it from anywhere (`python3 scenes/generate_catalogue.py`);
+it rewrites the files it owns and nothing else.  See `scenes/README.md`.
+
+Units are SI: E from kPa to Pa, the fluid's 20 Pa s with rho 1000 as the
+kinematic viscosity 0.02 m^2/s.  Sampling (MODEL.md §1): a block gets
+round((end - start)/2r) - 1 particles per axis, centred in the block.
+"""
+
+import json
+import math
+import os
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+# Scenes whose default also lives at `NAME.json` (older paths).
+TOP_LEVEL_COPIES = ("capillary", "seepage")
+
+# ---------------------------------------------------------------- helpers
+
+
+def num(x):
+    """A number without binary noise (0.3, not 0.30000000000000004)."""
+    if isinstance(x, bool) or isinstance(x, int):
+        return x
+    y = round(x, 9)
+    if y == int(y) and abs(y) < 1e15:
+        return float(int(y))
+    return y
+
+
+def clean(v):
+    if isinstance(v, dict):
+        return {k: clean(x) for k, x in v.items()}
+    if isinstance(v, list):
+        return [clean(x) for x in v]
+    if isinstance(v, float):
+        return num(v)
+    return v
+
+
+def dumps(v, indent=0):
+    """JSON with objects indented and number arrays on one line."""
+    pad = "\t" * indent
+    if isinstance(v, dict):
+        if not v:
+            return "{}"
+        items = [
+            f'{pad}\t{json.dumps(k)}: {dumps(x, indent + 1)}' for k, x in v.items()
+        ]
+        return "{\n" + ",\n".join(items) + "\n" + pad + "}"
+    if isinstance(v, list):
+        if all(not isinstance(x, (dict, list)) for x in v):
+            return "[ " + ", ".join(json.dumps(x) for x in v) + " ]"
+        items = [f"{pad}\t{dumps(x, indent + 1)}" for x in v]
+        return "[\n" + ",\n".join(items) + "\n" + pad + "]"
+    return json.dumps(v)
+
+
+def write(rel, scene):
+    path = os.path.join(HERE, rel)
+    os.makedirs(os.path.dirname(path), exist_ok=True)
+    text = dumps(clean(scene)) + "\n"
+    with open(path, "w", encoding="utf-8") as f:
+        f.write(text)
+    print("wrote", rel)
+
+
+def count(start, end, r):
+    """Particles of a block (the loader's rule)."""
+    n = 1
+    for a in range(3):
+        q = (end[a] - start[a]) / (2 * r)
+        # Rust's f64::round (half away from zero), not Python's round.
+        n *= max(math.floor(q + 0.5) - 1, 0)
+    return n
+
+
+def counts(scene):
+    r = scene["Configuration"]["particleRadius"]
+    fluid_ids = {
+        m["id"] for m in scene["Materials"] if m.get("PIISPH", {}).get("isFluid", True)
+    }
+    f = s = 0
+    for b in scene["FluidBlocks"]:
+        n = count(b["start"], b["end"], r)
+        if b["id"] in fluid_ids:
+            f += n
+        else:
+            s += n
+    return f, s
+
+
+def kilo(n):
+    return f"{n / 1000:.1f}K"
+
+
+def configuration(r, stop_at, drag, adhesion=0.0, falloff=0.0, dt=0.001):
+    return {
+        "particleRadius": r,
+        "gravitation": [0, -9.81, 0],
+        "timeStepSize": dt,
+        "cflMethod": 0,
+        "stopAt": stop_at,
+        "boundaryHandlingMethod": 0,
+        "PIISPH": {
+            "minIterations": 2,
+            "maxIterations": 100,
+            "maxError": 0.05,
+            "drag": drag,
+            "adhesion": adhesion,
+            "adhesionFalloff": falloff,
+        },
+    }
+
+
+# Table 1: fluid rho 1000, mu_f 20 Pa s -> nu 0.02 m^2/s (every scene).
+FLUID = {
+    "id": "fluid",
+    "density0": 1000,
+    "viscosityMethod": 0,
+    "PIISPH": {"viscosity": 0.02},
+}
+
+
+def solid(density0, porosity, youngs_kpa, poisson, fixed=None, explicit_viscosity=False):
+    m = {"id": "solid", "density0": density0}
+    if explicit_viscosity:
+        # As Porous_Seep.json / Porous_Float.json: explicit solid viscosity.
+        m["viscosityMethod"] = 1
+        m["Standard viscosity"] = {"viscosity": 0.01, "viscosityBoundary": 0.1}
+    else:
+        m["viscosityMethod"] = 0
+    p = {
+        "isFluid": False,
+        "porosity": porosity,
+        "youngsModulus": youngs_kpa * 1000.0,
+        "poissonsRatio": poisson,
+    }
+    if fixed is not None:
+        p["fixedBoxMin"], p["fixedBoxMax"] = fixed
+    m["PIISPH"] = p
+    return m
+
+
+def container(lo, hi):
+    """A box container from its inner corners."""
+    return {
+        "geometryFile": "UnitBox.obj",
+        "translation": [(a + b) / 2 for a, b in zip(lo, hi)],
+        "scale": [b - a for a, b in zip(lo, hi)],
+        "isWall": True,
+        "mapInvert": True,
+    }
+
+
+def block(mid, start, end):
+    return {"id": mid, "denseMode": 0, "start": list(start), "end": list(end)}
+
+
+def scene(description, config, materials, bodies, blocks):
+    return {
+        "Description": description,
+        "Configuration": config,
+        "Materials": materials,
+        "RigidBodies": bodies,
+        "FluidBlocks": blocks,
+    }
+
+
+def emit(name, variants, default, build, r_default, r_paper, table2, paper_note):
+    """Write `name/VARIANT.json` for each variant (default resolution),
+    `name/default.json` (= the default variant) and `name/paper.json` (the
+    default variant at Table 1's radius).  `build(r, params)` returns
+    (description, scene without Description)."""
+    for v, params in variants.items():
+        desc, s = build(r_default, params)
+        f, so = counts(s)
+        s["Description"] = f"{desc} [default resolution r = {r_default * 100:g} cm: {f} fluid / {so} solid particles]"
+        if v != "default":
+            write(f"{name}/{v}.json", reorder(s))
+        if v == default:
+            d = dict(s)
+            if v != "default":
+                d["Description"] = f"{desc} [= {name}/{v}; default resolution r = {r_default * 100:g} cm: {f} fluid / {so} solid particles]"
+            write(f"{name}/default.json", reorder(d))
+            if name in TOP_LEVEL_COPIES:
+                # Kept for tests and docs that name the file: `sph run NAME`
+                # finds NAME.json before NAME/default.json.
+                write(f"{name}.json", reorder(d))
+    desc, s = build(r_paper, variants[default])
+    f, so = counts(s)
+    s["Description"] = (
+        f"{desc} [paper resolution r = {r_paper * 100:g} cm: {kilo(f)} fluid / {kilo(so)} solid particles, "
+        f"Table 2: {table2}; {paper_note}]"
+    )
+    write(f"{name}/paper.json", reorder(s))
+
+
+def reorder(s):
+    keys = ["Description", "Configuration", "Materials", "RigidBodies", "FluidBlocks"]
+    return {k: s[k] for k in keys}
+
+
+def build_scene(desc, config, materials, bodies, blocks):
+    return desc, scene(desc, config, materials, bodies, blocks)
+
+
+# ---------------------------------------------------------------- porosity / seepage
+# Porous_Seep.json's layout: a 1 x 4 x 1 m tank, a 0.975 m porous cube on the
+# floor and a 0.975 m water column on it.  0.975 m is 48 spacings at 1 cm
+# (Table 2's 48^3 = 110,592 particles per block) and 23 at 2 cm, and puts the
+# first particles 3r from the walls at both radii.  (Solid particles at 2r
+# from a wall, which counts as a solid of zero porosity, start compressed.)
+
+
+def seep_layout(r, drag, adhesion, falloff, solid_material, stop_at):
+    return (
+        configuration(r, stop_at, drag, adhesion, falloff),
+        [FLUID, solid_material],
+        [container([-0.5, 0.0, -0.5], [0.5, 4.0, 0.5])],
+        [
+            block("fluid", [-0.4875, 0.9875, -0.4875], [0.4875, 1.9625, 0.4875]),
+            block("solid", [-0.4875, 0.0125, -0.4875], [0.4875, 0.9875, 0.4875]),
+        ],
+    )
+
+
+def porosity_build(r, p):
+    phi = p["phi"]
+    c, m, b, fb = seep_layout(
+        r, 5.0, 0.0, 0.0, solid(2000, phi, 250, 0.33, explicit_viscosity=True), 2.0
+    )
+    desc = (
+        f"Porosity, phi {phi}: a 1 m water column on a 1 m porous block (rho_s 2000, E 250 kPa, "
+        f"nu 0.33, drag 5 Pa s, C 0) seeps through it, faster with more porosity (Porous_Seep layout)"
+    )
+    return desc, scene(desc, c, m, b, fb)
+
+
+def seepage_build(r, p):
+    c, m, b, fb = seep_layout(
+        r,
+        p["drag"],
+        p["C"],
+        p["eta"],
+        solid(2000, 0.5, 500, 0.33, explicit_viscosity=True),
+        2.0,
+    )
+    cap = f"C {p['C']:g} N/m, eta {p['eta']}" if p["C"] else "C 0"
+    desc = (
+        f"Seepage, drag {p['drag']:g} Pa s, {cap}: a 1 m water column seeps through a 1 m porous block "
+        f"(phi 0.5, rho_s 2000, E 500 kPa, nu 0.33; Porous_Seep layout)"
+    )
+    return desc, scene(desc, c, m, b, fb)
+
+
+# ---------------------------------------------------------------- capillary / comparison
+# Porous_Climb.json's layout: a 3 x 4 x 1 m tank, a 0.96 m porous cube on the
+# floor (the reference's 0.94 x 0.99 x 0.94 m has half-spacing ties at 2 cm)
+# in the middle between two 0.44 m deep pools (lifted by 1 cm so that the
+# first fluid layer sits 3r above the floor at the default radius).
+
+
+def climb_layout(r, drag, adhesion, falloff, solid_material, stop_at):
+    return (
+        configuration(r, stop_at, drag, adhesion, falloff),
+        [FLUID, solid_material],
+        [container([-1.5, 0.0, -0.5], [1.5, 4.0, 0.5])],
+        [
+            block("fluid", [-1.48, 0.02, -0.48], [-0.6, 0.46, 0.48]),
+            block("fluid", [0.6, 0.02, -0.48], [1.48, 0.46, 0.48]),
+            block("solid", [-0.48, 0.0, -0.48], [0.48, 0.96, 0.48]),
+        ],
+    )
+
+
+def capillary_build(r, p):
+    c, m, b, fb = climb_layout(r, 1.0, p["C"], p["eta"], solid(1000, 0.6, 250, 0.33), 2.0)
+    desc = (
+        f"Capillary action, C {p['C']:g} N/m, eta {p['eta']}: a porous block (phi 0.6, rho_s 1000, "
+        f"E 250 kPa, nu 0.33, drag 1 Pa s) between two pools; water climbs into it (Porous_Climb layout)"
+    )
+    return desc, scene(desc, c, m, b, fb)
+
+
+def comparison_build(r, p):
+    c, m, b, fb = climb_layout(r, p["drag"], 1000.0, 1.0, solid(1300, 0.6, 250, 0.33), 2.0)
+    desc = (
+        f"Comparison (Ren et al. 2021), {p['label']} absorption, drag {p['drag']:g} Pa s: as capillary with "
+        f"rho_s 1300, phi 0.6, E 250 kPa, C 1000 N/m, eta 1.0 (Porous_Climb layout)"
+    )
+    return desc, scene(desc, c, m, b, fb)
+
+
+# ---------------------------------------------------------------- wall
+# A dam break in a 2 x 1.2 x 0.6 m tank: a 0.6 x 0.8 x 0.56 m water column at
+# the left wall runs into a 0.2 m thick, 0.6 m tall porous elastic wall that
+# spans the tank's depth; the wall's bottom 4.5 cm are fixed to the floor.
+
+
+def wall_build(r, p):
+    fixed = ([0.15, -0.1, -0.35], [0.45, 0.045, 0.35])
+    c = configuration(r, 2.0, p["drag"])
+    desc = (
+        f"Wall, drag {p['drag']:g} Pa s: a dam break hits a porous elastic wall (0.2 m thick, 0.6 m tall, "
+        f"bottom 4.5 cm fixed; rho_s 3000, phi 0.6, E 750 kPa, nu 0.33, C 0): "
+        f"low drag lets the water through, high drag blocks it"
+    )
+    return desc, scene(
+        desc,
+        c,
+        [FLUID, solid(3000, 0.6, 750, 0.33, fixed=fixed)],
+        [container([-1.0, 0.0, -0.3], [1.0, 1.2, 0.3])],
+        [
+            block("fluid", [-0.98, 0.02, -0.28], [-0.38, 0.82, 0.28]),
+            block("solid", [0.2, 0.0, -0.3], [0.4, 0.6, 0.3]),
+        ],
+    )
+
+
+# ---------------------------------------------------------------- dam
+# A dam break in a 2 x 1.5 x 0.52 m tank: a 0.6 x 0.96 x 0.48 m water column
+# against a 0.44 m thick, 0.6 m tall porous dam spanning the tank's depth; the
+# dam's bottom 4.5 cm are fixed to the floor.
+
+
+def dam_build(r, p):
+    fixed = ([-0.05, -0.1, -0.3], [0.5, 0.045, 0.3])
+    desc = (
+        "Dam: a dam break against a porous dam (0.44 m thick, 0.6 m tall, bottom 4.5 cm fixed; "
+        "rho_s 3000, phi 0.4, E 1000 kPa, nu 0.33, drag 5 Pa s, C 0)"
+    )
+    return desc, scene(
+        desc,
+        configuration(r, 2.0, 5.0),
+        [FLUID, solid(3000, 0.4, 1000, 0.33, fixed=fixed)],
+        [container([-1.0, 0.0, -0.26], [1.0, 1.5, 0.26])],
+        [
+            block("fluid", [-0.98, 0.02, -0.24], [-0.38, 0.98, 0.24]),
+            block("solid", [0.0, 0.0, -0.26], [0.44, 0.6, 0.26]),
+        ],
+    )
+
+
+# ---------------------------------------------------------------- buoyancy
+# Porous_Float.json widened to Table 2's counts: a 1.45 x 2 x 1.45 m tank with
+# 1.04 m of water; a 0.58 x 0.5 x 0.58 m porous block is dropped from about
+# 10 cm above the surface.  No block length is a half-integer number of
+# spacings at 1, 2.5, 4 or 5 cm (the radii the tests use).
+
+
+def buoyancy_build(r, p):
+    rho = p["rho"]
+    phase = rho / 0.45
+    fate = "floats" if phase < 1000 else "sinks"
+    desc = (
+        f"Buoyancy, {p['label']}: a porous block (phi 0.55, rho_s {rho:g}, solid-phase density {phase:.1f} kg/m3, "
+        f"E 750 kPa, nu 0.33, drag 1 Pa s, C 0) dropped into a tank {fate}"
+    )
+    return desc, scene(
+        desc,
+        configuration(r, 2.0, 1.0),
+        [FLUID, solid(rho, 0.55, 750, 0.33, explicit_viscosity=True)],
+        [container([-0.725, 0.0, -0.725], [0.725, 2.0, 0.725])],
+        [
+            block("fluid", [-0.69, 0.03, -0.69], [0.69, 1.07, 0.69]),
+            block("solid", [-0.29, 1.15, -0.29], [0.29, 1.65, 0.29]),
+        ],
+    )
+
+
+# ---------------------------------------------------------------- siggraph
+# Block letters on a 4 x 5 pixel font (I: 3 wide), pixel 13.5 cm, 45 cm deep,
+# standing on the floor of a 5.6 x 1.6 x 0.9 m tank, all fixed; a 5.16 x 0.54
+# x 0.54 m slab of water above them falls onto them.
+#
+# Each letter is a few boxes that share faces.  Two abutting blocks would
+# leave a gap of two spacings at the seam (each lattice keeps 2r from its
+# block's faces), so every box is widened by r on each side: the lattices of
+# all boxes then lie on one grid with pixel edges between particles, and the
+# boxes' particles tile the letter without gaps or doubles.  The widening
+# depends on r, so paper.json and default.json differ in the blocks' extents
+# by (r_default - r_paper) = 1.5 cm, not in the letters' shapes; running
+# paper.json with --radius shows seams.
+
+FONT = {
+    "S": ["####", "#...", "####", "...#", "####"],
+    "I": ["###", ".#.", ".#.", ".#.", "###"],
+    "G": ["####", "#...", "#.##", "#..#", "####"],
+    "R": ["####", "#..#", "####", "#.#.", "#..#"],
+    "A": ["####", "#..#", "####", "#..#", "#..#"],
+    "P": ["####", "#..#", "####", "#...", "#..."],
+    "H": ["#..#", "#..#", "####", "#..#", "#..#"],
+}
+PIXEL = 0.135
+LETTER_BOTTOM = 0.0225
+LETTER_DEPTH = 0.45
+WORD = "SIGGRAPH"
+
+
+def letter_rects(rows):
+    """Pixels as rectangles (col0, col1, row0, row1), rows counted from the
+    top: horizontal runs, merged with identical runs of the rows below."""
+    runs = []
+    for j, row in enumerate(rows):
+        i = 0
+        while i < len(row):
+            if row[i] == "#":
+                k = i
+                while k < len(row) and row[k] == "#":
+                    k += 1
+                runs.append([i, k, j, j + 1])
+                i = k
+            else:
+                i += 1
+    merged = []
+    for run in runs:
+        for m in merged:
+            if m[0] == run[0] and m[1] == run[1] and m[3] == run[2]:
+                m[3] = run[3]
+                break
+        else:
+            merged.append(run)
+    return merged
+
+
+def siggraph_blocks(r):
+    widths = [len(FONT[c][0]) for c in WORD]
+    total_cols = sum(widths) + len(WORD) - 1
+    x0 = -total_cols * PIXEL / 2
+    blocks = []
+    col = 0
+    for ch, w in zip(WORD, widths):
+        rows = FONT[ch]
+        for c0, c1, j0, j1 in letter_rects(rows):
+            nrows = len(rows)
+            lo = [
+                x0 + (col + c0) * PIXEL - r,
+                LETTER_BOTTOM + (nrows - j1) * PIXEL - r,
+                -LETTER_DEPTH / 2 - r,
+            ]
+            hi = [
+                x0 + (col + c1) * PIXEL + r,
+                LETTER_BOTTOM + (nrows - j0) * PIXEL + r,
+                LETTER_DEPTH / 2 + r,
+            ]
+            blocks.append(block("solid", lo, hi))
+        col += w + 1
+    return blocks
+
+
+def siggraph_build(r, p):
+    fixed = ([-2.7, -0.1, -0.3], [2.7, 0.75, 0.3])
+    desc = (
+        "SIGGRAPH: fixed porous block letters (phi 0.75, rho_s 50000, E 10 GPa, nu 0.49, C 2000 N/m, eta 0.7, "
+        "drag 0.5 Pa s, all solid particles fixed) soak up water poured over them (dt 0.5 ms)"
+    )
+    letters = siggraph_blocks(r)
+    return desc, scene(
+        desc,
+        configuration(r, 1.0, 0.5, 2000.0, 0.7, dt=0.0005),
+        [FLUID, solid(50000, 0.75, 1e7, 0.49, fixed=fixed)],
+        [container([-2.8, 0.0, -0.45], [2.8, 1.6, 0.45])],
+        [block("fluid", [-2.58, 0.8, -0.27], [2.58, 1.34, 0.27])] + letters,
+    )
+
+
+# ---------------------------------------------------------------- the catalogue
+
+
+def main():
+    same_keys = "the variants change the same keys"
+    emit(
+        "porosity",
+        {f"phi{phi}": {"phi": phi} for phi in (0.4, 0.6, 0.8)},
+        "phi0.6",
+        porosity_build,
+        0.02,
+        0.01,
+        "110.6K / 110.6K",
+        f"phi 0.6; {same_keys} (Materials[1].PIISPH.porosity 0.4, 0.8)",
+    )
+    emit(
+        "capillary",
+        {
+            "c0-eta0": {"C": 0.0, "eta": 0.0},
+            "c2500-eta0.7": {"C": 2500.0, "eta": 0.7},
+            "c500-eta1.0": {"C": 500.0, "eta": 1.0},
+            "c500-eta0.5": {"C": 500.0, "eta": 0.5},
+        },
+        "c500-eta0.5",
+        capillary_build,
+        0.02,
+        0.01,
+        "84.9K / 104.7K",
+        f"C 500, eta 0.5; {same_keys} (Configuration.PIISPH.adhesion, adhesionFalloff)",
+    )
+    emit(
+        "wall",
+        {f"drag{d:g}": {"drag": d} for d in (0.5, 5.0, 50.0)},
+        "drag5",
+        wall_build,
+        0.02,
+        0.01,
+        "no counts given",
+        f"drag 5; {same_keys} (Configuration.PIISPH.drag 0.5, 50)",
+    )
+    emit(
+        "comparison",
+        {
+            "slow": {"drag": 5.0, "label": "slow"},
+            "fast": {"drag": 0.5, "label": "fast"},
+        },
+        "slow",
+        comparison_build,
+        0.02,
+        0.01,
+        "84.9K / 104.0K",
+        f"slow; {same_keys} (Configuration.PIISPH.drag 0.5 for fast)",
+    )
+    emit(
+        "dam",
+        {"default": {}},
+        "default",
+        dam_build,
+        0.02,
+        0.01,
+        "32.0K / 15.5K",
+        "our method only",
+    )
+    emit(
+        "buoyancy",
+        {
+            "light": {"rho": 400.0, "label": "light"},
+            "medium": {"rho": 514.3, "label": "medium"},
+            "heavy": {"rho": 700.0, "label": "heavy"},
+        },
+        "light",
+        buoyancy_build,
+        0.025,
+        0.01,
+        "242.0K / 18.4K",
+        f"light; {same_keys} (Materials[1].density0 514.3, 700)",
+    )
+    emit(
+        "seepage",
+        {
+            "drag10": {"drag": 10.0, "C": 0.0, "eta": 0.0},
+            "drag50": {"drag": 50.0, "C": 0.0, "eta": 0.0},
+            "c2500": {"drag": 10.0, "C": 2500.0, "eta": 0.7},
+        },
+        "drag10",
+        seepage_build,
+        0.02,
+        0.01,
+        "110.6K / 110.6K",
+        f"drag 10; {same_keys} (Configuration.PIISPH.drag 50; adhesion 2500, adhesionFalloff 0.7)",
+    )
+    emit(
+        "siggraph",
+        {"default": {}},
+        "default",
+        siggraph_build,
+        0.0225,
+        0.0075,
+        "425.3K / 240.4K",
+        "the letters' blocks are widened by r (see scenes/README.md)",
+    )
+
+
+if __name__ == "__main__":
+    main()
