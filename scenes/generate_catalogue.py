@@ -204,10 +204,6 @@ def reorder(s):
     return {k: s[k] for k in keys}
 
 
-def build_scene(desc, config, materials, bodies, blocks):
-    return desc, scene(desc, config, materials, bodies, blocks)
-
-
 # ---------------------------------------------------------------- porosity / seepage
 # Porous_Seep.json's layout: a 1 x 4 x 1 m tank, a 0.975 m porous cube on the
 # floor and a 0.975 m water column on it.  0.975 m is 48 spacings at 1 cm
@@ -231,7 +227,7 @@ def seep_layout(r, drag, adhesion, falloff, solid_material, stop_at):
 def porosity_build(r, p):
     phi = p["phi"]
     c, m, b, fb = seep_layout(
-        r, 5.0, 0.0, 0.0, solid(2000, phi, 250, 0.33, explicit_viscosity=True), 2.0
+        r, 5.0, 0.0, 0.0, solid(2000, phi, 250, 0.33, explicit_viscosity=True), 1.5
     )
     desc = (
         f"Porosity, phi {phi}: a 1 m water column on a 1 m porous block (rho_s 2000, E 250 kPa, "
@@ -247,7 +243,7 @@ def seepage_build(r, p):
         p["C"],
         p["eta"],
         solid(2000, 0.5, 500, 0.33, explicit_viscosity=True),
-        2.0,
+        1.5,
     )
     cap = f"C {p['C']:g} N/m, eta {p['eta']}" if p["C"] else "C 0"
     desc = (
@@ -258,10 +254,11 @@ def seepage_build(r, p):
 
 
 # ---------------------------------------------------------------- capillary / comparison
-# Porous_Climb.json's layout: a 3 x 4 x 1 m tank, a 0.96 m porous cube on the
-# floor (the reference's 0.94 x 0.99 x 0.94 m has half-spacing ties at 2 cm)
-# in the middle between two 0.44 m deep pools (lifted by 1 cm so that the
-# first fluid layer sits 3r above the floor at the default radius).
+# Porous_Climb.json's layout: a 3 x 4 x 1 m tank, a 0.96 x 0.975 x 0.96 m
+# porous block on the floor, its first layer 3r above it (the reference's
+# 0.94 x 0.99 x 0.94 m has half-spacing ties at 2 cm), in the middle
+# between two 0.44 m deep pools (lifted by 1 cm so that the first fluid layer
+# sits 3r above the floor at the default radius).
 
 
 def climb_layout(r, drag, adhesion, falloff, solid_material, stop_at):
@@ -272,7 +269,7 @@ def climb_layout(r, drag, adhesion, falloff, solid_material, stop_at):
         [
             block("fluid", [-1.48, 0.02, -0.48], [-0.6, 0.46, 0.48]),
             block("fluid", [0.6, 0.02, -0.48], [1.48, 0.46, 0.48]),
-            block("solid", [-0.48, 0.0, -0.48], [0.48, 0.96, 0.48]),
+            block("solid", [-0.48, 0.0125, -0.48], [0.48, 0.9875, 0.48]),
         ],
     )
 
@@ -281,7 +278,8 @@ def capillary_build(r, p):
     c, m, b, fb = climb_layout(r, 1.0, p["C"], p["eta"], solid(1000, 0.6, 250, 0.33), 2.0)
     desc = (
         f"Capillary action, C {p['C']:g} N/m, eta {p['eta']}: a porous block (phi 0.6, rho_s 1000, "
-        f"E 250 kPa, nu 0.33, drag 1 Pa s) between two pools; water climbs into it (Porous_Climb layout)"
+        f"E 250 kPa, nu 0.33, drag 1 Pa s) between two pools; water climbs into it, as high and as fast as C "
+        f"and eta make it (Porous_Climb layout)"
     )
     return desc, scene(desc, c, m, b, fb)
 
@@ -298,15 +296,24 @@ def comparison_build(r, p):
 # ---------------------------------------------------------------- wall
 # A dam break in a 2 x 1.2 x 0.6 m tank: a 0.6 x 0.8 x 0.56 m water column at
 # the left wall runs into a 0.2 m thick, 0.6 m tall porous elastic wall that
-# spans the tank's depth; the wall's bottom 4.5 cm are fixed to the floor.
+# spans the tank's depth; its particles below 7.5 cm (three layers at 1 cm,
+# one at 2 cm) are fixed, so that it bends instead of sliding.
+#
+# Porous blocks next to a wall keep their first particles 3r from it at both
+# radii, as the reference scenes do: 2r (the lattice spacing) is too close
+# for the Akinci boundary, which then compresses them (the resting dam, no
+# water, reached 0.5 m/s, 0.09 m/s at 3r; fixed letters never converge).  A tank width W = 0.04k + 0.12 m and
+# a block L with L/4cm in [n + 1.25, n + 1.5) (n particles at 2 cm) give that:
+# e.g. W 0.6, L 0.575 (28 particles at 1 cm, 13 at 2 cm); a floor-standing
+# block of n = 14 at 2 cm spans 0.0125..0.6275 m (30 at 1 cm).
 
 
 def wall_build(r, p):
-    fixed = ([0.15, -0.1, -0.35], [0.45, 0.045, 0.35])
+    fixed = ([0.15, -0.1, -0.35], [0.45, 0.075, 0.35])
     c = configuration(r, 2.0, p["drag"])
     desc = (
         f"Wall, drag {p['drag']:g} Pa s: a dam break hits a porous elastic wall (0.2 m thick, 0.6 m tall, "
-        f"bottom 4.5 cm fixed; rho_s 3000, phi 0.6, E 750 kPa, nu 0.33, C 0): "
+        f"bottom layers fixed; rho_s 3000, phi 0.6, E 750 kPa, nu 0.33, C 0): "
         f"low drag lets the water through, high drag blocks it"
     )
     return desc, scene(
@@ -316,21 +323,21 @@ def wall_build(r, p):
         [container([-1.0, 0.0, -0.3], [1.0, 1.2, 0.3])],
         [
             block("fluid", [-0.98, 0.02, -0.28], [-0.38, 0.82, 0.28]),
-            block("solid", [0.2, 0.0, -0.3], [0.4, 0.6, 0.3]),
+            block("solid", [0.2, 0.0125, -0.2875], [0.4, 0.6275, 0.2875]),
         ],
     )
 
 
 # ---------------------------------------------------------------- dam
 # A dam break in a 2 x 1.5 x 0.52 m tank: a 0.6 x 0.96 x 0.48 m water column
-# against a 0.44 m thick, 0.6 m tall porous dam spanning the tank's depth; the
-# dam's bottom 4.5 cm are fixed to the floor.
+# against a 0.44 m thick, 0.6 m tall porous dam spanning the tank's depth
+# (3r from the side walls and the floor); its particles below 7.5 cm are fixed.
 
 
 def dam_build(r, p):
-    fixed = ([-0.05, -0.1, -0.3], [0.5, 0.045, 0.3])
+    fixed = ([-0.05, -0.1, -0.3], [0.5, 0.075, 0.3])
     desc = (
-        "Dam: a dam break against a porous dam (0.44 m thick, 0.6 m tall, bottom 4.5 cm fixed; "
+        "Dam: a dam break against a porous dam (0.44 m thick, 0.6 m tall, bottom layers fixed; "
         "rho_s 3000, phi 0.4, E 1000 kPa, nu 0.33, drag 5 Pa s, C 0)"
     )
     return desc, scene(
@@ -340,7 +347,7 @@ def dam_build(r, p):
         [container([-1.0, 0.0, -0.26], [1.0, 1.5, 0.26])],
         [
             block("fluid", [-0.98, 0.02, -0.24], [-0.38, 0.98, 0.24]),
-            block("solid", [0.0, 0.0, -0.26], [0.44, 0.6, 0.26]),
+            block("solid", [0.0, 0.0125, -0.2475], [0.44, 0.6275, 0.2475]),
         ],
     )
 
@@ -374,8 +381,10 @@ def buoyancy_build(r, p):
 
 # ---------------------------------------------------------------- siggraph
 # Block letters on a 4 x 5 pixel font (I: 3 wide), pixel 13.5 cm, 45 cm deep,
-# standing on the floor of a 5.6 x 1.6 x 0.9 m tank, all fixed; a 5.16 x 0.54
-# x 0.54 m slab of water above them falls onto them.
+# 4.5 cm above the floor of a 5.6 x 1.6 x 0.9 m tank (their first layer 3r
+# above it at the default radius: fixed particles 2r from a wall start
+# compressed and cannot relax, and the pressure solve never converges), all
+# fixed; a 5.16 x 0.54 x 0.54 m slab of water above them falls onto them.
 #
 # Each letter is a few boxes that share faces.  Two abutting blocks would
 # leave a gap of two spacings at the seam (each lattice keeps 2r from its
@@ -396,7 +405,7 @@ FONT = {
     "H": ["#..#", "#..#", "####", "#..#", "#..#"],
 }
 PIXEL = 0.135
-LETTER_BOTTOM = 0.0225
+LETTER_BOTTOM = 0.045
 LETTER_DEPTH = 0.45
 WORD = "SIGGRAPH"
 

@@ -483,7 +483,7 @@ fn every_variant_carries_table_1_parameters() {
 }
 
 #[test]
-fn fluid_starts_3r_from_the_container_and_solids_do_not_overlap() {
+fn particles_start_3r_from_the_container_and_solids_do_not_overlap() {
     for (name, _, scene) in loaded() {
         if table1(name).is_none() {
             continue;
@@ -507,6 +507,19 @@ fn fluid_starts_3r_from_the_container_and_solids_do_not_overlap() {
         assert!(
             closest >= 2.9 * r,
             "{name}: a fluid particle starts {:.2}r from the container",
+            closest / r
+        );
+        // Porous particles 2r from a wall start compressed by the boundary
+        // (fixed ones cannot relax: the pressure solve never converges).
+        let closest = w
+            .solid
+            .position
+            .iter()
+            .map(gap)
+            .fold(f64::INFINITY, f64::min);
+        assert!(
+            closest >= 2.9 * r,
+            "{name}: a solid particle starts {:.2}r from the container",
             closest / r
         );
         if is_paper(name) {
