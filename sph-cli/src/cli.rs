@@ -43,8 +43,10 @@ pub enum Command {
     Run(RunArgs),
     /// List the built-in scenes with their descriptions.
     Scenes,
-    /// Time scenes at several resolutions and print a Markdown table.
+    /// Time scenes and write a Table-2-style report beside the paper's numbers.
     Bench(BenchArgs),
+    /// Speed against error: sweep CG tolerance, pressure tolerance and Δt for one scene.
+    Sweep(SweepArgs),
     /// Draw CSV frames of `sph run --format csv` as PNG pictures.
     Render(crate::render::RenderArgs),
 }
@@ -177,20 +179,30 @@ impl RunArgs {
     }
 }
 
+/// The scenes `sph bench` times when none are given: Table 2's rows that
+/// every report must have.
+pub const BENCH_SCENES: &str = "capillary,seepage,buoyancy,dam";
+
 #[derive(Debug, Clone, Args)]
 pub struct BenchArgs {
     /// Scenes to time (files or built-in names), comma separated.
-    #[arg(long, value_name = "A,B", value_delimiter = ',', default_value = DEFAULT_SCENE, help_heading = "Scenes")]
+    #[arg(long, value_name = "A,B", value_delimiter = ',', default_value = BENCH_SCENES, help_heading = "Scenes")]
     pub scenes: Vec<String>,
 
-    /// Particle radii in m to run each scene at (repeat or comma separate).
+    /// Particle radii in m to run each scene at (comma separated) [default: each scene's own].
     #[arg(long, value_name = "R", value_delimiter = ',', num_args = 1.., value_parser = positive_f64,
-          allow_negative_numbers = true, default_values_t = [0.02, 0.01], help_heading = "Scenes")]
+          allow_negative_numbers = true, help_heading = "Scenes")]
     pub radius: Vec<f64>,
 
-    /// Override the scenes' non-pressure solve mode.
-    #[arg(long, value_enum, help_heading = "Scenes")]
-    pub mode: Option<ModeArg>,
+    /// Non-pressure solve modes to run each scene in (comma separated) [default: the scene's own].
+    #[arg(
+        long,
+        value_enum,
+        value_name = "MODE",
+        value_delimiter = ',',
+        help_heading = "Scenes"
+    )]
+    pub mode: Vec<ModeArg>,
 
     /// Time steps per run.
     #[arg(long, value_name = "N", default_value_t = 50, value_parser = clap::value_parser!(u64).range(1..), allow_negative_numbers = true, help_heading = "Run")]
@@ -200,8 +212,64 @@ pub struct BenchArgs {
     #[arg(long, value_name = "N", value_parser = clap::value_parser!(u64).range(1..), allow_negative_numbers = true, help_heading = "Run")]
     pub threads: Option<u64>,
 
-    /// Also write the Markdown table to this file.
+    /// Also write the Markdown report to this file.
     #[arg(long, value_name = "FILE.md", help_heading = "Output")]
+    pub out: Option<PathBuf>,
+
+    /// Also write the report as CSV to this file.
+    #[arg(long, value_name = "FILE.csv", help_heading = "Output")]
+    pub csv: Option<PathBuf>,
+
+    /// No per-run progress lines on stderr.
+    #[arg(short, long, help_heading = "Output")]
+    pub quiet: bool,
+}
+
+#[derive(Debug, Clone, Args)]
+pub struct SweepArgs {
+    /// The scene (a file or a built-in name).
+    #[arg(value_name = "SCENE")]
+    pub scene: String,
+
+    /// Particle radius in m [default: the scene's own].
+    #[arg(long, value_name = "R", value_parser = positive_f64, allow_negative_numbers = true, help_heading = "Scene")]
+    pub radius: Option<f64>,
+
+    /// Simulated time of every run in s.
+    #[arg(long, value_name = "T", default_value_t = 0.2, value_parser = positive_f64, allow_negative_numbers = true, help_heading = "Scene")]
+    pub until: f64,
+
+    /// Non-pressure solve modes, each swept on the same axes (comma separated).
+    #[arg(long, value_enum, value_name = "MODE", value_delimiter = ',', default_values_t = [ModeArg::Coupled, ModeArg::Split], help_heading = "Scene")]
+    pub mode: Vec<ModeArg>,
+
+    /// CG relative tolerances to sweep (comma separated; the others at the scene's values).
+    #[arg(long, value_name = "TOL", value_delimiter = ',', value_parser = positive_f64, allow_negative_numbers = true,
+          default_values_t = [1e-2, 1e-3, 1e-4, 1e-5, 1e-6], help_heading = "Sweep")]
+    pub cg_tol: Vec<f64>,
+
+    /// Pressure tolerances to sweep: average density error in % of ρ⁰ (comma separated).
+    #[arg(long, value_name = "PERCENT", value_delimiter = ',', value_parser = positive_f64, allow_negative_numbers = true,
+          default_values_t = [1.0, 0.3, 0.1, 0.05, 0.01], help_heading = "Sweep")]
+    pub pressure_tol: Vec<f64>,
+
+    /// Time steps to sweep in s (comma separated).
+    #[arg(long, value_name = "DT", value_delimiter = ',', value_parser = positive_f64, allow_negative_numbers = true,
+          default_values_t = [4e-3, 2e-3, 1e-3, 5e-4], help_heading = "Sweep")]
+    pub dt: Vec<f64>,
+
+    /// Tolerances of the tight-tolerance run every other is measured against:
+    /// CG tolerance, pressure tolerance (%), Δt (s).
+    #[arg(long, value_name = "CG,P,DT", value_delimiter = ',', value_parser = positive_f64,
+          default_values_t = [1e-8, 0.001, 2.5e-4], help_heading = "Sweep")]
+    pub reference: Vec<f64>,
+
+    /// Worker threads [default: all cores].
+    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u64).range(1..), allow_negative_numbers = true, help_heading = "Run")]
+    pub threads: Option<u64>,
+
+    /// Output directory for sweep.csv and sweep.png [default: out/sweep/SCENE].
+    #[arg(long, value_name = "DIR", help_heading = "Output")]
     pub out: Option<PathBuf>,
 
     /// No per-run progress lines on stderr.
@@ -246,16 +314,26 @@ mod tests {
         let cli = Cli::parse_from(["sph", "bench"]);
         match cli.command {
             Some(Command::Bench(b)) => {
-                assert_eq!(b.radius, vec![0.02, 0.01]);
-                assert_eq!(b.scenes, vec![DEFAULT_SCENE.to_string()]);
+                assert!(b.radius.is_empty() && b.mode.is_empty());
+                assert_eq!(b.scenes.join(","), BENCH_SCENES);
                 assert_eq!(b.steps, 50);
             }
             other => panic!("unexpected {other:?}"),
         }
-        let cli = Cli::parse_from(["sph", "bench", "--radius", "0.05,0.04", "--scenes", "a,b"]);
+        let cli = Cli::parse_from([
+            "sph",
+            "bench",
+            "--radius",
+            "0.05,0.04",
+            "--scenes",
+            "a,b",
+            "--mode",
+            "coupled,split",
+        ]);
         match cli.command {
             Some(Command::Bench(b)) => {
                 assert_eq!(b.radius, vec![0.05, 0.04]);
+                assert_eq!(b.mode, vec![ModeArg::Coupled, ModeArg::Split]);
                 assert_eq!(b.scenes, vec!["a".to_string(), "b".to_string()]);
             }
             other => panic!("unexpected {other:?}"),

@@ -5,12 +5,15 @@
 mod bench;
 mod cli;
 mod error;
+mod font;
+mod measure;
 mod output;
 mod progress;
 mod render;
 mod resume;
 mod run;
 mod scenes;
+mod sweep;
 
 use clap::Parser;
 use cli::{Cli, Command, RunArgs, DEFAULT_SCENE};
@@ -23,6 +26,7 @@ fn main() -> ExitCode {
         None => run::run(&RunArgs::defaults_for(DEFAULT_SCENE)),
         Some(Command::Scenes) => scenes::list(),
         Some(Command::Bench(args)) => bench::bench(&args),
+        Some(Command::Sweep(args)) => sweep::sweep(&args),
         Some(Command::Render(args)) => render::command::render_frames(&args),
     };
     match result {

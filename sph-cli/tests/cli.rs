@@ -413,6 +413,101 @@ fn bench_writes_markdown_table() {
 }
 
 #[test]
+fn bench_runs_each_mode_and_writes_csv_beside_the_markdown() {
+    let (dir, scene) = tiny_scene("bench-modes");
+    let (md, csv) = (dir.join("r/bench.md"), dir.join("r/bench.csv"));
+    let o = sph(&[
+        "bench",
+        "--scenes",
+        s(&scene),
+        "--steps",
+        "2",
+        "--mode",
+        "coupled,split",
+        "--out",
+        s(&md),
+        "--csv",
+        s(&csv),
+        "-q",
+    ]);
+    assert_ok(&o);
+    let table = std::fs::read_to_string(&md).unwrap();
+    assert!(table.starts_with("Machine: "), "{table}");
+    assert!(table.contains("| tiny | coupled | 0.05 |"), "{table}");
+    assert!(table.contains("| tiny | split | 0.05 |"), "{table}");
+    let text = std::fs::read_to_string(&csv).unwrap();
+    let lines: Vec<&str> = text.lines().collect();
+    assert_eq!(lines.len(), 3, "{text}");
+    let header: Vec<&str> = lines[0].split(',').collect();
+    let steps = header.iter().position(|h| *h == "steps").unwrap();
+    for row in &lines[1..] {
+        assert_eq!(row.split(',').nth(steps), Some("2"), "{row}");
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn sweep_writes_csv_and_plot() {
+    let (dir, scene) = tiny_scene("sweep");
+    let out = dir.join("sweep");
+    let o = sph(&[
+        "sweep",
+        s(&scene),
+        "--until",
+        "0.004",
+        "--cg-tol",
+        "1e-2,1e-5",
+        "--pressure-tol",
+        "1,0.01",
+        "--dt",
+        "2e-3,1e-3",
+        "--reference",
+        "1e-8,0.001,5e-4",
+        "--out",
+        s(&out),
+        "-q",
+    ]);
+    assert_ok(&o);
+    let text = std::fs::read_to_string(out.join("sweep.csv")).unwrap();
+    // Per mode (coupled, split) and parameter: one tight run and two swept.
+    assert_eq!(text.lines().count(), 1 + 2 * 3 * 3, "{text}");
+    let header: Vec<&str> = text.lines().next().unwrap().split(',').collect();
+    let col = |name: &str| header.iter().position(|h| *h == name).unwrap();
+    let (reference, deviation, sim_time) = (
+        col("reference"),
+        col("position_deviation_rms_r"),
+        col("sim_time"),
+    );
+    for row in text.lines().skip(1) {
+        let f: Vec<&str> = row.split(',').collect();
+        let d: f64 = f[deviation].parse().unwrap();
+        if f[reference] == "true" {
+            assert_eq!(d, 0.0);
+        } else {
+            assert!(d.is_finite() && d >= 0.0, "{row}");
+        }
+        // Every run simulates the same time.
+        let t: f64 = f[sim_time].parse().unwrap();
+        assert!((t - 0.004).abs() < 1e-9, "{row}");
+    }
+    let png = std::fs::read(out.join("sweep.png")).unwrap();
+    assert_eq!(&png[1..4], b"PNG");
+    // A wrong --reference is one error line and nothing written.
+    let out2 = dir.join("sweep2");
+    let o = sph(&[
+        "sweep",
+        s(&scene),
+        "--reference",
+        "1e-8,0.001",
+        "--out",
+        s(&out2),
+    ]);
+    assert_input_error(&o, "--reference");
+    assert!(!out2.exists());
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
 fn non_finite_run_exits_1_with_summary() {
     // Absurd gravity and Δt: the second step overflows to infinity.
     let dir = temp_dir("nonfinite");

@@ -1,13 +1,24 @@
 //! Hard numerical cases (issue 5) at a coarse resolution that fits CI: each
 //! runs 1000 steps with no NaN, bounded kinetic energy and the density error
 //! within tolerance, or stops with a diagnosis naming the solver. Run with
-//! `--nocapture` to print the measured table.
+//! `--nocapture` to print the measured table; with
+//! `SPH_HARD_CASES_RESOLUTION=default` every case runs at its scene's default
+//! resolution instead (tens of minutes on 2 cores).
 
 use serde_json::{json, Value};
 use sph_core::scene::SceneOverrides;
 use sph_core::world::SolveMode;
 use sph_solve::Simulation;
-use sph_tests::{reference_scene_path, scene_json, scene_path, simulation_from_json};
+use sph_tests::{scene_json, scene_path, simulation_from_json};
+
+/// The particle radius a case runs at: `ci` unless
+/// `SPH_HARD_CASES_RESOLUTION=default` asks for the scene's own radius.
+fn resolution(ci: f64) -> Option<f64> {
+    match std::env::var("SPH_HARD_CASES_RESOLUTION").as_deref() {
+        Ok("default") => None,
+        _ => Some(ci),
+    }
+}
 
 struct Outcome {
     steps: usize,
@@ -23,9 +34,15 @@ struct Outcome {
 
 /// Run `steps` steps; kinetic energy may not exceed what the scene's
 /// potential energy could turn into (`bound`, J) — it is checked every step.
-fn run(name: &str, scene: &Value, radius: f64, mode: Option<SolveMode>, steps: usize) -> Outcome {
+fn run(
+    name: &str,
+    scene: &Value,
+    ci_radius: f64,
+    mode: Option<SolveMode>,
+    steps: usize,
+) -> Outcome {
     let overrides = SceneOverrides {
-        particle_radius: Some(radius),
+        particle_radius: resolution(ci_radius),
         mode,
     };
     let mut sim = simulation_from_json(name, scene, overrides);
@@ -65,8 +82,10 @@ fn run(name: &str, scene: &Value, radius: f64, mode: Option<SolveMode>, steps: u
         pressure_hits: sim.stats.pressure_max_iterations_hit,
     };
     println!(
-        "| {name} | {} | {} | {:.4} | {} | {} | {} | {} | {:.3e} | {:.3e} | {:.3e} |",
+        "| {name} | {} | {} | {} | {} | {:.4} | {} | {} | {} | {} | {:.3e} | {:.3e} | {:.3e} |",
+        sim.particle_radius,
         sim.particles.n_fluid,
+        sim.particles.n_solid(),
         out.steps,
         out.max_density_error,
         out.max_cg,
@@ -125,45 +144,12 @@ fn assert_healthy(o: &Outcome) {
 
 #[test]
 fn stiff_fixed_porous_letters_under_pouring_fluid() {
-    // E = 10 GPa, φ 0.75, all solid particles fixed (the siggraph letters).
-    let mut scene = scene_json(&reference_scene_path("Porous_Seep"));
-    set(
-        &mut scene,
-        &["Materials", "1", "PIISPH", "youngsModulus"],
-        json!(1e10),
-    );
-    set(
-        &mut scene,
-        &["Materials", "1", "PIISPH", "poissonsRatio"],
-        json!(0.49),
-    );
-    set(
-        &mut scene,
-        &["Materials", "1", "PIISPH", "porosity"],
-        json!(0.75),
-    );
-    set(
-        &mut scene,
-        &["Materials", "1", "PIISPH", "fixedBoxMin"],
-        json!([-1, -1, -1]),
-    );
-    set(
-        &mut scene,
-        &["Materials", "1", "PIISPH", "fixedBoxMax"],
-        json!([1, 1.1, 1]),
-    );
-    set(
-        &mut scene,
-        &["Configuration", "PIISPH", "adhesion"],
-        json!(2000.0),
-    );
-    set(
-        &mut scene,
-        &["Configuration", "PIISPH", "adhesionFalloff"],
-        json!(0.7),
-    );
-    set(&mut scene, &["Configuration", "PIISPH", "drag"], json!(0.5));
-    let o = run("fixed letters E=10GPa", &scene, 0.06, None, 1000);
+    // The siggraph scene: E = 10 GPa, ν 0.49, φ 0.75, C 2000, every solid
+    // particle fixed, Δt 0.5 ms.
+    let scene = scene_json(&scene_path("siggraph/default"));
+    let pa = &scene["Materials"][1]["PIISPH"];
+    assert_eq!(pa["youngsModulus"], json!(1e10));
+    let o = run("fixed letters E=10GPa", &scene, 0.045, None, 1000);
     assert_healthy(&o);
 }
 
@@ -200,12 +186,8 @@ fn very_viscous_fluid() {
 
 #[test]
 fn highly_porous_solid() {
-    let mut scene = scene_json(&reference_scene_path("Porous_Seep"));
-    set(
-        &mut scene,
-        &["Materials", "1", "PIISPH", "porosity"],
-        json!(0.8),
-    );
+    let scene = scene_json(&scene_path("porosity/phi0.8"));
+    assert_eq!(scene["Materials"][1]["PIISPH"]["porosity"], json!(0.8));
     assert_healthy(&run("phi=0.8", &scene, 0.06, None, 1000));
 }
 
@@ -256,7 +238,7 @@ fn strong_drag_in_both_modes() {
 #[test]
 fn solid_block_dropped_from_a_height() {
     let scene = json!({
-        "Configuration": { "particleRadius": 0.05, "timeStepSize": 0.001, "cflMethod": 0 },
+        "Configuration": { "particleRadius": 0.025, "timeStepSize": 0.001, "cflMethod": 0 },
         "Materials": [{ "id": "sponge", "density0": 400, "PIISPH": {
             "isFluid": false, "porosity": 0.6, "youngsModulus": 250000.0, "poissonsRatio": 0.33 } }],
         "RigidBodies": [{ "geometryFile": "UnitBox.obj", "translation": [0, 1.5, 0], "scale": [1, 3, 1],
@@ -277,7 +259,7 @@ fn solid_block_dropped_from_a_height() {
 #[test]
 fn fluid_and_solid_starting_exactly_overlapped() {
     let scene = json!({
-        "Configuration": { "particleRadius": 0.05, "timeStepSize": 0.001, "cflMethod": 0,
+        "Configuration": { "particleRadius": 0.025, "timeStepSize": 0.001, "cflMethod": 0,
             "PIISPH": { "drag": 1.0, "adhesion": 500.0, "adhesionFalloff": 0.5 } },
         "Materials": [
             { "id": "water", "density0": 1000, "PIISPH": { "viscosity": 0.02 } },

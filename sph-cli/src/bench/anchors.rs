@@ -1,0 +1,254 @@
+//! The published numbers a bench row is set beside: the paper's Table 2
+//! (`../shared/seed/porous-sph-supplement.txt`, measured on the authors'
+//! machine, so compared only per particle and per iteration) and the
+//! reference implementation's runs of its three shipped scene files on a
+//! 2-core machine of this project's kind (issue 6), which may also be
+//! compared directly.
+
+/// One published row.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Anchor {
+    /// Where the numbers come from, for the report.
+    pub source: &'static str,
+    pub fluid: f64,
+    pub solid: f64,
+    pub dt_ms: f64,
+    pub step_ms: f64,
+    pub nonpressure_ms: f64,
+    pub cg_iterations: f64,
+    pub pressure_ms: f64,
+    pub pressure_iterations: f64,
+    /// Neighbour search ms per step, where it was published.
+    pub neighbor_ms: Option<f64>,
+    /// Measured on a machine like this one (absolute times comparable).
+    pub same_machine: bool,
+}
+
+impl Anchor {
+    pub fn particles(&self) -> f64 {
+        self.fluid + self.solid
+    }
+}
+
+const TABLE_2: &str = "paper, Table 2";
+
+#[allow(clippy::too_many_arguments)]
+const fn paper(
+    fluid_k: f64,
+    solid_k: f64,
+    dt_ms: f64,
+    step_ms: f64,
+    nonpressure_ms: f64,
+    cg_iterations: f64,
+    pressure_ms: f64,
+    pressure_iterations: f64,
+) -> Anchor {
+    Anchor {
+        source: TABLE_2,
+        fluid: fluid_k * 1e3,
+        solid: solid_k * 1e3,
+        dt_ms,
+        step_ms,
+        nonpressure_ms,
+        cg_iterations,
+        pressure_ms,
+        pressure_iterations,
+        neighbor_ms: None,
+        same_machine: false,
+    }
+}
+
+/// Table 2 by `family/variant` (the catalogue's names in `scenes/`). The
+/// supplement's text is OCR: capillary C 2500's pressure iterations read
+/// "438", taken as 4.8 (its 152.8 ms at the ~32 ms per iteration of its
+/// siblings). The comparison and dam rows are "Ours".
+const PAPER_ROWS: &[(&str, Anchor)] = &[
+    ("sponge", paper(61.5, 21.3, 0.37, 43.6, 7.1, 0.6, 24.8, 2.2)),
+    (
+        "porosity/phi0.4",
+        paper(110.6, 110.6, 1.0, 210.6, 55.4, 7.2, 127.4, 4.5),
+    ),
+    (
+        "porosity/phi0.6",
+        paper(110.6, 110.6, 1.0, 204.3, 59.2, 7.4, 115.5, 4.3),
+    ),
+    (
+        "porosity/phi0.8",
+        paper(110.6, 110.6, 1.0, 245.2, 64.3, 7.2, 148.8, 4.5),
+    ),
+    (
+        "capillary/c0-eta0",
+        paper(84.9, 104.7, 1.0, 156.2, 48.2, 4.9, 75.0, 2.0),
+    ),
+    (
+        "capillary/c2500-eta0.7",
+        paper(84.9, 104.7, 1.0, 245.1, 56.9, 5.8, 152.8, 4.8),
+    ),
+    (
+        "capillary/c500-eta1.0",
+        paper(84.9, 104.7, 1.0, 193.2, 53.5, 5.8, 105.0, 3.3),
+    ),
+    (
+        "capillary/c500-eta0.5",
+        paper(84.9, 104.7, 1.0, 187.3, 51.1, 4.9, 101.3, 3.0),
+    ),
+    (
+        "comparison/slow",
+        paper(84.9, 104.0, 1.0, 194.1, 60.8, 8.0, 100.3, 2.6),
+    ),
+    (
+        "comparison/fast",
+        paper(84.9, 104.0, 1.0, 187.4, 46.7, 4.7, 107.2, 3.3),
+    ),
+    ("dam", paper(32.0, 15.5, 1.0, 38.3, 15.8, 10.2, 13.3, 2.3)),
+    (
+        "buoyancy/light",
+        paper(242.0, 18.4, 1.0, 407.4, 83.3, 16.5, 282.8, 5.0),
+    ),
+    (
+        "buoyancy/medium",
+        paper(242.0, 18.4, 1.0, 403.1, 85.5, 16.2, 274.2, 4.9),
+    ),
+    (
+        "buoyancy/heavy",
+        paper(242.0, 18.4, 1.0, 400.1, 68.4, 12.7, 287.1, 4.9),
+    ),
+    (
+        "seepage/drag10",
+        paper(110.6, 110.6, 1.0, 304.8, 71.4, 6.7, 192.6, 5.0),
+    ),
+    (
+        "seepage/drag50",
+        paper(110.6, 110.6, 1.0, 334.7, 72.4, 6.8, 221.1, 5.3),
+    ),
+    (
+        "seepage/c2500",
+        paper(110.6, 110.6, 1.0, 373.7, 75.6, 7.1, 256.2, 6.0),
+    ),
+    (
+        "fusilli",
+        paper(1000.0, 78.7, 1.0, 949.0, 119.5, 13.6, 723.1, 4.9),
+    ),
+    (
+        "propeller",
+        paper(875.0, 16.5, 0.53, 1218.8, 292.8, 14.6, 763.1, 4.4),
+    ),
+    (
+        "siggraph",
+        paper(425.3, 240.4, 0.5, 565.0, 42.2, 0.2, 453.6, 5.5),
+    ),
+];
+
+/// The variant each family's `default.json` and `paper.json` are.
+const DEFAULT_VARIANTS: &[(&str, &str)] = &[
+    ("porosity", "phi0.6"),
+    ("capillary", "c500-eta0.5"),
+    ("comparison", "slow"),
+    ("buoyancy", "light"),
+    ("seepage", "drag10"),
+    ("wall", "drag5"),
+];
+
+const REFERENCE: &str = "reference implementation, 2 cores";
+
+#[allow(clippy::too_many_arguments)]
+const fn reference(
+    fluid: f64,
+    solid: f64,
+    step_ms: f64,
+    pressure_ms: f64,
+    pressure_iterations: f64,
+    nonpressure_ms: f64,
+    cg_iterations: f64,
+    neighbor_ms: f64,
+) -> Anchor {
+    Anchor {
+        source: REFERENCE,
+        fluid,
+        solid,
+        dt_ms: 1.0,
+        step_ms,
+        nonpressure_ms,
+        cg_iterations,
+        pressure_ms,
+        pressure_iterations,
+        neighbor_ms: Some(neighbor_ms),
+        same_machine: true,
+    }
+}
+
+/// The reference implementation on the shipped files, by file stem.
+const REFERENCE_ROWS: &[(&str, Anchor)] = &[
+    (
+        "Porous_Climb",
+        reference(84_882.0, 103_684.0, 947.0, 354.0, 4.7, 336.0, 3.9, 126.0),
+    ),
+    (
+        "Porous_Seep",
+        reference(
+            112_896.0, 112_896.0, 2029.0, 1232.0, 13.8, 471.0, 5.5, 157.0,
+        ),
+    ),
+    (
+        "Porous_Float",
+        reference(6_156.0, 1_089.0, 23.0, 8.5, 2.1, 5.0, 3.5, 4.1),
+    ),
+];
+
+/// The catalogue key of a scene name: `capillary`, `capillary/default` and
+/// `capillary/paper` are `capillary/c500-eta0.5`; other names are kept.
+pub fn catalogue_key(name: &str) -> String {
+    let mut parts = name.splitn(2, '/');
+    let family = parts.next().unwrap_or_default();
+    let variant = parts.next();
+    let default = DEFAULT_VARIANTS
+        .iter()
+        .find(|(f, _)| *f == family)
+        .map(|(_, v)| *v);
+    match (variant, default) {
+        (None | Some("default") | Some("paper"), Some(v)) => format!("{family}/{v}"),
+        (None | Some("default") | Some("paper"), None) => family.to_string(),
+        (Some(v), _) => format!("{family}/{v}"),
+    }
+}
+
+/// The published row for a scene name (a catalogue name or a reference
+/// file's stem), if there is one.
+pub fn anchor_for(name: &str) -> Option<Anchor> {
+    let key = catalogue_key(name);
+    PAPER_ROWS
+        .iter()
+        .chain(REFERENCE_ROWS)
+        .find(|(k, _)| *k == key)
+        .map(|(_, a)| *a)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn default_and_paper_files_are_their_variant() {
+        for name in ["capillary", "capillary/default", "capillary/paper"] {
+            assert_eq!(catalogue_key(name), "capillary/c500-eta0.5");
+        }
+        assert_eq!(catalogue_key("dam/paper"), "dam");
+        assert_eq!(catalogue_key("buoyancy/heavy"), "buoyancy/heavy");
+        let a = anchor_for("capillary").unwrap();
+        assert_eq!((a.step_ms, a.pressure_iterations), (187.3, 3.0));
+        assert!(anchor_for("wall").is_none());
+        assert!(anchor_for("Porous_Seep").unwrap().same_machine);
+    }
+
+    #[test]
+    fn every_row_is_consistent() {
+        for (key, a) in PAPER_ROWS.iter().chain(REFERENCE_ROWS) {
+            // The phases are part of the step.
+            assert!(
+                a.nonpressure_ms + a.pressure_ms <= a.step_ms,
+                "{key}: phases exceed the step"
+            );
+            assert!(a.fluid > 0.0 && a.dt_ms > 0.0, "{key}");
+        }
+    }
+}

@@ -1,0 +1,138 @@
+//! `sph bench`: run scenes (at their own or given radii, in their own or
+//! given solve modes) for a fixed number of steps with output off, through
+//! the library (`sph_solve::Simulation`), and write a Table-2-style report:
+//! each run beside the paper's Table 2 row (or the reference
+//! implementation's run of a shipped file) with the ratios per particle and
+//! per iteration (`report.rs`, `anchors.rs`).
+
+mod anchors;
+mod report;
+
+use crate::cli::BenchArgs;
+use crate::error::CliError;
+use crate::measure::{measure, Measured, Stretch};
+use crate::output::write_atomic;
+use crate::run::{check_time_step, setup_threads};
+use crate::scenes::{self, ResolvedScene};
+use anchors::Anchor;
+use sph_core::scene::SceneOverrides;
+use sph_core::world::SolveMode;
+use sph_solve::{Simulation, SimulationOptions};
+use std::collections::HashSet;
+use std::io::Write as _;
+use std::path::Path;
+
+/// One scene at one radius in one mode.
+#[derive(Clone, Debug)]
+pub struct BenchRow {
+    pub scene: String,
+    pub mode: SolveMode,
+    pub radius: f64,
+    pub fluid: usize,
+    pub solid: usize,
+    pub boundary: usize,
+    pub measured: Measured,
+    pub anchor: Option<Anchor>,
+}
+
+pub fn bench(args: &BenchArgs) -> Result<(), CliError> {
+    let threads = setup_threads(args.threads)?;
+    let resolved: Vec<ResolvedScene> = args
+        .scenes
+        .iter()
+        .map(|s| scenes::resolve(s))
+        .collect::<Result<_, _>>()?;
+    let steps = usize::try_from(args.steps).map_err(|_| CliError::input("--steps is too large"))?;
+    let radii: Vec<Option<f64>> = if args.radius.is_empty() {
+        vec![None]
+    } else {
+        args.radius.iter().copied().map(Some).collect()
+    };
+    let modes: Vec<Option<SolveMode>> = if args.mode.is_empty() {
+        vec![None]
+    } else {
+        args.mode.iter().map(|&m| Some(m.into())).collect()
+    };
+    // Check every output location before the first (long) run.
+    for path in [&args.out, &args.csv].into_iter().flatten() {
+        prepare_parent(path)?;
+    }
+    let mut seen_warnings = HashSet::new();
+    let mut rows = Vec::new();
+    for scene in &resolved {
+        for &radius in &radii {
+            for &mode in &modes {
+                let overrides = SceneOverrides {
+                    particle_radius: radius,
+                    mode,
+                };
+                let loaded = scenes::load(scene, &overrides)?;
+                for w in &loaded.warnings {
+                    if seen_warnings.insert((scene.name.clone(), w.clone())) {
+                        eprintln!("warning: {}: {w}", scene.name);
+                    }
+                }
+                check_time_step(&loaded.world.settings.time_step)?;
+                let world = loaded.world;
+                let (r, m) = (world.particle_radius, world.settings.mode);
+                if !args.quiet {
+                    eprintln!(
+                        "bench: {} at r = {r} m, {}: {} fluid, {} solid, {} boundary particles, {steps} steps",
+                        scene.name,
+                        m.name(),
+                        world.fluid.len(),
+                        world.solid.len(),
+                        world.boundary.len()
+                    );
+                }
+                let mut sim = Simulation::new(world, SimulationOptions::default());
+                let measured = measure(&mut sim, Stretch::Steps(steps));
+                if let (Some(e), false) = (&measured.error, args.quiet) {
+                    eprintln!("bench: {} at r = {r} m failed: {e}", scene.name);
+                }
+                rows.push(BenchRow {
+                    scene: scene.name.clone(),
+                    mode: m,
+                    radius: r,
+                    fluid: sim.particles.n_fluid,
+                    solid: sim.particles.n_solid(),
+                    boundary: sim.particles.boundary.len(),
+                    measured,
+                    anchor: anchors::anchor_for(&scene.name),
+                });
+            }
+        }
+    }
+    let machine = report::Machine::this_one(threads);
+    let markdown = report::markdown(&rows, &machine, steps);
+    let _ = std::io::stdout().lock().write_all(markdown.as_bytes());
+    if let Some(path) = &args.out {
+        write_atomic(path, markdown.as_bytes())?;
+    }
+    if let Some(path) = &args.csv {
+        write_atomic(path, report::csv(&rows).as_bytes())?;
+    }
+    let failed: Vec<String> = rows
+        .iter()
+        .filter(|r| r.measured.error.is_some())
+        .map(|r| format!("{} at r = {} ({})", r.scene, r.radius, r.mode.name()))
+        .collect();
+    if failed.is_empty() {
+        Ok(())
+    } else {
+        Err(CliError::Simulation(format!(
+            "{} run(s) failed: {}",
+            failed.len(),
+            failed.join(", ")
+        )))
+    }
+}
+
+/// Create the directory an output file goes to.
+pub fn prepare_parent(path: &Path) -> Result<(), CliError> {
+    if let Some(parent) = path.parent().filter(|p| !p.as_os_str().is_empty()) {
+        std::fs::create_dir_all(parent)
+            .map_err(|e| CliError::io("cannot create directory", parent, &e))?;
+    }
+    Ok(())
+}
