@@ -50,6 +50,10 @@ pub struct RenderArgs {
     #[arg(long)]
     pub no_boundary: bool,
 
+    /// Draw only the particles inside --bounds (a cut-away view, e.g. half the tank).
+    #[arg(long, requires = "bounds")]
+    pub cut: bool,
+
     /// Print nothing on success.
     #[arg(short, long)]
     pub quiet: bool,
@@ -80,6 +84,7 @@ impl RenderArgs {
             radius_px: self.radius_px,
             bounds: self.bounds,
             boundary: !self.no_boundary,
+            cut: self.cut,
         }
     }
 }

@@ -172,6 +172,10 @@ impl Bounds {
         Some(b)
     }
 
+    pub fn contains(&self, p: &Vector3<f64>) -> bool {
+        (0..3).all(|k| p[k] >= self.min[k] && p[k] <= self.max[k])
+    }
+
     fn corners(&self) -> impl Iterator<Item = Vector3<f64>> + '_ {
         (0..8).map(move |i| {
             Vector3::new(
@@ -227,6 +231,8 @@ pub struct RenderOptions {
     pub bounds: Option<Bounds>,
     /// Draw boundary particles (faintly, behind the others).
     pub boundary: bool,
+    /// Draw only the particles inside `bounds`: a cut-away view.
+    pub cut: bool,
 }
 
 impl Default for RenderOptions {
@@ -238,6 +244,7 @@ impl Default for RenderOptions {
             radius_px: None,
             bounds: None,
             boundary: true,
+            cut: false,
         }
     }
 }
@@ -443,7 +450,10 @@ fn to_f32(c: [u8; 3]) -> [f32; 3] {
 /// `opts.radius_px` does.
 pub fn render(particles: &[RenderParticle], spacing: f64, opts: &RenderOptions) -> RgbImage {
     let (width, height) = (opts.width.max(1), opts.height.max(1));
-    let drawn = |p: &&RenderParticle| opts.boundary || p.phase != Phase::Boundary;
+    let cut = opts.bounds.filter(|_| opts.cut);
+    let drawn = |p: &&RenderParticle| {
+        (opts.boundary || p.phase != Phase::Boundary) && cut.is_none_or(|b| b.contains(&p.position))
+    };
     let spacing = if spacing.is_finite() && spacing > 0.0 {
         Some(spacing)
     } else {
@@ -677,6 +687,25 @@ mod tests {
         };
         let img = render(&[wall], 0.1, &hidden);
         assert!(img.pixels().all(|p| p.0 == BACKGROUND));
+    }
+
+    #[test]
+    fn cut_shows_what_lies_behind_the_removed_half() {
+        // A fluid particle in front (z 0.9) hides a solid one behind it
+        // (z -0.9); cutting at z ≤ 0 removes the front one.
+        let front = particle(0.0, 0.0, 0.9, Phase::Fluid, 0.0);
+        let back = particle(0.0, 0.0, -0.9, Phase::Solid, 0.0);
+        let img = render(&[front, back], 0.1, &opts());
+        let c = img.get_pixel(100, 50).0;
+        assert!(c[2] > c[0], "the fluid in front is drawn: {c:?}");
+        let cut = RenderOptions {
+            cut: true,
+            bounds: Some("-1,-1,-1,1,1,0".parse().unwrap()),
+            ..opts()
+        };
+        let img = render(&[front, back], 0.1, &cut);
+        let c = img.get_pixel(100, 50).0;
+        assert!(c[0] > c[2], "the solid behind shows: {c:?}");
     }
 
     #[test]
