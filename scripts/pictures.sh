@@ -9,24 +9,24 @@ cd "$(dirname "$0")/.."
 cargo build --release -q -p sph-cli
 sph=target/release/sph
 # scene  simulated seconds  view axis  view bounds (- : the whole scene)
-# cut (draw only what is inside the bounds: a cut-away view)
+# cut (draw only what is inside the bounds: a cut-away view)  picture size
 table="
-dam_break  0.3  -z  -  -
-porosity   1.0  -z  -0.55,0,-0.55,0.55,2.1,0.55  -
-capillary  1.0  -z  -1.55,0,-0.55,1.55,1.5,0.55  -
-wall       1.0  -z  -  -
-comparison 1.0  -z  -1.55,0,-0.55,1.55,1.5,0.55  -
-dam        1.0  -z  -  -
-buoyancy   1.0  -z  -0.75,0,-0.75,0.75,1.6,0.0  cut
-seepage    1.0  -z  -0.55,0,-0.55,0.55,2.1,0.55  -
-siggraph   0.5  -z  -  -
-sponge     1.5  -z  -  -
-propeller  1.0  -y  -  -
-fusilli    1.0  -z  -  -
+dam_break  0.3  -z  -  -  800x600
+porosity   1.0  -z  -0.55,0,-0.55,0.55,2.1,0.55  -  800x600
+capillary  1.0  -z  -1.55,0,-0.55,1.55,1.5,0.55  -  800x600
+wall       1.0  -z  -  -  800x600
+comparison 1.0  -z  -1.55,0,-0.55,1.55,1.5,0.55  -  800x600
+dam        1.0  -z  -  -  800x600
+buoyancy   1.0  -z  -0.75,0,-0.75,0.75,1.6,0.0  cut  800x600
+seepage    1.0  -z  -0.55,0,-0.55,0.55,2.1,0.55  -  800x600
+siggraph   0.5  -z  -2.85,0,-0.5,2.85,0.95,0.5  -  1200x240
+sponge     1.5  -z  -  -  800x600
+propeller  1.0  -y  -  -  800x600
+fusilli    1.0  -z  -  -  800x600
 "
 want=" $* "
 mkdir -p docs/img out/pictures
-while read -r scene until axis bounds cut; do
+while read -r scene until axis bounds cut size; do
     [ -z "$scene" ] && continue
     if [ $# -gt 0 ] && [[ "$want" != *" $scene "* ]]; then continue; fi
     if ! "$sph" scenes | grep -q "^$scene\b"; then
@@ -41,7 +41,7 @@ while read -r scene until axis bounds cut; do
     view=()
     [ "$bounds" != "-" ] && view=(--bounds="$bounds")
     [ "$cut" = cut ] && view+=(--cut)
-    "$sph" render "$last" --axis="$axis" --width 800 --height 600 "${view[@]}" --out "$out/png"
+    "$sph" render "$last" --axis="$axis" --width "${size%x*}" --height "${size#*x}" "${view[@]}" --out "$out/png"
     cp "$(ls "$out"/png/*.png | tail -n 1)" "docs/img/$scene.png"
     echo "$scene: t = $until s -> docs/img/$scene.png"
 done <<< "$table"
