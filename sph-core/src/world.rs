@@ -71,7 +71,10 @@ impl Default for Settings {
             pressure_max_iterations: 100,
             pressure_max_error_percent: 0.05,
             cg_tolerance: 1e-4,
-            cg_max_iterations: 100,
+            // A safety net, not a budget: a stiff solid (E = 10 GPa, r 2.5 cm,
+            // Δt 1 ms) needs up to ~210 iterations, and a capped CG can leave a
+            // residual larger than the right-hand side (5.8 at 100).
+            cg_max_iterations: 1000,
             mode: SolveMode::Coupled,
             drag: 0.0,
             adhesion: 0.0,

@@ -82,7 +82,7 @@ fn run(
         pressure_hits: sim.stats.pressure_max_iterations_hit,
     };
     println!(
-        "| {name} | {} | {} | {} | {} | {:.4} | {} | {} | {} | {} | {:.3e} | {:.3e} | {:.3e} |",
+        "| {name} | {} | {} | {} | {} | {:.4} | {} | {} | {} | {} | {:.1e} | {:.3e} | {:.3e} | {:.3e} |",
         sim.particle_radius,
         sim.particles.n_fluid,
         sim.particles.n_solid(),
@@ -92,6 +92,7 @@ fn run(
         out.max_pressure,
         out.cg_hits,
         out.pressure_hits,
+        sim.stats.max_force_residual,
         out.energy_start,
         out.energy_max,
         out.energy_end

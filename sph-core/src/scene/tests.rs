@@ -342,7 +342,7 @@ fn defaults_apply_when_keys_are_absent() {
         }
     );
     assert_eq!(s.world.settings.cg_tolerance, 1e-4);
-    assert_eq!(s.world.settings.cg_max_iterations, 100);
+    assert_eq!(s.world.settings.cg_max_iterations, 1000);
 }
 
 #[test]
