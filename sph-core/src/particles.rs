@@ -1,5 +1,6 @@
 //! Particle sets by phase, as structure-of-arrays (MODEL.md §1).
 
+use crate::boundary::Motion;
 use crate::material::MaterialId;
 use nalgebra::Vector3;
 
@@ -95,7 +96,8 @@ pub fn gather<T: Copy>(values: &[T], order: &[u32]) -> Vec<T> {
     order.iter().map(|&i| values[i as usize]).collect()
 }
 
-/// Boundary particles (Akinci et al. 2012): position, velocity, volume.
+/// Boundary particles (Akinci et al. 2012): position, velocity, volume;
+/// and per body its prescribed motion, if any.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct BoundarySet {
     pub position: Vec<Vector3<f64>>,
@@ -105,6 +107,9 @@ pub struct BoundarySet {
     pub volume: Vec<f64>,
     /// The rigid body each particle belongs to.
     pub body: Vec<u16>,
+    /// Prescribed motion of body `k` at index `k` (None, or no entry: the
+    /// body is static). Positions above are the bodies' poses at t = 0.
+    pub motions: Vec<Option<Motion>>,
 }
 
 impl BoundarySet {
@@ -114,6 +119,11 @@ impl BoundarySet {
 
     pub fn is_empty(&self) -> bool {
         self.position.is_empty()
+    }
+
+    /// Does any body have a prescribed motion?
+    pub fn has_motion(&self) -> bool {
+        self.motions.iter().any(Option::is_some)
     }
 
     pub fn permute(&mut self, order: &[u32]) {

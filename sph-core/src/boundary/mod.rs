@@ -1,16 +1,22 @@
 //! Boundary handling by boundary particles (Akinci et al. 2012, MODEL.md §1):
 //! surface sampling of boxes, spheres and cylinders (one layer, spacing at
 //! most `2r`, edges and corners once), the boundary volumes
-//! `V_b = 1 / (W_0 + Σ_{k≠b} W_bk)`, and a [`BoundarySet`] built from both.
+//! `V_b = 1 / (W_0 + Σ_{k≠b} W_bk)`, and a [`BoundarySet`] built from both;
+//! prescribed motions of kinematic bodies ([`Motion`]) and their particles
+//! during a run ([`KinematicBoundary`]).
 //! A boundary counts as a solid of zero porosity (MODEL.md §1).
 
+mod kinematic;
+mod motion;
 mod sample;
 mod shape;
 mod volume;
 
-pub use sample::{sample_box, sample_cylinder, sample_shape, sample_sphere};
+pub use kinematic::KinematicBoundary;
+pub use motion::{Motion, MotionError, MotionKind, MotionSegment};
+pub use sample::{sample_box, sample_cylinder, sample_oriented_box, sample_shape, sample_sphere};
 pub use shape::{Geometry, Shape, Side};
-pub use volume::boundary_volumes;
+pub use volume::{boundary_volumes, boundary_volumes_indexed};
 
 use crate::kernel::CubicKernel;
 use crate::neighbors::NeighborSearch;
@@ -70,8 +76,9 @@ pub fn sample_bodies(
     Ok((positions, body))
 }
 
-/// A complete, static [`BoundarySet`]: the sampled bodies, zero velocities
-/// and the Akinci volumes computed over all bodies together.
+/// A complete [`BoundarySet`] at rest: the sampled bodies, zero velocities,
+/// the Akinci volumes computed over all bodies together, and no motions
+/// (the scene loader adds them).
 pub fn build_boundary_set(
     shapes: &[Shape],
     particle_radius: f64,
@@ -85,6 +92,7 @@ pub fn build_boundary_set(
         position,
         volume,
         body,
+        motions: Vec::new(),
     })
 }
 

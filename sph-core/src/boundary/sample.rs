@@ -6,7 +6,7 @@
 //! says where the dynamic particles are (see [`super::shape::Side`]).
 
 use super::shape::{Geometry, Shape};
-use nalgebra::Vector3;
+use nalgebra::{UnitQuaternion, Vector3};
 use std::f64::consts::PI;
 
 /// Number of segments of length at most `spacing` that cover `length`
@@ -72,6 +72,21 @@ pub fn sample_box(
         }
     }
     out
+}
+
+/// Particles on the surface of a box of half extents `half` about `center`,
+/// rotated about its centre: the axis-aligned lattice of [`sample_box`] in
+/// the box's own frame, rotated and moved into place.
+pub fn sample_oriented_box(
+    center: &Vector3<f64>,
+    half: &Vector3<f64>,
+    rotation: &UnitQuaternion<f64>,
+    particle_radius: f64,
+) -> Vec<Vector3<f64>> {
+    sample_box(&-half, half, particle_radius)
+        .into_iter()
+        .map(|p| center + rotation * p)
+        .collect()
 }
 
 /// Particles on a sphere surface: a Fibonacci (golden-spiral) point set
@@ -165,6 +180,11 @@ pub fn sample_cylinder(
 pub fn sample_shape(shape: &Shape, particle_radius: f64) -> Vec<Vector3<f64>> {
     match shape.geometry {
         Geometry::Box { min, max } => sample_box(&min, &max, particle_radius),
+        Geometry::OrientedBox {
+            center,
+            half,
+            rotation,
+        } => sample_oriented_box(&center, &half, &rotation, particle_radius),
         Geometry::Sphere { center, radius } => sample_sphere(&center, radius, particle_radius),
         Geometry::Cylinder { base, axis, radius } => {
             sample_cylinder(&base, &axis, radius, particle_radius)
@@ -243,6 +263,24 @@ pub(crate) mod tests {
         let p = sample_box(&Vector3::zeros(), &Vector3::new(0.2, 0.0, 0.1), r);
         assert_eq!(p.len(), 11 * 6);
         assert_no_duplicates(&p, r);
+    }
+
+    #[test]
+    fn rotated_box_is_the_box_lattice_turned_about_its_centre() {
+        let r = 0.01;
+        let center = Vector3::new(0.3, 0.5, -0.2);
+        let half = Vector3::new(0.15, 0.02, 0.05);
+        let rotation = UnitQuaternion::from_axis_angle(&Vector3::y_axis(), 0.7)
+            * UnitQuaternion::from_axis_angle(&Vector3::x_axis(), 0.4);
+        let p = sample_oriented_box(&center, &half, &rotation, r);
+        assert_eq!(p.len(), sample_box(&-half, &half, r).len());
+        assert_no_duplicates(&p, r);
+        assert_spacing(&p, r);
+        let shape = Shape::oriented_box(center, half, rotation, crate::boundary::Side::Obstacle);
+        assert!(p.iter().all(|x| shape.signed_distance(x).abs() < 1e-12));
+        // The centroid is the box's centre.
+        let mean = p.iter().sum::<Vector3<f64>>() / p.len() as f64;
+        assert!((mean - center).norm() < 1e-12);
     }
 
     #[test]

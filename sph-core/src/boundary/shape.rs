@@ -1,9 +1,9 @@
-//! Boundary shapes (MODEL.md §1): axis-aligned boxes, spheres and capped
-//! cylinders, each seen from inside (a container) or from outside (an
-//! obstacle), with the signed distance the scene loader uses to check that
-//! no dynamic particle starts in or too close to a wall.
+//! Boundary shapes (MODEL.md §1): axis-aligned and rotated boxes, spheres
+//! and capped cylinders, each seen from inside (a container) or from outside
+//! (an obstacle), with the signed distance the scene loader uses to check
+//! that no dynamic particle starts in or too close to a wall.
 
-use nalgebra::Vector3;
+use nalgebra::{UnitQuaternion, Vector3};
 
 /// A positive finite number.
 fn positive(x: f64) -> bool {
@@ -27,6 +27,13 @@ pub enum Geometry {
     Box {
         min: Vector3<f64>,
         max: Vector3<f64>,
+    },
+    /// Box with half extents `half` about `center`, rotated by `rotation`
+    /// about its centre (a propeller blade, a tilted plate).
+    OrientedBox {
+        center: Vector3<f64>,
+        half: Vector3<f64>,
+        rotation: UnitQuaternion<f64>,
     },
     /// Sphere surface.
     Sphere { center: Vector3<f64>, radius: f64 },
@@ -61,6 +68,23 @@ impl Shape {
         }
     }
 
+    /// A box of half extents `half` about `center`, rotated about its centre.
+    pub fn oriented_box(
+        center: Vector3<f64>,
+        half: Vector3<f64>,
+        rotation: UnitQuaternion<f64>,
+        side: Side,
+    ) -> Self {
+        Self {
+            geometry: Geometry::OrientedBox {
+                center,
+                half,
+                rotation,
+            },
+            side,
+        }
+    }
+
     pub fn sphere(center: Vector3<f64>, radius: f64, side: Side) -> Self {
         Self {
             geometry: Geometry::Sphere { center, radius },
@@ -89,6 +113,22 @@ impl Shape {
                     None
                 }
             }
+            Geometry::OrientedBox {
+                center,
+                half,
+                rotation,
+            } => {
+                if !finite(&center)
+                    || !finite(&half)
+                    || !rotation.coords.iter().all(|c| c.is_finite())
+                {
+                    Some("box centre, extents and rotation must be finite".into())
+                } else if half.iter().any(|&e| e < 0.0) {
+                    Some("box extents must not be negative".into())
+                } else {
+                    None
+                }
+            }
             Geometry::Sphere { center, radius } => {
                 if !finite(&center) || !positive(radius) {
                     Some("sphere needs a finite centre and a positive radius".into())
@@ -112,8 +152,8 @@ impl Shape {
     pub fn area(&self) -> f64 {
         use std::f64::consts::PI;
         match self.geometry {
-            Geometry::Box { min, max } => {
-                let e = max - min;
+            Geometry::Box { .. } | Geometry::OrientedBox { .. } => {
+                let e = self.extents().unwrap_or_default();
                 let faces = 2.0 * (e.x * e.y + e.y * e.z + e.z * e.x);
                 // A flat rectangle is sampled once, not as two faces.
                 if e.min() == 0.0 {
@@ -126,6 +166,16 @@ impl Shape {
             Geometry::Cylinder { axis, radius, .. } => {
                 2.0 * PI * radius * axis.norm() + 2.0 * PI * radius * radius
             }
+        }
+    }
+
+    /// Edge lengths of a box (axis-aligned or rotated, in its own frame);
+    /// None for other shapes.
+    pub fn extents(&self) -> Option<Vector3<f64>> {
+        match self.geometry {
+            Geometry::Box { min, max } => Some(max - min),
+            Geometry::OrientedBox { half, .. } => Some(half * 2.0),
+            _ => None,
         }
     }
 
@@ -146,6 +196,17 @@ impl Shape {
                 let c = (min + max) * 0.5;
                 let half = (max - min) * 0.5;
                 let d = (p - c).abs() - half;
+                let out = d.sup(&Vector3::zeros()).norm();
+                out + d.max().min(0.0)
+            }
+            Geometry::OrientedBox {
+                center,
+                half,
+                rotation,
+            } => {
+                // In the box's own frame it is the axis-aligned box [-half, half].
+                let local = rotation.inverse_transform_vector(&(p - center));
+                let d = local.abs() - half;
                 let out = d.sup(&Vector3::zeros()).norm();
                 out + d.max().min(0.0)
             }
@@ -171,6 +232,16 @@ impl Shape {
         }
         Some(match self.geometry {
             Geometry::Box { min, max } => (min, max),
+            Geometry::OrientedBox {
+                center,
+                half,
+                rotation,
+            } => {
+                // Bounding box of the rotated box: |R| half per axis.
+                let r = rotation.to_rotation_matrix().into_inner().abs();
+                let ext = r * half;
+                (center - ext, center + ext)
+            }
             Geometry::Sphere { center, radius } => {
                 let r = Vector3::repeat(radius);
                 (center - r, center + r)
@@ -203,6 +274,24 @@ mod tests {
         assert_relative_eq!(o.signed_distance(&inside), -0.1, epsilon = 1e-12);
         assert_relative_eq!(c.signed_distance(&outside), -0.3, epsilon = 1e-12);
         assert_relative_eq!(o.signed_distance(&outside), 0.3, epsilon = 1e-12);
+    }
+
+    #[test]
+    fn rotated_box_distance_is_measured_in_its_frame() {
+        // A 0.4 × 0.1 × 0.2 box turned by 90° about z: 0.1 wide in x, 0.4 tall in y.
+        let rot = UnitQuaternion::from_axis_angle(&Vector3::z_axis(), std::f64::consts::FRAC_PI_2);
+        let c = Vector3::new(1.0, 2.0, 0.0);
+        let s = Shape::oriented_box(c, Vector3::new(0.2, 0.05, 0.1), rot, Side::Obstacle);
+        let at = |x: f64, y: f64, z: f64| s.signed_distance(&(c + Vector3::new(x, y, z)));
+        assert_relative_eq!(at(0.15, 0.0, 0.0), 0.1, epsilon = 1e-12);
+        assert_relative_eq!(at(0.0, 0.3, 0.0), 0.1, epsilon = 1e-12);
+        assert_relative_eq!(at(0.0, 0.0, 0.0), -0.05, epsilon = 1e-12);
+        let (lo, hi) = Shape::oriented_box(c, Vector3::new(0.2, 0.05, 0.1), rot, Side::Container)
+            .inside_bounds()
+            .expect("container");
+        assert!((lo - (c - Vector3::new(0.05, 0.2, 0.1))).norm() < 1e-12);
+        assert!((hi - (c + Vector3::new(0.05, 0.2, 0.1))).norm() < 1e-12);
+        assert_relative_eq!(s.area(), 2.0 * (0.04 + 0.02 + 0.08), epsilon = 1e-12);
     }
 
     #[test]

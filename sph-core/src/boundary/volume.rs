@@ -18,7 +18,21 @@ pub fn boundary_volumes(
         return Vec::new();
     }
     search.build(positions, kernel.h());
-    let list = search.find(positions, true);
+    boundary_volumes_indexed(positions, kernel, search)
+}
+
+/// [`boundary_volumes`] with `index` already built on `positions` with the
+/// kernel's support radius (the boundary search of a step, rebuilt after
+/// kinematic bodies moved).
+pub fn boundary_volumes_indexed(
+    positions: &[Vector3<f64>],
+    kernel: &CubicKernel,
+    index: &dyn NeighborSearch,
+) -> Vec<f64> {
+    if positions.is_empty() {
+        return Vec::new();
+    }
+    let list = index.find(positions, true);
     positions
         .par_iter()
         .enumerate()

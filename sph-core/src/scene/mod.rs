@@ -1,8 +1,9 @@
 //! Scene files in SPlisHSPlasH's JSON format (the subset the reference scenes
 //! and this project's built-in scenes use), turned into a [`World`]:
 //! `Configuration` (+ its `PIISPH` block), `Materials`, `FluidBlocks`
-//! sampled as MODEL.md §1 says, `RigidBodies` (static boxes) sampled with
-//! Akinci boundary particles (§1), and an optional one-line `Description`.
+//! sampled as MODEL.md §1 says, `RigidBodies` (boxes, static or kinematic
+//! with a prescribed `motion`) sampled with Akinci boundary particles (§1),
+//! and an optional one-line `Description`.
 //!
 //! Parsing walks `serde_json::Value`s so that every error names the file,
 //! the JSON path of the key and its value, on one line ([`SceneError`]).
@@ -262,8 +263,11 @@ fn load(text: &str, origin: &str, overrides: &SceneOverrides) -> Result<LoadedSc
 
     let shapes: Vec<Shape> = bodies.iter().map(|b| b.shape).collect();
     let mut search = SearchKind::default().create();
-    let boundary = build_boundary_set(&shapes, r, search.as_mut())
+    let mut boundary = build_boundary_set(&shapes, r, search.as_mut())
         .map_err(|e| SceneError::new(SceneErrorKind::Invalid, "RigidBodies", e.to_string()))?;
+    if bodies.iter().any(|b| b.motion.is_some()) {
+        boundary.motions = bodies.iter().map(|b| b.motion.clone()).collect();
+    }
 
     if let Some(line) = notes.unused.warning() {
         notes.warnings.insert(0, line);

@@ -4,7 +4,7 @@
 
 use super::blocks::BlockSpec;
 use super::error::{SceneError, SceneErrorKind};
-use crate::boundary::{Geometry, Shape};
+use crate::boundary::Shape;
 use nalgebra::Vector3;
 
 /// Rough memory per particle (state, neighbour lists, solver vectors).
@@ -53,12 +53,12 @@ pub(crate) fn block_count(block: &BlockSpec, particle_radius: f64) -> f64 {
 /// says), else one per `(2r)²` of surface.
 pub(crate) fn body_count(shape: &Shape, particle_radius: f64) -> f64 {
     let d = 2.0 * particle_radius;
-    match shape.geometry {
-        Geometry::Box { min, max } => {
+    match shape.extents() {
+        Some(e) => {
             // Segments per axis as the sampler counts them (an upper bound
             // by one where round-off decides).
             let n: [f64; 3] = std::array::from_fn(|a| {
-                let l = max[a] - min[a];
+                let l = e[a];
                 if l > 0.0 {
                     (l / d).ceil().max(1.0)
                 } else {
@@ -69,7 +69,7 @@ pub(crate) fn body_count(shape: &Shape, particle_radius: f64) -> f64 {
             let inner: f64 = n.iter().map(|k| (k - 1.0).max(0.0)).product();
             all - inner
         }
-        _ => shape.area() / (d * d),
+        None => shape.area() / (d * d),
     }
 }
 

@@ -81,10 +81,11 @@ fn porous_climb_counts_and_settings() {
         "color",
         "mapThickness",
         "mapResolution",
-        "rotationAxis",
     ] {
         assert_eq!(line.matches(key).count(), 1, "{key} in {line}");
     }
+    // rotationAxis is read (with rotationAngle 0 it changes nothing).
+    assert!(!line.contains("rotationAxis"), "{line}");
     assert!(s
         .warnings
         .iter()
@@ -656,6 +657,7 @@ fn unsupported_bodies() {
         "RigidBodies[0].geometryFile",
         "bunny.obj",
     );
+    // The container cannot turn or move (obstacles can, see below).
     let mut v = small();
     v["RigidBodies"][0]["rotationAngle"] = json!(0.5);
     expect_err(
@@ -663,6 +665,14 @@ fn unsupported_bodies() {
         SceneErrorKind::Unsupported,
         "RigidBodies[0].rotationAngle",
         "0.5",
+    );
+    let mut v = small();
+    v["RigidBodies"][0]["motion"] = json!({"type": "translate", "velocity": [0, 1, 0]});
+    expect_err(
+        &v,
+        SceneErrorKind::Unsupported,
+        "RigidBodies[0].motion",
+        "translate",
     );
     let mut v = small();
     v["RigidBodies"][0]["isDynamic"] = json!(true);
@@ -712,4 +722,215 @@ fn unknown_keys_give_one_warning_line() {
     assert!(s.warnings.iter().all(|w| !w.contains('\n')));
     // The obstacle adds boundary particles with body id 1.
     assert!(s.world.boundary.body.contains(&1));
+}
+
+/// `small()` with a 0.6 × 0.04 × 0.6 m plate above the sponge: body 1.
+fn with_plate(motion: Value) -> Value {
+    let mut v = small();
+    v["RigidBodies"].as_array_mut().unwrap().push(json!({
+        "geometryFile": "UnitBox.obj", "translation": [0, 0.92, 0], "scale": [0.6, 0.04, 0.6],
+        "motion": motion
+    }));
+    v
+}
+
+#[test]
+fn kinematic_bodies_get_their_motion() {
+    use crate::boundary::MotionKind;
+    let v = with_plate(json!([
+        { "type": "translate", "velocity": [0, -0.1, 0], "start": 0.5, "end": 1.0 },
+        { "type": "rotate", "axis": [0, 2, 0], "center": [0, 0.9, 0], "angularVelocity": 3.0,
+          "start": 1.0 }
+    ]));
+    let s = load_value(&v).expect("valid");
+    assert!(s.warnings.is_empty(), "{:?}", s.warnings);
+    let b = &s.world.boundary;
+    assert_eq!(b.motions.len(), 2);
+    assert!(b.motions[0].is_none());
+    let m = b.motions[1].as_ref().expect("plate moves");
+    let segs = m.segments();
+    assert_eq!(segs.len(), 2);
+    assert_eq!((segs[0].start, segs[0].end), (0.5, 1.0));
+    assert_eq!(
+        segs[0].kind,
+        MotionKind::Translate {
+            velocity: Vector3::new(0.0, -0.1, 0.0)
+        }
+    );
+    assert_eq!((segs[1].start, segs[1].end), (1.0, f64::INFINITY));
+    match segs[1].kind {
+        MotionKind::Rotate {
+            axis,
+            center,
+            angular_velocity,
+        } => {
+            assert_eq!(axis.into_inner(), Vector3::y());
+            assert_eq!(center, Vector3::new(0.0, 0.9, 0.0));
+            assert_eq!(angular_velocity, 3.0);
+        }
+        other => panic!("{other:?}"),
+    }
+    // One segment without an array, start defaulting to 0; a static scene
+    // carries no motions at all.
+    let s = load_value(&with_plate(
+        json!({ "type": "translate", "velocity": [0, -0.1, 0] }),
+    ))
+    .expect("valid");
+    let m = s.world.boundary.motions[1].as_ref().expect("moves");
+    assert_eq!(m.segments()[0].start, 0.0);
+    assert!(load_value(&small())
+        .unwrap()
+        .world
+        .boundary
+        .motions
+        .is_empty());
+    // Keys of the other kind of segment are reported as unused.
+    let s = load_value(&with_plate(json!({
+        "type": "translate", "velocity": [0, -0.1, 0], "angularVelocity": 2
+    })))
+    .expect("valid");
+    assert!(unused_line(&s).contains("angularVelocity"));
+}
+
+#[test]
+fn rotated_obstacles_are_sampled_turned() {
+    let mut v = small();
+    v["RigidBodies"].as_array_mut().unwrap().push(json!({
+        "geometryFile": "UnitBox.obj", "translation": [0.2, 0.9, 0], "scale": [0.4, 0.05, 0.1],
+        "rotationAxis": [0, 1, 0], "rotationAngle": std::f64::consts::FRAC_PI_2
+    }));
+    let s = load_value(&v).expect("valid");
+    let b = &s.world.boundary;
+    let blade: Vec<Vector3<f64>> = (0..b.len())
+        .filter(|&k| b.body[k] == 1)
+        .map(|k| b.position[k])
+        .collect();
+    // A quarter turn about y: 0.4 m long along z, 0.1 m along x.
+    let (lo, hi) = blade.iter().fold(
+        (
+            Vector3::repeat(f64::INFINITY),
+            Vector3::repeat(f64::NEG_INFINITY),
+        ),
+        |(lo, hi), p| (lo.inf(p), hi.sup(p)),
+    );
+    assert!(
+        (hi - lo - Vector3::new(0.1, 0.05, 0.4)).norm() < 1e-12,
+        "{lo} {hi}"
+    );
+    assert!(((lo + hi) / 2.0 - Vector3::new(0.2, 0.9, 0.0)).norm() < 1e-12);
+}
+
+#[test]
+fn malformed_motions_name_key_and_value() {
+    let cases: Vec<(Value, SceneErrorKind, &str, &str)> = vec![
+        (
+            json!("up"),
+            SceneErrorKind::Type,
+            "RigidBodies[1].motion",
+            "\"up\"",
+        ),
+        (
+            json!({ "velocity": [0, 1, 0] }),
+            SceneErrorKind::Missing,
+            "RigidBodies[1].motion.type",
+            "missing",
+        ),
+        (
+            json!({ "type": "wobble" }),
+            SceneErrorKind::Invalid,
+            "RigidBodies[1].motion.type",
+            "\"wobble\"",
+        ),
+        (
+            json!({ "type": "translate" }),
+            SceneErrorKind::Missing,
+            "RigidBodies[1].motion.velocity",
+            "missing",
+        ),
+        (
+            json!({ "type": "translate", "velocity": [0, 1] }),
+            SceneErrorKind::Type,
+            "RigidBodies[1].motion.velocity",
+            "[0,1]",
+        ),
+        (
+            json!({ "type": "translate", "velocity": [0, "NaN", 0] }),
+            SceneErrorKind::Invalid,
+            "RigidBodies[1].motion.velocity[1]",
+            "NaN",
+        ),
+        (
+            json!({ "type": "translate", "velocity": [0, 1, 0], "start": -1 }),
+            SceneErrorKind::Invalid,
+            "RigidBodies[1].motion.start",
+            "-1",
+        ),
+        (
+            json!({ "type": "translate", "velocity": [0, 1, 0], "start": 2, "end": 1 }),
+            SceneErrorKind::Invalid,
+            "RigidBodies[1].motion.end",
+            "= 1",
+        ),
+        (
+            json!([
+                { "type": "translate", "velocity": [0, -1, 0], "start": 0, "end": 2 },
+                { "type": "translate", "velocity": [0, 1, 0], "start": 1.5, "end": 3 }
+            ]),
+            SceneErrorKind::Invalid,
+            "RigidBodies[1].motion[1].start",
+            "1.5",
+        ),
+        (
+            json!([
+                { "type": "translate", "velocity": [0, -1, 0] },
+                { "type": "translate", "velocity": [0, 1, 0], "start": 4, "end": 5 }
+            ]),
+            SceneErrorKind::Invalid,
+            "RigidBodies[1].motion[1].start",
+            "= 4",
+        ),
+        (
+            json!({ "type": "rotate", "axis": [0, 0, 0], "center": [0, 0, 0], "angularVelocity": 1 }),
+            SceneErrorKind::Invalid,
+            "RigidBodies[1].motion.axis",
+            "[0, 0, 0]",
+        ),
+        (
+            json!({ "type": "rotate", "axis": [0, 1, 0], "angularVelocity": 1 }),
+            SceneErrorKind::Missing,
+            "RigidBodies[1].motion.center",
+            "missing",
+        ),
+        (
+            json!({ "type": "rotate", "axis": [0, 1, 0], "center": [0, 0, 0] }),
+            SceneErrorKind::Missing,
+            "RigidBodies[1].motion.angularVelocity",
+            "missing",
+        ),
+        (
+            json!({ "type": "rotate", "axis": [0, 1, 0], "center": [0, 0, 0], "angularVelocity": "fast" }),
+            SceneErrorKind::Type,
+            "RigidBodies[1].motion.angularVelocity",
+            "\"fast\"",
+        ),
+        (
+            json!([{ "type": "translate", "velocity": [0, 1, 0] }, 3]),
+            SceneErrorKind::Type,
+            "RigidBodies[1].motion[1]",
+            "3",
+        ),
+    ];
+    for (motion, kind, path, value) in cases {
+        expect_err(&with_plate(motion), kind, path, value);
+    }
+    // A zero rotation axis with a non-zero angle.
+    let mut v = with_plate(Value::Null);
+    v["RigidBodies"][1]["rotationAngle"] = json!(0.3);
+    v["RigidBodies"][1]["rotationAxis"] = json!([0, 0, 0]);
+    expect_err(
+        &v,
+        SceneErrorKind::Invalid,
+        "RigidBodies[1].rotationAxis",
+        "[0, 0, 0]",
+    );
 }

@@ -133,6 +133,21 @@ fn remove(v: &mut Value, key: &str) {
     v.as_object_mut().expect("object").remove(key);
 }
 
+/// Add a 0.5 × 0.04 × 0.5 m plate above the sponge as `RigidBodies[1]`
+/// with `motion` (none if null).
+fn add_plate(v: &mut Value, motion: Value) {
+    let mut plate = json!({
+        "geometryFile": "UnitBox.obj", "translation": [0, 0.92, 0], "scale": [0.5, 0.04, 0.5]
+    });
+    if !motion.is_null() {
+        plate["motion"] = motion;
+    }
+    v["RigidBodies"]
+        .as_array_mut()
+        .expect("RigidBodies")
+        .push(plate);
+}
+
 /// Every malformed scene, from JSON syntax to physics ranges and layout.
 pub fn cases() -> Vec<Case> {
     vec![
@@ -774,6 +789,127 @@ pub fn cases() -> Vec<Case> {
             |v| v["RigidBodies"][0]["isWall"] = json!("yes"),
             "RigidBodies[0].isWall",
             "= \"yes\"",
+        ),
+        // --- kinematic bodies (`motion`) and rotated obstacles -------------
+        mutate(
+            "body_container_moves",
+            |v| {
+                v["RigidBodies"][0]["motion"] =
+                    json!({ "type": "translate", "velocity": [0, 1, 0] })
+            },
+            "RigidBodies[0].motion",
+            "translate",
+        ),
+        mutate(
+            "motion_not_an_object",
+            |v| add_plate(v, json!(5)),
+            "RigidBodies[1].motion",
+            "= 5",
+        ),
+        mutate(
+            "motion_type_missing",
+            |v| add_plate(v, json!({ "velocity": [0, -1, 0] })),
+            "RigidBodies[1].motion.type",
+            "missing",
+        ),
+        mutate(
+            "motion_type_unknown",
+            |v| add_plate(v, json!({ "type": "spin" })),
+            "RigidBodies[1].motion.type",
+            "= \"spin\"",
+        ),
+        mutate(
+            "motion_velocity_missing",
+            |v| add_plate(v, json!({ "type": "translate" })),
+            "RigidBodies[1].motion.velocity",
+            "missing",
+        ),
+        mutate(
+            "motion_velocity_two_numbers",
+            |v| add_plate(v, json!({ "type": "translate", "velocity": [0, -1] })),
+            "RigidBodies[1].motion.velocity",
+            "[0,-1]",
+        ),
+        mutate(
+            "motion_start_negative",
+            |v| {
+                add_plate(
+                    v,
+                    json!({ "type": "translate", "velocity": [0, -1, 0], "start": -0.5 }),
+                )
+            },
+            "RigidBodies[1].motion.start",
+            "= -0.5",
+        ),
+        mutate(
+            "motion_end_before_start",
+            |v| {
+                add_plate(
+                    v,
+                    json!({ "type": "translate", "velocity": [0, -1, 0], "start": 1, "end": 0.5 }),
+                )
+            },
+            "RigidBodies[1].motion.end",
+            "= 0.5",
+        ),
+        mutate(
+            "motion_segments_overlap",
+            |v| {
+                add_plate(
+                    v,
+                    json!([
+                        { "type": "translate", "velocity": [0, -1, 0], "start": 0, "end": 1 },
+                        { "type": "translate", "velocity": [0, 1, 0], "start": 0.8, "end": 2 }
+                    ]),
+                )
+            },
+            "RigidBodies[1].motion[1].start",
+            "= 0.8",
+        ),
+        mutate(
+            "motion_rotate_zero_axis",
+            |v| {
+                add_plate(
+                    v,
+                    json!({ "type": "rotate", "axis": [0, 0, 0], "center": [0, 0.9, 0],
+                            "angularVelocity": 1 }),
+                )
+            },
+            "RigidBodies[1].motion.axis",
+            "= [0, 0, 0]",
+        ),
+        mutate(
+            "motion_rotate_center_missing",
+            |v| {
+                add_plate(
+                    v,
+                    json!({ "type": "rotate", "axis": [0, 1, 0], "angularVelocity": 1 }),
+                )
+            },
+            "RigidBodies[1].motion.center",
+            "missing",
+        ),
+        mutate(
+            "motion_rotate_rate_infinite",
+            |v| {
+                add_plate(
+                    v,
+                    json!({ "type": "rotate", "axis": [0, 1, 0], "center": [0, 0.9, 0],
+                            "angularVelocity": "inf" }),
+                )
+            },
+            "RigidBodies[1].motion.angularVelocity",
+            "\"inf\"",
+        ),
+        mutate(
+            "body_rotation_axis_zero",
+            |v| {
+                add_plate(v, Value::Null);
+                v["RigidBodies"][1]["rotationAngle"] = json!(0.4);
+                v["RigidBodies"][1]["rotationAxis"] = json!([0, 0, 0]);
+            },
+            "RigidBodies[1].rotationAxis",
+            "= [0, 0, 0]",
         ),
         mutate(
             "emitters_block",
