@@ -1,8 +1,9 @@
 //! Checkpoints: the whole evolving state of a [`Simulation`] in a small
 //! binary file, so that a resumed run continues bit for bit like an
 //! uninterrupted one. What the scene file determines (materials, boundary,
-//! rest state of the solids) is rebuilt from the scene; only what changes
-//! over time is stored: particles in their current order, solver warm
+//! rest state of the solids, the kinematic bodies' motions) is rebuilt
+//! from the scene, and kinematic bodies are placed at the restored time;
+//! only what changes over time is stored: particles in their current order, solver warm
 //! starts, rotations, time and run statistics.
 //!
 //! Layout: the magic `SPHCKPT1`, then little-endian fields in a fixed order
@@ -256,6 +257,9 @@ impl Simulation {
             porosity,
             saturation,
         });
+        // Kinematic bodies are functions of time: not stored, but put where
+        // their motions have them at the restored time.
+        self.place_boundary_at_current_time();
         Ok(())
     }
 }

@@ -7,6 +7,7 @@ use crate::stats::{RunStats, StepReport};
 use crate::timers::{PhaseClock, PhaseKind};
 use rayon::prelude::*;
 use sph_core::block::Block;
+use sph_core::boundary::{boundary_volumes_indexed, KinematicBoundary};
 use sph_core::context::{PorousFields, StepContext};
 use sph_core::kernel::CubicKernel;
 use sph_core::material::{Aabb, Materials};
@@ -95,6 +96,12 @@ pub struct Simulation {
     density_params: DensityParams,
     dynamic_search: Box<dyn NeighborSearch>,
     boundary_search: Box<dyn NeighborSearch>,
+    /// The boundary bodies with a prescribed motion (None: the boundary is
+    /// static, and nothing of it is recomputed during the run).
+    kinematic: Option<KinematicBoundary>,
+    /// How often the boundary index and volumes were rebuilt because
+    /// kinematic bodies moved (by this object: a resumed run counts its own).
+    boundary_rebuilds: usize,
     pressure: PressureSolver,
     /// Rest state and rotations of the porous solids (None without solids).
     elastic: Option<ElasticSolids>,
@@ -118,12 +125,16 @@ impl Simulation {
         let density_params = DensityParams::new(kernel, world.particle_radius, &world.materials);
         let mut particles = ParticleSystem::new(world.fluid, world.solid, world.boundary);
         let mut boundary_search = options.search.create();
-        // Boundaries are static here: sort them once for locality and index them once.
+        // Sort the boundary once for locality and index it; a static
+        // boundary keeps that index for the whole run. Kinematic bodies
+        // (their poses at t = 0 are the sampled positions) are re-placed,
+        // re-indexed and get new volumes after every step in which they move.
         if !particles.boundary.is_empty() {
             let order = morton_order(&particles.boundary.position, kernel.h());
             particles.boundary.permute(&order);
             boundary_search.build(&particles.boundary.position, kernel.h());
         }
+        let kinematic = KinematicBoundary::new(&particles.boundary);
         let n = particles.n_dynamic();
         let mut sim = Self {
             name: world.name,
@@ -134,6 +145,8 @@ impl Simulation {
             particles,
             dynamic_search: options.search.create(),
             boundary_search,
+            kinematic,
+            boundary_rebuilds: 0,
             options,
             kernel,
             density_params,
@@ -169,27 +182,100 @@ impl Simulation {
         self.density_hat = pairs.density_hat;
     }
 
-    /// Δt for the next step (MODEL.md §5).
+    /// Δt for the next step (MODEL.md §5). The CFL speed is the largest of
+    /// the dynamic particles' speeds and the kinematic boundary's during the
+    /// step: `Δt = cfl(max(v_dyn, v_b(t, t + cfl(v_dyn))))`, where `v_b` is
+    /// the largest speed the prescribed motions reach in that interval, so
+    /// a blade or plate moves no farther per step than a particle may.
     pub fn next_dt(&self) -> f64 {
         match self.settings.time_step {
             TimeStepControl::Fixed(dt) => dt,
             TimeStepControl::Cfl {
                 factor, min, max, ..
             } => {
+                let cfl = |v: f64| {
+                    if v <= 0.0 {
+                        max
+                    } else {
+                        (factor * 0.4 * 2.0 * self.particle_radius / v).clamp(min, max)
+                    }
+                };
                 let vmax = self.max_speed();
-                if vmax <= 0.0 {
-                    max
+                let dt = cfl(vmax);
+                // The boundary speed over a shorter interval is no larger,
+                // so the shorter step still satisfies the condition.
+                let vb = self.boundary_speed_during(self.time, self.time + dt);
+                if vb > vmax {
+                    cfl(vb)
                 } else {
-                    (factor * 0.4 * 2.0 * self.particle_radius / vmax).clamp(min, max)
+                    dt
                 }
             }
         }
+    }
+
+    /// Largest speed of a kinematic boundary particle during `(t0, t1)`
+    /// (0 for a static boundary).
+    pub fn boundary_speed_during(&self, t0: f64, t1: f64) -> f64 {
+        self.kinematic
+            .as_ref()
+            .map_or(0.0, |k| k.max_speed_during(t0, t1))
+    }
+
+    /// Has the scene bodies with a prescribed motion?
+    pub fn has_kinematic_boundary(&self) -> bool {
+        self.kinematic.is_some()
+    }
+
+    /// How often kinematic bodies moved and the boundary index and volumes
+    /// were rebuilt (0 for a static boundary, whatever the run's length).
+    pub fn boundary_rebuilds(&self) -> usize {
+        self.boundary_rebuilds
+    }
+
+    /// Put the kinematic bodies that move during `(t0, t1)` where their
+    /// motion has them at `t1`; if any moved, rebuild the boundary index and
+    /// recompute every boundary volume `V_b = 1/(W_0 + Σ_k W_bk)` (MODEL.md
+    /// §1) from the new positions: where a plate nears a wall, both lose
+    /// volume. (Terms within one rigid body do not change; recomputing
+    /// only those between bodies would save a self-query of the boundary,
+    /// which costs about as much as rebuilding its index, both small next
+    /// to a step; see the README.)
+    fn move_boundary(&mut self, t0: f64, t1: f64) {
+        let Some(kinematic) = self.kinematic.as_ref() else {
+            return;
+        };
+        let boundary = &mut self.particles.boundary;
+        if !kinematic.place(boundary, t0, t1) {
+            return;
+        }
+        let h = self.kernel.h();
+        self.boundary_search.build(&boundary.position, h);
+        boundary.volume = boundary_volumes_indexed(
+            &boundary.position,
+            &self.kernel,
+            self.boundary_search.as_ref(),
+        );
+        self.boundary_rebuilds += 1;
+    }
+
+    /// After a checkpoint set the time: the kinematic bodies where their
+    /// motions have them then (positions are functions of time, so this is
+    /// bit for bit where the interrupted run had them).
+    pub(crate) fn place_boundary_at_current_time(&mut self) {
+        self.move_boundary(0.0, self.time);
     }
 
     /// Advance one step.
     pub fn step(&mut self) -> Result<&StepReport, StepError> {
         let dt = self.next_dt();
         let mut clock = PhaseClock::start();
+        // Kinematic bodies are at their positions of time t (placed after
+        // the last step); their velocity for this step carries them to
+        // those of t + Δt.
+        if let Some(kinematic) = self.kinematic.as_mut() {
+            kinematic.set_velocities(&mut self.particles.boundary, self.time, dt);
+        }
         if self.options.reorder_every > 0
             && self.stats.steps > 0
             && self.stats.steps % self.options.reorder_every == 0
@@ -245,7 +331,12 @@ impl Simulation {
         }
         clock.lap(PhaseKind::Integration);
 
-        self.time += dt;
+        // The boundary at t + Δt, indexed for the next step's search.
+        let t1 = self.time + dt;
+        self.move_boundary(self.time, t1);
+        clock.lap(PhaseKind::Neighbors);
+
+        self.time = t1;
         self.last = StepReport {
             dt,
             cg,

@@ -81,3 +81,36 @@ pub fn fluid_centre(sim: &Simulation) -> sph_core::Vector3<f64> {
     let fluid = &sim.particles.dynamic.position[sim.particles.fluid_range()];
     fluid.iter().sum::<sph_core::Vector3<f64>>() / fluid.len().max(1) as f64
 }
+
+/// A 0.8 × 0.5 × 0.3 m tank with 0.2 m of water (r = 2 cm) and a vertical
+/// plate standing in it at x = -0.25 that, with `moving`, moves +x at
+/// 0.25 m/s from 0.021 s to 0.221 s, then stops (the times lie between
+/// steps of 2 ms, so which steps move the plate does not hinge on round-off).
+pub fn plate_scene(moving: bool, cfl: bool) -> serde_json::Value {
+    let mut plate = serde_json::json!({
+        "geometryFile": "UnitBox.obj", "translation": [-0.25, 0.22, 0.0],
+        "scale": [0.04, 0.4, 0.28]
+    });
+    if moving {
+        plate["motion"] = serde_json::json!([
+            { "type": "translate", "velocity": [0.25, 0, 0], "start": 0.021, "end": 0.221 }
+        ]);
+    }
+    serde_json::json!({
+        "Configuration": {
+            "particleRadius": 0.02, "timeStepSize": 0.002, "cflMethod": if cfl { 1 } else { 0 },
+            "cflFactor": 0.5, "cflMinTimeStepSize": 1e-4, "cflMaxTimeStepSize": 0.002,
+            "stopAt": 1.0, "PIISPH": { "minIterations": 2, "maxIterations": 100, "maxError": 0.05 }
+        },
+        "Materials": [ { "id": "water", "density0": 1000, "PIISPH": { "viscosity": 0.01 } } ],
+        "RigidBodies": [
+            { "geometryFile": "UnitBox.obj", "translation": [0, 0.25, 0], "scale": [0.8, 0.5, 0.3],
+              "isWall": true, "mapInvert": true },
+            plate
+        ],
+        "FluidBlocks": [
+            { "id": "water", "start": [-0.38, 0.02, -0.14], "end": [-0.29, 0.22, 0.14] },
+            { "id": "water", "start": [-0.21, 0.02, -0.14], "end": [0.38, 0.22, 0.14] }
+        ]
+    })
+}

@@ -1,9 +1,10 @@
 //! Long runs: a run resumed from a checkpoint continues bit for bit like an
-//! uninterrupted one, and two runs of a scene agree bit for bit.
+//! uninterrupted one (also with a kinematic plate and the CFL step that
+//! follows it), and two runs of a scene agree bit for bit.
 
 use sph_core::scene::SceneOverrides;
 use sph_solve::Simulation;
-use sph_tests::{run_until, scene_json, scene_path, simulation_from_json};
+use sph_tests::{plate_scene, run_until, scene_json, scene_path, simulation_from_json};
 
 fn capillary() -> Simulation {
     let scene = scene_json(&scene_path("capillary"));
@@ -56,6 +57,55 @@ fn resumed_run_matches_uninterrupted_run_bit_for_bit() {
         state_bits(&straight) == state_bits(&resumed),
         "resumed state differs"
     );
+}
+
+/// Positions, velocities and volumes of the boundary particles, as bits.
+fn boundary_bits(sim: &Simulation) -> Vec<u64> {
+    let b = &sim.particles.boundary;
+    b.position
+        .iter()
+        .chain(&b.velocity)
+        .flat_map(|v| v.iter().map(|c| c.to_bits()))
+        .chain(b.volume.iter().map(|v| v.to_bits()))
+        .collect()
+}
+
+#[test]
+fn resumed_run_with_a_moving_plate_matches_bit_for_bit() {
+    // A small CFL factor, so that the plate's 0.25 m/s (3.2 ms) and then
+    // the water's speed set the step, below the 4 ms cap.
+    let mut scene = plate_scene(true, true);
+    scene["Configuration"]["cflFactor"] = 0.05.into();
+    scene["Configuration"]["cflMaxTimeStepSize"] = 0.004.into();
+    let plate = || simulation_from_json("plate", &scene, Default::default());
+    let mut straight = plate();
+    run_until(&mut straight, 0.3);
+    // Checkpoints while the plate moves (0.1 s) and after it stopped (0.25 s).
+    for at in [0.1, 0.25] {
+        let mut first = plate();
+        run_until(&mut first, at);
+        let mut file = Vec::new();
+        first.write_checkpoint(&mut file).expect("write");
+        drop(first);
+        let mut resumed = plate();
+        resumed.restore_checkpoint(&file[..]).expect("restore");
+        run_until(&mut resumed, 0.3);
+        assert_eq!(
+            straight.stats.steps, resumed.stats.steps,
+            "checkpoint at {at}"
+        );
+        assert!(
+            state_bits(&straight) == state_bits(&resumed),
+            "resumed state differs (checkpoint at {at} s)"
+        );
+        assert!(
+            boundary_bits(&straight) == boundary_bits(&resumed),
+            "resumed boundary differs (checkpoint at {at} s)"
+        );
+    }
+    // The plate did move, and the CFL step was below its cap.
+    assert!(straight.boundary_rebuilds() > 50);
+    assert!(straight.stats.steps > 80, "{} steps", straight.stats.steps);
 }
 
 #[test]
