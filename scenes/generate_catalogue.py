@@ -477,6 +477,282 @@ def siggraph_build(r, p):
     )
 
 
+# ---------------------------------------------------------------- kinematic bodies
+
+
+def obstacle(lo, hi, motion=None, axis=None, angle=0.0):
+    """An obstacle box from its corners (before any rotation), optionally
+    rotated by `angle` radians about `axis` through its centre, optionally
+    moving (`motion`: a list of segments, README.md "Scene files")."""
+    body = {
+        "geometryFile": "UnitBox.obj",
+        "translation": [(a + b) / 2 for a, b in zip(lo, hi)],
+        "scale": [b - a for a, b in zip(lo, hi)],
+        "isWall": False,
+        "mapInvert": False,
+    }
+    if angle:
+        body["rotationAxis"] = list(axis)
+        body["rotationAngle"] = angle
+    if motion:
+        body["motion"] = motion
+    return body
+
+
+def translate(velocity, start, end):
+    return {"type": "translate", "velocity": list(velocity), "start": start, "end": end}
+
+
+def lattice(start, end, r):
+    """First and last particle coordinates per axis of a block (the
+    loader's rule: round((end - start)/2r) - 1 particles, centred)."""
+    first, last = [], []
+    for a in range(3):
+        n = max(math.floor((end[a] - start[a]) / (2 * r) + 0.5) - 1, 0)
+        span = (n - 1) * 2 * r
+        first.append((start[a] + end[a] - span) / 2)
+        last.append((start[a] + end[a] + span) / 2)
+    return first, last
+
+
+def cfl_configuration(r, stop_at, drag, adhesion, falloff):
+    """Table 2's sponge and propeller: CFL time step (cflMethod 1),
+    Δt = 0.5 · 0.4 · 2r / max|v| between 0.01 ms and 1 ms (the fixed step of
+    the other scenes as the cap)."""
+    c = configuration(r, stop_at, drag, adhesion, falloff)
+    c["cflMethod"] = 1
+    c["cflFactor"] = 0.5
+    c["cflMinTimeStepSize"] = 1e-5
+    c["cflMaxTimeStepSize"] = 1e-3
+    return c
+
+
+# ---------------------------------------------------------------- sponge
+# A porous sponge (0.99 x 0.69 x 0.93 m: 32 x 22 x 30 particles at 1.5 cm;
+# phi 0.6, rho_s 1000, E 250 kPa, nu 0.49, C 1000, eta 0.7, drag 0.5;
+# Table 1) lies on a shelf in the middle of a 2.3 x 2.4 x 1.7 m tank.  A
+# block of viscous water (mu_f 50 Pa s: nu 0.05 m^2/s) about the sponge's
+# pore volume falls onto it and soaks in; what runs off falls into the pool
+# on the floor (the rest of Table 2's 61.5K fluid particles).  Then two
+# vertical plates left and right of the sponge move in (0.28 m each at
+# 0.4 m/s), hold, and move back out.  The sponge's pores may collapse
+# (isCompressible, supplement Eq. 20): were the porous object incompressible
+# (Eq. 22), no squeeze could press water out.  The shelf and the plates
+# leave 25 cm to the tank's front and back walls: the water runs off there.
+#
+# With Table 1's nu 0.49 the skeleton is nearly incompressible (lambda =
+# 4.1 MPa against mu = 84 kPa, MODEL.md §3): squeezed, the sponge spreads
+# up and sideways at almost constant volume and keeps most of its water.
+# The reference code drops lambda from the volume term (MODEL.md §3, known
+# discrepancy), so the paper's sponge had mu = 84 kPa and no lambda; the
+# variant `lambda0` has exactly that (E = 2 mu = 167.8 kPa, nu 0) and gives
+# its water up when squeezed (scenes/README.md has the numbers).
+
+SPONGE_RADII = (0.015, 0.025)  # paper, default
+SPONGE_SIZE = [0.99, 0.69, 0.93]
+SHELF_TOP = 0.7
+PLATE_GAP = 0.08  # from the sponge block's faces to the plates' at t = 0
+SQUEEZE = {"start": 1.0, "travel": 0.28, "speed": 0.4, "hold": 0.5}
+
+
+def clearance_offset(length, radii, gap=3.0):
+    """How far above a floor a block of `length` must start so that its
+    first particle is `gap` r above it at every radius in `radii`."""
+    need = 0.0
+    for r in radii:
+        d = 2 * r
+        k = max(math.floor(length / d + 0.5) - 1, 0)
+        slack = (length - (k - 1) * d) / 2
+        need = max(need, gap * r - slack)
+    return need
+
+
+def sponge_build(r, p):
+    sq = SQUEEZE
+    t_in = sq["travel"] / sq["speed"]
+    t0 = sq["start"]
+    t1 = t0 + t_in
+    t2 = t1 + sq["hold"]
+    t3 = t2 + t_in
+    stop_at = round(t3 + 0.5, 6)
+    sx, sy, sz = SPONGE_SIZE
+    y0 = SHELF_TOP + clearance_offset(sy, SPONGE_RADII)
+    lo = [-sx / 2, y0, -sz / 2]
+    hi = [sx / 2, y0 + sy, sz / 2]
+    px = sx / 2 + PLATE_GAP
+    plate_y = [SHELF_TOP + 0.01, hi[1] + 0.1]
+    depth = [-0.6, 0.6]
+    v = sq["speed"]
+    bodies = [
+        container([-1.15, 0.0, -0.85], [1.15, 2.4, 0.85]),
+        # The shelf: 1.6 x 0.06 x 1.2 m, its top at 0.7 m.
+        obstacle([-0.8, SHELF_TOP - 0.06, depth[0]], [0.8, SHELF_TOP, depth[1]]),
+        # The plates, 4 cm thick: in, hold, out.
+        obstacle(
+            [-px - 0.04, plate_y[0], depth[0]],
+            [-px, plate_y[1], depth[1]],
+            [translate([v, 0, 0], t0, t1), translate([-v, 0, 0], t2, t3)],
+        ),
+        obstacle(
+            [px, plate_y[0], depth[0]],
+            [px + 0.04, plate_y[1], depth[1]],
+            [translate([-v, 0, 0], t0, t1), translate([v, 0, 0], t2, t3)],
+        ),
+    ]
+    # Poured onto the sponge: 0.84 x 0.54 x 0.84 m (its pore volume), its
+    # first particles 3r or more above the sponge's last.
+    pour_y = hi[1] + max(0.02, clearance_offset(0.54, SPONGE_RADII, 4.0))
+    water = [
+        block("fluid", [-0.42, pour_y, -0.42], [0.42, pour_y + 0.54, 0.42]),
+        # The pool on the floor, below the shelf.
+        block("fluid", [-1.13, 0.025, -0.83], [1.13, 0.425, 0.83]),
+    ]
+    fluid = dict(FLUID, PIISPH={"viscosity": 0.05})
+    sponge = solid(1000, 0.6, p["E"], p["nu"])
+    sponge["PIISPH"]["isCompressible"] = True
+    desc = (
+        f"Sponge{p['label']}: viscous water (mu_f 50 Pa s) poured onto a porous sponge (phi 0.6, rho_s 1000, "
+        f"E {p['E']:g} kPa, nu {p['nu']:g}, compressible pores, C 1000 N/m, eta 0.7, drag 0.5 Pa s) on a shelf "
+        f"soaks in; two kinematic plates squeeze it from {t0:g} s to {t1:g} s, hold, and let go from {t2:g} s "
+        f"to {t3:g} s; what water runs out drips into the pool; CFL time step"
+    )
+    return desc, scene(
+        desc,
+        cfl_configuration(r, stop_at, 0.5, 1000.0, 0.7),
+        [fluid, sponge],
+        bodies,
+        water + [block("solid", lo, hi)],
+    )
+
+
+# ---------------------------------------------------------------- propeller
+# Light porous objects (four 0.335 m cubes, 16^3 particles each at 1 cm;
+# rho_s 150, phi 0.55: solid-phase density 333 kg/m^3, they float; E 750 kPa,
+# nu 0.33, C 75, eta 0.8, drag 1; Table 1) are dropped into a 2.88 x 0.9 x
+# 2.88 m pool in a 3 x 1.8 x 3 m tank.  A propeller on a vertical shaft
+# (a square hub and four blades 0.65 m long, 0.2 m chord, pitched 25°,
+# built from rotated boxes that share one motion) is lowered from above
+# into the surface (0.25 m at 0.5 m/s), spins up in three steps to half a
+# turn per second (tip speed 2.2 m/s) and stirs the pool: the objects are
+# hit by the blades and carried around by the swirl.  The objects stand
+# between the blades at t = 0 and reach into their sweep.
+
+PROPELLER_RADII = (0.01, 0.035)  # paper, default
+PROP = {
+    "hub": 0.08,          # square shaft, m
+    "inner": 0.05,        # blade root radius
+    "outer": 0.7,         # blade tip radius
+    "chord": 0.2,
+    "thickness": 0.04,
+    "pitch": math.radians(25.0),
+    "blades": 4,
+    "omega": math.pi,     # rad/s at full speed
+    "lower": (0.25, 0.5), # lowered by 0.25 m at 0.5 m/s from t = 0
+    "spin_steps": (0.3, 0.3),  # at 1/3 and 2/3 of omega for 0.3 s each
+}
+OBJECT_SIZE = 0.335
+OBJECT_RADIUS = 0.85  # distance of the objects' centres from the shaft
+
+
+def quat_mul(a, b):
+    aw, ax, ay, az = a
+    bw, bx, by, bz = b
+    return (
+        aw * bw - ax * bx - ay * by - az * bz,
+        aw * bx + ax * bw + ay * bz - az * by,
+        aw * by - ax * bz + ay * bw + az * bx,
+        aw * bz + ax * by - ay * bx + az * bw,
+    )
+
+
+def quat_axis_angle(axis, angle):
+    n = math.sqrt(sum(a * a for a in axis))
+    s = math.sin(angle / 2) / n
+    return (math.cos(angle / 2), axis[0] * s, axis[1] * s, axis[2] * s)
+
+
+def quat_to_axis_angle(q):
+    w, x, y, z = q
+    if w < 0:
+        w, x, y, z = -w, -x, -y, -z
+    angle = 2 * math.acos(min(1.0, w))
+    s = math.sqrt(max(0.0, 1 - w * w))
+    if s < 1e-12:
+        return [1.0, 0.0, 0.0], 0.0
+    return [x / s, y / s, z / s], angle
+
+
+def propeller_bodies(center_y):
+    """Hub and blades around the vertical axis through (0, ., 0), blade
+    centres at height `center_y`, each blade a box along x pitched about x,
+    then turned about y to its place; all move together."""
+    p = PROP
+    t = 0.0
+    depth, speed = p["lower"]
+    motion = [translate([0, -speed, 0], t, depth / speed)]
+    t = depth / speed
+    for k, dur in enumerate(p["spin_steps"]):
+        omega = p["omega"] * (k + 1) / (len(p["spin_steps"]) + 1)
+        motion.append(
+            {"type": "rotate", "axis": [0, 1, 0], "center": [0, 0, 0], "angularVelocity": omega,
+             "start": t, "end": t + dur}
+        )
+        t += dur
+    motion.append(
+        {"type": "rotate", "axis": [0, 1, 0], "center": [0, 0, 0], "angularVelocity": p["omega"],
+         "start": t}
+    )
+    hub = p["hub"] / 2
+    bodies = [obstacle([-hub, center_y - 0.1, -hub], [hub, center_y + 0.45, hub], motion)]
+    length = p["outer"] - p["inner"]
+    mid = (p["outer"] + p["inner"]) / 2
+    half = [length / 2, p["thickness"] / 2, p["chord"] / 2]
+    pitch = quat_axis_angle([1, 0, 0], p["pitch"])
+    for k in range(p["blades"]):
+        theta = 2 * math.pi * k / p["blades"]
+        q = quat_mul(quat_axis_angle([0, 1, 0], theta), pitch)
+        axis, angle = quat_to_axis_angle(q)
+        # Centre turned about y by theta: (mid cos, ., -mid sin).
+        c = [mid * math.cos(theta), center_y, -mid * math.sin(theta)]
+        lo = [c[i] - half[i] for i in range(3)]
+        hi = [c[i] + half[i] for i in range(3)]
+        bodies.append(obstacle(lo, hi, motion, axis=axis, angle=angle))
+    return bodies, t
+
+
+def propeller_build(r, p):
+    radii = PROPELLER_RADII
+    # The pool: 2.88 x 0.88 x 2.88 m, 3r or more from the walls and floor.
+    ly = 0.88
+    y0 = clearance_offset(ly, radii)
+    pool = block("fluid", [-1.44, y0, -1.44], [1.44, y0 + ly, 1.44])
+    surface = max(lattice(pool["start"], pool["end"], rr)[1][1] for rr in radii)
+    # Objects dropped from 3r or more above the surface's last particles.
+    oy = surface + clearance_offset(OBJECT_SIZE, radii, 0.0) + 3.0 * max(radii)
+    h = OBJECT_SIZE / 2
+    objects = []
+    for k in range(4):
+        a = math.pi / 4 + k * math.pi / 2
+        cx, cz = OBJECT_RADIUS * math.cos(a), OBJECT_RADIUS * math.sin(a)
+        objects.append(block("solid", [cx - h, oy, cz - h], [cx + h, oy + OBJECT_SIZE, cz + h]))
+    # The blades start 0.2 m above the surface and are lowered 0.25 m.
+    props, spun_up = propeller_bodies(surface + 0.2)
+    c = cfl_configuration(r, 3.0, 1.0, 75.0, 0.8)
+    desc = (
+        "Propeller: four light porous cubes (rho_s 150, phi 0.55, E 750 kPa, nu 0.33, C 75 N/m, eta 0.8, "
+        "drag 1 Pa s; they float) dropped into a pool are pushed around by a kinematic propeller "
+        f"(four pitched blades, 0.7 m radius) lowered into the surface and spun up to {PROP['omega'] / (2 * math.pi):g} "
+        f"turns per second by {spun_up:g} s; CFL time step"
+    )
+    return desc, scene(
+        desc,
+        c,
+        [FLUID, solid(150, 0.55, 750, 0.33)],
+        [container([-1.5, 0.0, -1.5], [1.5, 1.8, 1.5])] + props,
+        [pool] + objects,
+    )
+
+
 # ---------------------------------------------------------------- the catalogue
 
 
@@ -567,6 +843,29 @@ def main():
         0.01,
         "110.6K / 110.6K",
         f"drag 10; {same_keys} (Configuration.PIISPH.drag 50; adhesion 2500, adhesionFalloff 0.7)",
+    )
+    emit(
+        "sponge",
+        {
+            "nu0.49": {"E": 250.0, "nu": 0.49, "label": ""},
+            "lambda0": {"E": 250.0 / 1.49, "nu": 0.0, "label": " (the reference code's elasticity: no lambda)"},
+        },
+        "nu0.49",
+        sponge_build,
+        SPONGE_RADII[1],
+        SPONGE_RADII[0],
+        "61.5K / 21.3K",
+        "nu 0.49; lambda0 changes Materials[1].PIISPH.youngsModulus to 167785.2 and poissonsRatio to 0",
+    )
+    emit(
+        "propeller",
+        {"default": {}},
+        "default",
+        propeller_build,
+        PROPELLER_RADII[1],
+        PROPELLER_RADII[0],
+        "875.0K / 16.5K",
+        "the objects at 1 cm are 16^3 particles, at the default radius 4^3",
     )
     emit(
         "siggraph",

@@ -54,7 +54,8 @@ pub enum Command {
 pub enum Format {
     /// Legacy binary VTK PolyData, one file per frame, plus `series.pvd` and `boundary.vtk`.
     Vtk,
-    /// One CSV file per frame (`frame_NNNNN.csv`); boundary rows in the first frame only.
+    /// One CSV file per frame (`frame_NNNNN.csv`); boundary rows in the first frame only
+    /// (in every frame where kinematic bodies move).
     Csv,
     /// No frames (timings and the summary only).
     None,

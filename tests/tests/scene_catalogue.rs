@@ -2,7 +2,8 @@
 //! without errors or warnings and has a one-line Description; the paper's
 //! scenes carry Table 1's parameters (supplement, SI units) in each variant;
 //! each `paper.json` is its `default.json` at Table 1's radius, with Table 2's
-//! particle counts within 10 %; the default variants fit a 2-core run.
+//! particle counts within 10 %; the default variants fit a 2-core run; the
+//! kinematic scenes (sponge, propeller) have moving bodies and a CFL step.
 //!
 //! Counts are checked twice: the loader's against the sampling rule computed
 //! from the JSON (MODEL.md §1), and the rule's against Table 2. Loading every
@@ -179,7 +180,12 @@ struct Table1 {
     adhesion: f64,
     falloff: f64,
     drag: f64,
-    time_step: f64,
+    /// Fixed Δt; None: the CFL step of sponge and propeller.
+    time_step: Option<f64>,
+    /// Kinematic viscosity of the fluid (μ^f / ρ⁰_f).
+    fluid_viscosity: f64,
+    /// Pores may collapse (isCompressible, supplement Eq. 20).
+    compressible: bool,
 }
 
 const BASE: Table1 = Table1 {
@@ -190,7 +196,9 @@ const BASE: Table1 = Table1 {
     adhesion: 0.0,
     falloff: 0.0,
     drag: 0.0,
-    time_step: 1e-3,
+    time_step: Some(1e-3),
+    fluid_viscosity: 0.02,
+    compressible: false,
 };
 
 /// Table 1's values for a file name (`scene/variant`, `scene/default`,
@@ -209,6 +217,7 @@ fn table1(name: &str) -> Option<Table1> {
         "comparison" => "slow",
         "buoyancy" => "light",
         "seepage" => "drag10",
+        "sponge" => "nu0.49",
         _ => "",
     };
     let v = if variant == "default" || variant == "paper" {
@@ -316,7 +325,37 @@ fn table1(name: &str) -> Option<Table1> {
             adhesion: 2000.0,
             falloff: 0.7,
             drag: 0.5,
-            time_step: 5e-4,
+            time_step: Some(5e-4),
+            ..BASE
+        },
+        // μ^f 50 Pa s; compressible pores so that a squeeze can press water
+        // out. `lambda0`: the reference code's elasticity, which drops λ
+        // from the volume term (MODEL.md §3): its μ = E/(2(1+ν)) of Table 1
+        // (83.9 kPa) and no λ, i.e. E = 2μ, ν = 0 (scenes/README.md).
+        ("sponge", _) => Table1 {
+            solid_density: 1000.0,
+            porosity: 0.6,
+            youngs_modulus: match v {
+                "nu0.49" => 250e3,
+                "lambda0" => 250e3 / 1.49,
+                _ => panic!("{name}: unknown variant"),
+            },
+            poissons_ratio: if v == "lambda0" { 0.0 } else { 0.49 },
+            adhesion: 1000.0,
+            falloff: 0.7,
+            drag: 0.5,
+            time_step: None,
+            fluid_viscosity: 0.05,
+            compressible: true,
+        },
+        ("propeller", _) => Table1 {
+            solid_density: 150.0,
+            porosity: 0.55,
+            youngs_modulus: 750e3,
+            adhesion: 75.0,
+            falloff: 0.8,
+            drag: 1.0,
+            time_step: None,
             ..BASE
         },
         _ => return None,
@@ -335,6 +374,8 @@ const PAPER: &[(&str, f64, Option<(f64, f64)>)] = &[
     ("buoyancy", 0.01, Some((242.0e3, 18.4e3))),
     ("seepage", 0.01, Some((110.6e3, 110.6e3))),
     ("siggraph", 0.0075, Some((425.3e3, 240.4e3))),
+    ("sponge", 0.015, Some((61.5e3, 21.3e3))),
+    ("propeller", 0.01, Some((875.0e3, 16.5e3))),
 ];
 
 /// Named variants each scene must have (besides default and paper).
@@ -348,6 +389,7 @@ const VARIANTS: &[(&str, &[&str])] = &[
     ("comparison", &["slow", "fast"]),
     ("buoyancy", &["light", "medium", "heavy"]),
     ("seepage", &["drag10", "drag50", "c2500"]),
+    ("sponge", &["nu0.49", "lambda0"]),
 ];
 
 fn close(a: f64, b: f64) -> bool {
@@ -407,11 +449,26 @@ fn every_variant_carries_table_1_parameters() {
         let w = &scene.world;
         let s = &w.settings;
         let what = |key: &str| format!("{name}: {key}");
+        match t.time_step {
+            Some(dt) => assert_eq!(s.time_step, TimeStepControl::Fixed(dt), "{}", what("Δt")),
+            // CFL (MODEL.md §5): factor 0.5, capped at the 1 ms of the other scenes.
+            None => match s.time_step {
+                TimeStepControl::Cfl {
+                    factor, min, max, ..
+                } => assert!(
+                    close(factor, 0.5) && close(min, 1e-5) && close(max, 1e-3),
+                    "{}",
+                    what("CFL")
+                ),
+                other => panic!("{}: {other:?}", what("CFL time step")),
+            },
+        }
+        // The scenes of Table 2 with a CFL step are those with kinematic bodies.
         assert_eq!(
-            s.time_step,
-            TimeStepControl::Fixed(t.time_step),
+            w.boundary.has_motion(),
+            t.time_step.is_none(),
             "{}",
-            what("Δt")
+            what("kinematic bodies")
         );
         assert!(
             close(s.drag, t.drag),
@@ -446,8 +503,12 @@ fn every_variant_carries_table_1_parameters() {
                 MaterialKind::Fluid(f) => {
                     fluids += 1;
                     assert!(close(m.density0, 1000.0), "{}", what("fluid density0"));
-                    // μ^f 20 Pa s at 1000 kg/m³.
-                    assert!(close(f.viscosity, 0.02), "{}", what("fluid viscosity"));
+                    // μ^f 20 Pa s (sponge 50) at 1000 kg/m³.
+                    assert!(
+                        close(f.viscosity, t.fluid_viscosity),
+                        "{}",
+                        what("fluid viscosity")
+                    );
                 }
                 MaterialKind::PorousSolid(p) => {
                     solids += 1;
@@ -459,6 +520,7 @@ fn every_variant_carries_table_1_parameters() {
                     assert!(close(p.porosity, t.porosity), "{}", what("porosity"));
                     assert!(close(p.youngs_modulus, t.youngs_modulus), "{}", what("E"));
                     assert!(close(p.poissons_ratio, t.poissons_ratio), "{}", what("ν"));
+                    assert_eq!(p.compressible, t.compressible, "{}", what("isCompressible"));
                 }
             }
         }
@@ -666,8 +728,12 @@ fn default_resolution_fits_a_two_core_run() {
         let w = &scene.world;
         let n = w.fluid.len() + w.solid.len();
         let stop = w.settings.stop_at.expect("stopAt");
-        let TimeStepControl::Fixed(dt) = w.settings.time_step else {
-            panic!("{name}: fixed time step expected")
+        // CFL scenes: their steps stay at the 1 ms cap at the default
+        // resolution (the fastest particles and blades allow more;
+        // measured, scenes/README.md), so count steps of the cap.
+        let dt = match w.settings.time_step {
+            TimeStepControl::Fixed(dt) => dt,
+            TimeStepControl::Cfl { max, .. } => max,
         };
         let work = n as f64 * (stop / dt).round();
         assert!(

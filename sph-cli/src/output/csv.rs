@@ -3,8 +3,9 @@
 //! Columns: `phase,id,x,y,z,vx,vy,vz,density,pressure,saturation,porosity`
 //! with `phase` one of `fluid`, `solid`, `boundary`. `saturation` is filled
 //! for solid rows and `porosity` for fluid rows when the solver provides
-//! them, and is empty otherwise; boundary rows (first frame only, they do not
-//! move) leave density and pressure empty.
+//! them, and is empty otherwise; boundary rows (first frame only where the
+//! boundary is static, every frame where the scene has kinematic bodies)
+//! leave density and pressure empty.
 
 use super::ParticleFields;
 use sph_core::particles::Phase;

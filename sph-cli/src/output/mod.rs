@@ -126,6 +126,13 @@ impl FrameWriter {
                     })?;
                     write_atomic(&self.dir.join(vtk::BOUNDARY_FILE), &bytes)?;
                 }
+                // Kinematic bodies move: the boundary of every frame, too.
+                if sim.has_kinematic_boundary() {
+                    let name = vtk::moving_boundary_file(index);
+                    let bytes = vtk::encode(vtk::boundary_dataset(sim))
+                        .map_err(|e| CliError::input(format!("cannot encode {name}: {e}")))?;
+                    write_atomic(&self.dir.join(&name), &bytes)?;
+                }
                 let name = format!("frame_{index:05}.vtk");
                 let bytes = vtk::encode(vtk::frame_dataset(sim, &fields))
                     .map_err(|e| CliError::input(format!("cannot encode {name}: {e}")))?;
@@ -138,7 +145,8 @@ impl FrameWriter {
             }
             Format::Csv => {
                 let name = format!("frame_{index:05}.csv");
-                let text = csv::frame_csv(sim, &fields, index == 0);
+                let boundary = index == 0 || sim.has_kinematic_boundary();
+                let text = csv::frame_csv(sim, &fields, boundary);
                 write_atomic(&self.dir.join(&name), text.as_bytes())?;
             }
         }
@@ -148,10 +156,16 @@ impl FrameWriter {
 }
 
 /// Is `name` one of the files a run writes (`frame_NNNNN.vtk|csv`,
-/// `series.pvd`, `boundary.vtk`)?
+/// `boundary_NNNNN.vtk`, `series.pvd`, `boundary.vtk`)?
 fn is_run_output(name: &str) -> bool {
     if name == vtk::SERIES_FILE || name == vtk::BOUNDARY_FILE {
         return true;
+    }
+    if let Some(digits) = name
+        .strip_prefix("boundary_")
+        .and_then(|r| r.strip_suffix(".vtk"))
+    {
+        return digits.len() >= 5 && digits.bytes().all(|b| b.is_ascii_digit());
     }
     let Some(rest) = name.strip_prefix("frame_") else {
         return false;
@@ -215,6 +229,10 @@ mod tests {
         assert!(is_run_output("frame_12345.csv"));
         assert!(is_run_output("frame_123456.csv"));
         assert!(is_run_output("series.pvd"));
+        assert!(is_run_output("boundary.vtk"));
+        assert!(is_run_output("boundary_00012.vtk"));
+        assert!(!is_run_output("boundary_12.vtk"));
+        assert!(!is_run_output("boundary_00012.csv"));
         assert!(!is_run_output("frame_1.vtk"));
         assert!(!is_run_output("frame_0000a.vtk"));
         assert!(!is_run_output("summary.json"));

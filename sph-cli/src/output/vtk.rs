@@ -4,8 +4,10 @@
 //! A frame holds the dynamic particles (fluid, then solid) with point data
 //! `velocity` (m/s), `density` (kg/m³), `pressure` (Pa), `phase`
 //! (0 fluid, 1 solid), `id`, and `saturation` / `porosity` when the solver
-//! provides them. The static boundary particles are written once, to
-//! `boundary.vtk` (`velocity`, `phase` = 2, `id`, `volume` in m³).
+//! provides them. The boundary particles are written once, to
+//! `boundary.vtk` (`velocity`, `phase` = 2, `id`, `volume` in m³); where
+//! the scene has kinematic bodies, also with every frame, to
+//! `boundary_NNNNN.vtk` (the frame's number; ParaView opens them as a series).
 
 use super::ParticleFields;
 use sph_core::particles::Phase;
@@ -17,6 +19,11 @@ use vtkio::model::{
 
 /// The boundary particles, written with the first frame.
 pub const BOUNDARY_FILE: &str = "boundary.vtk";
+/// The boundary of frame `index` of a scene with kinematic bodies.
+pub fn moving_boundary_file(index: usize) -> String {
+    format!("boundary_{index:05}.vtk")
+}
+
 /// The ParaView collection of all frames.
 pub const SERIES_FILE: &str = "series.pvd";
 

@@ -1,0 +1,77 @@
+//! Diagnostic: run a scene and print, every `every` seconds of simulated
+//! time, the CFL step, the fluid inside the porous solids, their mean
+//! saturation and extent, the fastest particle, iterations and the wall
+//! time per step (the measurements of scenes/README.md for sponge and
+//! propeller).
+//!
+//! `cargo run --release -p sph-tests --example timeline -- SCENE [radius|-] [until] [every]`
+
+use std::time::Instant;
+
+fn main() {
+    let args: Vec<String> = std::env::args().collect();
+    let name = args.get(1).map(String::as_str).unwrap_or("sponge/default");
+    let radius = args.get(2).and_then(|s| s.parse().ok());
+    let until: f64 = args.get(3).and_then(|s| s.parse().ok()).unwrap_or(1.0);
+    let every: f64 = args.get(4).and_then(|s| s.parse().ok()).unwrap_or(0.1);
+    let mut sim = sph_tests::simulation(name, radius);
+    println!(
+        "{name}: fluid {} solid {} boundary {} (moving {}), r = {}",
+        sim.particles.n_fluid,
+        sim.particles.n_solid(),
+        sim.particles.boundary.len(),
+        sim.has_kinematic_boundary(),
+        sim.particle_radius
+    );
+    let start = Instant::now();
+    let mut next = every;
+    let (mut steps, mut window_start, mut cg, mut pit) = (0usize, Instant::now(), 0usize, 0usize);
+    while sim.time < until - 1e-9 {
+        let t = sim.time;
+        let report = match sim.step() {
+            Ok(r) => r.clone(),
+            Err(e) => {
+                println!("step failed at t = {t:.4}: {e}");
+                break;
+            }
+        };
+        steps += 1;
+        cg += report.cg_iterations();
+        pit += report.pressure.iterations;
+        if sim.time >= next - 1e-9 {
+            next += every;
+            let solids = &sim.particles.dynamic.position[sim.particles.solid_range()];
+            let (lo, hi) = solids.iter().fold(
+                (
+                    sph_core::Vector3::repeat(f64::INFINITY),
+                    sph_core::Vector3::repeat(f64::NEG_INFINITY),
+                ),
+                |(lo, hi), p| (lo.inf(p), hi.sup(p)),
+            );
+            let ms = window_start.elapsed().as_secs_f64() * 1e3 / steps as f64;
+            println!(
+                "t {:.3} dt {:.2}ms in_solid {:.4} sat {:.3} solid [{:.3} {:.3} {:.3}]..[{:.3} {:.3} {:.3}] vmax {:.3} cg {:.1} p {:.1} {:.1}ms/step",
+                sim.time,
+                report.dt * 1e3,
+                sim.fluid_in_solid(),
+                sim.saturation_avg(),
+                lo.x, lo.y, lo.z, hi.x, hi.y, hi.z,
+                sim.max_speed(),
+                cg as f64 / steps as f64,
+                pit as f64 / steps as f64,
+                ms
+            );
+            steps = 0;
+            cg = 0;
+            pit = 0;
+            window_start = Instant::now();
+        }
+    }
+    println!(
+        "{} steps in {:.1} s, boundary rebuilt {} times; ejected {}",
+        sim.stats.steps,
+        start.elapsed().as_secs_f64(),
+        sim.boundary_rebuilds(),
+        sim.ejected_particles()
+    );
+}
