@@ -160,6 +160,98 @@ fn csv_frames_have_header_and_rows() {
     let _ = std::fs::remove_dir_all(&dir);
 }
 
+/// `TINY_SCENE` with a 0.5 × 0.04 × 0.5 m plate 0.2 m above the water that
+/// moves up at 1 m/s (body 1).
+fn tiny_plate_scene(tag: &str) -> (PathBuf, PathBuf) {
+    let (dir, scene) = tiny_scene(tag);
+    let mut v: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&scene).unwrap()).unwrap();
+    v["RigidBodies"]
+        .as_array_mut()
+        .unwrap()
+        .push(serde_json::json!({
+            "geometryFile": "UnitBox.obj", "translation": [0, 0.6, 0], "scale": [0.5, 0.04, 0.5],
+            "motion": { "type": "translate", "velocity": [0, 1, 0] }
+        }));
+    std::fs::write(&scene, v.to_string()).unwrap();
+    (dir, scene)
+}
+
+#[test]
+fn moving_boundaries_are_in_every_frame() {
+    let (dir, scene) = tiny_plate_scene("moving");
+    let csv = dir.join("csv");
+    let o = sph(&[
+        "run",
+        s(&scene),
+        "--steps",
+        "2",
+        "--every",
+        "1",
+        "--format",
+        "csv",
+        "--out",
+        s(&csv),
+        "-q",
+    ]);
+    assert_ok(&o);
+    // The highest boundary row of each frame: the plate's top, 1 mm higher per step.
+    let tops: Vec<f64> = sorted_files(&csv, ".csv")
+        .iter()
+        .map(|f| {
+            let text = std::fs::read_to_string(csv.join(f)).unwrap();
+            // Boundary rows over the plate's footprint below the lid.
+            text.lines()
+                .filter(|l| l.starts_with("boundary,"))
+                .map(|l| {
+                    let c: Vec<f64> = l
+                        .split(',')
+                        .skip(2)
+                        .take(3)
+                        .map(|c| c.parse().unwrap())
+                        .collect();
+                    c
+                })
+                .filter(|c| c[0].abs() < 0.3 && c[2].abs() < 0.3 && c[1] < 0.9)
+                .map(|c| c[1])
+                .fold(f64::NEG_INFINITY, f64::max)
+        })
+        .collect();
+    assert_eq!(tops.len(), 3);
+    for (k, top) in tops.iter().enumerate() {
+        assert!(
+            (top - (0.62 + 0.001 * k as f64)).abs() < 1e-9,
+            "frame {k}: {top}"
+        );
+    }
+    let vtk = dir.join("vtk");
+    let o = sph(&[
+        "run",
+        s(&scene),
+        "--steps",
+        "2",
+        "--every",
+        "1",
+        "--out",
+        s(&vtk),
+        "-q",
+    ]);
+    assert_ok(&o);
+    assert_eq!(
+        sorted_files(&vtk, ".vtk"),
+        [
+            "boundary.vtk",
+            "boundary_00000.vtk",
+            "boundary_00001.vtk",
+            "boundary_00002.vtk",
+            "frame_00000.vtk",
+            "frame_00001.vtk",
+            "frame_00002.vtk"
+        ]
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
 #[test]
 fn vtk_frames_boundary_and_series() {
     let (dir, scene) = tiny_scene("vtk");

@@ -23,6 +23,30 @@ fn main() {
         sim.has_kinematic_boundary(),
         sim.particle_radius
     );
+    // What a step in which kinematic bodies move adds: rebuilding the
+    // boundary index and recomputing every boundary volume (mean of 10).
+    {
+        let b = &sim.particles.boundary;
+        let kernel = sim.kernel;
+        let mut search = sim.options.search.create();
+        let (mut build, mut volumes) = (0.0, 0.0);
+        for _ in 0..10 {
+            let t = Instant::now();
+            search.build(&b.position, kernel.h());
+            build += t.elapsed().as_secs_f64();
+            let t = Instant::now();
+            let v =
+                sph_core::boundary::boundary_volumes_indexed(&b.position, &kernel, search.as_ref());
+            volumes += t.elapsed().as_secs_f64();
+            assert_eq!(v.len(), b.len());
+        }
+        println!(
+            "boundary of {} particles: index {:.2} ms, volumes {:.2} ms",
+            b.len(),
+            build * 100.0,
+            volumes * 100.0
+        );
+    }
     let start = Instant::now();
     let mut next = every;
     let (mut steps, mut window_start, mut cg, mut pit) = (0usize, Instant::now(), 0usize, 0usize);

@@ -123,3 +123,66 @@ fn the_cfl_step_follows_the_plate() {
     let v = sim.max_speed();
     assert_eq!(sim.next_dt(), (0.5 * 0.4 * 0.04 / v).clamp(1e-4, 0.002));
 }
+
+/// `sponge/VARIANT` at r = 5 cm with the plates squeezing from 0.6 s to
+/// 1.3 s (the soak is over by then at this resolution) and steps up to 2 ms.
+fn coarse_sponge(variant: &str) -> Simulation {
+    let mut scene = sph_tests::scene_json(&sph_tests::scene_path(&format!("sponge/{variant}")));
+    scene["Configuration"]["cflMaxTimeStepSize"] = json!(0.002);
+    for plate in 2..4 {
+        let motion = &mut scene["RigidBodies"][plate]["motion"];
+        motion[0]["start"] = json!(0.6);
+        motion[0]["end"] = json!(1.3);
+        motion[1]["start"] = json!(1.8);
+        motion[1]["end"] = json!(2.5);
+    }
+    let overrides = SceneOverrides {
+        particle_radius: Some(0.05),
+        ..Default::default()
+    };
+    simulation_from_json("sponge", &scene, overrides)
+}
+
+/// Width (x extent) of the sponge.
+fn sponge_width(sim: &Simulation) -> f64 {
+    let xs = sim.particles.dynamic.position[sim.particles.solid_range()]
+        .iter()
+        .map(|p| p.x);
+    let (lo, hi) = xs.fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), x| {
+        (lo.min(x), hi.max(x))
+    });
+    hi - lo
+}
+
+#[test]
+fn a_squeezed_sponge_gives_up_water() {
+    // Before the squeeze and after it (0.1 s into the hold), for Table 1's
+    // sponge (ν 0.49) and for the reference code's elasticity (no λ).
+    let mut out = Vec::new();
+    for variant in ["lambda0", "nu0.49"] {
+        let mut sim = coarse_sponge(variant);
+        run_until(&mut sim, 0.6);
+        let (before, width) = (sim.fluid_in_solid(), sponge_width(&sim));
+        run_until(&mut sim, 1.4);
+        let (after, squeezed) = (sim.fluid_in_solid(), sponge_width(&sim));
+        println!(
+            "{variant}: fluid in solid {before:.4} -> {after:.4}, width {width:.3} -> {squeezed:.3} m, \
+             {} steps",
+            sim.stats.steps
+        );
+        assert!(
+            before > 0.05,
+            "{variant}: the sponge soaked up little: {before}"
+        );
+        assert!(
+            squeezed < 0.75 * width,
+            "{variant}: not squeezed: {width} -> {squeezed}"
+        );
+        assert!(after < before, "{variant}: {before} -> {after}");
+        out.push(after / before);
+    }
+    // Without λ the skeleton gives way and the water runs out; with ν 0.49
+    // it spreads at nearly constant volume and keeps more of it.
+    assert!(out[0] < 0.85, "lambda0 kept {:.0} %", 100.0 * out[0]);
+    assert!(out[0] < out[1], "{out:?}");
+}
