@@ -7,7 +7,7 @@ use crate::stats::{RunStats, StepReport};
 use crate::timers::{PhaseClock, PhaseKind};
 use rayon::prelude::*;
 use sph_core::block::Block;
-use sph_core::boundary::{boundary_volumes_indexed, KinematicBoundary};
+use sph_core::boundary::{boundary_volumes_indexed, update_boundary_volumes, KinematicBoundary};
 use sph_core::context::{PorousFields, StepContext};
 use sph_core::kernel::CubicKernel;
 use sph_core::material::{Aabb, Materials};
@@ -135,6 +135,14 @@ impl Simulation {
             boundary_search.build(&particles.boundary.position, kernel.h());
         }
         let kinematic = KinematicBoundary::new(&particles.boundary);
+        if kinematic.is_some() {
+            // Volumes as the moves will recompute them (from this index, in
+            // its order), so that updating only the part a body reaches
+            // leaves every volume as a full recomputation has it, and a
+            // resumed run gets the same bits.
+            let b = &mut particles.boundary;
+            b.volume = boundary_volumes_indexed(&b.position, &kernel, boundary_search.as_ref());
+        }
         let n = particles.n_dynamic();
         let mut sim = Self {
             name: world.name,
@@ -235,26 +243,32 @@ impl Simulation {
 
     /// Put the kinematic bodies that move during `(t0, t1)` where their
     /// motion has them at `t1`; if any moved, rebuild the boundary index and
-    /// recompute every boundary volume `V_b = 1/(W_0 + Σ_k W_bk)` (MODEL.md
-    /// §1) from the new positions: where a plate nears a wall, both lose
-    /// volume. (Terms within one rigid body do not change; recomputing
-    /// only those between bodies would save a self-query of the boundary,
-    /// which costs about as much as rebuilding its index, both small next
-    /// to a step; see the README.)
+    /// recompute the boundary volumes `V_b = 1/(W_0 + Σ_k W_bk)` (MODEL.md
+    /// §1) that can have changed: those of the particles within `h` of the
+    /// moved particles' old or new positions (a box around both). Where a
+    /// plate nears a wall, both lose volume; the rest of the tank keeps its
+    /// volumes, bit for bit what a full recomputation would give them.
     fn move_boundary(&mut self, t0: f64, t1: f64) {
         let Some(kinematic) = self.kinematic.as_ref() else {
             return;
         };
         let boundary = &mut self.particles.boundary;
-        if !kinematic.place(boundary, t0, t1) {
+        let Some(reach) = kinematic.place(boundary, t0, t1) else {
             return;
-        }
+        };
         let h = self.kernel.h();
         self.boundary_search.build(&boundary.position, h);
-        boundary.volume = boundary_volumes_indexed(
+        let pad = Vector3::repeat(h);
+        let region = Aabb::new(reach.min - pad, reach.max + pad);
+        let which: Vec<u32> = (0..boundary.len() as u32)
+            .filter(|&b| region.contains(&boundary.position[b as usize]))
+            .collect();
+        update_boundary_volumes(
             &boundary.position,
             &self.kernel,
             self.boundary_search.as_ref(),
+            &which,
+            &mut boundary.volume,
         );
         self.boundary_rebuilds += 1;
     }

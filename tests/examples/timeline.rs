@@ -40,11 +40,46 @@ fn main() {
             volumes += t.elapsed().as_secs_f64();
             assert_eq!(v.len(), b.len());
         }
+        // The part a move recomputes: particles within h of the moving
+        // bodies' box (here: at t = 0).
+        let moving: Vec<_> = (0..b.len())
+            .filter(|&k| {
+                b.motions
+                    .get(b.body[k] as usize)
+                    .is_some_and(|m| m.is_some())
+            })
+            .map(|k| b.position[k])
+            .collect();
+        let mut part = 0.0;
+        let mut count = 0;
+        if let Some(reach) = sph_core::material::Aabb::of_points(&moving) {
+            let pad = sph_core::Vector3::repeat(kernel.h());
+            let region = sph_core::material::Aabb::new(reach.min - pad, reach.max + pad);
+            let which: Vec<u32> = (0..b.len() as u32)
+                .filter(|&k| region.contains(&b.position[k as usize]))
+                .collect();
+            count = which.len();
+            let mut v = b.volume.clone();
+            for _ in 0..10 {
+                let t = Instant::now();
+                sph_core::boundary::update_boundary_volumes(
+                    &b.position,
+                    &kernel,
+                    search.as_ref(),
+                    &which,
+                    &mut v,
+                );
+                part += t.elapsed().as_secs_f64();
+            }
+        }
         println!(
-            "boundary of {} particles: index {:.2} ms, volumes {:.2} ms",
+            "boundary of {} particles ({} moving): index {:.2} ms, all volumes {:.2} ms, \
+             the {count} within h of the moving bodies {:.2} ms",
             b.len(),
+            moving.len(),
             build * 100.0,
-            volumes * 100.0
+            volumes * 100.0,
+            part * 100.0
         );
     }
     let start = Instant::now();

@@ -4,8 +4,8 @@
 //! step sees the plate's speed, and the plate is where its motion says.
 
 use serde_json::json;
-use sph_core::boundary::boundary_volumes;
-use sph_core::neighbors::BruteForce;
+use sph_core::boundary::{boundary_volumes, boundary_volumes_indexed};
+use sph_core::neighbors::{BruteForce, NeighborSearch, UniformGrid};
 use sph_core::scene::SceneOverrides;
 use sph_core::Vector3;
 use sph_solve::Simulation;
@@ -82,9 +82,14 @@ fn only_moving_bodies_rebuild_the_boundary_search() {
     assert_eq!(sim.boundary_rebuilds(), 40);
     assert!((plate_x(&sim) - (-0.25 + 0.25 * 0.079)).abs() < 1e-9);
     // The volumes are the Akinci volumes of the boundary as it is now
-    // (MODEL.md §1): computed afresh by brute force they agree (to
-    // round-off: summed in another order). The walls by the plate changed.
+    // (MODEL.md §1), though only those near the plate were recomputed:
+    // bit for bit a full recomputation on the same grid, and up to
+    // round-off one by brute force. The walls by the plate changed.
     let b = &sim.particles.boundary;
+    let mut grid = UniformGrid::default();
+    grid.build(&b.position, sim.kernel.h());
+    let full = boundary_volumes_indexed(&b.position, &sim.kernel, &grid);
+    assert!((0..b.len()).all(|k| b.volume[k].to_bits() == full[k].to_bits()));
     let fresh = boundary_volumes(&b.position, &sim.kernel, &mut BruteForce::default());
     assert!((0..b.len()).all(|k| (b.volume[k] / fresh[k] - 1.0).abs() < 1e-12));
     let changed = (0..b.len())

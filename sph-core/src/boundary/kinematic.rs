@@ -15,6 +15,7 @@
 //! exactly where the step moves it, as the fluid's own `x ← x + Δt v`.
 
 use super::motion::Motion;
+use crate::material::Aabb;
 use crate::particles::BoundarySet;
 use nalgebra::{Point3, Vector3};
 use rayon::prelude::*;
@@ -98,14 +99,21 @@ impl KinematicBoundary {
 
     /// Put every body that moves during `(t0, t1)` where its motion has it
     /// at `t1`; bodies that do not move then keep their positions (which are
-    /// already the motion's at `t1`). Returns whether any body was moved.
-    pub fn place(&self, set: &mut BoundarySet, t0: f64, t1: f64) -> bool {
-        let mut moved = false;
+    /// already the motion's at `t1`). Returns the box that holds the moved
+    /// bodies' particles before and after (None if no body moved): only
+    /// boundary particles within `h` of it can have new neighbours.
+    pub fn place(&self, set: &mut BoundarySet, t0: f64, t1: f64) -> Option<Aabb> {
+        let mut reach: Option<Aabb> = None;
+        let mut grow = |p: &Vector3<f64>| {
+            reach = Some(match reach {
+                None => Aabb::new(*p, *p),
+                Some(b) => Aabb::new(b.min.inf(p), b.max.sup(p)),
+            })
+        };
         for body in &self.bodies {
             if !body.motion.moves_during(t0, t1) {
                 continue;
             }
-            moved = true;
             let pose = body.motion.transform_at(t1);
             let new: Vec<Vector3<f64>> = body
                 .rest
@@ -113,10 +121,12 @@ impl KinematicBoundary {
                 .map(|x| pose.transform_point(&Point3::from(*x)).coords)
                 .collect();
             for (&b, x) in body.particles.iter().zip(new) {
+                grow(&set.position[b as usize]);
+                grow(&x);
                 set.position[b as usize] = x;
             }
         }
-        moved
+        reach
     }
 
     /// Velocities for the step from `t` to `t + dt`: the chord
@@ -214,7 +224,11 @@ mod tests {
 
         // Step from t = 0.3 to 0.31: plate going down, blade turning.
         let (t, dt) = (0.3, 0.01);
-        assert!(kin.place(&mut set, 0.29, t));
+        let reach = kin.place(&mut set, 0.29, t).expect("both move");
+        // The box holds the moving particles before (at 0.29 s) and after.
+        for b in (0..set.len()).filter(|&b| set.body[b] != 0) {
+            assert!(reach.contains(&set.position[b]));
+        }
         kin.set_velocities(&mut set, t, dt);
         let angle = 2.0 * (t - 0.25);
         let turn = UnitQuaternion::from_axis_angle(&Vector3::y_axis(), angle);

@@ -16,7 +16,7 @@ pub use kinematic::KinematicBoundary;
 pub use motion::{Motion, MotionError, MotionKind, MotionSegment};
 pub use sample::{sample_box, sample_cylinder, sample_oriented_box, sample_shape, sample_sphere};
 pub use shape::{Geometry, Shape, Side};
-pub use volume::{boundary_volumes, boundary_volumes_indexed};
+pub use volume::{boundary_volumes, boundary_volumes_indexed, update_boundary_volumes};
 
 use crate::kernel::CubicKernel;
 use crate::neighbors::NeighborSearch;

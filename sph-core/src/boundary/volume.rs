@@ -36,15 +36,50 @@ pub fn boundary_volumes_indexed(
     positions
         .par_iter()
         .enumerate()
-        .map(|(b, x)| {
-            let sum: f64 = list
-                .row(b)
-                .iter()
-                .map(|&k| kernel.w_vec(&(x - positions[k as usize])))
-                .sum();
-            1.0 / (kernel.w0() + sum)
-        })
+        .map(|(b, x)| volume(x, list.row(b), positions, kernel))
         .collect()
+}
+
+/// The volumes of the particles `which` only (`volumes[which[k]]` is
+/// overwritten), `index` built on `positions`: bit for bit what
+/// [`boundary_volumes_indexed`] gives them (the same neighbours, summed in
+/// the same order), for updating the part of a boundary that a moving body
+/// can reach.
+pub fn update_boundary_volumes(
+    positions: &[Vector3<f64>],
+    kernel: &CubicKernel,
+    index: &dyn NeighborSearch,
+    which: &[u32],
+    volumes: &mut [f64],
+) {
+    let queries: Vec<Vector3<f64>> = which.iter().map(|&b| positions[b as usize]).collect();
+    let list = index.find(&queries, false);
+    let new: Vec<f64> = which
+        .par_iter()
+        .enumerate()
+        .map(|(q, &b)| {
+            let b = b as usize;
+            let row: Vec<u32> = list
+                .row(q)
+                .iter()
+                .copied()
+                .filter(|&k| k as usize != b)
+                .collect();
+            volume(&positions[b], &row, positions, kernel)
+        })
+        .collect();
+    for (&b, v) in which.iter().zip(new) {
+        volumes[b as usize] = v;
+    }
+}
+
+/// `V_b = 1 / (W_0 + Σ_{k∈row} W_bk)`, `row` without `b`, in its order.
+fn volume(x: &Vector3<f64>, row: &[u32], positions: &[Vector3<f64>], kernel: &CubicKernel) -> f64 {
+    let sum: f64 = row
+        .iter()
+        .map(|&k| kernel.w_vec(&(x - positions[k as usize])))
+        .sum();
+    1.0 / (kernel.w0() + sum)
 }
 
 #[cfg(test)]
@@ -90,6 +125,25 @@ mod tests {
             .position(|x| (x - Vector3::new(-0.2, 0.0, -0.2)).norm() < 1e-12)
             .expect("corner sampled");
         assert!(v[corner] > 1.1 * hi, "corner {} vs face {hi}", v[corner]);
+    }
+
+    #[test]
+    fn updating_some_volumes_gives_the_full_computation_bit_for_bit() {
+        let r = 0.01;
+        let (p, _, kernel) = container(r);
+        let mut search = crate::neighbors::UniformGrid::default();
+        search.build(&p, kernel.h());
+        let full = boundary_volumes_indexed(&p, &kernel, &search);
+        let which: Vec<u32> = (0..p.len() as u32).filter(|b| b % 7 == 3).collect();
+        let mut some = vec![0.0; p.len()];
+        update_boundary_volumes(&p, &kernel, &search, &which, &mut some);
+        for b in 0..p.len() {
+            if b % 7 == 3 {
+                assert_eq!(some[b].to_bits(), full[b].to_bits(), "particle {b}");
+            } else {
+                assert_eq!(some[b], 0.0);
+            }
+        }
     }
 
     #[test]
