@@ -628,8 +628,9 @@ def sponge_build(r, p):
 # ---------------------------------------------------------------- propeller
 # Light porous objects (four 0.335 m cubes, 16^3 particles each at 1 cm;
 # rho_s 150, phi 0.55: solid-phase density 333 kg/m^3, they float; E 750 kPa,
-# nu 0.33, C 75, eta 0.8, drag 1; Table 1) are dropped into a 2.88 x 0.9 x
-# 2.88 m pool in a 3 x 1.8 x 3 m tank.  A propeller on a vertical shaft
+# nu 0.33, C 75, eta 0.8, drag 1; Table 1) are dropped into a 2.9 x 0.88 x
+# 2.9 m pool in a 2.94 x 1.8 x 2.94 m tank (its particles 3r from the walls
+# at 3.5 cm, 4r at 1 cm: the tank is 42 spacings wide at 3.5 cm).  A propeller on a vertical shaft
 # (a square hub and four blades 0.65 m long, 0.2 m chord, pitched 25°,
 # built from rotated boxes that share one motion) is lowered from above
 # into the surface (0.25 m at 0.5 m/s), spins up in three steps to half a
@@ -722,10 +723,10 @@ def propeller_bodies(center_y):
 
 def propeller_build(r, p):
     radii = PROPELLER_RADII
-    # The pool: 2.88 x 0.88 x 2.88 m, 3r or more from the walls and floor.
+    # The pool: 2.9 x 0.88 x 2.9 m, 3r or more from the walls and floor.
     ly = 0.88
     y0 = clearance_offset(ly, radii)
-    pool = block("fluid", [-1.44, y0, -1.44], [1.44, y0 + ly, 1.44])
+    pool = block("fluid", [-1.45, y0, -1.45], [1.45, y0 + ly, 1.45])
     surface = max(lattice(pool["start"], pool["end"], rr)[1][1] for rr in radii)
     # Objects dropped from 3r or more above the surface's last particles.
     oy = surface + clearance_offset(OBJECT_SIZE, radii, 0.0) + 3.0 * max(radii)
@@ -748,7 +749,7 @@ def propeller_build(r, p):
         desc,
         c,
         [FLUID, solid(150, 0.55, 750, 0.33)],
-        [container([-1.5, 0.0, -1.5], [1.5, 1.8, 1.5])] + props,
+        [container([-1.47, 0.0, -1.47], [1.47, 1.8, 1.47])] + props,
         [pool] + objects,
     )
 
