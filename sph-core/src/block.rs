@@ -114,27 +114,21 @@ pub struct PairRows {
 }
 
 impl PairRows {
-    /// Compute the coefficient of every pair of `list` with `coefficient(i, j)`.
+    /// The rows `rows` of `list` (slots `rows` of the unknowns; columns from
+    /// `col_offset`), keeping the pairs `(i, j)` for which `coefficient(i, j)`
+    /// is `Some`: filter and coefficients in one pass ([`NeighborList::filter_map`]).
     pub fn build(
-        row_offset: usize,
+        rows: std::ops::Range<usize>,
         col_offset: usize,
         list: &NeighborList,
-        coefficient: impl Fn(usize, usize) -> PairCoefficient + Sync,
+        coefficient: impl Fn(usize, usize) -> Option<PairCoefficient> + Sync,
     ) -> Self {
-        let coefficients = (0..list.rows())
-            .into_par_iter()
-            .flat_map_iter(|i| {
-                list.row(i)
-                    .iter()
-                    .map(move |&j| (i, j as usize))
-                    .collect::<Vec<_>>()
-            })
-            .map(|(i, j)| coefficient(i, j))
-            .collect();
+        let row_offset = rows.start;
+        let (list, coefficients) = list.filter_map(rows, coefficient);
         Self {
             row_offset,
             col_offset,
-            list: list.clone(),
+            list,
             coefficients,
         }
     }

@@ -39,25 +39,3 @@ impl Neighborhoods {
         row.split_at(cut)
     }
 }
-
-/// The rows `rows` of `list`, keeping the pairs `(i, j)` for which
-/// `keep(i, j)` holds; row `k` of the result is row `rows.start + k` of
-/// `list`, column indices are unchanged.
-pub fn filter_rows(
-    list: &NeighborList,
-    rows: std::ops::Range<usize>,
-    keep: impl Fn(usize, usize) -> bool + Sync,
-) -> NeighborList {
-    use rayon::prelude::*;
-    let kept: Vec<Vec<u32>> = rows
-        .into_par_iter()
-        .map(|i| {
-            list.row(i)
-                .iter()
-                .copied()
-                .filter(|&j| keep(i, j as usize))
-                .collect()
-        })
-        .collect();
-    NeighborList::from_rows(&kept)
-}

@@ -16,7 +16,6 @@
 use rayon::prelude::*;
 use sph_core::block::{Block, BlockEntry, PairCoefficient, PairRows};
 use sph_core::context::StepContext;
-use sph_core::neighborhoods::filter_rows;
 use sph_core::{Matrix3, Vector3};
 use std::ops::Range;
 
@@ -47,25 +46,22 @@ impl ViscosityBlock {
             .zip(nu)
             .map(|(m, nu)| nu * m.density0)
             .collect();
-        let first = rows.start;
         let range = rows.clone();
-        let list = filter_rows(&neighborhoods.dynamic, rows, |i, j| {
-            range.contains(&j)
-                && set.material[i] == set.material[j]
-                && mu[set.material[i] as usize] > 0.0
-        });
-        let pairs = PairRows::build(first, 0, &list, |k, j| {
-            let i = first + k;
+        let pairs = PairRows::build(rows, 0, &neighborhoods.dynamic, |i, j| {
+            let mu = mu[set.material[i] as usize];
+            if !(range.contains(&j) && set.material[i] == set.material[j] && mu > 0.0) {
+                return None;
+            }
             let x = set.position[i] - set.position[j];
             let scale = VISCOSITY_DIMENSION_FACTOR
-                * mu[set.material[i] as usize]
+                * mu
                 * (volume0 / density_hat[i])
                 * (volume0 / density_hat[j]);
-            PairCoefficient {
+            Some(PairCoefficient {
                 iso: 0.0,
                 aniso: scale * kernel.viscous_weight(&x),
                 x,
-            }
+            })
         });
         Self { rows: pairs }
     }

@@ -1,5 +1,11 @@
 //! Neighbour lists in compressed-row form.
 
+use rayon::prelude::*;
+use std::ops::Range;
+
+/// Rows handled by one parallel task of [`NeighborList::filter_map`].
+const ROWS_PER_TASK: usize = 512;
+
 /// Neighbours of each query point in compressed rows: row `i` is
 /// `indices[offsets[i]..offsets[i+1]]`.
 #[derive(Clone, Debug, Default, PartialEq, Eq)]
@@ -93,15 +99,97 @@ impl NeighborList {
         (NeighborList { offsets, indices }, source)
     }
 
+    /// The rows `rows` of this list, keeping the pairs `(i, j)` for which
+    /// `value(i, j)` is `Some`, with those values in pair order: row `k` of
+    /// the result is row `rows.start + k` of `self`, column indices are
+    /// unchanged. One parallel pass over chunks of rows that each fill their
+    /// own buffers (no allocation per row), joined in order.
+    pub fn filter_map<T: Copy + Send + Sync>(
+        &self,
+        rows: Range<usize>,
+        value: impl Fn(usize, usize) -> Option<T> + Sync,
+    ) -> (NeighborList, Vec<T>) {
+        let (first, n) = (rows.start, rows.len());
+        let chunks: Vec<(Vec<u32>, Vec<u32>, Vec<T>)> = (0..n.div_ceil(ROWS_PER_TASK))
+            .into_par_iter()
+            .map(|c| {
+                let rows = first + c * ROWS_PER_TASK..first + ((c + 1) * ROWS_PER_TASK).min(n);
+                let mut ends = Vec::with_capacity(rows.len());
+                let mut indices = Vec::new();
+                let mut values = Vec::new();
+                for i in rows {
+                    for &j in self.row(i) {
+                        if let Some(v) = value(i, j as usize) {
+                            indices.push(j);
+                            values.push(v);
+                        }
+                    }
+                    ends.push(indices.len() as u32);
+                }
+                (ends, indices, values)
+            })
+            .collect();
+        let mut offsets = Vec::with_capacity(n + 1);
+        offsets.push(0u32);
+        let mut base = 0u32;
+        for (ends, indices, _) in &chunks {
+            offsets.extend(ends.iter().map(|e| base + e));
+            base += indices.len() as u32;
+        }
+        let indices = concat(&chunks.iter().map(|c| &c.1[..]).collect::<Vec<_>>());
+        let values = concat(&chunks.iter().map(|c| &c.2[..]).collect::<Vec<_>>());
+        (NeighborList { offsets, indices }, values)
+    }
+
     /// Bytes held.
     pub fn memory_bytes(&self) -> usize {
         (self.offsets.capacity() + self.indices.capacity()) * std::mem::size_of::<u32>()
     }
 }
 
+/// The concatenation of `parts`, copied in parallel.
+pub fn concat<T: Copy + Send + Sync>(parts: &[&[T]]) -> Vec<T> {
+    let total = parts.iter().map(|p| p.len()).sum();
+    let mut out = Vec::with_capacity(total);
+    let mut rest = &mut out.spare_capacity_mut()[..total];
+    let mut targets = Vec::with_capacity(parts.len());
+    for p in parts {
+        let (head, tail) = rest.split_at_mut(p.len());
+        targets.push(head);
+        rest = tail;
+    }
+    targets
+        .into_par_iter()
+        .zip(parts.par_iter())
+        .for_each(|(target, part)| {
+            for (t, v) in target.iter_mut().zip(part.iter()) {
+                t.write(*v);
+            }
+        });
+    // SAFETY: the targets cover the first `total` slots, each written above.
+    unsafe { out.set_len(total) };
+    out
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn filter_map_keeps_rows_in_order() {
+        let rows: Vec<Vec<u32>> = (0..1500u32).map(|i| (0..i % 7).collect()).collect();
+        let list = NeighborList::from_rows(&rows);
+        let (kept, values) = list.filter_map(3..1400, |i, j| (j % 2 == 0).then_some(i * 10 + j));
+        let expected: Vec<Vec<u32>> = rows[3..1400]
+            .iter()
+            .map(|r| r.iter().copied().filter(|j| j % 2 == 0).collect())
+            .collect();
+        assert_eq!(kept, NeighborList::from_rows(&expected));
+        let flat: Vec<usize> = (0..kept.rows())
+            .flat_map(|k| kept.row(k).iter().map(move |&j| (k + 3) * 10 + j as usize))
+            .collect();
+        assert_eq!(values, flat);
+    }
 
     #[test]
     fn transpose_maps_pairs_back() {

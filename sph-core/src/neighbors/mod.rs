@@ -12,7 +12,7 @@ mod tests;
 pub use brute::BruteForce;
 pub use grid::UniformGrid;
 pub use kdtree::KdTreeSearch;
-pub use list::NeighborList;
+pub use list::{concat, NeighborList};
 pub use morton::morton_order;
 
 use nalgebra::Vector3;
