@@ -73,10 +73,24 @@ impl CubicKernel {
     #[inline]
     pub fn grad(&self, x: &Vector3<f64>) -> Vector3<f64> {
         let r2 = x.norm_squared();
+        self.grad_at(x, r2, r2.sqrt())
+    }
+
+    /// `(W(x), ∇W(x))` from one square root, bitwise equal to
+    /// [`Self::w_vec`] and [`Self::grad`].
+    #[inline]
+    pub fn w_and_grad(&self, x: &Vector3<f64>) -> (f64, Vector3<f64>) {
+        let r2 = x.norm_squared();
+        let r = r2.sqrt();
+        (self.w(r), self.grad_at(x, r2, r))
+    }
+
+    /// `∇W(x)` given `r2 = |x|²` and `r = √r2`.
+    #[inline]
+    fn grad_at(&self, x: &Vector3<f64>, r2: f64, r: f64) -> Vector3<f64> {
         if r2 <= 1e-24 * self.h * self.h || r2 > self.h * self.h {
             return Vector3::zeros();
         }
-        let r = r2.sqrt();
         x * (self.grad_factor(r) / r)
     }
 
@@ -187,6 +201,19 @@ mod tests {
                     max_relative = 1e-5
                 );
             }
+        }
+    }
+
+    #[test]
+    fn fused_value_and_gradient_are_bitwise_the_separate_ones() {
+        let kernel = CubicKernel::new(0.1);
+        for x in [
+            Vector3::new(0.01, 0.02, -0.015),
+            Vector3::new(0.04, -0.03, 0.02),
+            Vector3::new(0.0, 0.0, 0.0),
+            Vector3::new(0.2, 0.0, 0.0),
+        ] {
+            assert_eq!(kernel.w_and_grad(&x), (kernel.w_vec(&x), kernel.grad(&x)));
         }
     }
 

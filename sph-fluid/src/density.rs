@@ -11,7 +11,7 @@ use rayon::prelude::*;
 use sph_core::kernel::CubicKernel;
 use sph_core::material::{Materials, VolumeFactors};
 use sph_core::neighborhoods::Neighborhoods;
-use sph_core::neighbors::NeighborList;
+use sph_core::neighbors::{concat, NeighborList};
 use sph_core::particles::ParticleSystem;
 use sph_core::Vector3;
 
@@ -81,48 +81,42 @@ pub struct DensityPairs {
 impl DensityPairs {
     /// One fused walk over `neighborhoods` (MODEL.md §2), in parallel over
     /// chunks of rows that each fill their own buffers (no allocation per
-    /// particle), joined in order.
+    /// particle), joined in order in parallel.
     pub fn compute(
         particles: &ParticleSystem,
         neighborhoods: &Neighborhoods,
         params: &DensityParams,
     ) -> Self {
         let n = particles.n_dynamic();
+        let dynamic = &neighborhoods.dynamic;
         let chunks: Vec<ChunkData> = (0..n.div_ceil(ROWS_PER_CHUNK))
             .into_par_iter()
             .map(|c| {
                 let rows = c * ROWS_PER_CHUNK..((c + 1) * ROWS_PER_CHUNK).min(n);
-                let mut chunk = ChunkData::default();
+                // At most every pair of the rows is kept: no buffer grows.
+                let pairs = dynamic.row_start(rows.end) - dynamic.row_start(rows.start);
+                let mut chunk = ChunkData::with_capacity(rows.len(), pairs);
                 for i in rows {
                     walk_row(particles, neighborhoods, params, i, &mut chunk);
                 }
                 chunk
             })
             .collect();
-        let pairs: usize = chunks.iter().map(|c| c.neighbors.len()).sum();
-        let mut out = DensityPairs {
-            density_hat: Vec::with_capacity(n),
-            boundary_grad: Vec::with_capacity(n),
-            boundary_flux: Vec::with_capacity(n),
-            grad: Vec::with_capacity(pairs),
-            back: Vec::with_capacity(pairs),
-            ..Default::default()
-        };
         let mut offsets = Vec::with_capacity(n + 1);
-        let mut indices = Vec::with_capacity(pairs);
         offsets.push(0u32);
-        for chunk in chunks {
-            let base = indices.len() as u32;
+        let mut base = 0u32;
+        for chunk in &chunks {
             offsets.extend(chunk.row_ends.iter().map(|e| base + e));
-            indices.extend_from_slice(&chunk.neighbors);
-            out.grad.extend_from_slice(&chunk.grad);
-            out.back.extend_from_slice(&chunk.back);
-            out.density_hat.extend_from_slice(&chunk.density);
-            out.boundary_grad.extend_from_slice(&chunk.boundary_grad);
-            out.boundary_flux.extend_from_slice(&chunk.boundary_flux);
+            base += chunk.neighbors.len() as u32;
         }
-        out.list = NeighborList::from_parts(offsets, indices);
-        out
+        DensityPairs {
+            density_hat: join(&chunks, |c| &c.density),
+            list: NeighborList::from_parts(offsets, join(&chunks, |c| &c.neighbors)),
+            grad: join(&chunks, |c| &c.grad),
+            back: join(&chunks, |c| &c.back),
+            boundary_grad: join(&chunks, |c| &c.boundary_grad),
+            boundary_flux: join(&chunks, |c| &c.boundary_flux),
+        }
     }
 }
 
@@ -154,19 +148,19 @@ fn walk_row(
         if f <= 0.0 {
             continue;
         }
-        let x = xi - set.position[j];
-        rho += f * v0 * kernel.w_vec(&x);
+        let (w, grad) = kernel.w_and_grad(&(xi - set.position[j]));
+        rho += f * v0 * w;
         chunk.neighbors.push(j as u32);
-        chunk.grad.push(kernel.grad(&x) * (f * v0));
+        chunk.grad.push(grad * (f * v0));
         chunk.back.push(back);
     }
     let mut gb = Vector3::zeros();
     let mut flux = 0.0;
     for &b in neighborhoods.boundary.row(i) {
         let b = b as usize;
-        let x = xi - boundary.position[b];
-        rho += boundary.volume[b] * kernel.w_vec(&x);
-        let g = kernel.grad(&x) * boundary.volume[b];
+        let (w, grad) = kernel.w_and_grad(&(xi - boundary.position[b]));
+        rho += boundary.volume[b] * w;
+        let g = grad * boundary.volume[b];
         gb += g;
         flux += boundary.velocity[b].dot(&g);
     }
@@ -177,7 +171,6 @@ fn walk_row(
 }
 
 /// Buffers of one chunk of rows.
-#[derive(Default)]
 struct ChunkData {
     density: Vec<f64>,
     boundary_grad: Vec<Vector3<f64>>,
@@ -187,4 +180,23 @@ struct ChunkData {
     neighbors: Vec<u32>,
     grad: Vec<Vector3<f64>>,
     back: Vec<f64>,
+}
+
+/// One buffer of every chunk, concatenated in order.
+fn join<T: Copy + Send + Sync>(chunks: &[ChunkData], part: impl Fn(&ChunkData) -> &[T]) -> Vec<T> {
+    concat(&chunks.iter().map(part).collect::<Vec<_>>())
+}
+
+impl ChunkData {
+    fn with_capacity(rows: usize, pairs: usize) -> Self {
+        Self {
+            density: Vec::with_capacity(rows),
+            boundary_grad: Vec::with_capacity(rows),
+            boundary_flux: Vec::with_capacity(rows),
+            row_ends: Vec::with_capacity(rows),
+            neighbors: Vec::with_capacity(pairs),
+            grad: Vec::with_capacity(pairs),
+            back: Vec::with_capacity(pairs),
+        }
+    }
 }
