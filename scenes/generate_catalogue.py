@@ -1,6 +1,7 @@
 #!/usr/bin/env python3
 """Writes the scene catalogue of the paper (Böttcher et al. 2025, Table 1)
-into this directory: every scene the box-only loader can express, each
+into this directory: every scene the loader can express (boxes, and blocks
+cut to a helix), each
 variant at the default resolution and one `paper.json` per scene at Table 1's
 particle radius.  Run it from anywhere (`python3 scenes/generate_catalogue.py`);
 it rewrites the files it owns and nothing else.  See `scenes/README.md`.
@@ -68,14 +69,110 @@ def write(rel, scene):
     print("wrote", rel)
 
 
+def axis_counts(start, end, r):
+    """Particles per axis of a block (the loader's rule)."""
+    # Rust's f64::round (half away from zero), not Python's round.
+    return [max(math.floor((end[a] - start[a]) / (2 * r) + 0.5) - 1, 0) for a in range(3)]
+
+
 def count(start, end, r):
     """Particles of a block (the loader's rule)."""
     n = 1
-    for a in range(3):
-        q = (end[a] - start[a]) / (2 * r)
-        # Rust's f64::round (half away from zero), not Python's round.
-        n *= max(math.floor(q + 0.5) - 1, 0)
+    for c in axis_counts(start, end, r):
+        n *= c
     return n
+
+
+# ---------------------------------------------------------------- helix shapes
+# A block's optional "shape" keeps the block's lattice points inside (or,
+# with "keep": "outside", outside) a twisted helix: `blades` strips from the
+# axis out to `radius`, `thickness` thick, the cross-section turned by
+# 2 pi turns s at s = (axial coordinate from `center`) / length.  The same
+# arithmetic, in the same order, as sph-core/src/scene/helix.rs, so that the
+# counts below are the loader's.
+
+
+def helix_inside(shape):
+    """The helix's inside test and its bounding box (lo, hi)."""
+    axis = shape["axis"]
+    largest = max(abs(c) for c in axis)
+    axis = [c / largest for c in axis]
+    norm = math.sqrt(axis[0] * axis[0] + axis[1] * axis[1] + axis[2] * axis[2])
+    u = [axis[0] / norm, axis[1] / norm, axis[2] / norm]
+    k = 0
+    for a in (1, 2):
+        if abs(u[a]) < abs(u[k]):
+            k = a
+    w = [0.0, 0.0, 0.0]
+    w[k] = 1.0
+    along = w[0] * u[0] + w[1] * u[1] + w[2] * u[2]
+    e = [w[0] - along * u[0], w[1] - along * u[1], w[2] - along * u[2]]
+    m = math.sqrt(e[0] * e[0] + e[1] * e[1] + e[2] * e[2])
+    e1 = [e[0] / m, e[1] / m, e[2] / m]
+    e2 = [
+        u[1] * e1[2] - u[2] * e1[1],
+        u[2] * e1[0] - u[0] * e1[2],
+        u[0] * e1[1] - u[1] * e1[0],
+    ]
+    c0, c1, c2 = shape["center"]
+    length, radius, thickness = shape["length"], shape["radius"], shape["thickness"]
+    blades = shape.get("blades", 2)
+    twist = 2 * math.pi * shape["turns"] / length
+    offsets = [2 * math.pi * b / blades for b in range(blades)]
+    half = 0.5 * thickness
+
+    def inside(x, y, z):
+        d0, d1, d2 = x - c0, y - c1, z - c2
+        a = d0 * u[0] + d1 * u[1] + d2 * u[2]
+        if not abs(a) <= 0.5 * length:
+            return False
+        px = d0 * e1[0] + d1 * e1[1] + d2 * e1[2]
+        py = d0 * e2[0] + d1 * e2[1] + d2 * e2[2]
+        theta = twist * a
+        for offset in offsets:
+            phi = theta + offset
+            s, c = math.sin(phi), math.cos(phi)
+            al = px * c + py * s
+            if al >= 0.0 and al <= radius and abs(py * c - px * s) <= half:
+                return True
+        return False
+
+    reach = math.sqrt(radius * radius + half * half)
+    ext = [abs(0.5 * length * u[a]) + reach * math.sqrt(max(1.0 - u[a] * u[a], 0.0)) for a in range(3)]
+    center = shape["center"]
+    return inside, [center[a] - ext[a] for a in range(3)], [center[a] + ext[a] for a in range(3)]
+
+
+def shape_count(b, r):
+    """Particles of a block with a shape: its lattice points that the shape
+    keeps (only those in the helix's bounding box are tested)."""
+    start, end = b["start"], b["end"]
+    n = axis_counts(start, end, r)
+    d = 2 * r
+    first = [(start[a] + end[a] - max(n[a] - 1, 0) * d) * 0.5 for a in range(3)]
+    inside, lo, hi = helix_inside(b["shape"])
+    rng = [
+        range(
+            max(0, math.floor((lo[a] - first[a]) / d) - 1),
+            min(n[a], math.ceil((hi[a] - first[a]) / d) + 2),
+        )
+        for a in range(3)
+    ]
+    m = 0
+    for i in rng[0]:
+        x = first[0] + i * d
+        for j in rng[1]:
+            y = first[1] + j * d
+            for k in rng[2]:
+                if inside(x, y, first[2] + k * d):
+                    m += 1
+    if b["shape"].get("keep", "inside") == "inside":
+        return m
+    return n[0] * n[1] * n[2] - m
+
+
+def block_count(b, r):
+    return shape_count(b, r) if "shape" in b else count(b["start"], b["end"], r)
 
 
 def counts(scene):
@@ -85,7 +182,7 @@ def counts(scene):
     }
     f = s = 0
     for b in scene["FluidBlocks"]:
-        n = count(b["start"], b["end"], r)
+        n = block_count(b, r)
         if b["id"] in fluid_ids:
             f += n
         else:
@@ -177,6 +274,8 @@ def emit(name, variants, default, build, r_default, r_paper, table2, paper_note)
     (description, scene without Description)."""
     for v, params in variants.items():
         desc, s = build(r_default, params)
+        # Counted as written (numbers rounded to 9 digits).
+        s = clean(s)
         f, so = counts(s)
         s["Description"] = f"{desc} [default resolution r = {r_default * 100:g} cm: {f} fluid / {so} solid particles]"
         if v != "default":
@@ -191,6 +290,7 @@ def emit(name, variants, default, build, r_default, r_paper, table2, paper_note)
                 # finds NAME.json before NAME/default.json.
                 write(f"{name}.json", reorder(d))
     desc, s = build(r_paper, variants[default])
+    s = clean(s)
     f, so = counts(s)
     s["Description"] = (
         f"{desc} [paper resolution r = {r_paper * 100:g} cm: {kilo(f)} fluid / {kilo(so)} solid particles, "
@@ -477,6 +577,68 @@ def siggraph_build(r, p):
     )
 
 
+# ---------------------------------------------------------------- fusilli
+# A three-blade twisted pasta 2.05 m long (radius 0.33 m, blades 0.14 m
+# thick, 1.5 turns; 0.2667 m^3, Table 2's 78.7K particles at 0.75 cm) lying
+# along x, its lowest corner 8.3 cm above the floor of a 2.805 x 1.8 x 1.43 m
+# tank (first solid layer 3.3r above it at the default radius), under 1.24 m
+# of water.  Both blocks carry a helix shape: the solid block, a box around
+# the pasta, keeps its lattice points inside the helix; the water block
+# fills the tank and keeps those outside the helix grown by 13 cm, so that
+# no fluid particle starts within 3r of a solid one at the default radius
+# (3.03r).  The hollow is wider than 3r across the blades because their
+# faces are steep near the rim (56 degrees from the cross-section at 0.33 m),
+# so an in-plane gap of g is a gap of only 0.55 g there.  The tank is 51 x 26
+# default spacings wide (the water 3r from the walls; 5.7r at 0.75 cm).  The
+# water closes the hollow in the first 0.15 s, then the pasta soaks; stopAt
+# 0.4 s (E 100 MPa makes the non-pressure solve take ~70 CG iterations per
+# step, ~1 s per step at the default radius on 2 cores).
+
+FUSILLI = {
+    "type": "helix",
+    "center": [0.0, 0.42, 0.0],
+    "axis": [1.0, 0.0, 0.0],
+    "length": 2.05,
+    "radius": 0.33,
+    "thickness": 0.14,
+    "turns": 1.5,
+    "blades": 3,
+}
+FUSILLI_GAP = 0.13
+
+
+def grown(shape, by):
+    """The helix grown by `by` across and at the ends, same twist per length."""
+    g = dict(shape)
+    g["length"] = shape["length"] + 2 * by
+    g["radius"] = shape["radius"] + by
+    g["thickness"] = shape["thickness"] + 2 * by
+    g["turns"] = shape["turns"] * g["length"] / shape["length"]
+    return g
+
+
+def fusilli_build(r, p):
+    rd = 0.0275  # the default radius: the tank is a whole number of its spacings
+    x, z = 51 * rd, 26 * rd
+    hollow = dict(grown(FUSILLI, FUSILLI_GAP), keep="outside")
+    water = block("fluid", [-x + rd, rd, -z + rd], [x - rd, rd + 22 * 2 * rd, z - rd])
+    water["shape"] = hollow
+    pasta = block("solid", [-1.1, 0.025, -0.42], [1.1, 0.925, 0.42])
+    pasta["shape"] = dict(FUSILLI, keep="inside")
+    desc = (
+        "Fusilli: a twisted three-blade pasta (2.05 m long, radius 0.33 m, blades 0.14 m thick, 1.5 turns; "
+        "phi 0.8, rho_s 1500, E 100 MPa, nu 0.4, C 2400 N/m, eta 0.88, drag 1 Pa s) lies near the floor of a "
+        "tank under 1.24 m of water, which starts 13 cm from it (a hollow of its shape), closes in and soaks it"
+    )
+    return desc, scene(
+        desc,
+        configuration(r, 0.4, 1.0, 2400.0, 0.88),
+        [FLUID, solid(1500, 0.8, 1e5, 0.4)],
+        [container([-x, 0.0, -z], [x, 1.8, z])],
+        [water, pasta],
+    )
+
+
 # ---------------------------------------------------------------- the catalogue
 
 
@@ -577,6 +739,16 @@ def main():
         0.0075,
         "425.3K / 240.4K",
         "the letters' blocks are widened by r (see scenes/README.md)",
+    )
+    emit(
+        "fusilli",
+        {"default": {}},
+        "default",
+        fusilli_build,
+        0.0275,
+        0.0075,
+        "1000.0K / 78.7K",
+        "the blocks are helix shapes (scenes/README.md)",
     )
 
 

@@ -5,9 +5,10 @@
 //! particle counts within 10 %; the default variants fit a 2-core run.
 //!
 //! Counts are checked twice: the loader's against the sampling rule computed
-//! from the JSON (MODEL.md §1), and the rule's against Table 2. Loading every
-//! file, the paper files at full resolution (~1.8M particles in all), takes
-//! well under a second in release builds and a few hundred MB.
+//! from the JSON (MODEL.md §1; for blocks cut to a helix, against its
+//! analytic volume within a few %), and the loader's against Table 2.
+//! Loading every file, the paper files at full resolution (~3M particles in
+//! all), takes a few seconds in release builds and about a GB.
 
 use serde_json::Value;
 use sph_core::material::MaterialKind;
@@ -78,10 +79,23 @@ fn vec3(v: &Value, default: f64) -> [f64; 3] {
     }
 }
 
+/// Analytic volume of a block's helix `shape` (its JSON keys): `n` strips
+/// `radius × thickness` from the axis, less the overlap of neighbouring
+/// strips next to it, `n (t/2)² cot(π/n)`, times the length.
+fn helix_volume(shape: &Value) -> f64 {
+    let key = |k: &str| shape[k].as_f64().unwrap_or_else(|| panic!("shape.{k}"));
+    let n = shape["blades"].as_f64().unwrap_or(2.0);
+    let (length, radius, thickness) = (key("length"), key("radius"), key("thickness"));
+    let overlap = n * (thickness / 2.0).powi(2) / (std::f64::consts::PI / n).tan();
+    (n * radius * thickness - overlap) * length
+}
+
 /// (fluid, solid) particle counts of a scene file at radius `r`, from the
 /// JSON alone: per block and axis `round((end - start)/2r) - 1` (`scale`
-/// applied first), summed over fluid and solid materials.
-fn json_counts(scene: &Value, r: f64) -> (usize, usize) {
+/// applied first), summed over fluid and solid materials; and whether they
+/// are exact. A block with a helix `shape` gets its analytic volume over
+/// `(2r)³` (`"keep": "outside"`: the box's count less that), an estimate.
+fn json_counts(scene: &Value, r: f64) -> (f64, f64, bool) {
     let fluid_ids: HashSet<&str> = scene["Materials"]
         .as_array()
         .expect("Materials")
@@ -89,24 +103,36 @@ fn json_counts(scene: &Value, r: f64) -> (usize, usize) {
         .filter(|m| m["PIISPH"]["isFluid"].as_bool().unwrap_or(true))
         .map(|m| m["id"].as_str().expect("id"))
         .collect();
-    let (mut fluid, mut solid) = (0, 0);
+    let (mut fluid, mut solid, mut exact) = (0.0, 0.0, true);
     for b in scene["FluidBlocks"].as_array().expect("FluidBlocks") {
         let (start, end) = (vec3(&b["start"], 0.0), vec3(&b["end"], 0.0));
         // `translation` moves a block, it does not change its count.
         let scale = vec3(&b["scale"], 1.0);
-        let n: usize = (0..3)
+        let boxed: f64 = (0..3)
             .map(|a| {
                 let len = (end[a] - start[a]) * scale[a];
-                ((len / (2.0 * r)).round() - 1.0).max(0.0) as usize
+                ((len / (2.0 * r)).round() - 1.0).max(0.0)
             })
             .product();
+        let n = match b.get("shape") {
+            None => boxed,
+            Some(shape) => {
+                exact = false;
+                let inside = helix_volume(shape) / (2.0 * r).powi(3);
+                match shape["keep"].as_str().unwrap_or("inside") {
+                    "inside" => inside,
+                    "outside" => boxed - inside,
+                    other => panic!("shape.keep {other}"),
+                }
+            }
+        };
         if fluid_ids.contains(b["id"].as_str().expect("id")) {
             fluid += n;
         } else {
             solid += n;
         }
     }
-    (fluid, solid)
+    (fluid, solid, exact)
 }
 
 /// Loader warnings other than the volume-map stand-in.
@@ -119,8 +145,8 @@ fn unexpected_warnings(loaded: &LoadedScene) -> Vec<&String> {
 }
 
 /// Every scene file loaded once, at its own radius (all of them together
-/// take well under a second in release builds, siggraph/paper's ~670K
-/// particles included).
+/// take a few seconds in release builds on 2 cores, fusilli/paper's ~1.1M
+/// and siggraph/paper's ~670K particles included).
 fn loaded() -> &'static Vec<(String, Value, LoadedScene)> {
     static LOADED: OnceLock<Vec<(String, Value, LoadedScene)>> = OnceLock::new();
     LOADED.get_or_init(|| {
@@ -150,22 +176,36 @@ fn every_scene_file_loads_cleanly_with_a_description() {
         );
         assert_eq!(scene.description.as_deref(), Some(raw.trim()), "{name}");
 
-        // The loader's counts are the JSON rule's.
+        // The loader's counts are the JSON rule's; with helix shapes the
+        // analytic volume's within a few % (MODEL.md §1: V⁰ = (2r)³).
         let r = scene.world.particle_radius;
-        let (fluid, solid) = json_counts(json, r);
-        assert_eq!(
-            (scene.world.fluid.len(), scene.world.solid.len()),
-            (fluid, solid),
-            "{name} at r = {r}: loader vs the rule round((end-start)/2r)-1"
-        );
+        let (fluid, solid, exact) = json_counts(json, r);
+        let loaded = (scene.world.fluid.len(), scene.world.solid.len());
+        if exact {
+            assert_eq!(
+                loaded,
+                (fluid as usize, solid as usize),
+                "{name} at r = {r}: loader vs the rule round((end-start)/2r)-1"
+            );
+        } else {
+            for (what, n, want) in [("fluid", loaded.0, fluid), ("solid", loaded.1, solid)] {
+                let off = n as f64 / want - 1.0;
+                assert!(
+                    off.abs() <= 0.04,
+                    "{name} at r = {r}: {n} {what} particles, the shapes' volume says \
+                     {want:.0} ({:+.1} %)",
+                    100.0 * off
+                );
+            }
+        }
         // Where the file has blocks of a kind, the world has particles of it.
         let has_solid_material = json["Materials"]
             .as_array()
             .expect("Materials")
             .iter()
             .any(|m| m["PIISPH"]["isFluid"] == Value::Bool(false));
-        assert!(fluid > 0, "{name}: no fluid particles");
-        assert_eq!(solid > 0, has_solid_material, "{name}: solid particles");
+        assert!(loaded.0 > 0, "{name}: no fluid particles");
+        assert_eq!(loaded.1 > 0, has_solid_material, "{name}: solid particles");
     }
 }
 
@@ -308,6 +348,16 @@ fn table1(name: &str) -> Option<Table1> {
                 ..BASE
             }
         }
+        ("fusilli", _) => Table1 {
+            solid_density: 1500.0,
+            porosity: 0.8,
+            youngs_modulus: 1e8,
+            poissons_ratio: 0.4,
+            adhesion: 2400.0,
+            falloff: 0.88,
+            drag: 1.0,
+            ..BASE
+        },
         ("siggraph", _) => Table1 {
             solid_density: 50000.0,
             porosity: 0.75,
@@ -335,6 +385,7 @@ const PAPER: &[(&str, f64, Option<(f64, f64)>)] = &[
     ("buoyancy", 0.01, Some((242.0e3, 18.4e3))),
     ("seepage", 0.01, Some((110.6e3, 110.6e3))),
     ("siggraph", 0.0075, Some((425.3e3, 240.4e3))),
+    ("fusilli", 0.0075, Some((1000.0e3, 78.7e3))),
 ];
 
 /// Named variants each scene must have (besides default and paper).
@@ -633,9 +684,17 @@ fn paper_files_are_their_default_at_table_1_radius_with_table_2_counts() {
                     "{scene}: block {key} {x:?} (paper) vs {y:?} (default)"
                 );
             }
+            assert_eq!(a.get("shape"), b.get("shape"), "{scene}: block shapes");
         }
 
-        let (fluid, solid) = json_counts(&paper, *r_paper);
+        // The loader's counts (checked against the JSON above).
+        let world = &loaded()
+            .iter()
+            .find(|(n, _, _)| *n == format!("{scene}/paper"))
+            .expect("loaded")
+            .2
+            .world;
+        let (fluid, solid) = (world.fluid.len(), world.solid.len());
         match table2 {
             Some((f2, s2)) => {
                 for (what, n, want) in [("fluid", fluid, f2), ("solid", solid, s2)] {

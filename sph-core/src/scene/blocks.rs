@@ -1,14 +1,25 @@
 //! The `FluidBlocks` array: boxes of particles of one material each
 //! (MODEL.md §1). `scale` multiplies `start`/`end`, `translation` shifts them.
+//! An optional `shape` keeps only the lattice points inside (or outside) it
+//! (`shape.rs`).
 
 use super::error::{quoted, SceneError};
 use super::json::{Notes, Obj};
+use super::shape::{parse_shape, BlockShape};
 use crate::material::{MaterialId, Materials};
 use nalgebra::Vector3;
 
 type Result<T> = std::result::Result<T, SceneError>;
 
-const BLOCK_KEYS: &[&str] = &["id", "denseMode", "start", "end", "translation", "scale"];
+const BLOCK_KEYS: &[&str] = &[
+    "id",
+    "denseMode",
+    "start",
+    "end",
+    "translation",
+    "scale",
+    "shape",
+];
 
 /// One block, in world coordinates.
 #[derive(Clone, Debug, PartialEq)]
@@ -18,6 +29,8 @@ pub(crate) struct BlockSpec {
     pub material: MaterialId,
     pub min: Vector3<f64>,
     pub max: Vector3<f64>,
+    /// Keeps only some of the box's lattice points (None: all of them).
+    pub shape: Option<BlockShape>,
 }
 
 impl BlockSpec {
@@ -85,6 +98,14 @@ fn parse_block(b: &Obj, materials: &Materials, notes: &mut Notes) -> Result<Bloc
             "must be positive on every axis",
         ));
     }
+    let shape = parse_shape(b, &translation, notes)?;
+    if shape.is_some() && scale != Vector3::repeat(1.0) {
+        return Err(SceneError::unsupported(
+            &b.key_path("scale"),
+            fmt_vec(&scale),
+            "a block with a shape cannot be scaled (give the shape's own sizes)",
+        ));
+    }
     let min = start.component_mul(&scale) + translation;
     let max = end.component_mul(&scale) + translation;
     if !(min.iter().chain(max.iter()).all(|c| c.is_finite())) {
@@ -99,5 +120,6 @@ fn parse_block(b: &Obj, materials: &Materials, notes: &mut Notes) -> Result<Bloc
         material,
         min,
         max,
+        shape,
     })
 }

@@ -1,7 +1,8 @@
 //! Scene files in SPlisHSPlasH's JSON format (the subset the reference scenes
 //! and this project's built-in scenes use), turned into a [`World`]:
 //! `Configuration` (+ its `PIISPH` block), `Materials`, `FluidBlocks`
-//! sampled as MODEL.md §1 says, `RigidBodies` (static boxes) sampled with
+//! sampled as MODEL.md §1 says (optionally cut to a procedural `shape`, a
+//! twisted helix), `RigidBodies` (static boxes) sampled with
 //! Akinci boundary particles (§1), and an optional one-line `Description`.
 //!
 //! Parsing walks `serde_json::Value`s so that every error names the file,
@@ -12,10 +13,12 @@ mod blocks;
 mod bodies;
 mod config;
 mod error;
+mod helix;
 mod json;
 mod materials;
 mod placement;
 mod sample;
+mod shape;
 #[cfg(test)]
 mod tests;
 
@@ -223,12 +226,27 @@ fn load(text: &str, origin: &str, overrides: &SceneOverrides) -> Result<LoadedSc
     let mut solid = ParticleSet::default();
     let mut objects = 0u32;
     for b in &blocks {
+        if sample::shape_is_clipped(b, r) {
+            let shape = b.shape.as_ref().map_or("", |s| s.path.as_str());
+            notes.warnings.push(format!(
+                "{shape} reaches beyond the lattice of {} {} at particle radius {r}: \
+                 the part outside is cut off",
+                b.path,
+                b.extent()
+            ));
+        }
         let positions = sample::sample_block(b, r);
         if positions.is_empty() {
-            notes.warnings.push(format!(
-                "{} is too thin for particle radius {r}: no particles",
-                b.path
-            ));
+            notes.warnings.push(match &b.shape {
+                None => format!(
+                    "{} is too thin for particle radius {r}: no particles",
+                    b.path
+                ),
+                Some(s) => format!(
+                    "{}: no lattice point of {} at particle radius {r} is kept: no particles",
+                    s.path, b.path
+                ),
+            });
             continue;
         }
         placement::check_placement(b, &positions, &bodies, r)?;

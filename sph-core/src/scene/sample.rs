@@ -4,6 +4,7 @@
 
 use super::blocks::BlockSpec;
 use super::error::{SceneError, SceneErrorKind};
+use super::shape::Keep;
 use crate::boundary::{Geometry, Shape};
 use nalgebra::Vector3;
 
@@ -40,11 +41,86 @@ pub(crate) fn axis_counts(
     std::array::from_fn(|a| (((max[a] - min[a]) / d).round() - 1.0).max(0.0))
 }
 
-/// Number of particles a block gets.
+/// A block's lattice: particles per axis (as floats), the first point and
+/// the spacing `2r`.
+pub(crate) struct Lattice {
+    pub counts: [f64; 3],
+    pub first: Vector3<f64>,
+    pub spacing: f64,
+}
+
+/// Per axis, the range `[from, to)` of lattice indices (as floats) to visit.
+type Window = [(f64, f64); 3];
+
+impl Lattice {
+    /// The lattice of a box, centred in it (see [`sample_block`]).
+    pub(crate) fn of(min: &Vector3<f64>, max: &Vector3<f64>, particle_radius: f64) -> Self {
+        let spacing = 2.0 * particle_radius;
+        let counts = axis_counts(min, max, particle_radius);
+        let span = Vector3::from_fn(|a, _| (counts[a] - 1.0).max(0.0) * spacing);
+        Self {
+            counts,
+            first: (min + max - span) * 0.5,
+            spacing,
+        }
+    }
+
+    /// The last point (meaningful where every count is positive).
+    pub(crate) fn last(&self) -> Vector3<f64> {
+        Vector3::from_fn(|a, _| self.first[a] + (self.counts[a] - 1.0).max(0.0) * self.spacing)
+    }
+
+    fn point(&self, i: usize, j: usize, k: usize) -> Vector3<f64> {
+        self.first + Vector3::new(i as f64, j as f64, k as f64) * self.spacing
+    }
+
+    fn everything(&self) -> Window {
+        self.counts.map(|n| (0.0, n))
+    }
+
+    /// The indices of the points in the box `lo..hi`, widened by one point
+    /// on each side against round-off.
+    fn within(&self, lo: &Vector3<f64>, hi: &Vector3<f64>) -> Window {
+        std::array::from_fn(|a| {
+            let from = ((lo[a] - self.first[a]) / self.spacing).floor() - 1.0;
+            let to = ((hi[a] - self.first[a]) / self.spacing).ceil() + 2.0;
+            let from = from.clamp(0.0, self.counts[a]);
+            (from, to.clamp(from, self.counts[a]))
+        })
+    }
+}
+
+/// The lattice points a block's sampling visits: all of them, or for a
+/// shape that keeps its inside only those in the shape's bounding box.
+fn window(block: &BlockSpec, lattice: &Lattice) -> Window {
+    match &block.shape {
+        Some(shape) if shape.keep == Keep::Inside => {
+            let (lo, hi) = shape.helix.bounds();
+            lattice.within(&lo, &hi)
+        }
+        _ => lattice.everything(),
+    }
+}
+
+/// Number of particles a block gets, or for a block with a shape an upper
+/// bound: the lattice points sampling visits (it tests each one).
 pub(crate) fn block_count(block: &BlockSpec, particle_radius: f64) -> f64 {
-    axis_counts(&block.min, &block.max, particle_radius)
-        .iter()
-        .product()
+    let lattice = Lattice::of(&block.min, &block.max, particle_radius);
+    window(block, &lattice).iter().map(|(a, b)| b - a).product()
+}
+
+/// Whether a shape that keeps its inside may reach beyond the block's
+/// lattice (its bounding box reaches a lattice point beyond the last one on
+/// some side), so that the block's box cuts part of it off.
+pub(crate) fn shape_is_clipped(block: &BlockSpec, particle_radius: f64) -> bool {
+    let Some(shape) = block.shape.as_ref().filter(|s| s.keep == Keep::Inside) else {
+        return false;
+    };
+    let lattice = Lattice::of(&block.min, &block.max, particle_radius);
+    let (lo, hi) = shape.helix.bounds();
+    let last = lattice.last();
+    (0..3)
+        .any(|a| lo[a] <= lattice.first[a] - lattice.spacing || hi[a] >= last[a] + lattice.spacing)
 }
 
 /// Boundary particles a body gets: exactly the lattice points that
@@ -113,17 +189,21 @@ pub(crate) fn check_memory(
 /// reference rule would leave a gap of only r on the far side and start the
 /// particles next to a wall compressed (Akinci boundaries count the wall
 /// layer fully), so the rounding slack is split between both sides.
+///
+/// A block with a shape keeps the points of this lattice that the shape
+/// keeps, in the same order.
 pub(crate) fn sample_block(block: &BlockSpec, particle_radius: f64) -> Vec<Vector3<f64>> {
-    let d = 2.0 * particle_radius;
-    let counts = axis_counts(&block.min, &block.max, particle_radius);
-    let [nx, ny, nz] = counts.map(|n| n as usize);
-    let span = Vector3::from_fn(|a, _| (counts[a] - 1.0).max(0.0) * d);
-    let first = (block.min + block.max - span) * 0.5;
-    let mut out = Vec::with_capacity(nx * ny * nz);
-    for i in 0..nx {
-        for j in 0..ny {
-            for k in 0..nz {
-                out.push(first + Vector3::new(i as f64, j as f64, k as f64) * d);
+    let lattice = Lattice::of(&block.min, &block.max, particle_radius);
+    let [(i0, i1), (j0, j1), (k0, k1)] =
+        window(block, &lattice).map(|(a, b)| (a as usize, b as usize));
+    let mut out = Vec::with_capacity((i1 - i0) * (j1 - j0) * (k1 - k0));
+    for i in i0..i1 {
+        for j in j0..j1 {
+            for k in k0..k1 {
+                let p = lattice.point(i, j, k);
+                if block.shape.as_ref().map_or(true, |s| s.keeps(&p)) {
+                    out.push(p);
+                }
             }
         }
     }
@@ -140,6 +220,7 @@ mod tests {
             material: 0,
             min: Vector3::from(min),
             max: Vector3::from(max),
+            shape: None,
         }
     }
 

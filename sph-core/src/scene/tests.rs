@@ -713,3 +713,251 @@ fn unknown_keys_give_one_warning_line() {
     // The obstacle adds boundary particles with body id 1.
     assert!(s.world.boundary.body.contains(&1));
 }
+
+/// `small()` with the sponge replaced by a helix (a fusilli lying along x,
+/// centre (0, 0.6, 0)) cut from a box around it, at particle radius `r`.
+fn helix_scene(blades: u32, r: f64) -> Value {
+    let mut v = small();
+    v["Configuration"]["particleRadius"] = json!(r);
+    v["FluidBlocks"][0]["end"] = json!([0.4, 0.3, 0.4]);
+    v["FluidBlocks"][1] = json!({
+        "id": "sponge", "start": [-0.46, 0.34, -0.3], "end": [0.46, 0.86, 0.3],
+        "shape": { "type": "helix", "center": [0, 0.6, 0], "axis": [1, 0, 0],
+                   "length": 0.8, "radius": 0.2, "thickness": 0.06, "turns": 1.5,
+                   "blades": blades }
+    });
+    v
+}
+
+/// Analytic volume of a twisted strip body: the cross-section of `n`
+/// strips `R × t` from the axis, overlapping near it, times the length.
+fn helix_volume(n: f64, length: f64, radius: f64, thickness: f64) -> f64 {
+    let overlap = if n == 2.0 {
+        0.0
+    } else {
+        n * (thickness / 2.0).powi(2) / (std::f64::consts::PI / n).tan()
+    };
+    (n * radius * thickness - overlap) * length
+}
+
+fn bits(p: &Vector3<f64>) -> [u64; 3] {
+    [p.x.to_bits(), p.y.to_bits(), p.z.to_bits()]
+}
+
+#[test]
+fn helix_block_has_the_analytic_volume() {
+    // 2r = 1 cm: six particles across a blade.
+    let r = 0.005;
+    for blades in [2u32, 3, 4] {
+        let s = load_value(&helix_scene(blades, r)).expect("valid");
+        assert!(s.warnings.is_empty(), "{:?}", s.warnings);
+        let volume = s.world.solid.len() as f64 * (2.0 * r).powi(3);
+        let want = helix_volume(blades as f64, 0.8, 0.2, 0.06);
+        let off = volume / want - 1.0;
+        assert!(
+            off.abs() < 0.02,
+            "{blades} blades: {} particles, {volume:.5} m³ vs {want:.5} m³ ({:+.2} %)",
+            s.world.solid.len(),
+            100.0 * off
+        );
+    }
+    // Coarser (2r = 2 cm, three across a blade): still within a few %.
+    let s = load_value(&helix_scene(3, 0.01)).expect("valid");
+    let volume = s.world.solid.len() as f64 * 0.02f64.powi(3);
+    let off = volume / helix_volume(3.0, 0.8, 0.2, 0.06) - 1.0;
+    assert!(off.abs() < 0.05, "{:+.2} %", 100.0 * off);
+}
+
+#[test]
+fn helix_particles_are_the_block_lattice_points_inside_the_helix() {
+    let r = 0.01;
+    let s = load_value(&helix_scene(3, r)).expect("valid");
+    let v = helix_scene(3, r);
+    let root = json::Obj::new(&v, String::new()).unwrap();
+    let materials = materials::parse_materials(&root, &mut json::Notes::default()).unwrap();
+    let blocks = blocks::parse_blocks(&root, &materials, &mut json::Notes::default()).unwrap();
+    let helix = blocks[1].shape.clone().expect("shape").helix;
+    // The block's plain lattice, every point of it.
+    let mut plain = blocks[1].clone();
+    plain.shape = None;
+    let lattice = sample::sample_block(&plain, r);
+    assert_eq!(lattice.len(), 45 * 25 * 29);
+    let inside: Vec<_> = lattice.iter().filter(|p| helix.contains(p)).collect();
+    // The loader's particles are exactly those points, in lattice order.
+    assert_eq!(s.world.solid.len(), inside.len());
+    for (p, q) in s.world.solid.position.iter().zip(&inside) {
+        assert_eq!(bits(p), bits(q));
+    }
+    // Rotating a particle by a blade period (2π/3) about the axis, and
+    // nothing else, lands inside the body again (up to round-off for the
+    // lattice points on its surface); by half a period, often not.
+    let period = std::f64::consts::TAU / 3.0;
+    let tolerant = helix.grown(1e-9);
+    let mut left = 0;
+    for p in &s.world.solid.position {
+        for k in 1..3 {
+            let q = helix.rotate_about_axis(p, k as f64 * period);
+            assert!(tolerant.contains(&q), "{p:?} turned by {k}/3");
+        }
+        left += usize::from(!tolerant.contains(&helix.rotate_about_axis(p, 0.5 * period)));
+    }
+    assert!(
+        left * 2 > s.world.solid.len(),
+        "{left} of {}",
+        s.world.solid.len()
+    );
+    // The axis is inside at every s: the lattice line through the centre
+    // (y = 0.6, z = 0 are lattice coordinates here) is all particles
+    // (0.4 from the centre are the ends, where round-off decides).
+    let on_axis = lattice
+        .iter()
+        .filter(|p| (p.y - 0.6).abs() < 1e-9 && p.z.abs() < 1e-9 && p.x.abs() < 0.395)
+        .count();
+    let kept_on_axis = s
+        .world
+        .solid
+        .position
+        .iter()
+        .filter(|p| (p.y - 0.6).abs() < 1e-9 && p.z.abs() < 1e-9 && p.x.abs() < 0.395)
+        .count();
+    assert_eq!((on_axis, kept_on_axis), (39, 39));
+}
+
+#[test]
+fn helix_keep_outside_is_the_complement() {
+    let r = 0.01;
+    let mut v = helix_scene(3, r);
+    let inside = load_value(&v).expect("valid");
+    v["FluidBlocks"][1]["shape"]["keep"] = json!("outside");
+    let outside = load_value(&v).expect("valid");
+    assert_eq!(
+        inside.world.solid.len() + outside.world.solid.len(),
+        45 * 25 * 29
+    );
+    let kept: std::collections::HashSet<[u64; 3]> =
+        inside.world.solid.position.iter().map(bits).collect();
+    assert!(outside
+        .world
+        .solid
+        .position
+        .iter()
+        .all(|p| !kept.contains(&bits(p))));
+    // A translated block moves its shape along.
+    let mut v = helix_scene(3, r);
+    v["FluidBlocks"][1]["translation"] = json!([0.02, 0.04, 0.0]);
+    let moved = load_value(&v).expect("valid");
+    assert_eq!(moved.world.solid.len(), inside.world.solid.len());
+    for (p, q) in moved
+        .world
+        .solid
+        .position
+        .iter()
+        .zip(&inside.world.solid.position)
+    {
+        assert!((p - q - Vector3::new(0.02, 0.04, 0.0)).norm() < 1e-12);
+    }
+}
+
+#[test]
+fn helix_estimates_cut_off_shapes_and_bad_keys() {
+    // A box that cuts the helix: a warning naming the shape.
+    let mut v = helix_scene(3, 0.01);
+    v["FluidBlocks"][1]["end"] = json!([0.3, 0.86, 0.3]);
+    let s = load_value(&v).expect("valid");
+    assert!(
+        s.warnings
+            .iter()
+            .any(|w| w.starts_with("FluidBlocks[1].shape reaches beyond") && w.contains("cut off")),
+        "{:?}",
+        s.warnings
+    );
+    // The memory estimate counts the lattice points in the shape's box:
+    // a huge helix is refused up front, a huge box around a small one is not.
+    let mut v = helix_scene(3, 0.01);
+    v["FluidBlocks"][1]["start"] = json!([-1e4, -1e4, -1e4]);
+    v["FluidBlocks"][1]["end"] = json!([1e4, 1e4, 1e4]);
+    let started = std::time::Instant::now();
+    let s = load_value(&v).expect("only the helix's box is sampled");
+    assert!(started.elapsed().as_secs_f64() < 1.0);
+    // (Another box, another lattice offset: about the same count.)
+    let volume = s.world.solid.len() as f64 * 0.02f64.powi(3);
+    let off = volume / helix_volume(3.0, 0.8, 0.2, 0.06) - 1.0;
+    assert!(off.abs() < 0.05, "{:+.2} %", 100.0 * off);
+    v["FluidBlocks"][1]["shape"]["length"] = json!(1e4);
+    v["FluidBlocks"][1]["shape"]["radius"] = json!(1e3);
+    v["FluidBlocks"][1]["shape"]["thickness"] = json!(1e2);
+    let e = expect_err(&v, SceneErrorKind::TooLarge, "FluidBlocks[1]", "GB");
+    assert!(
+        e.to_string().contains("use a larger particle radius"),
+        "{e}"
+    );
+    // Keys, each named with its value.
+    let cases: &[(&str, Value, SceneErrorKind, &str)] = &[
+        (
+            "type",
+            json!("torus"),
+            SceneErrorKind::Unsupported,
+            "\"torus\"",
+        ),
+        (
+            "axis",
+            json!([0, 0, 0]),
+            SceneErrorKind::Invalid,
+            "[0, 0, 0]",
+        ),
+        ("length", json!(0), SceneErrorKind::Invalid, "= 0:"),
+        ("radius", json!(-0.2), SceneErrorKind::Invalid, "-0.2"),
+        ("thickness", json!(0.35), SceneErrorKind::Invalid, "0.35"),
+        ("blades", json!(7), SceneErrorKind::Invalid, "= 7:"),
+        ("blades", json!(2.5), SceneErrorKind::Invalid, "2.5"),
+        ("turns", json!("NaN"), SceneErrorKind::Invalid, "\"NaN\""),
+        ("keep", json!("both"), SceneErrorKind::Invalid, "\"both\""),
+        ("center", json!([0, 1]), SceneErrorKind::Type, "[0,1]"),
+    ];
+    for (key, value, kind, shown) in cases {
+        let mut v = helix_scene(3, 0.01);
+        v["FluidBlocks"][1]["shape"][*key] = value.clone();
+        expect_err(&v, *kind, &format!("FluidBlocks[1].shape.{key}"), shown);
+    }
+    for key in [
+        "type",
+        "center",
+        "axis",
+        "length",
+        "radius",
+        "thickness",
+        "turns",
+    ] {
+        let mut v = helix_scene(3, 0.01);
+        v["FluidBlocks"][1]["shape"]
+            .as_object_mut()
+            .unwrap()
+            .remove(key);
+        expect_err(
+            &v,
+            SceneErrorKind::Missing,
+            &format!("FluidBlocks[1].shape.{key}"),
+            "missing",
+        );
+    }
+    let mut v = helix_scene(3, 0.01);
+    v["FluidBlocks"][1]["shape"] = json!([1, 2]);
+    expect_err(&v, SceneErrorKind::Type, "FluidBlocks[1].shape", "[1,2]");
+    let mut v = helix_scene(3, 0.01);
+    v["FluidBlocks"][1]["scale"] = json!([2, 2, 2]);
+    expect_err(
+        &v,
+        SceneErrorKind::Unsupported,
+        "FluidBlocks[1].scale",
+        "[2, 2, 2]",
+    );
+    let mut v = helix_scene(3, 0.01);
+    v["FluidBlocks"][1]["shape"]["center"] = json!([1e308, 0, 0]);
+    v["FluidBlocks"][1]["translation"] = json!([1e308, 0, 0]);
+    expect_err(&v, SceneErrorKind::Invalid, "FluidBlocks[1].shape", "inf");
+    // An unknown shape key is listed with the other unused keys.
+    let mut v = helix_scene(3, 0.01);
+    v["FluidBlocks"][1]["shape"]["colour"] = json!("gold");
+    let s = load_value(&v).expect("valid");
+    assert!(unused_line(&s).contains("colour"));
+}

@@ -133,6 +133,16 @@ fn remove(v: &mut Value, key: &str) {
     v.as_object_mut().expect("object").remove(key);
 }
 
+/// Give the sponge's block a valid helix shape (a 3-blade fusilli along x
+/// inside the block) and return the shape, for a case to spoil.
+fn helix_sponge(v: &mut Value) -> &mut Value {
+    v["FluidBlocks"][1]["shape"] = json!({
+        "type": "helix", "center": [0, 0.65, 0], "axis": [1, 0, 0], "length": 0.3,
+        "radius": 0.12, "thickness": 0.1, "turns": 0.5, "blades": 3
+    });
+    &mut v["FluidBlocks"][1]["shape"]
+}
+
 /// Every malformed scene, from JSON syntax to physics ranges and layout.
 pub fn cases() -> Vec<Case> {
     vec![
@@ -726,6 +736,98 @@ pub fn cases() -> Vec<Case> {
             },
             "FluidBlocks[0]",
             "GB at ~1 KB per particle",
+        ),
+        // --- block shapes (a helix cut from the sponge's block) ----------------
+        mutate(
+            "shape_type_unknown",
+            |v| helix_sponge(v)["type"] = json!("torus"),
+            "FluidBlocks[1].shape.type",
+            "= \"torus\"",
+        ),
+        mutate(
+            "shape_not_an_object",
+            |v| v["FluidBlocks"][1]["shape"] = json!(5),
+            "FluidBlocks[1].shape",
+            "= 5",
+        ),
+        mutate(
+            "shape_axis_zero",
+            |v| helix_sponge(v)["axis"] = json!([0, 0, 0]),
+            "FluidBlocks[1].shape.axis",
+            "= [0, 0, 0]",
+        ),
+        mutate(
+            "shape_axis_two_numbers",
+            |v| helix_sponge(v)["axis"] = json!([1, 0]),
+            "FluidBlocks[1].shape.axis",
+            "= [1,0]",
+        ),
+        mutate(
+            "shape_length_negative",
+            |v| helix_sponge(v)["length"] = json!(-0.4),
+            "FluidBlocks[1].shape.length",
+            "= -0.4",
+        ),
+        mutate(
+            "shape_radius_missing",
+            |v| remove(helix_sponge(v), "radius"),
+            "FluidBlocks[1].shape.radius",
+            "missing",
+        ),
+        mutate(
+            "shape_thickness_merges_the_blades",
+            |v| helix_sponge(v)["thickness"] = json!(0.25),
+            "FluidBlocks[1].shape.thickness",
+            "= 0.25",
+        ),
+        mutate(
+            "shape_one_blade",
+            |v| helix_sponge(v)["blades"] = json!(1),
+            "FluidBlocks[1].shape.blades",
+            "= 1:",
+        ),
+        mutate(
+            "shape_turns_string",
+            |v| helix_sponge(v)["turns"] = json!("two"),
+            "FluidBlocks[1].shape.turns",
+            "= \"two\"",
+        ),
+        mutate(
+            "shape_keep_unknown",
+            |v| helix_sponge(v)["keep"] = json!("both"),
+            "FluidBlocks[1].shape.keep",
+            "= \"both\"",
+        ),
+        mutate(
+            "shape_block_scaled",
+            |v| {
+                helix_sponge(v);
+                v["FluidBlocks"][1]["scale"] = json!([2, 2, 2]);
+            },
+            "FluidBlocks[1].scale",
+            "= [2, 2, 2]",
+        ),
+        mutate(
+            "shape_absurdly_large",
+            |v| {
+                let s = helix_sponge(v);
+                s["length"] = json!(1e4);
+                s["radius"] = json!(1e3);
+                s["thickness"] = json!(1e2);
+                v["FluidBlocks"][1]["start"] = json!([-1e4, -1e4, -1e4]);
+                v["FluidBlocks"][1]["end"] = json!([1e4, 1e4, 1e4]);
+            },
+            "FluidBlocks[1]",
+            "GB at ~1 KB per particle",
+        ),
+        mutate(
+            "shape_outside_the_container",
+            |v| {
+                helix_sponge(v)["center"] = json!([0, 1.5, 0]);
+                v["FluidBlocks"][1]["end"] = json!([0.2, 2.0, 0.2]);
+            },
+            "FluidBlocks[1]",
+            "outside the container RigidBodies[0]",
         ),
         // --- rigid bodies and unsupported features --------------------------
         mutate(
