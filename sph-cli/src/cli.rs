@@ -209,6 +209,11 @@ pub struct BenchArgs {
     #[arg(long, value_name = "N", default_value_t = 50, value_parser = clap::value_parser!(u64).range(1..), allow_negative_numbers = true, help_heading = "Run")]
     pub steps: u64,
 
+    /// Simulated seconds to run (unmeasured) before the measured steps, so
+    /// that they see the scene in motion rather than at rest.
+    #[arg(long, value_name = "T", default_value_t = 0.0, value_parser = non_negative_f64, help_heading = "Run")]
+    pub from: f64,
+
     /// Worker threads [default: all cores].
     #[arg(long, value_name = "N", value_parser = clap::value_parser!(u64).range(1..), allow_negative_numbers = true, help_heading = "Run")]
     pub threads: Option<u64>,
@@ -284,6 +289,15 @@ fn positive_count(s: &str) -> Result<usize, String> {
         Ok(n) if n >= 1 => Ok(n),
         Ok(_) => Err(format!("`{s}` must be at least 1")),
         Err(_) => Err(format!("`{s}` is not a whole number of at least 1")),
+    }
+}
+
+/// A finite number of at least zero.
+fn non_negative_f64(s: &str) -> Result<f64, String> {
+    match s.trim().parse::<f64>() {
+        Ok(v) if v.is_finite() && v >= 0.0 => Ok(v),
+        Ok(_) => Err(format!("`{s}` must be a finite number of at least 0")),
+        Err(_) => Err(format!("`{s}` is not a number")),
     }
 }
 

@@ -86,7 +86,11 @@ pub fn bench(args: &BenchArgs) -> Result<(), CliError> {
                     );
                 }
                 let mut sim = Simulation::new(world, SimulationOptions::default());
-                let measured = measure(&mut sim, Stretch::Steps(steps));
+                let warm_up = measure(&mut sim, Stretch::Until(args.from));
+                let measured = match warm_up.error {
+                    Some(_) => warm_up,
+                    None => measure(&mut sim, Stretch::Steps(steps)),
+                };
                 if let (Some(e), false) = (&measured.error, args.quiet) {
                     eprintln!("bench: {} at r = {r} m failed: {e}", scene.name);
                 }
@@ -104,7 +108,7 @@ pub fn bench(args: &BenchArgs) -> Result<(), CliError> {
         }
     }
     let machine = report::Machine::this_one(threads);
-    let markdown = report::markdown(&rows, &machine, steps);
+    let markdown = report::markdown(&rows, &machine, steps, args.from);
     let _ = std::io::stdout().lock().write_all(markdown.as_bytes());
     if let Some(path) = &args.out {
         write_atomic(path, markdown.as_bytes())?;

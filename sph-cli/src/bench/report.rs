@@ -100,12 +100,12 @@ fn opt(v: Option<f64>, digits: usize) -> String {
     v.map_or_else(|| "—".to_string(), |v| format!("{v:.digits$}"))
 }
 
-pub fn markdown(rows: &[BenchRow], machine: &Machine, steps: usize) -> String {
+pub fn markdown(rows: &[BenchRow], machine: &Machine, steps: usize, from: f64) -> String {
     let mut s = String::new();
     let _ = writeln!(s, "Machine: {}.", machine.describe());
     let _ = writeln!(
         s,
-        "Per-step means over {steps} steps from t = 0, output off; times in ms. \
+        "Per-step means over {steps} steps from t = {from} s, output off; times in ms. \
          Under each run: the published row and ours / published, per particle \
          (step) and per particle and iteration (non-pressure CG, pressure); below 1 \
          is cheaper. Table 2 was measured on the authors' machine, so only these \
