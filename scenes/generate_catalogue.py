@@ -542,7 +542,7 @@ def cfl_configuration(r, stop_at, drag, adhesion, falloff):
 #
 # With Table 1's nu 0.49 the skeleton is nearly incompressible (lambda =
 # 4.1 MPa against mu = 84 kPa, MODEL.md §3): squeezed, the sponge spreads
-# up and sideways at almost constant volume and keeps most of its water.
+# up and sideways more than it compresses and gives up less water.
 # The reference code drops lambda from the volume term (MODEL.md §3, known
 # discrepancy), so the paper's sponge had mu = 84 kPa and no lambda; the
 # variant `lambda0` has exactly that (E = 2 mu = 167.8 kPa, nu 0) and gives
@@ -633,8 +633,9 @@ def sponge_build(r, p):
 # at 3.5 cm, 4r at 1 cm: the tank is 42 spacings wide at 3.5 cm).  A propeller on a vertical shaft
 # (a square hub and four blades 0.65 m long, 0.2 m chord, pitched 25°,
 # built from rotated boxes that share one motion) is lowered from above
-# into the surface (0.25 m at 0.5 m/s), spins up in three steps to half a
-# turn per second (tip speed 2.2 m/s) and stirs the pool: the objects are
+# into the surface (0.25 m at 0.5 m/s), spins up in three steps to one
+# turn per second (tip speed 4.4 m/s; at 1 cm the blade tips set the CFL
+# step, 0.9 ms) and stirs the pool: the objects are
 # hit by the blades and carried around by the swirl.  The objects stand
 # between the blades at t = 0 and reach into their sweep.
 
@@ -647,7 +648,7 @@ PROP = {
     "thickness": 0.04,
     "pitch": math.radians(25.0),
     "blades": 4,
-    "omega": math.pi,     # rad/s at full speed
+    "omega": 2 * math.pi, # rad/s at full speed
     "lower": (0.25, 0.5), # lowered by 0.25 m at 0.5 m/s from t = 0
     "spin_steps": (0.3, 0.3),  # at 1/3 and 2/3 of omega for 0.3 s each
 }
@@ -742,8 +743,8 @@ def propeller_build(r, p):
     desc = (
         "Propeller: four light porous cubes (rho_s 150, phi 0.55, E 750 kPa, nu 0.33, C 75 N/m, eta 0.8, "
         "drag 1 Pa s; they float) dropped into a pool are pushed around by a kinematic propeller "
-        f"(four pitched blades, 0.7 m radius) lowered into the surface and spun up to {PROP['omega'] / (2 * math.pi):g} "
-        f"turns per second by {spun_up:g} s; CFL time step"
+        f"(four pitched blades, 0.7 m radius) lowered into the surface and spun up by {spun_up:g} s to "
+        f"{PROP['omega']:.3g} rad/s (tip speed {PROP['omega'] * PROP['outer']:.2g} m/s); CFL time step"
     )
     return desc, scene(
         desc,

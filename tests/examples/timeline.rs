@@ -85,6 +85,7 @@ fn main() {
     let start = Instant::now();
     let mut next = every;
     let (mut steps, mut window_start, mut cg, mut pit) = (0usize, Instant::now(), 0usize, 0usize);
+    let mut turned = 0.0;
     while sim.time < until - 1e-9 {
         let t = sim.time;
         let report = match sim.step() {
@@ -95,6 +96,20 @@ fn main() {
             }
         };
         steps += 1;
+        // Mean angular velocity of the solids about the vertical axis
+        // through the origin (a propeller's swirl, rad/s), and the angle
+        // it has carried them round so far.
+        let set = &sim.particles.dynamic;
+        let swirl = sim
+            .particles
+            .solid_range()
+            .map(|k| {
+                let (x, v) = (set.position[k], set.velocity[k]);
+                (x.z * v.x - x.x * v.z) / (x.x * x.x + x.z * x.z).max(1e-6)
+            })
+            .sum::<f64>()
+            / sim.particles.n_solid().max(1) as f64;
+        turned += swirl * report.dt;
         cg += report.cg_iterations();
         pit += report.pressure.iterations;
         if sim.time >= next - 1e-9 {
@@ -107,27 +122,16 @@ fn main() {
                 ),
                 |(lo, hi), p| (lo.inf(p), hi.sup(p)),
             );
-            // Mean angular velocity of the solids about the vertical axis
-            // through the origin (a propeller's swirl), rad/s.
-            let set = &sim.particles.dynamic;
-            let swirl = sim
-                .particles
-                .solid_range()
-                .map(|k| {
-                    let (x, v) = (set.position[k], set.velocity[k]);
-                    (x.z * v.x - x.x * v.z) / (x.x * x.x + x.z * x.z).max(1e-6)
-                })
-                .sum::<f64>()
-                / sim.particles.n_solid().max(1) as f64;
             let ms = window_start.elapsed().as_secs_f64() * 1e3 / steps as f64;
             println!(
-                "t {:.3} dt {:.2}ms in_solid {:.4} sat {:.3} solid [{:.3} {:.3} {:.3}]..[{:.3} {:.3} {:.3}] swirl {:.2} vmax {:.3} cg {:.1} p {:.1} {:.1}ms/step",
+                "t {:.3} dt {:.2}ms in_solid {:.4} sat {:.3} solid [{:.3} {:.3} {:.3}]..[{:.3} {:.3} {:.3}] swirl {:.2} turned {:.2} vmax {:.3} cg {:.1} p {:.1} {:.1}ms/step",
                 sim.time,
                 report.dt * 1e3,
                 sim.fluid_in_solid(),
                 sim.saturation_avg(),
                 lo.x, lo.y, lo.z, hi.x, hi.y, hi.z,
                 swirl,
+                turned,
                 sim.max_speed(),
                 cg as f64 / steps as f64,
                 pit as f64 / steps as f64,
