@@ -22,7 +22,7 @@ seepage    1.0  -z  -0.55,0,-0.55,0.55,2.1,0.55  -  800x600
 siggraph   0.5  -z  -2.85,0,-0.5,2.85,0.95,0.5  -  1200x240
 sponge     1.8  -z  -  -  800x600
 propeller  2.0  -y  -  -  800x600
-fusilli    1.0  -z  -  -  800x600
+fusilli    0.3  -z  -1.45,0,-0.75,1.45,1.4,0.0  cut  800x600
 "
 want=" $* "
 mkdir -p docs/img out/pictures
