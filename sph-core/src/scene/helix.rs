@@ -109,11 +109,6 @@ impl Helix {
         self.axis
     }
 
-    #[cfg(test)]
-    pub(crate) fn blades(&self) -> u32 {
-        self.blades
-    }
-
     /// Whether `p` lies in the body (its surface included).
     pub(crate) fn contains(&self, p: &Vector3<f64>) -> bool {
         let d = Vector3::new(

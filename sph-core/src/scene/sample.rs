@@ -5,7 +5,7 @@
 use super::blocks::BlockSpec;
 use super::error::{SceneError, SceneErrorKind};
 use super::shape::Keep;
-use crate::boundary::{Geometry, Shape};
+use crate::boundary::Shape;
 use nalgebra::Vector3;
 
 /// Rough memory per particle (state, neighbour lists, solver vectors).
