@@ -196,48 +196,41 @@ impl Canvas<'_> {
     /// Draw `text` with its top-left corner at (x, y); each font pixel is
     /// `scale` × `scale` image pixels. Pixels outside the image are skipped.
     pub fn text(&mut self, x: i64, y: i64, text: &str, rgb: [u8; 3], scale: usize) {
-        let s = scale.max(1) as i64;
-        for (i, c) in text.chars().enumerate() {
-            let left = x + (i * ADVANCE) as i64 * s;
-            for (row, bits) in glyph(c).iter().enumerate() {
-                for (col, b) in bits.bytes().enumerate() {
-                    if b != b'#' {
-                        continue;
-                    }
-                    for dy in 0..s {
-                        for dx in 0..s {
-                            self.set(left + col as i64 * s + dx, y + row as i64 * s + dy, rgb);
-                        }
-                    }
-                }
-            }
+        for (u, v) in text_pixels(text, scale) {
+            self.set(x + u, y + v, rgb);
         }
     }
 
     /// `text` rotated a quarter turn counter-clockwise (reading bottom to
     /// top), its bounding box's top-left corner at (x, y).
     pub fn text_vertical(&mut self, x: i64, y: i64, text: &str, rgb: [u8; 3], scale: usize) {
-        let s = scale.max(1) as i64;
         let length = text_width(text, scale) as i64;
-        for (i, c) in text.chars().enumerate() {
-            let along = (i * ADVANCE) as i64 * s;
-            for (row, bits) in glyph(c).iter().enumerate() {
-                for (col, b) in bits.bytes().enumerate() {
-                    if b != b'#' {
-                        continue;
-                    }
-                    for dy in 0..s {
-                        for dx in 0..s {
-                            // Font (u, v) → image (v, length - 1 - u).
-                            let u = along + col as i64 * s + dx;
-                            let v = row as i64 * s + dy;
-                            self.set(x + v, y + length - 1 - u, rgb);
-                        }
-                    }
-                }
-            }
+        for (u, v) in text_pixels(text, scale) {
+            // Font (u, v) → image (v, length - 1 - u).
+            self.set(x + v, y + length - 1 - u, rgb);
         }
     }
+}
+
+/// The set image pixels of `text` at `scale`, as offsets (along the text,
+/// down) from its top-left corner.
+fn text_pixels(text: &str, scale: usize) -> impl Iterator<Item = (i64, i64)> + '_ {
+    let s = scale.max(1) as i64;
+    text.chars().enumerate().flat_map(move |(i, c)| {
+        let left = (i * ADVANCE) as i64 * s;
+        glyph(c)
+            .into_iter()
+            .enumerate()
+            .flat_map(move |(row, bits)| {
+                bits.bytes()
+                    .enumerate()
+                    .filter(|&(_, b)| b == b'#')
+                    .flat_map(move |(col, _)| {
+                        (0..s * s)
+                            .map(move |k| (left + col as i64 * s + k % s, row as i64 * s + k / s))
+                    })
+            })
+    })
 }
 
 #[cfg(test)]

@@ -60,6 +60,24 @@ pub fn simulation_from_json(
     Simulation::new(loaded.world, SimulationOptions::default())
 }
 
+/// A step's pressure solve met the scene's density tolerance, unless it
+/// stopped at its iteration cap (counted and warned about elsewhere).
+pub fn assert_density_within_tolerance(
+    name: &str,
+    sim: &Simulation,
+    report: &sph_solve::StepReport,
+) {
+    if !report.pressure.hit_limit {
+        assert!(
+            report.pressure.density_error_avg_percent
+                <= sim.settings.pressure_max_error_percent + 1e-12,
+            "{name}: density error {} % at t = {:.4}",
+            report.pressure.density_error_avg_percent,
+            sim.time
+        );
+    }
+}
+
 /// Run until `t` (simulated seconds), panicking with the time on a failed step.
 pub fn run_until(sim: &mut Simulation, t: f64) {
     while sim.time < t - 1e-9 {

@@ -9,7 +9,7 @@ use serde_json::{json, Value};
 use sph_core::scene::SceneOverrides;
 use sph_core::world::SolveMode;
 use sph_solve::Simulation;
-use sph_tests::{scene_json, scene_path, simulation_from_json};
+use sph_tests::{assert_density_within_tolerance, scene_json, scene_path, simulation_from_json};
 
 /// The particle radius a case runs at: `ci` unless
 /// `SPH_HARD_CASES_RESOLUTION=default` asks for the scene's own radius.
@@ -61,14 +61,7 @@ fn run(
             e.is_finite() && e <= bound,
             "{name}: kinetic energy {e} J exceeds {bound} J at t = {t:.4}"
         );
-        if !report.pressure.hit_limit {
-            assert!(
-                report.pressure.density_error_avg_percent
-                    <= sim.settings.pressure_max_error_percent + 1e-12,
-                "{name}: density error {} % at t = {t:.4}",
-                report.pressure.density_error_avg_percent
-            );
-        }
+        assert_density_within_tolerance(name, &sim, &report);
     }
     let out = Outcome {
         steps: sim.stats.steps,

@@ -8,6 +8,7 @@
 
 use sph_core::scene::{load_scene_file, SceneOverrides};
 use sph_solve::{Simulation, SimulationOptions};
+use sph_tests::assert_density_within_tolerance;
 use std::path::{Path, PathBuf};
 
 /// Target number of dynamic particles per smoke run.
@@ -61,14 +62,7 @@ fn every_scene_file_runs_a_few_steps_at_a_coarse_radius() {
                 .step()
                 .unwrap_or_else(|e| panic!("{name} at r = {radius}: step {step} failed: {e}"))
                 .clone();
-            if !report.pressure.hit_limit {
-                assert!(
-                    report.pressure.density_error_avg_percent
-                        <= sim.settings.pressure_max_error_percent + 1e-12,
-                    "{name}: density error {} %",
-                    report.pressure.density_error_avg_percent
-                );
-            }
+            assert_density_within_tolerance(&name, &sim, &report);
         }
         assert!(sim.kinetic_energy().is_finite(), "{name}: not finite");
         assert_eq!(sim.particles_outside_domain(), 0, "{name}: particles lost");
