@@ -4,8 +4,10 @@
 
 use rayon::prelude::*;
 
-/// Values per chunk: fixed, so the association order never changes.
-const CHUNK: usize = 4096;
+/// Values per chunk: fixed, so the association order never changes. Passes
+/// that update several slices and reduce at once (`par_chunks(CHUNK)` zipped)
+/// use it too and add their partial sums with [`add_partials`].
+pub const CHUNK: usize = 4096;
 
 /// `Σ f(x)` over `values`, summed chunk by chunk in parallel and the chunk
 /// sums in order.
@@ -25,6 +27,19 @@ pub fn sum_indexed(n: usize, f: impl Fn(usize) -> f64 + Sync) -> f64 {
         .map(|c| (c * CHUNK..((c + 1) * CHUNK).min(n)).map(&f).sum::<f64>())
         .collect();
     partial.iter().sum()
+}
+
+/// The sums of per-chunk partial sums (several at once), added in chunk
+/// order: with chunks of [`CHUNK`] values the result does not depend on
+/// the thread count.
+pub fn add_partials<const K: usize>(partials: &[[f64; K]]) -> [f64; K] {
+    let mut total = [0.0; K];
+    for p in partials {
+        for (t, v) in total.iter_mut().zip(p) {
+            *t += v;
+        }
+    }
+    total
 }
 
 #[cfg(test)]
@@ -52,5 +67,14 @@ mod tests {
         let exact: f64 = values.iter().map(|v| v * v).sum();
         assert!((a - exact).abs() <= 1e-9 * exact);
         assert_eq!(sum_by(&[] as &[f64], |v| *v), 0.0);
+        let partials: Vec<[f64; 2]> = four.install(|| {
+            values
+                .par_chunks(CHUNK)
+                .map(|c| [c.iter().map(|v| v * v).sum(), c.len() as f64])
+                .collect()
+        });
+        let [d, count] = add_partials(&partials);
+        assert_eq!(a.to_bits(), d.to_bits());
+        assert_eq!(count, values.len() as f64);
     }
 }

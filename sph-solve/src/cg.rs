@@ -1,9 +1,10 @@
-//! The non-pressure solve of Eq. 5 by faer's matrix-free conjugate gradient,
-//! in change form so that the stopping test measures the forces.
+//! The non-pressure solve of Eq. 5 by a matrix-free preconditioned conjugate
+//! gradient (ours, fused and parallel; faer's as the cross-check), in change
+//! form so that the stopping test measures the forces.
 //!
 //! With `v* = v + δ`, `(M - Δt A) v* = M v + Δt b` becomes
 //! `(M - Δt A) δ = Δt (A v + b)`: the right-hand side is the force part of the
-//! system, and faer's relative test `‖r‖ ≤ tol ‖rhs‖` is exactly the honest
+//! system, and the relative test `‖r‖ ≤ tol ‖rhs‖` is exactly the honest
 //! measure `‖r‖ / ‖Δt (A v + b)‖` of MODEL.md §3. The measure of the
 //! reference implementation, `‖r‖ / ‖M v + Δt b‖`, is reported beside it.
 
@@ -16,7 +17,7 @@ use faer::matrix_free::conjugate_gradient::{
 use faer::matrix_free::InitialGuessStatus;
 use faer::{ColRef, MatMut, Par};
 use rayon::prelude::*;
-use sph_core::reduce::sum_by;
+use sph_core::reduce::{add_partials, sum_by, CHUNK};
 use sph_core::Vector3;
 
 /// Stopping rule and start of the CG.
@@ -29,6 +30,7 @@ pub struct CgSettings {
     /// below which a system counts as solved (a tank at rest stops at once).
     pub velocity_floor: f64,
     pub preconditioner: PreconditionerKind,
+    pub engine: CgEngine,
 }
 
 impl Default for CgSettings {
@@ -38,6 +40,7 @@ impl Default for CgSettings {
             max_iterations: 100,
             velocity_floor: 1e-9,
             preconditioner: PreconditionerKind::default(),
+            engine: CgEngine::default(),
         }
     }
 }
@@ -74,6 +77,19 @@ impl std::fmt::Display for CgFailure {
     }
 }
 
+/// Which implementation runs the conjugate gradient.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum CgEngine {
+    /// This crate's preconditioned CG on slot vectors: every vector update
+    /// fused with the dot products that follow it, in parallel, with
+    /// deterministic chunked sums; one operator product per iteration.
+    #[default]
+    Fused,
+    /// faer's `matrix_free::conjugate_gradient` through `LinOp`: kept as the
+    /// independent implementation the fused one is checked against.
+    Faer,
+}
+
 /// Solve `op δ = rhs` for `δ`, starting from the given `delta`.
 /// `momentum_rhs_norm` is `‖M v + Δt b‖`, used only for the report.
 pub fn solve_change(
@@ -101,6 +117,139 @@ pub fn solve_change(
         });
     }
     let precond = Preconditioner::new(settings.preconditioner, &op.diagonal());
+    let stop = floor.max(settings.tolerance * rhs_norm);
+    let outcome = match settings.engine {
+        CgEngine::Fused => fused_pcg(op, &precond, rhs, delta, stop, settings.max_iterations),
+        CgEngine::Faer => faer_pcg(op, &precond, rhs, delta, settings, floor),
+    }
+    .ok_or(CgFailure::NotPositiveDefinite {
+        iterations_allowed: settings.max_iterations,
+    })?;
+    let reference = momentum_rhs_norm.max(f64::MIN_POSITIVE);
+    Ok(CgReport {
+        iterations: outcome.iterations,
+        force_residual: outcome.residual / rhs_norm,
+        momentum_residual: outcome.residual / reference,
+        hit_limit: !outcome.converged,
+    })
+}
+
+/// Where a CG run ended.
+struct CgOutcome {
+    iterations: usize,
+    /// `‖r‖` of the (recursively updated) residual.
+    residual: f64,
+    converged: bool,
+}
+
+/// Preconditioned CG (Hestenes-Stiefel with `P⁻¹` = the block-Jacobi
+/// inverse) until `‖r‖ ≤ stop` or `max_iterations` products. Per iteration:
+/// one product, one pass for `p·Ap`, one fused pass updating `δ`, `r`,
+/// `z = P⁻¹ r` with `r·r` and `r·z`, one pass for `p = z + β p`. None when
+/// a search direction has `p·Ap ≤ 0` (not positive definite).
+fn fused_pcg(
+    op: &SystemOperator,
+    precond: &Preconditioner,
+    rhs: &[Vector3<f64>],
+    delta: &mut [Vector3<f64>],
+    stop: f64,
+    max_iterations: usize,
+) -> Option<CgOutcome> {
+    let slots = rhs.len();
+    let inverse = precond.inverse();
+    let mut product = vec![Vector3::zeros(); slots];
+    // r = rhs - op δ (no product for a zero start).
+    let mut residual = rhs.to_vec();
+    if delta.par_iter().any(|d| *d != Vector3::zeros()) {
+        op.apply_slots(delta, &mut product);
+        residual
+            .par_iter_mut()
+            .zip(product.par_iter())
+            .for_each(|(r, a)| *r -= a);
+    }
+    let mut z = vec![Vector3::zeros(); slots];
+    let partials: Vec<[f64; 2]> = z
+        .par_chunks_mut(CHUNK)
+        .zip(residual.par_chunks(CHUNK))
+        .zip(inverse.par_chunks(CHUNK))
+        .map(|((z, r), p)| {
+            let mut sums = [0.0; 2];
+            for ((z, r), p) in z.iter_mut().zip(r).zip(p) {
+                *z = p * r;
+                sums[0] += r.norm_squared();
+                sums[1] += r.dot(z);
+            }
+            sums
+        })
+        .collect();
+    let [mut rr, mut rz] = add_partials(&partials);
+    let mut direction = z.clone();
+    let mut iterations = 0;
+    while rr.sqrt() > stop && iterations < max_iterations {
+        op.apply_slots(&direction, &mut product);
+        let [curvature] = dot_partials(&direction, &product);
+        if !(curvature > 0.0 && curvature.is_finite()) {
+            return None;
+        }
+        let alpha = rz / curvature;
+        let partials: Vec<[f64; 2]> = delta
+            .par_chunks_mut(CHUNK)
+            .zip(residual.par_chunks_mut(CHUNK))
+            .zip(z.par_chunks_mut(CHUNK))
+            .zip(direction.par_chunks(CHUNK))
+            .zip(product.par_chunks(CHUNK))
+            .zip(inverse.par_chunks(CHUNK))
+            .map(|(((((d, r), z), p), ap), inv)| {
+                let mut sums = [0.0; 2];
+                for k in 0..d.len() {
+                    d[k] += p[k] * alpha;
+                    r[k] -= ap[k] * alpha;
+                    z[k] = inv[k] * r[k];
+                    sums[0] += r[k].norm_squared();
+                    sums[1] += r[k].dot(&z[k]);
+                }
+                sums
+            })
+            .collect();
+        let [rr_next, rz_next] = add_partials(&partials);
+        let beta = rz_next / rz;
+        direction
+            .par_iter_mut()
+            .zip(z.par_iter())
+            .for_each(|(p, z)| *p = z + *p * beta);
+        rr = rr_next;
+        rz = rz_next;
+        iterations += 1;
+    }
+    let residual = rr.sqrt();
+    Some(CgOutcome {
+        iterations,
+        residual,
+        converged: residual <= stop,
+    })
+}
+
+/// `[a·b]` by chunks, deterministically.
+fn dot_partials(a: &[Vector3<f64>], b: &[Vector3<f64>]) -> [f64; 1] {
+    let partials: Vec<[f64; 1]> = a
+        .par_chunks(CHUNK)
+        .zip(b.par_chunks(CHUNK))
+        .map(|(a, b)| [a.iter().zip(b).map(|(x, y)| x.dot(y)).sum()])
+        .collect();
+    add_partials(&partials)
+}
+
+/// The same solve by faer's CG (relative tolerance on `‖rhs‖`, absolute
+/// `floor`).
+fn faer_pcg(
+    op: &SystemOperator,
+    precond: &Preconditioner,
+    rhs: &[Vector3<f64>],
+    delta: &mut [Vector3<f64>],
+    settings: &CgSettings,
+    floor: f64,
+) -> Option<CgOutcome> {
+    let n = 3 * op.slots();
     let params = CgParams {
         // Always `MaybeNonZero`: faer 0.24's CG leaves its residual
         // uninitialised when told the guess is zero (it only sets the norm),
@@ -112,38 +261,32 @@ pub fn solve_change(
         ..Default::default()
     };
     let par = Par::Seq;
-    let mut buffer = MemBuffer::new(conjugate_gradient_scratch(&precond, op, 1, par));
+    let mut buffer = MemBuffer::new(conjugate_gradient_scratch(precond, op, 1, par));
     let stack = MemStack::new(&mut buffer);
     let rhs_col = ColRef::from_slice(as_scalars(rhs));
     let out = MatMut::from_column_major_slice_mut(as_scalars_mut(delta), n, 1);
-    let mut iterations = 0usize;
     let result = conjugate_gradient(
         out,
-        &precond,
+        precond,
         op,
         rhs_col.as_mat(),
         params,
-        |_| iterations += 1,
+        |_| {},
         par,
         stack,
     );
-    let reference = momentum_rhs_norm.max(f64::MIN_POSITIVE);
     match result {
-        Ok(info) => Ok(CgReport {
+        Ok(info) => Some(CgOutcome {
             iterations: info.iter_count,
-            force_residual: info.abs_residual / rhs_norm,
-            momentum_residual: info.abs_residual / reference,
-            hit_limit: false,
+            residual: info.abs_residual,
+            converged: true,
         }),
-        Err(CgError::NoConvergence { abs_residual, .. }) => Ok(CgReport {
-            iterations: settings.max_iterations.max(iterations),
-            force_residual: abs_residual / rhs_norm,
-            momentum_residual: abs_residual / reference,
-            hit_limit: true,
+        Err(CgError::NoConvergence { abs_residual, .. }) => Some(CgOutcome {
+            iterations: settings.max_iterations,
+            residual: abs_residual,
+            converged: false,
         }),
-        Err(_) => Err(CgFailure::NotPositiveDefinite {
-            iterations_allowed: settings.max_iterations,
-        }),
+        Err(_) => None,
     }
 }
 

@@ -51,6 +51,11 @@ impl Preconditioner {
         Self { inverse }
     }
 
+    /// `P⁻¹` per slot.
+    pub fn inverse(&self) -> &[Matrix3<f64>] {
+        &self.inverse
+    }
+
     /// `out = P⁻¹ x`.
     pub fn apply_slots(&self, x: &[Vector3<f64>], out: &mut [Vector3<f64>]) {
         out.par_iter_mut()

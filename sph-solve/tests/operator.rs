@@ -15,7 +15,7 @@ use sph_core::world::Settings;
 use sph_core::Vector3;
 use sph_fluid::{viscosity_blocks, DensityPairs, DensityParams};
 use sph_solve::assemble::{assemble, asymmetry, direct_solve, multiply};
-use sph_solve::cg::{norm, solve_change, CgSettings};
+use sph_solve::cg::{norm, solve_change, CgEngine, CgSettings};
 use sph_solve::{PreconditionerKind, SystemOperator};
 
 const R: f64 = 0.02;
@@ -206,12 +206,19 @@ fn conjugate_gradient_reaches_the_direct_solution() {
     let matrix = assemble(&op);
     let rhs = random_vectors(6, f.particles.n_dynamic());
     let exact = direct_solve(&matrix, &rhs);
-    for kind in [PreconditionerKind::Jacobi, PreconditionerKind::BlockJacobi] {
+    let mut iterations = Vec::new();
+    for (kind, engine) in [
+        (PreconditionerKind::Jacobi, CgEngine::Fused),
+        (PreconditionerKind::BlockJacobi, CgEngine::Fused),
+        (PreconditionerKind::Jacobi, CgEngine::Faer),
+        (PreconditionerKind::BlockJacobi, CgEngine::Faer),
+    ] {
         let mut x = vec![Vector3::zeros(); rhs.len()];
         let settings = CgSettings {
             tolerance: 1e-10,
             max_iterations: 500,
             preconditioner: kind,
+            engine,
             ..Default::default()
         };
         let report = solve_change(&op, &rhs, &mut x, 1.0, &settings).expect("SPD");
@@ -237,6 +244,12 @@ fn conjugate_gradient_reaches_the_direct_solution() {
             .sum::<f64>()
             .sqrt();
         assert!(err <= 1e-8 * norm(&exact), "{kind:?}: |x - x*| = {err}");
+        iterations.push(report.iterations);
+    }
+    // The same algorithm in exact arithmetic: the two engines need the same
+    // number of iterations (to within rounding near the tolerance).
+    for (ours, faer) in iterations[..2].iter().zip(&iterations[2..]) {
+        assert!(ours.abs_diff(*faer) <= 1, "iterations {iterations:?}");
     }
 }
 
