@@ -92,6 +92,32 @@ impl PairCoefficient {
     pub fn matrix(&self) -> Matrix3<f64> {
         Matrix3::identity() * self.iso + self.x * self.x.transpose() * self.aniso
     }
+
+    /// `Σ K` over `coefficients` as a matrix: the sums of `iso` and of the
+    /// six distinct entries of `aniso x xᵀ`, made a matrix once.
+    pub fn sum_matrix<'a>(
+        coefficients: impl IntoIterator<Item = &'a PairCoefficient>,
+    ) -> Matrix3<f64> {
+        let mut iso = 0.0;
+        let mut outer = [0.0; 6];
+        for k in coefficients {
+            let x = k.x * k.aniso;
+            iso += k.iso;
+            outer[0] += x[0] * k.x[0];
+            outer[1] += x[0] * k.x[1];
+            outer[2] += x[0] * k.x[2];
+            outer[3] += x[1] * k.x[1];
+            outer[4] += x[1] * k.x[2];
+            outer[5] += x[2] * k.x[2];
+        }
+        symmetric_matrix(&outer) + Matrix3::identity() * iso
+    }
+}
+
+/// The symmetric matrix of the entries `[xx, xy, xz, yy, yz, zz]`.
+#[inline]
+pub fn symmetric_matrix(e: &[f64; 6]) -> Matrix3<f64> {
+    Matrix3::new(e[0], e[1], e[2], e[1], e[3], e[4], e[2], e[4], e[5])
 }
 
 /// Rows of a pair coupling: row `i` (a particle of the row set) feels
@@ -171,10 +197,8 @@ impl PairRows {
     pub fn add_diagonal(&self, out: &mut [Matrix3<f64>]) {
         let rows = &mut out[self.row_offset..self.row_offset + self.rows()];
         rows.par_iter_mut().enumerate().for_each(|(i, d)| {
-            let start = self.list.row_start(i);
-            for k in 0..self.list.row(i).len() {
-                *d -= self.coefficients[start + k].matrix();
-            }
+            let row = &self.coefficients[self.list.row_start(i)..self.list.row_start(i + 1)];
+            *d -= PairCoefficient::sum_matrix(row);
         });
     }
 

@@ -27,10 +27,10 @@
 //!
 //! Fixed particles need nothing here: the solver masks their slots.
 
-use crate::rest::{ElasticSolids, RestTopology};
+use crate::rest::{row_values, ElasticSolids, RestTopology};
 use nalgebra::{Matrix3, SMatrix, Vector3};
 use rayon::prelude::*;
-use sph_core::block::{Block, BlockEntry};
+use sph_core::block::{symmetric_matrix, Block, BlockEntry};
 use sph_core::context::StepContext;
 use sph_core::material::SolidParams;
 use std::sync::Arc;
@@ -68,15 +68,19 @@ fn isotropic_stress(x: &Matrix3<f64>, mu: f64, lambda: f64) -> Matrix3<f64> {
 }
 
 /// One step's elasticity block over the solid slots.
+///
+/// With `V̄_j g_ij = R_i c_ij` (rest constants `c`, [`crate::rest`]) every
+/// per-pair sum factors the rotation out: `∇u_i = Δt (Σ_j (v_j - v_i) ⊗
+/// c_ij) R_iᵀ` and `f_i = q̃_i Σ_j c_ij - Σ_j q̃_j c_ji` with `q̃_j = V̄_j P_j
+/// R_j`. So a step builds nothing per pair, and the product reads the rest
+/// gradients of each row in order.
 pub struct ElasticityBlock {
     topology: Arc<RestTopology>,
     /// Slot of solid 0 (the number of fluid particles).
     offset: usize,
     dt: f64,
-    /// `V̄_j g_ij` per rest pair `(i, j)`.
-    weighted_gradient: Vec<Vector3<f64>>,
-    /// `Σ_j V̄_j g_ij` per solid (`-a_ii`).
-    gradient_sum: Vec<Vector3<f64>>,
+    /// `R_i` per solid.
+    rotation: Vec<Matrix3<f64>>,
     /// Softened Lamé parameters per solid.
     mu: Vec<f64>,
     lambda: Vec<f64>,
@@ -102,10 +106,6 @@ impl ElasticSolids {
         );
         let offset = particles.n_fluid;
         let set = &particles.dynamic;
-        let x = &set.position[offset..];
-        let x0 = self.rest_positions();
-        let volume = &topology.volume;
-        let list = &topology.list;
 
         let law: Vec<(f64, f64, f64)> = (0..n)
             .into_par_iter()
@@ -118,59 +118,29 @@ impl ElasticSolids {
                 }
             })
             .collect();
-        let rotation: Vec<Matrix3<f64>> =
-            (0..n).into_par_iter().map(|s| self.rotation(s)).collect();
-
-        let corrected = self.corrected_gradients();
-        let weighted_gradient: Vec<Vector3<f64>> = (0..n)
-            .into_par_iter()
-            .flat_map_iter(|i| {
-                let start = list.row_start(i);
-                let r = rotation[i];
-                list.row(i)
-                    .iter()
-                    .enumerate()
-                    .map(move |(k, &j)| r * corrected[start + k] * volume[j as usize])
-            })
-            .collect();
-        let gradient_sum: Vec<Vector3<f64>> = (0..n)
-            .into_par_iter()
-            .map(|i| {
-                let start = list.row_start(i);
-                weighted_gradient[start..start + list.row(i).len()]
-                    .iter()
-                    .sum()
-            })
-            .collect();
-
         let mut block = ElasticityBlock {
             topology: Arc::clone(topology),
             offset,
             dt: ctx.dt,
-            weighted_gradient,
-            gradient_sum,
+            rotation: (0..n).into_par_iter().map(|s| self.rotation(s)).collect(),
             mu: law.iter().map(|l| l.0).collect(),
             lambda: law.iter().map(|l| l.1).collect(),
             rhs: Vec::new(),
         };
 
-        // Right-hand side: stresses of the present (corotated) deformation.
+        // Right-hand side: stresses of the present (corotated) deformation,
+        // `H_i = Σ_j ((x_j - x_i) - R_i x⁰_ji) ⊗ R_i c_ij = F_i R_iᵀ - R_i E_i R_iᵀ`.
         let stress: Vec<Matrix3<f64>> = (0..n)
             .into_par_iter()
             .map(|i| {
-                let start = list.row_start(i);
-                let r = rotation[i];
-                let mut displacement_gradient = Matrix3::zeros();
-                for (k, &j) in list.row(i).iter().enumerate() {
-                    let j = j as usize;
-                    let d = (x[j] - x[i]) - r * (x0[j] - x0[i]);
-                    displacement_gradient += d * block.weighted_gradient[start + k].transpose();
-                }
+                let r = block.rotation[i];
+                let f = self.deformation_gradient(particles, i);
+                let displacement_gradient = (f - r * topology.rest_frame[i]) * r.transpose();
                 // ε = sym(I + H) - I = sym(H).
                 let (mu, lambda, bloating) = law[i];
                 let p = isotropic_stress(&displacement_gradient, mu, lambda)
                     - Matrix3::identity() * bloating;
-                p * volume[i]
+                p * (topology.volume[i]) * r
             })
             .collect();
         block.rhs = (0..n)
@@ -206,29 +176,33 @@ impl ElasticityBlock {
         (self.mu[s], self.lambda[s])
     }
 
-    /// `f_i = Σ_j V̄_i V̄_j (P_i g_ij - P_j g_ji)` from `q_j = V̄_j P_j`.
+    /// `f_i = Σ_j V̄_i V̄_j (P_i g_ij - P_j g_ji) = q̃_i Σ_j c_ij - Σ_j q̃_j c_ji`
+    /// from `q̃_j = V̄_j P_j R_j`.
     #[inline]
     fn force(&self, q: &[Matrix3<f64>], i: usize) -> Vector3<f64> {
-        let list = &self.topology.list;
-        let start = list.row_start(i);
-        let mut f = q[i] * self.gradient_sum[i];
-        for (k, &j) in list.row(i).iter().enumerate() {
-            // weighted_gradient[reverse] = V̄_i g_ji.
-            let back = self.topology.reverse[start + k] as usize;
-            f -= q[j as usize] * self.weighted_gradient[back];
+        let t = &self.topology;
+        let mut f = q[i] * t.gradient_sum[i];
+        for (&j, back) in t
+            .list
+            .row(i)
+            .iter()
+            .zip(row_values(&t.list, &t.back_gradient, i))
+        {
+            f -= q[j as usize] * back;
         }
         f
     }
 
-    /// The pieces `(k, a_ik)` of `G_i`: `(i, -Σ_j V̄_j g_ij)` and `(j, V̄_j g_ij)`.
+    /// The pieces `(k, a_ik)` of `G_i`: `(i, -R_i Σ_j c_ij)` and `(j, R_i c_ij)`.
     fn pieces(&self, i: usize) -> impl Iterator<Item = (usize, Vector3<f64>)> + '_ {
-        let list = &self.topology.list;
-        let start = list.row_start(i);
-        std::iter::once((i, -self.gradient_sum[i])).chain(
-            list.row(i)
+        let t = &self.topology;
+        let r = self.rotation[i];
+        std::iter::once((i, -(r * t.gradient_sum[i]))).chain(
+            t.list
+                .row(i)
                 .iter()
-                .enumerate()
-                .map(move |(k, &j)| (j as usize, self.weighted_gradient[start + k])),
+                .zip(row_values(&t.list, &t.gradient, i))
+                .map(move |(&j, c)| (j as usize, r * c)),
         )
     }
 }
@@ -262,12 +236,6 @@ fn constitutive_matrix(mu: f64, lambda: f64) -> SMatrix<f64, 9, 9> {
     d
 }
 
-/// `μ ((a·a) I + a aᵀ) + λ a aᵀ`: the `(k, k)` piece of `G_iᵀ D_i G_i`.
-#[inline]
-fn diagonal_piece(a: &Vector3<f64>, mu: f64, lambda: f64) -> Matrix3<f64> {
-    Matrix3::identity() * (mu * a.norm_squared()) + a * a.transpose() * (mu + lambda)
-}
-
 impl Block for ElasticityBlock {
     fn name(&self) -> &'static str {
         "elasticity"
@@ -275,19 +243,25 @@ impl Block for ElasticityBlock {
 
     fn add_product(&self, v: &[Vector3<f64>], out: &mut [Vector3<f64>]) {
         let n = self.len();
-        let list = &self.topology.list;
-        let volume = &self.topology.volume;
+        let t = &self.topology;
         let vs = &v[self.offset..self.offset + n];
         let dt = self.dt;
         let stress: Vec<Matrix3<f64>> = (0..n)
             .into_par_iter()
             .map(|i| {
-                let start = list.row_start(i);
-                let mut grad = -vs[i] * self.gradient_sum[i].transpose();
-                for (k, &j) in list.row(i).iter().enumerate() {
-                    grad += vs[j as usize] * self.weighted_gradient[start + k].transpose();
+                let vi = vs[i];
+                let mut grad = Matrix3::zeros();
+                for (&j, c) in t
+                    .list
+                    .row(i)
+                    .iter()
+                    .zip(row_values(&t.list, &t.gradient, i))
+                {
+                    grad += (vs[j as usize] - vi) * c.transpose();
                 }
-                isotropic_stress(&(grad * dt), self.mu[i], self.lambda[i]) * volume[i]
+                let r = self.rotation[i];
+                let velocity_gradient = grad * r.transpose() * dt;
+                isotropic_stress(&velocity_gradient, self.mu[i], self.lambda[i]) * (t.volume[i]) * r
             })
             .collect();
         out[self.offset..self.offset + n]
@@ -305,25 +279,39 @@ impl Block for ElasticityBlock {
 
     fn add_diagonal(&self, out: &mut [Matrix3<f64>]) {
         let n = self.len();
-        let list = &self.topology.list;
-        let volume = &self.topology.volume;
-        let reverse = &self.topology.reverse;
+        let t = &self.topology;
         let dt = self.dt;
         out[self.offset..self.offset + n]
             .par_iter_mut()
             .enumerate()
             .for_each(|(k, d)| {
-                // From i = k: a_kk = -Σ_j V̄_j g_kj.
-                let mut sum =
-                    diagonal_piece(&self.gradient_sum[k], self.mu[k], self.lambda[k]) * volume[k];
-                // From every i that has k as a rest neighbour: a_ik = V̄_k g_ik.
-                let start = list.row_start(k);
-                for (p, &i) in list.row(k).iter().enumerate() {
-                    let i = i as usize;
-                    let a = self.weighted_gradient[reverse[start + p] as usize];
-                    sum += diagonal_piece(&a, self.mu[i], self.lambda[i]) * volume[i];
+                // Σ_i V̄_i [μ_i (a_ik·a_ik) I + (μ_i + λ_i) a_ik a_ikᵀ] as the
+                // scalar sum and the six entries of the outer-product sum.
+                let mut iso = 0.0;
+                let mut outer = [0.0; 6];
+                let mut add = |a: Vector3<f64>, i: usize| {
+                    let v = t.volume[i];
+                    iso += v * self.mu[i] * a.norm_squared();
+                    let b = a * (v * (self.mu[i] + self.lambda[i]));
+                    outer[0] += b[0] * a[0];
+                    outer[1] += b[0] * a[1];
+                    outer[2] += b[0] * a[2];
+                    outer[3] += b[1] * a[1];
+                    outer[4] += b[1] * a[2];
+                    outer[5] += b[2] * a[2];
+                };
+                // From i = k: a_kk = -R_k Σ_j c_kj (the sign cancels).
+                add(self.rotation[k] * t.gradient_sum[k], k);
+                // From every i that has k as a rest neighbour: a_ik = R_i c_ik.
+                for (&i, back) in t
+                    .list
+                    .row(k)
+                    .iter()
+                    .zip(row_values(&t.list, &t.back_gradient, k))
+                {
+                    add(self.rotation[i as usize] * back, i as usize);
                 }
-                *d -= sum * dt;
+                *d -= (symmetric_matrix(&outer) + Matrix3::identity() * iso) * dt;
             });
     }
 

@@ -9,10 +9,14 @@
 //! - its rest position `x⁰_i` and rest SPH volume
 //!   `V̄_i = m_i / (m_i W_0 + Σ_j m_j W⁰_ij)`;
 //! - its kernel correction `L_i = (-Σ_j V̄_j ∇W(x⁰_j - x⁰_i) ⊗ (x⁰_j - x⁰_i))⁻¹`
-//!   (identity when singular or not finite) and, per pair, the corrected
-//!   rest gradient `L_i ∇W(x⁰_ij)` with `x⁰_ij = x⁰_i - x⁰_j`;
+//!   (identity when singular or not finite) and, per pair, the weighted
+//!   corrected rest gradient `c_ij = V̄_j L_i ∇W(x⁰_ij)` with
+//!   `x⁰_ij = x⁰_i - x⁰_j`, and the same of the reverse pair, `c_ji`, stored
+//!   in row `i` (so that a pass over row `i` never looks up row `j`);
+//! - per particle the rest sums `Σ_j c_ij` and `E_i = Σ_j x⁰_ji ⊗ c_ij`
+//!   (`I` wherever `L_i` is invertible);
 //! - its rotation `R_i`, extracted each step from
-//!   `F_i = Σ_j V̄_j (x_j - x_i) ⊗ (L_i ∇W(x⁰_ij))` by the method of Müller et
+//!   `F_i = Σ_j (x_j - x_i) ⊗ c_ij` by the method of Müller et
 //!   al. 2016, warm-started from the previous step.
 //!
 //! Sign check: `∇W` is odd, so the matrix inside `L_i` equals
@@ -25,23 +29,32 @@ use nalgebra::{Matrix3, UnitQuaternion, Vector3};
 use rayon::prelude::*;
 use sph_core::kernel::CubicKernel;
 use sph_core::neighbors::{NeighborList, NeighborSearch, SearchKind};
-use sph_core::particles::ParticleSystem;
+use sph_core::particles::{gather, ParticleSystem};
 use std::sync::Arc;
 
 /// A kernel correction whose matrix has `|det| ≤` this is singular (the
 /// matrix is dimensionless and close to `I` in a full neighbourhood).
 pub const SINGULAR_CORRECTION_DETERMINANT: f64 = 1e-9;
 
-/// The rest neighbourhoods and volumes: immutable after t = 0, shared with
-/// each step's block without copying.
+/// The rest neighbourhoods, volumes and corrected gradients: immutable
+/// after t = 0, shared with each step's block without copying. With them
+/// the current weighted gradient of a pair is `V̄_j g_ij = R_i c_ij`, so a
+/// step needs the rotations and nothing per pair.
 #[derive(Debug, Default)]
 pub(crate) struct RestTopology {
     /// Rest neighbours by solid-local index, rows sorted, symmetric.
     pub(crate) list: NeighborList,
-    /// `reverse[p]`: flat index of pair `(j, i)` for pair `p = (i, j)`.
-    pub(crate) reverse: Vec<u32>,
     /// Rest SPH volume `V̄_i`.
     pub(crate) volume: Vec<f64>,
+    /// `c_ij = V̄_j L_i ∇W(x⁰_ij)` per pair `(i, j)` of `list`.
+    pub(crate) gradient: Vec<Vector3<f64>>,
+    /// `c_ji = V̄_i L_j ∇W(x⁰_ji)` per pair `(i, j)` of `list` (the reverse
+    /// pair's gradient, in row `i`'s order).
+    pub(crate) back_gradient: Vec<Vector3<f64>>,
+    /// `Σ_j c_ij` per particle.
+    pub(crate) gradient_sum: Vec<Vector3<f64>>,
+    /// `E_i = Σ_j (x⁰_j - x⁰_i) ⊗ c_ij` per particle.
+    pub(crate) rest_frame: Vec<Matrix3<f64>>,
 }
 
 /// Rest state and rotations of all elastic solid particles.
@@ -51,8 +64,6 @@ pub struct ElasticSolids {
     rest_position: Vec<Vector3<f64>>,
     /// `L_i`.
     correction: Vec<Matrix3<f64>>,
-    /// `L_i ∇W(x⁰_i - x⁰_j)` per pair of the rest list.
-    corrected_gradient: Vec<Vector3<f64>>,
     rotation: Vec<UnitQuaternion<f64>>,
     /// Iteration budget of the rotation extraction per update.
     pub rotation_iterations: usize,
@@ -146,25 +157,45 @@ impl ElasticSolids {
             })
             .collect();
 
-        let corrected_gradient: Vec<Vector3<f64>> = (0..n)
+        let gradient: Vec<Vector3<f64>> = (0..n)
             .into_par_iter()
             .flat_map_iter(|i| {
-                let (list, rest_position, correction) = (&list, &rest_position, &correction);
+                let (list, rest_position, correction, volume) =
+                    (&list, &rest_position, &correction, &volume);
                 list.row(i).iter().map(move |&j| {
-                    correction[i] * kernel.grad(&(rest_position[i] - rest_position[j as usize]))
+                    let j = j as usize;
+                    correction[i] * kernel.grad(&(rest_position[i] - rest_position[j])) * volume[j]
                 })
+            })
+            .collect();
+        let back_gradient = gather(&gradient, &reverse);
+        let gradient_sum: Vec<Vector3<f64>> = (0..n)
+            .into_par_iter()
+            .map(|i| row_values(&list, &gradient, i).iter().sum())
+            .collect();
+        let rest_frame: Vec<Matrix3<f64>> = (0..n)
+            .into_par_iter()
+            .map(|i| {
+                let c = row_values(&list, &gradient, i);
+                list.row(i)
+                    .iter()
+                    .zip(c)
+                    .map(|(&j, c)| (rest_position[j as usize] - rest_position[i]) * c.transpose())
+                    .sum()
             })
             .collect();
 
         Self {
             topology: Arc::new(RestTopology {
                 list,
-                reverse,
                 volume,
+                gradient,
+                back_gradient,
+                gradient_sum,
+                rest_frame,
             }),
             rest_position,
             correction,
-            corrected_gradient,
             rotation: vec![UnitQuaternion::identity(); n],
             rotation_iterations: DEFAULT_ROTATION_ITERATIONS,
         }
@@ -199,9 +230,9 @@ impl ElasticSolids {
         &self.correction
     }
 
-    /// `L_i ∇W(x⁰_i - x⁰_j)` per pair of [`Self::rest_neighbors`].
-    pub fn corrected_gradients(&self) -> &[Vector3<f64>] {
-        &self.corrected_gradient
+    /// `c_ij = V̄_j L_i ∇W(x⁰_i - x⁰_j)` per pair of [`Self::rest_neighbors`].
+    pub fn weighted_rest_gradients(&self) -> &[Vector3<f64>] {
+        &self.topology.gradient
     }
 
     /// The current rotation `R_s` of solid `s`.
@@ -220,16 +251,14 @@ impl ElasticSolids {
         self.rotation = rotations;
     }
 
-    /// `F_s = Σ_j V̄_j (x_j - x_s) ⊗ (L_s ∇W(x⁰_sj))` from the current positions.
+    /// `F_s = Σ_j (x_j - x_s) ⊗ c_sj` from the current positions.
     pub fn deformation_gradient(&self, particles: &ParticleSystem, s: usize) -> Matrix3<f64> {
         let x = &particles.dynamic.position[particles.n_fluid..];
         let list = &self.topology.list;
-        let volume = &self.topology.volume;
-        let start = list.row_start(s);
+        let c = row_values(list, &self.topology.gradient, s);
         let mut f = Matrix3::zeros();
-        for (k, &j) in list.row(s).iter().enumerate() {
-            let j = j as usize;
-            f += (x[j] - x[s]) * self.corrected_gradient[start + k].transpose() * volume[j];
+        for (&j, c) in list.row(s).iter().zip(c) {
+            f += (x[j as usize] - x[s]) * c.transpose();
         }
         f
     }
@@ -274,14 +303,23 @@ impl ElasticSolids {
     /// Bytes held.
     pub fn memory_bytes(&self) -> usize {
         let t = &self.topology;
+        let vector = std::mem::size_of::<Vector3<f64>>();
+        let matrix = std::mem::size_of::<Matrix3<f64>>();
         t.list.memory_bytes()
-            + t.reverse.capacity() * 4
             + t.volume.capacity() * 8
-            + self.rest_position.capacity() * std::mem::size_of::<Vector3<f64>>()
-            + self.correction.capacity() * std::mem::size_of::<Matrix3<f64>>()
-            + self.corrected_gradient.capacity() * std::mem::size_of::<Vector3<f64>>()
+            + (t.gradient.capacity() + t.back_gradient.capacity() + t.gradient_sum.capacity())
+                * vector
+            + t.rest_frame.capacity() * matrix
+            + self.rest_position.capacity() * vector
+            + self.correction.capacity() * matrix
             + self.rotation.capacity() * std::mem::size_of::<UnitQuaternion<f64>>()
     }
+}
+
+/// The values of row `i` of a per-pair array of `list`.
+#[inline]
+pub(crate) fn row_values<'a, T>(list: &NeighborList, values: &'a [T], i: usize) -> &'a [T] {
+    &values[list.row_start(i)..list.row_start(i + 1)]
 }
 
 /// `m⁻¹`, or the identity when `m` is singular or the inverse is not finite.
