@@ -95,9 +95,7 @@ impl PairCoefficient {
 
     /// `Σ K` over `coefficients` as a matrix: the sums of `iso` and of the
     /// six distinct entries of `aniso x xᵀ`, made a matrix once.
-    pub fn sum_matrix<'a>(
-        coefficients: impl IntoIterator<Item = &'a PairCoefficient>,
-    ) -> Matrix3<f64> {
+    pub fn sum_matrix(coefficients: impl IntoIterator<Item = PairCoefficient>) -> Matrix3<f64> {
         let mut iso = 0.0;
         let mut outer = [0.0; 6];
         for k in coefficients {
@@ -120,6 +118,15 @@ pub fn symmetric_matrix(e: &[f64; 6]) -> Matrix3<f64> {
     Matrix3::new(e[0], e[1], e[2], e[1], e[3], e[4], e[2], e[4], e[5])
 }
 
+/// The scalars of one pair's coefficient `K = iso·I + aniso·x xᵀ`; the
+/// direction `x = x_i - x_j` is taken from the particles' positions when
+/// the coefficient is used, so a pair stores 16 bytes instead of 40.
+#[derive(Clone, Copy, Debug, PartialEq, Default)]
+pub struct PairScale {
+    pub iso: f64,
+    pub aniso: f64,
+}
+
 /// Rows of a pair coupling: row `i` (a particle of the row set) feels
 /// `f_i = Σ_j K_ij (v_j - v_i)` from each column particle `j` in its list.
 ///
@@ -127,7 +134,8 @@ pub fn symmetric_matrix(e: &[f64; 6]) -> Matrix3<f64> {
 /// diagonal and the entries all read the same numbers, so they cannot drift
 /// apart. A coupling between two different sets (fluid-solid) is stored
 /// once per direction from the same per-pair values ([`PairRows::transposed`]),
-/// so the assembled operator is exactly symmetric and momentum-conserving.
+/// so the assembled operator is exactly symmetric and momentum-conserving
+/// (`x_ji = -x_ij` bit for bit, and `K` is even in `x`).
 #[derive(Clone, Debug, Default)]
 pub struct PairRows {
     /// Slot of this set's first particle in the global unknowns.
@@ -135,44 +143,91 @@ pub struct PairRows {
     /// Slot of the column set's first particle.
     pub col_offset: usize,
     pub list: NeighborList,
-    /// One coefficient per pair of `list`.
-    pub coefficients: Vec<PairCoefficient>,
+    /// One coefficient's scalars per pair of `list`.
+    pub scales: Vec<PairScale>,
+    /// Positions of the row particles and of the column particles (by
+    /// local index; copies of this step's positions).
+    row_position: Vec<Vector3<f64>>,
+    col_position: Vec<Vector3<f64>>,
 }
 
 impl PairRows {
     /// The rows `rows` of `list` (slots `rows` of the unknowns; columns from
-    /// `col_offset`), keeping the pairs `(i, j)` for which `coefficient(i, j)`
-    /// is `Some`: filter and coefficients in one pass ([`NeighborList::filter_map`]).
+    /// `col_offset`, `cols` of them), keeping the pairs `(i, j)` for which
+    /// `scale(i, j, x_i - x_j)` is `Some` (global indices into `positions`):
+    /// filter and coefficients in one pass ([`NeighborList::filter_map`]).
     pub fn build(
         rows: std::ops::Range<usize>,
-        col_offset: usize,
+        cols: std::ops::Range<usize>,
         list: &NeighborList,
-        coefficient: impl Fn(usize, usize) -> Option<PairCoefficient> + Sync,
+        positions: &[Vector3<f64>],
+        scale: impl Fn(usize, usize, &Vector3<f64>) -> Option<PairScale> + Sync,
     ) -> Self {
-        let row_offset = rows.start;
-        let (list, coefficients) = list.filter_map(rows, coefficient);
+        let (first_col, n_cols) = (cols.start, cols.len());
+        let (list, scales) = list.filter_map(rows.clone(), |i, j| {
+            scale(i, first_col + j, &(positions[i] - positions[first_col + j]))
+        });
+        debug_assert!(list.indices().iter().all(|&j| (j as usize) < n_cols));
+        Self::from_parts(rows, cols, list, scales, positions)
+    }
+
+    /// From a list whose row `k` is slot `rows.start + k` and whose column
+    /// `j` is slot `cols.start + j`, with one scale per pair.
+    pub fn from_parts(
+        rows: std::ops::Range<usize>,
+        cols: std::ops::Range<usize>,
+        list: NeighborList,
+        scales: Vec<PairScale>,
+        positions: &[Vector3<f64>],
+    ) -> Self {
+        assert_eq!(list.rows(), rows.len());
+        assert_eq!(list.pairs(), scales.len());
         Self {
-            row_offset,
-            col_offset,
+            row_offset: rows.start,
+            col_offset: cols.start,
             list,
-            coefficients,
+            scales,
+            row_position: positions[rows].to_vec(),
+            col_position: positions[cols].to_vec(),
         }
     }
 
     /// The same pairs seen from the column set (`cols` particles): row `j`
     /// holds `K_ji = K_ij` for every `i` that had `j`.
     pub fn transposed(&self, cols: usize) -> Self {
+        assert_eq!(cols, self.col_position.len());
         let (list, source) = self.list.transpose(cols);
-        let coefficients = source
-            .iter()
-            .map(|&p| self.coefficients[p as usize])
-            .collect();
+        let scales = source.iter().map(|&p| self.scales[p as usize]).collect();
         Self {
             row_offset: self.col_offset,
             col_offset: self.row_offset,
             list,
-            coefficients,
+            scales,
+            row_position: self.col_position.clone(),
+            col_position: self.row_position.clone(),
         }
+    }
+
+    /// The coefficient of pair `p` between row `i` and column `j` (local indices).
+    #[inline]
+    fn coefficient(&self, i: usize, p: usize, j: usize) -> PairCoefficient {
+        let PairScale { iso, aniso } = self.scales[p];
+        PairCoefficient {
+            iso,
+            aniso,
+            x: self.row_position[i] - self.col_position[j],
+        }
+    }
+
+    /// The coefficients of row `i` with their column indices.
+    #[inline]
+    fn row_coefficients(&self, i: usize) -> impl Iterator<Item = (usize, PairCoefficient)> + '_ {
+        let start = self.list.row_start(i);
+        self.list
+            .row(i)
+            .iter()
+            .enumerate()
+            .map(move |(k, &j)| (j as usize, self.coefficient(i, start + k, j as usize)))
     }
 
     pub fn rows(&self) -> usize {
@@ -184,10 +239,9 @@ impl PairRows {
         let rows = &mut out[self.row_offset..self.row_offset + self.rows()];
         rows.par_iter_mut().enumerate().for_each(|(i, out_i)| {
             let vi = v[self.row_offset + i];
-            let start = self.list.row_start(i);
             let mut f = Vector3::zeros();
-            for (k, &j) in self.list.row(i).iter().enumerate() {
-                f += self.coefficients[start + k].apply(&(v[self.col_offset + j as usize] - vi));
+            for (j, k) in self.row_coefficients(i) {
+                f += k.apply(&(v[self.col_offset + j] - vi));
             }
             *out_i += f;
         });
@@ -197,18 +251,16 @@ impl PairRows {
     pub fn add_diagonal(&self, out: &mut [Matrix3<f64>]) {
         let rows = &mut out[self.row_offset..self.row_offset + self.rows()];
         rows.par_iter_mut().enumerate().for_each(|(i, d)| {
-            let row = &self.coefficients[self.list.row_start(i)..self.list.row_start(i + 1)];
-            *d -= PairCoefficient::sum_matrix(row);
+            *d -= PairCoefficient::sum_matrix(self.row_coefficients(i).map(|(_, k)| k));
         });
     }
 
     /// Entries `(i,i) -= K_ij`, `(i,j) += K_ij`.
     pub fn add_entries(&self, out: &mut Vec<BlockEntry>) {
         for i in 0..self.rows() {
-            let start = self.list.row_start(i);
             let row = self.row_offset + i;
-            for (k, &j) in self.list.row(i).iter().enumerate() {
-                let m = self.coefficients[start + k].matrix();
+            for (j, k) in self.row_coefficients(i) {
+                let m = k.matrix();
                 out.push(BlockEntry {
                     row,
                     col: row,
@@ -216,7 +268,7 @@ impl PairRows {
                 });
                 out.push(BlockEntry {
                     row,
-                    col: self.col_offset + j as usize,
+                    col: self.col_offset + j,
                     value: m,
                 });
             }
@@ -225,6 +277,8 @@ impl PairRows {
 
     pub fn memory_bytes(&self) -> usize {
         self.list.memory_bytes()
-            + self.coefficients.capacity() * std::mem::size_of::<PairCoefficient>()
+            + self.scales.capacity() * std::mem::size_of::<PairScale>()
+            + (self.row_position.capacity() + self.col_position.capacity())
+                * std::mem::size_of::<Vector3<f64>>()
     }
 }

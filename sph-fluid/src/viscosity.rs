@@ -14,7 +14,7 @@
 //! (solid rows, see [`crate::explicit_viscosity`]).
 
 use rayon::prelude::*;
-use sph_core::block::{Block, BlockEntry, PairCoefficient, PairRows};
+use sph_core::block::{Block, BlockEntry, PairCoefficient, PairRows, PairScale};
 use sph_core::context::StepContext;
 use sph_core::{Matrix3, Vector3};
 use std::ops::Range;
@@ -47,22 +47,27 @@ impl ViscosityBlock {
             .map(|(m, nu)| nu * m.density0)
             .collect();
         let range = rows.clone();
-        let pairs = PairRows::build(rows, 0, &neighborhoods.dynamic, |i, j| {
-            let mu = mu[set.material[i] as usize];
-            if !(range.contains(&j) && set.material[i] == set.material[j] && mu > 0.0) {
-                return None;
-            }
-            let x = set.position[i] - set.position[j];
-            let scale = VISCOSITY_DIMENSION_FACTOR
-                * mu
-                * (volume0 / density_hat[i])
-                * (volume0 / density_hat[j]);
-            Some(PairCoefficient {
-                iso: 0.0,
-                aniso: scale * kernel.viscous_weight(&x),
-                x,
-            })
-        });
+        let all = 0..set.len();
+        let pairs = PairRows::build(
+            rows,
+            all,
+            &neighborhoods.dynamic,
+            &set.position,
+            |i, j, x| {
+                let mu = mu[set.material[i] as usize];
+                if !(range.contains(&j) && set.material[i] == set.material[j] && mu > 0.0) {
+                    return None;
+                }
+                let scale = VISCOSITY_DIMENSION_FACTOR
+                    * mu
+                    * (volume0 / density_hat[i])
+                    * (volume0 / density_hat[j]);
+                Some(PairScale {
+                    iso: 0.0,
+                    aniso: scale * kernel.viscous_weight(x),
+                })
+            },
+        );
         Self { rows: pairs }
     }
 }

@@ -15,7 +15,7 @@ use crate::capillary::CapillaryTerm;
 use crate::drag::DragTerm;
 use crate::pairs::FluidSolidPairs;
 use rayon::prelude::*;
-use sph_core::block::{Block, BlockEntry, PairCoefficient, PairRows};
+use sph_core::block::{Block, BlockEntry, PairCoefficient, PairRows, PairScale};
 use sph_core::context::{PorousFields, StepContext};
 use sph_core::{Matrix3, Vector3};
 
@@ -53,7 +53,15 @@ impl CouplingRows {
             let dt = ctx.dt;
             coefficients.par_iter_mut().for_each(|k| k.iso *= dt);
         }
-        let (fluid, solid) = pairs.pair_rows(coefficients);
+        let scales = coefficients
+            .par_iter()
+            .map(|k| PairScale {
+                iso: k.iso,
+                aniso: k.aniso,
+            })
+            .collect();
+        drop(coefficients);
+        let (fluid, solid) = pairs.pair_rows(scales, &set.position);
         Self {
             fluid,
             solid,

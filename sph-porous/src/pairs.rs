@@ -11,7 +11,7 @@
 //! assembled operator is exactly symmetric and conserves momentum.
 
 use rayon::prelude::*;
-use sph_core::block::{PairCoefficient, PairRows};
+use sph_core::block::{PairRows, PairScale};
 use sph_core::context::StepContext;
 use sph_core::neighborhoods::Neighborhoods;
 use sph_core::neighbors::NeighborList;
@@ -111,21 +111,24 @@ impl FluidSolidPairs {
     /// The fluid rows (slots `0..n_fluid`, columns the solid slots) and the
     /// solid rows (slots `n_fluid..`, columns the fluid slots) of a pair
     /// coupling with one coefficient per pair (fluid-row order).
-    pub fn pair_rows(&self, coefficients: Vec<PairCoefficient>) -> (PairRows, PairRows) {
-        assert_eq!(coefficients.len(), self.len());
-        let solid = PairRows {
-            row_offset: self.n_fluid,
-            col_offset: 0,
-            list: self.solid_rows.clone(),
-            coefficients: self.to_solid_order(&coefficients),
-        };
-        let fluid = PairRows {
-            row_offset: 0,
-            col_offset: self.n_fluid,
-            list: self.fluid_rows.clone(),
-            coefficients,
-        };
-        (fluid, solid)
+    /// `positions` are the dynamic particles' (the directions `x_is`).
+    pub fn pair_rows(
+        &self,
+        scales: Vec<PairScale>,
+        positions: &[Vector3<f64>],
+    ) -> (PairRows, PairRows) {
+        assert_eq!(scales.len(), self.len());
+        let (fluid, solid) = (0..self.n_fluid, self.n_fluid..positions.len());
+        let solid_rows = PairRows::from_parts(
+            solid.clone(),
+            fluid.clone(),
+            self.solid_rows.clone(),
+            self.to_solid_order(&scales),
+            positions,
+        );
+        let fluid_rows =
+            PairRows::from_parts(fluid, solid, self.fluid_rows.clone(), scales, positions);
+        (fluid_rows, solid_rows)
     }
 
     /// `Σ_{pairs p of fluid row i} term(p)` per fluid particle (`p` a flat

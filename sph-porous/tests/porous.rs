@@ -417,10 +417,10 @@ fn solid_rows_are_the_transpose_of_the_fluid_rows() {
         &FluidSolidPairs::from_context(&f.ctx()),
     );
     for (fluid, solid) in [drag.rows(), capillary.rows(), fused.rows()] {
-        assert!(!fluid.coefficients.is_empty());
+        assert!(!fluid.scales.is_empty());
         let t = fluid.transposed(ns);
         assert_eq!(t.list, solid.list);
-        assert_eq!(t.coefficients, solid.coefficients);
+        assert_eq!(t.scales, solid.scales);
         assert_eq!(
             (t.row_offset, t.col_offset),
             (solid.row_offset, solid.col_offset)

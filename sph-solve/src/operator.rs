@@ -20,10 +20,10 @@ pub struct SystemOperator<'a> {
     /// Mass per slot.
     pub mass: &'a [f64],
     pub dt: f64,
-    /// Fixed slots, if any.
+    /// Fixed slots, if any (None also when none of the given slots is fixed).
     pub fixed: Option<&'a [bool]>,
-    /// Scratch for the masked input and the block sum.
-    scratch: Mutex<(Vec<Vector3<f64>>, Vec<Vector3<f64>>)>,
+    /// Scratch for the input with the fixed slots zeroed (only with fixed slots).
+    masked: Mutex<Vec<Vector3<f64>>>,
 }
 
 impl std::fmt::Debug for SystemOperator<'_> {
@@ -46,13 +46,18 @@ impl<'a> SystemOperator<'a> {
         dt: f64,
         fixed: Option<&'a [bool]>,
     ) -> Self {
-        let n = mass.len();
+        // Without a fixed slot the product needs no masked copy of its input.
+        let fixed = fixed.filter(|f| f.par_iter().any(|&x| x));
+        let masked = match fixed {
+            Some(_) => vec![Vector3::zeros(); mass.len()],
+            None => Vec::new(),
+        };
         Self {
             blocks,
             mass,
             dt,
             fixed,
-            scratch: Mutex::new((vec![Vector3::zeros(); n], vec![Vector3::zeros(); n])),
+            masked: Mutex::new(masked),
         }
     }
 
@@ -70,13 +75,12 @@ impl<'a> SystemOperator<'a> {
         out.par_iter_mut().for_each(|o| *o = Vector3::zeros());
         match self.fixed {
             Some(fixed) => {
-                let mut guard = self.scratch.lock().unwrap_or_else(|e| e.into_inner());
-                let masked = &mut guard.0;
+                let mut masked = self.masked.lock().unwrap_or_else(|e| e.into_inner());
                 masked.par_iter_mut().enumerate().for_each(|(k, m)| {
                     *m = if fixed[k] { Vector3::zeros() } else { x[k] };
                 });
                 for b in self.blocks {
-                    b.add_product(masked, out);
+                    b.add_product(&masked, out);
                 }
             }
             None => {
