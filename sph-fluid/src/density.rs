@@ -68,10 +68,12 @@ pub struct DensityPairs {
     pub density_hat: Vec<f64>,
     /// Pairs `(i, j)` with `f(i,j) > 0`.
     pub list: NeighborList,
-    /// `f(i,j) V⁰ ∇W_ij` per pair of `list`.
-    pub grad: Vec<Vector3<f64>>,
-    /// `f(j,i) ρ⁰_j/ρ⁰_i` per pair of `list`.
-    pub back: Vec<f64>,
+    /// `f(i,j) V⁰ ∇W_ij` per pair of `list`, in single precision: the
+    /// pressure iterations stream these every pass (memory-bound), and their
+    /// relative rounding (6e-8) is far below the 5e-4 density tolerance.
+    pub grad: Vec<Vector3<f32>>,
+    /// `f(j,i) ρ⁰_j/ρ⁰_i` per pair of `list` (single precision, as `grad`).
+    pub back: Vec<f32>,
     /// `Σ_b V_b ∇W_ib` per dynamic particle.
     pub boundary_grad: Vec<Vector3<f64>>,
     /// `Σ_b V_b v_b·∇W_ib` per dynamic particle (zero for static boundaries).
@@ -151,8 +153,8 @@ fn walk_row(
         let (w, grad) = kernel.w_and_grad(&(xi - set.position[j]));
         rho += f * v0 * w;
         chunk.neighbors.push(j as u32);
-        chunk.grad.push(grad * (f * v0));
-        chunk.back.push(back);
+        chunk.grad.push((grad * (f * v0)).cast::<f32>());
+        chunk.back.push(back as f32);
     }
     let mut gb = Vector3::zeros();
     let mut flux = 0.0;
@@ -178,8 +180,8 @@ struct ChunkData {
     /// End of each row within this chunk's pairs.
     row_ends: Vec<u32>,
     neighbors: Vec<u32>,
-    grad: Vec<Vector3<f64>>,
-    back: Vec<f64>,
+    grad: Vec<Vector3<f32>>,
+    back: Vec<f32>,
 }
 
 /// One buffer of every chunk, concatenated in order.

@@ -102,7 +102,7 @@ impl PressureSolver {
                 let mut sum_sq = 0.0;
                 let mut sum = boundary_rows[i];
                 for (k, &j) in pairs.list.row(i).iter().enumerate() {
-                    let g = pairs.grad[start + k];
+                    let g: Vector3<f64> = pairs.grad[start + k].cast();
                     div += g.dot(&(vi - velocity[j as usize]));
                     sum_sq += g.norm_squared();
                     sum += g;
@@ -133,7 +133,8 @@ impl PressureSolver {
                 let ai = acc[i];
                 let mut sum = ai.dot(&boundary_rows[i]);
                 for (k, &j) in pairs.list.row(i).iter().enumerate() {
-                    sum += pairs.grad[start + k].dot(&(ai - acc[j as usize]));
+                    let g: Vector3<f64> = pairs.grad[start + k].cast();
+                    sum += g.dot(&(ai - acc[j as usize]));
                 }
                 *ap = dt2 * sum;
             });
@@ -189,7 +190,9 @@ pub fn pressure_acceleration(
         let pi = pressure[i];
         let mut sum = pairs.boundary_grad[i] * pi;
         for (k, &j) in pairs.list.row(i).iter().enumerate() {
-            sum += pairs.grad[start + k] * (pi + pairs.back[start + k] * pressure[j as usize]);
+            let g: Vector3<f64> = pairs.grad[start + k].cast();
+            let back = f64::from(pairs.back[start + k]);
+            sum += g * (pi + back * pressure[j as usize]);
         }
         *a = -sum;
     });
