@@ -115,8 +115,10 @@ impl NeighborList {
             .map(|c| {
                 let rows = first + c * ROWS_PER_TASK..first + ((c + 1) * ROWS_PER_TASK).min(n);
                 let mut ends = Vec::with_capacity(rows.len());
-                let mut indices = Vec::new();
-                let mut values = Vec::new();
+                // At most every pair of the rows is kept: no buffer grows.
+                let pairs = self.row_start(rows.end) - self.row_start(rows.start);
+                let mut indices = Vec::with_capacity(pairs);
+                let mut values = Vec::with_capacity(pairs);
                 for i in rows {
                     for &j in self.row(i) {
                         if let Some(v) = value(i, j as usize) {
