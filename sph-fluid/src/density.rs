@@ -11,7 +11,7 @@ use rayon::prelude::*;
 use sph_core::kernel::CubicKernel;
 use sph_core::material::{Materials, VolumeFactors};
 use sph_core::neighborhoods::Neighborhoods;
-use sph_core::neighbors::{concat, NeighborList};
+use sph_core::neighbors::NeighborList;
 use sph_core::particles::ParticleSystem;
 use sph_core::Vector3;
 
@@ -82,8 +82,10 @@ pub struct DensityPairs {
 
 impl DensityPairs {
     /// One fused walk over `neighborhoods` (MODEL.md §2), in parallel over
-    /// chunks of rows that each fill their own buffers (no allocation per
-    /// particle), joined in order in parallel.
+    /// chunks of rows. A first, cheap pass counts each row's pairs with
+    /// `f(i,j) > 0` (no kernel evaluation), so that the walk writes every
+    /// row's values straight into its place in the final arrays: no chunk
+    /// buffers and no copy.
     pub fn compute(
         particles: &ParticleSystem,
         neighborhoods: &Neighborhoods,
@@ -91,47 +93,122 @@ impl DensityPairs {
     ) -> Self {
         let n = particles.n_dynamic();
         let dynamic = &neighborhoods.dynamic;
-        let chunks: Vec<ChunkData> = (0..n.div_ceil(ROWS_PER_CHUNK))
+        let counts: Vec<u32> = (0..n)
             .into_par_iter()
-            .map(|c| {
-                let rows = c * ROWS_PER_CHUNK..((c + 1) * ROWS_PER_CHUNK).min(n);
-                // At most every pair of the rows is kept: no buffer grows.
-                let pairs = dynamic.row_start(rows.end) - dynamic.row_start(rows.start);
-                let mut chunk = ChunkData::with_capacity(rows.len(), pairs);
-                for i in rows {
-                    walk_row(particles, neighborhoods, params, i, &mut chunk);
-                }
-                chunk
+            .map(|i| {
+                let seen = |&&j: &&u32| params.pair_factors(particles, i, j as usize).0 > 0.0;
+                dynamic.row(i).iter().filter(seen).count() as u32
             })
             .collect();
         let mut offsets = Vec::with_capacity(n + 1);
         offsets.push(0u32);
-        let mut base = 0u32;
-        for chunk in &chunks {
-            offsets.extend(chunk.row_ends.iter().map(|e| base + e));
-            base += chunk.neighbors.len() as u32;
+        let mut total = 0u32;
+        for c in &counts {
+            total += c;
+            offsets.push(total);
         }
-        DensityPairs {
-            density_hat: join(&chunks, |c| &c.density),
-            list: NeighborList::from_parts(offsets, join(&chunks, |c| &c.neighbors)),
-            grad: join(&chunks, |c| &c.grad),
-            back: join(&chunks, |c| &c.back),
-            boundary_grad: join(&chunks, |c| &c.boundary_grad),
-            boundary_flux: join(&chunks, |c| &c.boundary_flux),
+        drop(counts);
+        let pairs = total as usize;
+        let mut out = DensityPairs {
+            density_hat: vec![0.0; n],
+            list: NeighborList::empty(0),
+            grad: vec![Vector3::zeros(); pairs],
+            back: vec![0.0; pairs],
+            boundary_grad: vec![Vector3::zeros(); n],
+            boundary_flux: vec![0.0; n],
+        };
+        let mut neighbors = vec![0u32; pairs];
+        {
+            // Disjoint slices of the outputs, one set per chunk of rows.
+            let mut tasks = Vec::with_capacity(n.div_ceil(ROWS_PER_CHUNK));
+            let mut rest = RowsOut {
+                first_row: 0,
+                first_pair: 0,
+                density: &mut out.density_hat,
+                boundary_grad: &mut out.boundary_grad,
+                boundary_flux: &mut out.boundary_flux,
+                neighbors: &mut neighbors,
+                grad: &mut out.grad,
+                back: &mut out.back,
+            };
+            while !rest.density.is_empty() {
+                let rows = ROWS_PER_CHUNK.min(rest.density.len());
+                let end = rest.first_row + rows;
+                let pairs = (offsets[end] - offsets[rest.first_row]) as usize;
+                let (head, tail) = rest.split(rows, pairs);
+                tasks.push(head);
+                rest = tail;
+            }
+            tasks.into_par_iter().for_each(|mut task| {
+                for i in task.first_row..task.first_row + task.density.len() {
+                    walk_row(particles, neighborhoods, params, i, &offsets, &mut task);
+                }
+            });
         }
+        out.list = NeighborList::from_parts(offsets, neighbors);
+        out
     }
 }
 
 /// Rows handled by one parallel task.
 const ROWS_PER_CHUNK: usize = 512;
 
-/// The density and pair data of one row, appended to `chunk`.
+/// The output slices of a run of rows starting at `first_row`, whose pairs
+/// start at flat index `first_pair`.
+struct RowsOut<'a> {
+    first_row: usize,
+    first_pair: usize,
+    density: &'a mut [f64],
+    boundary_grad: &'a mut [Vector3<f64>],
+    boundary_flux: &'a mut [f64],
+    neighbors: &'a mut [u32],
+    grad: &'a mut [Vector3<f32>],
+    back: &'a mut [f32],
+}
+
+impl<'a> RowsOut<'a> {
+    /// The first `rows` rows (with their `pairs` pairs) and the rest.
+    fn split(self, rows: usize, pairs: usize) -> (Self, Self) {
+        let (density, density_rest) = self.density.split_at_mut(rows);
+        let (boundary_grad, boundary_grad_rest) = self.boundary_grad.split_at_mut(rows);
+        let (boundary_flux, boundary_flux_rest) = self.boundary_flux.split_at_mut(rows);
+        let (neighbors, neighbors_rest) = self.neighbors.split_at_mut(pairs);
+        let (grad, grad_rest) = self.grad.split_at_mut(pairs);
+        let (back, back_rest) = self.back.split_at_mut(pairs);
+        (
+            RowsOut {
+                first_row: self.first_row,
+                first_pair: self.first_pair,
+                density,
+                boundary_grad,
+                boundary_flux,
+                neighbors,
+                grad,
+                back,
+            },
+            RowsOut {
+                first_row: self.first_row + rows,
+                first_pair: self.first_pair + pairs,
+                density: density_rest,
+                boundary_grad: boundary_grad_rest,
+                boundary_flux: boundary_flux_rest,
+                neighbors: neighbors_rest,
+                grad: grad_rest,
+                back: back_rest,
+            },
+        )
+    }
+}
+
+/// The density and pair data of row `i`, written into `out` (the row's
+/// pairs at `offsets[i]..`, as counted by the same `f(i,j) > 0` test).
 fn walk_row(
     particles: &ParticleSystem,
     neighborhoods: &Neighborhoods,
     params: &DensityParams,
     i: usize,
-    chunk: &mut ChunkData,
+    offsets: &[u32],
+    out: &mut RowsOut,
 ) {
     let set = &particles.dynamic;
     let boundary = &particles.boundary;
@@ -144,6 +221,7 @@ fn walk_row(
         params.factors.self_factor(set.material[i])
     };
     let mut rho = c_i * v0 * kernel.w0();
+    let mut p = offsets[i] as usize - out.first_pair;
     for &j in neighborhoods.dynamic.row(i) {
         let j = j as usize;
         let (f, back) = params.pair_factors(particles, i, j);
@@ -152,10 +230,12 @@ fn walk_row(
         }
         let (w, grad) = kernel.w_and_grad(&(xi - set.position[j]));
         rho += f * v0 * w;
-        chunk.neighbors.push(j as u32);
-        chunk.grad.push((grad * (f * v0)).cast::<f32>());
-        chunk.back.push(back as f32);
+        out.neighbors[p] = j as u32;
+        out.grad[p] = (grad * (f * v0)).cast::<f32>();
+        out.back[p] = back as f32;
+        p += 1;
     }
+    debug_assert_eq!(p + out.first_pair, offsets[i + 1] as usize);
     let mut gb = Vector3::zeros();
     let mut flux = 0.0;
     for &b in neighborhoods.boundary.row(i) {
@@ -166,39 +246,8 @@ fn walk_row(
         gb += g;
         flux += boundary.velocity[b].dot(&g);
     }
-    chunk.density.push(rho);
-    chunk.boundary_grad.push(gb);
-    chunk.boundary_flux.push(flux);
-    chunk.row_ends.push(chunk.neighbors.len() as u32);
-}
-
-/// Buffers of one chunk of rows.
-struct ChunkData {
-    density: Vec<f64>,
-    boundary_grad: Vec<Vector3<f64>>,
-    boundary_flux: Vec<f64>,
-    /// End of each row within this chunk's pairs.
-    row_ends: Vec<u32>,
-    neighbors: Vec<u32>,
-    grad: Vec<Vector3<f32>>,
-    back: Vec<f32>,
-}
-
-/// One buffer of every chunk, concatenated in order.
-fn join<T: Copy + Send + Sync>(chunks: &[ChunkData], part: impl Fn(&ChunkData) -> &[T]) -> Vec<T> {
-    concat(&chunks.iter().map(part).collect::<Vec<_>>())
-}
-
-impl ChunkData {
-    fn with_capacity(rows: usize, pairs: usize) -> Self {
-        Self {
-            density: Vec::with_capacity(rows),
-            boundary_grad: Vec::with_capacity(rows),
-            boundary_flux: Vec::with_capacity(rows),
-            row_ends: Vec::with_capacity(rows),
-            neighbors: Vec::with_capacity(pairs),
-            grad: Vec::with_capacity(pairs),
-            back: Vec::with_capacity(pairs),
-        }
-    }
+    let local = i - out.first_row;
+    out.density[local] = rho;
+    out.boundary_grad[local] = gb;
+    out.boundary_flux[local] = flux;
 }
