@@ -12,6 +12,7 @@
 use crate::density::DensityPairs;
 use rayon::prelude::*;
 use sph_core::particles::ParticleSystem;
+use sph_core::reduce::CHUNK;
 use sph_core::Vector3;
 
 /// Iteration control (MODEL.md §4, Table 2 caption).
@@ -128,25 +129,43 @@ impl PressureSolver {
         loop {
             pressure_acceleration(pressure, pairs, fixed, &mut self.acceleration);
             let acc = &self.acceleration;
-            self.ap.par_iter_mut().enumerate().for_each(|(i, ap)| {
-                let start = pairs.list.row_start(i);
-                let ai = acc[i];
-                let mut sum = ai.dot(&boundary_rows[i]);
-                for (k, &j) in pairs.list.row(i).iter().enumerate() {
-                    let g: Vector3<f64> = pairs.grad[start + k].cast();
-                    sum += g.dot(&(ai - acc[j as usize]));
-                }
-                *ap = dt2 * sum;
-            });
-            // Error of the current iterate, then the Jacobi update.
+            let source = &self.source;
+            // `(A p)_i` and, in the same pass, the compression error of the
+            // current iterate per material and its largest value, summed per
+            // fixed chunk and the chunks in order (deterministic).
+            let partials: Vec<(Vec<f64>, f64)> = self
+                .ap
+                .par_chunks_mut(CHUNK)
+                .enumerate()
+                .map(|(c, chunk)| {
+                    let mut sums = vec![0.0; material_count];
+                    let mut max_err = 0.0f64;
+                    for (offset, ap) in chunk.iter_mut().enumerate() {
+                        let i = c * CHUNK + offset;
+                        let start = pairs.list.row_start(i);
+                        let ai = acc[i];
+                        let mut sum = ai.dot(&boundary_rows[i]);
+                        for (k, &j) in pairs.list.row(i).iter().enumerate() {
+                            let g: Vector3<f64> = pairs.grad[start + k].cast();
+                            sum += g.dot(&(ai - acc[j as usize]));
+                        }
+                        *ap = dt2 * sum;
+                        let err = (*ap - source[i]).max(0.0);
+                        sums[material[i] as usize] += err;
+                        max_err = max_err.max(err);
+                    }
+                    (sums, max_err)
+                })
+                .collect();
             for e in per_material.iter_mut() {
                 e.0 = 0.0;
             }
             let mut max_err = 0.0f64;
-            for i in 0..n {
-                let err = (self.ap[i] - self.source[i]).max(0.0);
-                per_material[material[i] as usize].0 += err;
-                max_err = max_err.max(err);
+            for (sums, chunk_max) in &partials {
+                for (e, s) in per_material.iter_mut().zip(sums) {
+                    e.0 += s;
+                }
+                max_err = max_err.max(*chunk_max);
             }
             let avg = per_material
                 .iter()
