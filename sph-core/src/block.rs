@@ -96,26 +96,50 @@ impl PairCoefficient {
     /// `Σ K` over `coefficients` as a matrix: the sums of `iso` and of the
     /// six distinct entries of `aniso x xᵀ`, made a matrix once.
     pub fn sum_matrix(coefficients: impl IntoIterator<Item = PairCoefficient>) -> Matrix3<f64> {
-        let mut iso = 0.0;
-        let mut outer = [0.0; 6];
+        let mut sum = SymmetricSum::default();
         for k in coefficients {
-            let x = k.x * k.aniso;
-            iso += k.iso;
-            outer[0] += x[0] * k.x[0];
-            outer[1] += x[0] * k.x[1];
-            outer[2] += x[0] * k.x[2];
-            outer[3] += x[1] * k.x[1];
-            outer[4] += x[1] * k.x[2];
-            outer[5] += x[2] * k.x[2];
+            sum.add_iso(k.iso);
+            sum.add_outer(&k.x, k.aniso);
         }
-        symmetric_matrix(&outer) + Matrix3::identity() * iso
+        sum.matrix()
     }
 }
 
-/// The symmetric matrix of the entries `[xx, xy, xz, yy, yz, zz]`.
-#[inline]
-pub fn symmetric_matrix(e: &[f64; 6]) -> Matrix3<f64> {
-    Matrix3::new(e[0], e[1], e[2], e[1], e[3], e[4], e[2], e[4], e[5])
+/// A sum of symmetric 3×3 matrices `Σ (t I + s a aᵀ)`, kept as the scalar
+/// `Σ t` and the six distinct entries of `Σ s a aᵀ`, made a matrix once:
+/// the diagonal blocks of pair couplings and of elasticity.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct SymmetricSum {
+    iso: f64,
+    /// `[xx, xy, xz, yy, yz, zz]`.
+    outer: [f64; 6],
+}
+
+impl SymmetricSum {
+    /// `+= t I`.
+    #[inline]
+    pub fn add_iso(&mut self, t: f64) {
+        self.iso += t;
+    }
+
+    /// `+= s a aᵀ`.
+    #[inline]
+    pub fn add_outer(&mut self, a: &Vector3<f64>, s: f64) {
+        let b = a * s;
+        let e = &mut self.outer;
+        e[0] += b[0] * a[0];
+        e[1] += b[0] * a[1];
+        e[2] += b[0] * a[2];
+        e[3] += b[1] * a[1];
+        e[4] += b[1] * a[2];
+        e[5] += b[2] * a[2];
+    }
+
+    pub fn matrix(&self) -> Matrix3<f64> {
+        let e = &self.outer;
+        Matrix3::new(e[0], e[1], e[2], e[1], e[3], e[4], e[2], e[4], e[5])
+            + Matrix3::identity() * self.iso
+    }
 }
 
 /// The scalars of one pair's coefficient `K = iso·I + aniso·x xᵀ`; the

@@ -30,7 +30,7 @@
 use crate::rest::{row_values, ElasticSolids, RestTopology};
 use nalgebra::{Matrix3, SMatrix, Vector3};
 use rayon::prelude::*;
-use sph_core::block::{symmetric_matrix, Block, BlockEntry};
+use sph_core::block::{Block, BlockEntry, SymmetricSum};
 use sph_core::context::StepContext;
 use sph_core::material::SolidParams;
 use std::sync::Arc;
@@ -140,7 +140,7 @@ impl ElasticSolids {
                 let (mu, lambda, bloating) = law[i];
                 let p = isotropic_stress(&displacement_gradient, mu, lambda)
                     - Matrix3::identity() * bloating;
-                p * (topology.volume[i]) * r
+                p * topology.volume[i] * r
             })
             .collect();
         block.rhs = (0..n)
@@ -261,7 +261,7 @@ impl Block for ElasticityBlock {
                 }
                 let r = self.rotation[i];
                 let velocity_gradient = grad * r.transpose() * dt;
-                isotropic_stress(&velocity_gradient, self.mu[i], self.lambda[i]) * (t.volume[i]) * r
+                isotropic_stress(&velocity_gradient, self.mu[i], self.lambda[i]) * t.volume[i] * r
             })
             .collect();
         out[self.offset..self.offset + n]
@@ -287,18 +287,11 @@ impl Block for ElasticityBlock {
             .for_each(|(k, d)| {
                 // Σ_i V̄_i [μ_i (a_ik·a_ik) I + (μ_i + λ_i) a_ik a_ikᵀ] as the
                 // scalar sum and the six entries of the outer-product sum.
-                let mut iso = 0.0;
-                let mut outer = [0.0; 6];
+                let mut sum = SymmetricSum::default();
                 let mut add = |a: Vector3<f64>, i: usize| {
                     let v = t.volume[i];
-                    iso += v * self.mu[i] * a.norm_squared();
-                    let b = a * (v * (self.mu[i] + self.lambda[i]));
-                    outer[0] += b[0] * a[0];
-                    outer[1] += b[0] * a[1];
-                    outer[2] += b[0] * a[2];
-                    outer[3] += b[1] * a[1];
-                    outer[4] += b[1] * a[2];
-                    outer[5] += b[2] * a[2];
+                    sum.add_iso(v * self.mu[i] * a.norm_squared());
+                    sum.add_outer(&a, v * (self.mu[i] + self.lambda[i]));
                 };
                 // From i = k: a_kk = -R_k Σ_j c_kj (the sign cancels).
                 add(self.rotation[k] * t.gradient_sum[k], k);
@@ -311,7 +304,7 @@ impl Block for ElasticityBlock {
                 {
                     add(self.rotation[i as usize] * back, i as usize);
                 }
-                *d -= (symmetric_matrix(&outer) + Matrix3::identity() * iso) * dt;
+                *d -= sum.matrix() * dt;
             });
     }
 
