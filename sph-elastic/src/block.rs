@@ -33,7 +33,7 @@ use rayon::prelude::*;
 use sph_core::block::{Block, BlockEntry, SymmetricSum};
 use sph_core::context::StepContext;
 use sph_core::material::SolidParams;
-use std::sync::Arc;
+use std::sync::{Arc, Mutex};
 
 /// Softened moduli never drop below this fraction of the dry ones.
 pub const MIN_SOFTENING_FACTOR: f64 = 1e-3;
@@ -86,6 +86,9 @@ pub struct ElasticityBlock {
     lambda: Vec<f64>,
     /// Forces of the present deformation per solid.
     rhs: Vec<Vector3<f64>>,
+    /// `q̃_i` of the last product: scratch kept so that the CG's products
+    /// do not allocate it every iteration.
+    stress: Mutex<Vec<Matrix3<f64>>>,
 }
 
 impl ElasticSolids {
@@ -126,6 +129,7 @@ impl ElasticSolids {
             mu: law.iter().map(|l| l.0).collect(),
             lambda: law.iter().map(|l| l.1).collect(),
             rhs: Vec::new(),
+            stress: Mutex::new(vec![Matrix3::zeros(); n]),
         };
 
         // Right-hand side: stresses of the present (corotated) deformation,
@@ -246,24 +250,22 @@ impl Block for ElasticityBlock {
         let t = &self.topology;
         let vs = &v[self.offset..self.offset + n];
         let dt = self.dt;
-        let stress: Vec<Matrix3<f64>> = (0..n)
-            .into_par_iter()
-            .map(|i| {
-                let vi = vs[i];
-                let mut grad = Matrix3::zeros();
-                for (&j, c) in t
-                    .list
-                    .row(i)
-                    .iter()
-                    .zip(row_values(&t.list, &t.gradient, i))
-                {
-                    grad += (vs[j as usize] - vi) * c.transpose();
-                }
-                let r = self.rotation[i];
-                let velocity_gradient = grad * r.transpose() * dt;
-                isotropic_stress(&velocity_gradient, self.mu[i], self.lambda[i]) * t.volume[i] * r
-            })
-            .collect();
+        let mut stress = self.stress.lock().unwrap_or_else(|e| e.into_inner());
+        stress.par_iter_mut().enumerate().for_each(|(i, q)| {
+            let vi = vs[i];
+            let mut grad = Matrix3::zeros();
+            for (&j, c) in t
+                .list
+                .row(i)
+                .iter()
+                .zip(row_values(&t.list, &t.gradient, i))
+            {
+                grad += (vs[j as usize] - vi) * c.transpose();
+            }
+            let r = self.rotation[i];
+            let velocity_gradient = grad * r.transpose() * dt;
+            *q = isotropic_stress(&velocity_gradient, self.mu[i], self.lambda[i]) * t.volume[i] * r;
+        });
         out[self.offset..self.offset + n]
             .par_iter_mut()
             .enumerate()
