@@ -27,7 +27,7 @@
 //!
 //! Fixed particles need nothing here: the solver masks their slots.
 
-use crate::rest::{row_values, ElasticSolids, RestTopology};
+use crate::rest::{ElasticSolids, RestTopology};
 use nalgebra::{Matrix3, SMatrix, Vector3};
 use rayon::prelude::*;
 use sph_core::block::{Block, BlockEntry, SymmetricSum};
@@ -69,24 +69,26 @@ fn isotropic_stress(x: &Matrix3<f64>, mu: f64, lambda: f64) -> Matrix3<f64> {
 
 /// One step's elasticity block over the solid slots.
 ///
-/// With `V̄_j g_ij = R_i c_ij` (rest constants `c`, [`crate::rest`]) every
-/// per-pair sum factors the rotation out: `∇u_i = Δt (Σ_j (v_j - v_i) ⊗
-/// c_ij) R_iᵀ` and `f_i = q̃_i Σ_j c_ij - Σ_j q̃_j c_ji` with `q̃_j = V̄_j P_j
-/// R_j`. So a step builds nothing per pair, and the product reads the rest
-/// gradients of each row in order.
+/// With `V̄_j g_ij = K_i V̄_j w_ij`, `K_i = R_i L_i` (rest kernel gradients
+/// `w`, [`crate::rest`]), every per-pair sum factors the rotation and the
+/// correction out: `∇u_i = Δt B_i(v) K_iᵀ` with `B_i(v) = Σ_j V̄_j (v_j -
+/// v_i) ⊗ w_ij`, and, as `w_ji = -w_ij`, `f_i = Z_i σ_i + V̄_i Σ_j Z_j w_ij`
+/// with `Z_j = V̄_j P_j K_j` and `σ_i = Σ_j V̄_j w_ij`. So a step builds
+/// nothing per pair, and both passes of a product read one 12-byte
+/// gradient per pair, in row order.
 pub struct ElasticityBlock {
     topology: Arc<RestTopology>,
     /// Slot of solid 0 (the number of fluid particles).
     offset: usize,
     dt: f64,
-    /// `R_i` per solid.
-    rotation: Vec<Matrix3<f64>>,
+    /// `K_i = R_i L_i` per solid.
+    frame: Vec<Matrix3<f64>>,
     /// Softened Lamé parameters per solid.
     mu: Vec<f64>,
     lambda: Vec<f64>,
     /// Forces of the present deformation per solid.
     rhs: Vec<Vector3<f64>>,
-    /// `q̃_i` of the last product: scratch kept so that the CG's products
+    /// `Z_i` of the last product: scratch kept so that the CG's products
     /// do not allocate it every iteration.
     stress: Mutex<Vec<Matrix3<f64>>>,
 }
@@ -121,11 +123,17 @@ impl ElasticSolids {
                 }
             })
             .collect();
+        let rotation: Vec<Matrix3<f64>> =
+            (0..n).into_par_iter().map(|s| self.rotation(s)).collect();
         let mut block = ElasticityBlock {
             topology: Arc::clone(topology),
             offset,
             dt: ctx.dt,
-            rotation: (0..n).into_par_iter().map(|s| self.rotation(s)).collect(),
+            frame: rotation
+                .par_iter()
+                .zip(topology.correction.par_iter())
+                .map(|(r, l)| r * l)
+                .collect(),
             mu: law.iter().map(|l| l.0).collect(),
             lambda: law.iter().map(|l| l.1).collect(),
             rhs: Vec::new(),
@@ -137,14 +145,14 @@ impl ElasticSolids {
         let stress: Vec<Matrix3<f64>> = (0..n)
             .into_par_iter()
             .map(|i| {
-                let r = block.rotation[i];
+                let r = rotation[i];
                 let f = self.deformation_gradient(particles, i);
                 let displacement_gradient = (f - r * topology.rest_frame[i]) * r.transpose();
                 // ε = sym(I + H) - I = sym(H).
                 let (mu, lambda, bloating) = law[i];
                 let p = isotropic_stress(&displacement_gradient, mu, lambda)
                     - Matrix3::identity() * bloating;
-                p * topology.volume[i] * r
+                block.weighted_stress(i, &p)
             })
             .collect();
         block.rhs = (0..n)
@@ -180,34 +188,26 @@ impl ElasticityBlock {
         (self.mu[s], self.lambda[s])
     }
 
-    /// `f_i = Σ_j V̄_i V̄_j (P_i g_ij - P_j g_ji) = q̃_i Σ_j c_ij - Σ_j q̃_j c_ji`
-    /// from `q̃_j = V̄_j P_j R_j`.
+    /// `Z_i = V̄_i P_i K_i` of a stress `P_i`.
     #[inline]
-    fn force(&self, q: &[Matrix3<f64>], i: usize) -> Vector3<f64> {
-        let t = &self.topology;
-        let mut f = q[i] * t.gradient_sum[i];
-        for (&j, back) in t
-            .list
-            .row(i)
-            .iter()
-            .zip(row_values(&t.list, &t.back_gradient, i))
-        {
-            f -= q[j as usize] * back;
-        }
-        f
+    fn weighted_stress(&self, i: usize, p: &Matrix3<f64>) -> Matrix3<f64> {
+        p * self.frame[i] * self.topology.volume[i]
     }
 
-    /// The pieces `(k, a_ik)` of `G_i`: `(i, -R_i Σ_j c_ij)` and `(j, R_i c_ij)`.
+    /// `f_i = Σ_j V̄_i V̄_j (P_i g_ij - P_j g_ji) = Z_i σ_i + V̄_i Σ_j Z_j w_ij`
+    /// from `Z_j = V̄_j P_j K_j`.
+    #[inline]
+    fn force(&self, z: &[Matrix3<f64>], i: usize) -> Vector3<f64> {
+        let t = &self.topology;
+        z[i] * t.volume_gradient_sum[i] + t.weighted_sum(i, z) * t.volume[i]
+    }
+
+    /// The pieces `(k, a_ik)` of `G_i`: `(i, -K_i σ_i)` and `(j, K_i V̄_j w_ij)`.
     fn pieces(&self, i: usize) -> impl Iterator<Item = (usize, Vector3<f64>)> + '_ {
         let t = &self.topology;
-        let r = self.rotation[i];
-        std::iter::once((i, -(r * t.gradient_sum[i]))).chain(
-            t.list
-                .row(i)
-                .iter()
-                .zip(row_values(&t.list, &t.gradient, i))
-                .map(move |(&j, c)| (j as usize, r * c)),
-        )
+        let k = self.frame[i];
+        std::iter::once((i, -(k * t.volume_gradient_sum[i])))
+            .chain(t.pairs(i).map(move |(j, w)| (j, k * w * t.volume[j])))
     }
 }
 
@@ -251,20 +251,11 @@ impl Block for ElasticityBlock {
         let vs = &v[self.offset..self.offset + n];
         let dt = self.dt;
         let mut stress = self.stress.lock().unwrap_or_else(|e| e.into_inner());
-        stress.par_iter_mut().enumerate().for_each(|(i, q)| {
+        stress.par_iter_mut().enumerate().for_each(|(i, z)| {
             let vi = vs[i];
-            let mut grad = Matrix3::zeros();
-            for (&j, c) in t
-                .list
-                .row(i)
-                .iter()
-                .zip(row_values(&t.list, &t.gradient, i))
-            {
-                grad += (vs[j as usize] - vi) * c.transpose();
-            }
-            let r = self.rotation[i];
-            let velocity_gradient = grad * r.transpose() * dt;
-            *q = isotropic_stress(&velocity_gradient, self.mu[i], self.lambda[i]) * t.volume[i] * r;
+            let velocity_gradient = t.outer_sum(i, |j| vs[j] - vi) * self.frame[i].transpose() * dt;
+            let p = isotropic_stress(&velocity_gradient, self.mu[i], self.lambda[i]);
+            *z = self.weighted_stress(i, &p);
         });
         out[self.offset..self.offset + n]
             .par_iter_mut()
@@ -295,16 +286,12 @@ impl Block for ElasticityBlock {
                     sum.add_iso(v * self.mu[i] * a.norm_squared());
                     sum.add_outer(&a, v * (self.mu[i] + self.lambda[i]));
                 };
-                // From i = k: a_kk = -R_k Σ_j c_kj (the sign cancels).
-                add(self.rotation[k] * t.gradient_sum[k], k);
-                // From every i that has k as a rest neighbour: a_ik = R_i c_ik.
-                for (&i, back) in t
-                    .list
-                    .row(k)
-                    .iter()
-                    .zip(row_values(&t.list, &t.back_gradient, k))
-                {
-                    add(self.rotation[i as usize] * back, i as usize);
+                // From i = k: a_kk = -K_k σ_k (the sign cancels).
+                add(self.frame[k] * t.volume_gradient_sum[k], k);
+                // From every i that has k as a rest neighbour:
+                // a_ik = K_i V̄_k w_ik = -V̄_k K_i w_ki.
+                for (i, w) in t.pairs(k) {
+                    add(self.frame[i] * w * t.volume[k], i);
                 }
                 *d -= sum.matrix() * dt;
             });

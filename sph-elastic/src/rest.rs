@@ -8,28 +8,33 @@
 //!   reverse index (the flat position of pair `(j, i)` for pair `(i, j)`);
 //! - its rest position `x⁰_i` and rest SPH volume
 //!   `V̄_i = m_i / (m_i W_0 + Σ_j m_j W⁰_ij)`;
-//! - its kernel correction `L_i = (-Σ_j V̄_j ∇W(x⁰_j - x⁰_i) ⊗ (x⁰_j - x⁰_i))⁻¹`
-//!   (identity when singular or not finite) and, per pair, the weighted
-//!   corrected rest gradient `c_ij = V̄_j L_i ∇W(x⁰_ij)` with
-//!   `x⁰_ij = x⁰_i - x⁰_j`, and the same of the reverse pair, `c_ji`, stored
-//!   in row `i` (so that a pass over row `i` never looks up row `j`);
-//! - per particle the rest sums `Σ_j c_ij` and `E_i = Σ_j x⁰_ji ⊗ c_ij`
-//!   (`I` wherever `L_i` is invertible);
+//! - per pair the rest kernel gradient `w_ij = ∇W(x⁰_ij)` with
+//!   `x⁰_ij = x⁰_i - x⁰_j`, in single precision (`∇W` is odd and negation is
+//!   exact, so row `j` holds exactly `-w_ij` for the pair `(j, i)`: one array
+//!   serves both directions);
+//! - its kernel correction `L_i = (Σ_j V̄_j w_ij ⊗ x⁰_ji)⁻¹` (identity when
+//!   singular or not finite), computed from the stored (rounded) `w`, so
+//!   that the identities below hold to double-precision rounding; the
+//!   weighted corrected rest gradient of a pair is `c_ij = V̄_j L_i w_ij`;
+//! - per particle `σ_i = Σ_j V̄_j w_ij` (so `Σ_j c_ij = L_i σ_i`) and
+//!   `E_i = Σ_j x⁰_ji ⊗ c_ij` (`I` wherever `L_i` is invertible);
 //! - its rotation `R_i`, extracted each step from
 //!   `F_i = Σ_j (x_j - x_i) ⊗ c_ij` by the method of Müller et
 //!   al. 2016, warm-started from the previous step.
 //!
-//! Sign check: `∇W` is odd, so the matrix inside `L_i` equals
-//! `-Σ_j V̄_j ∇W(x⁰_ij) ⊗ x⁰_ij`; for positions `x = A x⁰ + t` the sum in `F_i`
-//! is `-A Σ_j V̄_j x⁰_ij ∇W(x⁰_ij)ᵀ L_iᵀ = A (L_i⁻¹)ᵀ L_iᵀ = A` exactly, at every
-//! particle whose correction is invertible (tested).
+//! Every such sum is `B_i(u) Lᵢᵀ` with the one row sum
+//! `B_i(u) = Σ_j V̄_j u_ij ⊗ w_ij` ([`RestTopology::outer_sum`]).
+//!
+//! Sign check: the matrix inside `L_i` is `B_i(x⁰)ᵀ`, so for positions
+//! `x = A x⁰ + t` the sum in `F_i` is `A B_i(x⁰) L_iᵀ = A B_i(x⁰) B_i(x⁰)⁻¹ = A`
+//! at every particle whose correction is invertible (tested).
 
 use crate::rotation::{extract_rotation, DEFAULT_ROTATION_ITERATIONS};
 use nalgebra::{Matrix3, UnitQuaternion, Vector3};
 use rayon::prelude::*;
 use sph_core::kernel::CubicKernel;
 use sph_core::neighbors::{NeighborList, NeighborSearch, SearchKind};
-use sph_core::particles::{gather, ParticleSystem};
+use sph_core::particles::ParticleSystem;
 use std::sync::Arc;
 
 /// A kernel correction whose matrix has `|det| ≤` this is singular (the
@@ -46,15 +51,48 @@ pub(crate) struct RestTopology {
     pub(crate) list: NeighborList,
     /// Rest SPH volume `V̄_i`.
     pub(crate) volume: Vec<f64>,
-    /// `c_ij = V̄_j L_i ∇W(x⁰_ij)` per pair `(i, j)` of `list`.
-    pub(crate) gradient: Vec<Vector3<f64>>,
-    /// `c_ji = V̄_i L_j ∇W(x⁰_ji)` per pair `(i, j)` of `list` (the reverse
-    /// pair's gradient, in row `i`'s order).
-    pub(crate) back_gradient: Vec<Vector3<f64>>,
-    /// `Σ_j c_ij` per particle.
-    pub(crate) gradient_sum: Vec<Vector3<f64>>,
+    /// `w_ij = ∇W(x⁰_i - x⁰_j)` per pair `(i, j)` of `list` (single
+    /// precision: 12 bytes per pair, and the only per-pair data).
+    pub(crate) kernel_gradient: Vec<Vector3<f32>>,
+    /// `L_i`.
+    pub(crate) correction: Vec<Matrix3<f64>>,
+    /// `σ_i = Σ_j V̄_j w_ij` per particle.
+    pub(crate) volume_gradient_sum: Vec<Vector3<f64>>,
     /// `E_i = Σ_j (x⁰_j - x⁰_i) ⊗ c_ij` per particle.
     pub(crate) rest_frame: Vec<Matrix3<f64>>,
+}
+
+impl RestTopology {
+    /// The rest neighbours `j` of row `i` with their `w_ij`.
+    #[inline]
+    pub(crate) fn pairs(&self, i: usize) -> impl Iterator<Item = (usize, Vector3<f64>)> + '_ {
+        self.list
+            .row(i)
+            .iter()
+            .zip(row_values(&self.list, &self.kernel_gradient, i))
+            .map(|(&j, w)| (j as usize, w.cast()))
+    }
+
+    /// `B_i(u) = Σ_j V̄_j u(j) ⊗ w_ij`: every rest-gradient sum of row `i`
+    /// before its correction (`Σ_j u(j) ⊗ c_ij = B_i(u) L_iᵀ`).
+    #[inline]
+    pub(crate) fn outer_sum(&self, i: usize, u: impl Fn(usize) -> Vector3<f64>) -> Matrix3<f64> {
+        let mut sum = Matrix3::zeros();
+        for (j, w) in self.pairs(i) {
+            sum += (u(j) * self.volume[j]) * w.transpose();
+        }
+        sum
+    }
+
+    /// `Σ_j Z_j w_ij` over row `i`.
+    #[inline]
+    pub(crate) fn weighted_sum(&self, i: usize, z: &[Matrix3<f64>]) -> Vector3<f64> {
+        let mut sum = Vector3::zeros();
+        for (j, w) in self.pairs(i) {
+            sum += z[j] * w;
+        }
+        sum
+    }
 }
 
 /// Rest state and rotations of all elastic solid particles.
@@ -62,8 +100,6 @@ pub(crate) struct RestTopology {
 pub struct ElasticSolids {
     pub(crate) topology: Arc<RestTopology>,
     rest_position: Vec<Vector3<f64>>,
-    /// `L_i`.
-    correction: Vec<Matrix3<f64>>,
     rotation: Vec<UnitQuaternion<f64>>,
     /// Iteration budget of the rotation extraction per update.
     pub rotation_iterations: usize,
@@ -114,21 +150,6 @@ impl ElasticSolids {
             });
             NeighborList::from_rows(&rows)
         };
-        let reverse: Vec<u32> = (0..n)
-            .into_par_iter()
-            .flat_map_iter(|i| {
-                let list = &list;
-                list.row(i).iter().map(move |&j| {
-                    let j = j as usize;
-                    let k = list
-                        .row(j)
-                        .binary_search(&(i as u32))
-                        .expect("rest neighbourhoods are symmetric by construction");
-                    (list.row_start(j) + k) as u32
-                })
-            })
-            .collect();
-
         let volume: Vec<f64> = (0..n)
             .into_par_iter()
             .map(|i| {
@@ -143,59 +164,47 @@ impl ElasticSolids {
                 mass[i] / (mass[i] * kernel.w0() + sum)
             })
             .collect();
-
-        let correction: Vec<Matrix3<f64>> = (0..n)
-            .into_par_iter()
-            .map(|i| {
-                let mut m = Matrix3::zeros();
-                for &j in list.row(i) {
-                    let j = j as usize;
-                    let xji = rest_position[j] - rest_position[i];
-                    m -= kernel.grad(&xji) * xji.transpose() * volume[j];
-                }
-                invert_correction(&m)
-            })
-            .collect();
-
-        let gradient: Vec<Vector3<f64>> = (0..n)
+        let kernel_gradient: Vec<Vector3<f32>> = (0..n)
             .into_par_iter()
             .flat_map_iter(|i| {
-                let (list, rest_position, correction, volume) =
-                    (&list, &rest_position, &correction, &volume);
+                let (list, rest_position) = (&list, &rest_position);
                 list.row(i).iter().map(move |&j| {
-                    let j = j as usize;
-                    correction[i] * kernel.grad(&(rest_position[i] - rest_position[j])) * volume[j]
+                    kernel
+                        .grad(&(rest_position[i] - rest_position[j as usize]))
+                        .cast()
                 })
             })
             .collect();
-        let back_gradient = gather(&gradient, &reverse);
-        let gradient_sum: Vec<Vector3<f64>> = (0..n)
+        let mut topology = RestTopology {
+            list,
+            volume,
+            kernel_gradient,
+            correction: Vec::new(),
+            volume_gradient_sum: Vec::new(),
+            rest_frame: Vec::new(),
+        };
+        // B_i(x⁰) with x⁰_ji = x⁰_j - x⁰_i; L_i = (B_iᵀ)⁻¹ and E_i = B_i L_iᵀ.
+        let rest_sum: Vec<Matrix3<f64>> = (0..n)
             .into_par_iter()
-            .map(|i| row_values(&list, &gradient, i).iter().sum())
+            .map(|i| topology.outer_sum(i, |j| rest_position[j] - rest_position[i]))
             .collect();
-        let rest_frame: Vec<Matrix3<f64>> = (0..n)
+        topology.correction = rest_sum
+            .par_iter()
+            .map(|b| invert_correction(&b.transpose()))
+            .collect();
+        topology.rest_frame = rest_sum
+            .par_iter()
+            .zip(topology.correction.par_iter())
+            .map(|(b, l)| b * l.transpose())
+            .collect();
+        topology.volume_gradient_sum = (0..n)
             .into_par_iter()
-            .map(|i| {
-                let c = row_values(&list, &gradient, i);
-                list.row(i)
-                    .iter()
-                    .zip(c)
-                    .map(|(&j, c)| (rest_position[j as usize] - rest_position[i]) * c.transpose())
-                    .sum()
-            })
+            .map(|i| topology.pairs(i).map(|(j, w)| w * topology.volume[j]).sum())
             .collect();
 
         Self {
-            topology: Arc::new(RestTopology {
-                list,
-                volume,
-                gradient,
-                back_gradient,
-                gradient_sum,
-                rest_frame,
-            }),
+            topology: Arc::new(topology),
             rest_position,
-            correction,
             rotation: vec![UnitQuaternion::identity(); n],
             rotation_iterations: DEFAULT_ROTATION_ITERATIONS,
         }
@@ -227,12 +236,7 @@ impl ElasticSolids {
 
     /// Kernel correction `L` per solid.
     pub fn corrections(&self) -> &[Matrix3<f64>] {
-        &self.correction
-    }
-
-    /// `c_ij = V̄_j L_i ∇W(x⁰_i - x⁰_j)` per pair of [`Self::rest_neighbors`].
-    pub fn weighted_rest_gradients(&self) -> &[Vector3<f64>] {
-        &self.topology.gradient
+        &self.topology.correction
     }
 
     /// The current rotation `R_s` of solid `s`.
@@ -254,13 +258,8 @@ impl ElasticSolids {
     /// `F_s = Σ_j (x_j - x_s) ⊗ c_sj` from the current positions.
     pub fn deformation_gradient(&self, particles: &ParticleSystem, s: usize) -> Matrix3<f64> {
         let x = &particles.dynamic.position[particles.n_fluid..];
-        let list = &self.topology.list;
-        let c = row_values(list, &self.topology.gradient, s);
-        let mut f = Matrix3::zeros();
-        for (&j, c) in list.row(s).iter().zip(c) {
-            f += (x[j as usize] - x[s]) * c.transpose();
-        }
-        f
+        let t = &self.topology;
+        t.outer_sum(s, |j| x[j] - x[s]) * t.correction[s].transpose()
     }
 
     /// `F` of every solid.
@@ -307,11 +306,9 @@ impl ElasticSolids {
         let matrix = std::mem::size_of::<Matrix3<f64>>();
         t.list.memory_bytes()
             + t.volume.capacity() * 8
-            + (t.gradient.capacity() + t.back_gradient.capacity() + t.gradient_sum.capacity())
-                * vector
-            + t.rest_frame.capacity() * matrix
-            + self.rest_position.capacity() * vector
-            + self.correction.capacity() * matrix
+            + t.kernel_gradient.capacity() * std::mem::size_of::<Vector3<f32>>()
+            + (t.volume_gradient_sum.capacity() + self.rest_position.capacity()) * vector
+            + (t.rest_frame.capacity() + t.correction.capacity()) * matrix
             + self.rotation.capacity() * std::mem::size_of::<UnitQuaternion<f64>>()
     }
 }
