@@ -30,6 +30,8 @@ pub struct Measured {
     pub density_error_avg_max: f64,
     /// Largest single-particle density error of any step (% of ρ⁰).
     pub density_error_max: f64,
+    /// Sum over steps of the average over-pressure (% of ρ⁰).
+    over_pressure_avg_sum: f64,
     /// Sum and largest of the honest (force) CG residual per step.
     force_residual_sum: f64,
     pub force_residual_max: f64,
@@ -52,6 +54,7 @@ impl Measured {
         self.density_error_avg_sum += p.density_error_avg_percent;
         self.density_error_avg_max = self.density_error_avg_max.max(p.density_error_avg_percent);
         self.density_error_max = self.density_error_max.max(p.density_error_max_percent);
+        self.over_pressure_avg_sum += p.over_pressure_avg_percent;
         let force = report.force_residual();
         self.force_residual_sum += force;
         self.force_residual_max = self.force_residual_max.max(force);
@@ -94,6 +97,11 @@ impl Measured {
     /// Mean over steps of the average density error (% of ρ⁰).
     pub fn density_error_avg_mean(&self) -> f64 {
         self.per_step(self.density_error_avg_sum)
+    }
+
+    /// Mean over steps of the average over-pressure (% of ρ⁰).
+    pub fn over_pressure_avg_mean(&self) -> f64 {
+        self.per_step(self.over_pressure_avg_sum)
     }
 
     /// Mean over steps of the honest CG residual.

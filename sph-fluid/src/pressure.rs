@@ -22,7 +22,11 @@ pub struct PressureSettings {
     pub max_iterations: usize,
     /// Allowed average density error per material, percent of ρ⁰.
     pub max_error_percent: f64,
-    /// Fraction of last step's `p̃` to start from.
+    /// Fraction of last step's `p̃` to start from. 0.6 rather than the
+    /// reference's ½: measured on the reference scenes it needs fewer
+    /// iterations at an equal or smaller compression and complementarity
+    /// error, with an over-pressure below 0.002 % (docs/benchmarks.md); a
+    /// full warm start over-pressures (0.1 %).
     pub warm_start: f64,
 }
 
@@ -32,7 +36,7 @@ impl Default for PressureSettings {
             min_iterations: 2,
             max_iterations: 100,
             max_error_percent: 0.05,
-            warm_start: 0.5,
+            warm_start: 0.6,
         }
     }
 }
@@ -45,6 +49,12 @@ pub struct PressureReport {
     pub density_error_avg_percent: f64,
     /// Largest single-particle density error, percent of ρ⁰.
     pub density_error_max_percent: f64,
+    /// Largest (over materials) average over-pressure, percent of ρ⁰: how
+    /// far below the target the predicted density of a particle with
+    /// `p > 0` lies (the complementarity of `p ≥ 0` and `ρ ≤ ρ⁰` that the
+    /// compression error alone does not see; a too large warm start shows
+    /// here).
+    pub over_pressure_avg_percent: f64,
     /// Stopped at the iteration limit without reaching the tolerance.
     pub hit_limit: bool,
 }
@@ -122,7 +132,7 @@ impl PressureSolver {
         let material = &particles.dynamic.material;
         let fixed = &particles.dynamic.fixed;
         let mut report = PressureReport::default();
-        let mut per_material = vec![(0.0f64, 0usize); material_count];
+        let mut per_material = vec![([0.0f64; 2], 0usize); material_count];
         for m in material.iter() {
             per_material[*m as usize].1 += 1;
         }
@@ -130,15 +140,16 @@ impl PressureSolver {
             pressure_acceleration(pressure, pairs, fixed, &mut self.acceleration);
             let acc = &self.acceleration;
             let source = &self.source;
-            // `(A p)_i` and, in the same pass, the compression error of the
-            // current iterate per material and its largest value, summed per
-            // fixed chunk and the chunks in order (deterministic).
-            let partials: Vec<(Vec<f64>, f64)> = self
+            // `(A p)_i` and, in the same pass, the compression error and the
+            // over-pressure of the current iterate per material and the
+            // largest compression, summed per fixed chunk and the chunks in
+            // order (deterministic).
+            let partials: Vec<(Vec<[f64; 2]>, f64)> = self
                 .ap
                 .par_chunks_mut(CHUNK)
                 .enumerate()
                 .map(|(c, chunk)| {
-                    let mut sums = vec![0.0; material_count];
+                    let mut sums = vec![[0.0; 2]; material_count];
                     let mut max_err = 0.0f64;
                     for (offset, ap) in chunk.iter_mut().enumerate() {
                         let i = c * CHUNK + offset;
@@ -150,29 +161,38 @@ impl PressureSolver {
                             sum += g.dot(&(ai - acc[j as usize]));
                         }
                         *ap = dt2 * sum;
-                        let err = (*ap - source[i]).max(0.0);
-                        sums[material[i] as usize] += err;
+                        let deviation = *ap - source[i];
+                        let err = deviation.max(0.0);
+                        let sum = &mut sums[material[i] as usize];
+                        sum[0] += err;
+                        if pressure[i] > 0.0 {
+                            sum[1] += (-deviation).max(0.0);
+                        }
                         max_err = max_err.max(err);
                     }
                     (sums, max_err)
                 })
                 .collect();
             for e in per_material.iter_mut() {
-                e.0 = 0.0;
+                e.0 = [0.0; 2];
             }
             let mut max_err = 0.0f64;
             for (sums, chunk_max) in &partials {
                 for (e, s) in per_material.iter_mut().zip(sums) {
-                    e.0 += s;
+                    e.0[0] += s[0];
+                    e.0[1] += s[1];
                 }
                 max_err = max_err.max(*chunk_max);
             }
-            let avg = per_material
-                .iter()
-                .filter(|(_, count)| *count > 0)
-                .map(|(sum, count)| sum / *count as f64)
-                .fold(0.0, f64::max);
-            report.density_error_avg_percent = 100.0 * avg;
+            let largest_average = |k: usize| {
+                per_material
+                    .iter()
+                    .filter(|(_, count)| *count > 0)
+                    .map(|(sum, count)| sum[k] / *count as f64)
+                    .fold(0.0, f64::max)
+            };
+            report.density_error_avg_percent = 100.0 * largest_average(0);
+            report.over_pressure_avg_percent = 100.0 * largest_average(1);
             report.density_error_max_percent = 100.0 * max_err;
             let converged = report.density_error_avg_percent <= settings.max_error_percent;
             if report.iterations >= settings.min_iterations && converged {

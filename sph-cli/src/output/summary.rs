@@ -62,6 +62,9 @@ pub struct Summary {
     pub nonpressure_residual_max: f64,
     pub density_error_avg_percent: f64,
     pub density_error_max_percent: f64,
+    /// Average over-pressure of the last step (% of ρ⁰, see
+    /// `PressureReport::over_pressure_avg_percent`).
+    pub over_pressure_avg_percent: f64,
     /// Largest per-step average density error over the run.
     pub density_error_avg_percent_run_max: f64,
     pub max_speed: f64,
@@ -122,6 +125,7 @@ impl Summary {
             nonpressure_residual_max: stats.max_force_residual,
             density_error_avg_percent: sim.last.pressure.density_error_avg_percent,
             density_error_max_percent: sim.last.pressure.density_error_max_percent,
+            over_pressure_avg_percent: sim.last.pressure.over_pressure_avg_percent,
             density_error_avg_percent_run_max: stats.max_density_error_avg_percent,
             max_speed: sim.max_speed(),
             kinetic_energy: sim.kinetic_energy(),
