@@ -4,8 +4,8 @@
 //! For every solid particle `i` (solid-local index `s = k - n_fluid` of
 //! dynamic particle `k`; solids are never reordered):
 //! - its rest neighbours: the solid particles of the same object within `h`
-//!   at t = 0, itself excluded, as a symmetric compressed-row list with a
-//!   reverse index (the flat position of pair `(j, i)` for pair `(i, j)`);
+//!   at t = 0, itself excluded, as a symmetric compressed-row list (row `j`
+//!   holds `i` whenever row `i` holds `j`, which the sums below rely on);
 //! - its rest position `x⁰_i` and rest SPH volume
 //!   `V̄_i = m_i / (m_i W_0 + Σ_j m_j W⁰_ij)`;
 //! - per pair the rest kernel gradient `w_ij = ∇W(x⁰_ij)` with
