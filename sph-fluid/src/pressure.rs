@@ -236,3 +236,56 @@ pub fn pressure_acceleration(
         *a = -sum;
     });
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use sph_core::neighbors::NeighborList;
+    use sph_core::particles::{BoundarySet, ParticleSet};
+
+    /// Two fluid particles at rest and at rest density, one pair with
+    /// `f V⁰ ∇W_01 = g`, and a start with pressure only on particle 0: it
+    /// pushes both apart, `(A p)_0 = (A p)_1 = -2 p̃ Δt² |g|²`, so nothing
+    /// is compressed, and particle 0 (p > 0) is predicted `2 p̃ Δt² |g|²`
+    /// below its target: the over-pressure, averaged over both, is
+    /// `p̃ Δt² |g|²`.
+    #[test]
+    fn over_pressure_of_a_pushing_start_is_exact_and_invisible_to_the_compression_error() {
+        let mut fluid = ParticleSet::default();
+        fluid.push(0, 0, Vector3::zeros(), 1.0);
+        fluid.push(0, 0, Vector3::new(0.01, 0.0, 0.0), 1.0);
+        let mut particles =
+            ParticleSystem::new(fluid, ParticleSet::default(), BoundarySet::default());
+        let g = Vector3::new(-3.0f32, 0.5, 0.25);
+        let pairs = DensityPairs {
+            density_hat: vec![1.0, 1.0],
+            list: NeighborList::from_rows(&[vec![1], vec![0]]),
+            grad: vec![g, -g],
+            back: vec![1.0, 1.0],
+            boundary_grad: vec![Vector3::zeros(); 2],
+            boundary_flux: vec![0.0; 2],
+        };
+        let (dt, start) = (1e-3, 40.0);
+        particles.dynamic.pressure = vec![start, 0.0];
+        let settings = PressureSettings {
+            min_iterations: 0,
+            max_iterations: 0,
+            max_error_percent: 0.05,
+            warm_start: 1.0,
+        };
+        let report = PressureSolver::default().solve(&mut particles, &pairs, dt, &settings, 1);
+        let g: Vector3<f64> = g.cast();
+        let expected = 100.0 * start * dt * dt * g.norm_squared();
+        assert_eq!(report.density_error_avg_percent, 0.0);
+        assert!(
+            (report.over_pressure_avg_percent - expected).abs() <= 1e-12 * expected,
+            "{} % against {expected} %",
+            report.over_pressure_avg_percent
+        );
+        // Pressure on both: each pushes the pair apart, `(A p)_i = -4 p̃ Δt²
+        // |g|²` for both, and both have p > 0: four times the above.
+        particles.dynamic.pressure = vec![start, start];
+        let report = PressureSolver::default().solve(&mut particles, &pairs, dt, &settings, 1);
+        assert!((report.over_pressure_avg_percent - 4.0 * expected).abs() <= 1e-12 * expected);
+    }
+}
