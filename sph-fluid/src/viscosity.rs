@@ -47,10 +47,13 @@ impl ViscosityBlock {
             .map(|(m, nu)| nu * m.density0)
             .collect();
         let range = rows.clone();
-        let all = 0..set.len();
+        // Columns are dynamic indices (the list's), so they start at 0; only
+        // those up to the rows' end can be kept, and only their positions
+        // are copied.
+        let cols = 0..range.end;
         let pairs = PairRows::build(
             rows,
-            all,
+            cols,
             &neighborhoods.dynamic,
             &set.position,
             |i, j, x| {
