@@ -4,6 +4,7 @@
 
 use clap::{Args, CommandFactory, Parser, Subcommand, ValueEnum};
 use sph_core::world::SolveMode;
+use sph_solve::DEFAULT_NEIGHBOR_SKIN;
 use std::path::PathBuf;
 
 /// The scene `sph` runs when no subcommand is given.
@@ -156,6 +157,11 @@ pub struct RunArgs {
     /// Worker threads [default: all cores].
     #[arg(long, value_name = "N", value_parser = clap::value_parser!(u64).range(1..), allow_negative_numbers = true, help_heading = "Performance")]
     pub threads: Option<u64>,
+
+    /// Skin of the reused neighbour lists, as a multiple of the support
+    /// radius (0: search every step; the lists are exact either way).
+    #[arg(long, value_name = "RATIO", default_value_t = DEFAULT_NEIGHBOR_SKIN, value_parser = non_negative_f64, help_heading = "Performance")]
+    pub neighbor_skin: f64,
 }
 
 impl RunArgs {
@@ -176,6 +182,7 @@ impl RunArgs {
             summary: None,
             quiet: false,
             threads: None,
+            neighbor_skin: DEFAULT_NEIGHBOR_SKIN,
         }
     }
 }
@@ -217,6 +224,11 @@ pub struct BenchArgs {
     /// Worker threads [default: all cores].
     #[arg(long, value_name = "N", value_parser = clap::value_parser!(u64).range(1..), allow_negative_numbers = true, help_heading = "Run")]
     pub threads: Option<u64>,
+
+    /// Skin of the reused neighbour lists, as a multiple of the support
+    /// radius (0: search every step; the lists are exact either way).
+    #[arg(long, value_name = "RATIO", default_value_t = DEFAULT_NEIGHBOR_SKIN, value_parser = non_negative_f64, help_heading = "Run")]
+    pub neighbor_skin: f64,
 
     /// Also write the Markdown report to this file.
     #[arg(long, value_name = "FILE.md", help_heading = "Output")]

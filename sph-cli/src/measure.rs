@@ -39,6 +39,9 @@ pub struct Measured {
     pub momentum_residual_max: f64,
     pub cg_limit_steps: usize,
     pub pressure_limit_steps: usize,
+    /// Steps whose neighbour lists were searched afresh (the others
+    /// filtered reused candidates).
+    pub neighbor_searches: usize,
     /// Why the run stopped early, if it did.
     pub error: Option<String>,
 }
@@ -61,6 +64,7 @@ impl Measured {
         self.momentum_residual_max = self.momentum_residual_max.max(report.momentum_residual());
         self.cg_limit_steps += report.cg_hit_limit() as usize;
         self.pressure_limit_steps += p.hit_limit as usize;
+        self.neighbor_searches += report.fresh_neighbor_search as usize;
     }
 
     fn per_step(&self, total: f64) -> f64 {

@@ -169,7 +169,11 @@ pub fn run(args: &RunArgs) -> Result<(), CliError> {
     // After every check of the input, so that bad input is one error line.
     print_warnings(&warnings);
 
-    let mut sim = Simulation::new(world, SimulationOptions::default());
+    let options = SimulationOptions {
+        neighbor_skin: args.neighbor_skin,
+        ..Default::default()
+    };
+    let mut sim = Simulation::new(world, options);
     if let Some((base, record)) = &resumed {
         resume::restore_state(&mut sim, base, record)?;
     }
@@ -367,7 +371,8 @@ impl LongRun {
 }
 
 /// The options of a resumed run: those it was started with, plus this
-/// command's threads and quietness.
+/// command's threads, quietness and neighbour skin (performance choices
+/// that do not change the results).
 fn args_from_record(args: &RunArgs, record: &resume::RunRecord) -> Result<RunArgs, CliError> {
     let mode = match record.mode.as_deref() {
         None => None,
@@ -394,6 +399,7 @@ fn args_from_record(args: &RunArgs, record: &resume::RunRecord) -> Result<RunArg
         summary: record.summary.clone(),
         quiet: args.quiet,
         threads: args.threads,
+        neighbor_skin: args.neighbor_skin,
     })
 }
 

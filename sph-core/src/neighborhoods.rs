@@ -1,6 +1,6 @@
 //! The neighbourhoods of one step, found once and shared by every pass.
 
-use crate::neighbors::{NeighborList, NeighborSearch};
+use crate::neighbors::{NeighborList, NeighborSearch, SkinnedSearch};
 use crate::particles::ParticleSystem;
 
 /// Neighbours within the support radius `h` of every dynamic particle:
@@ -27,6 +27,25 @@ impl Neighborhoods {
         let boundary = match boundary_search {
             Some(b) if !particles.boundary.is_empty() => b.find(positions, false),
             _ => NeighborList::empty(positions.len()),
+        };
+        Self { dynamic, boundary }
+    }
+
+    /// The same lists from searches that reuse their candidates across
+    /// steps while the particles stay within the skin
+    /// ([`SkinnedSearch`]): exactly what [`Neighborhoods::find`] returns.
+    pub fn find_reusing(
+        particles: &ParticleSystem,
+        h: f64,
+        dynamic_lists: &mut SkinnedSearch,
+        boundary_lists: &mut SkinnedSearch,
+    ) -> Self {
+        let positions = &particles.dynamic.position;
+        let dynamic = dynamic_lists.find(positions, None, h);
+        let boundary = if particles.boundary.is_empty() {
+            NeighborList::empty(positions.len())
+        } else {
+            boundary_lists.find(positions, Some(&particles.boundary.position), h)
         };
         Self { dynamic, boundary }
     }

@@ -20,6 +20,6 @@ pub mod simulation;
 pub mod stats;
 pub mod timers;
 
-pub use simulation::{Simulation, SimulationOptions, StepError};
+pub use simulation::{Simulation, SimulationOptions, StepError, DEFAULT_NEIGHBOR_SKIN};
 pub use stats::{RunStats, StepReport};
 pub use timers::{PhaseKind, PhaseTimes};

@@ -12,7 +12,7 @@ use sph_core::context::{PorousFields, StepContext};
 use sph_core::kernel::CubicKernel;
 use sph_core::material::{Aabb, Materials};
 use sph_core::neighborhoods::Neighborhoods;
-use sph_core::neighbors::{morton_order, NeighborSearch, SearchKind};
+use sph_core::neighbors::{morton_order, NeighborSearch, SearchKind, SkinnedSearch};
 use sph_core::particles::{gather, ParticleSystem};
 use sph_core::reduce::sum_indexed;
 use sph_core::world::{Settings, SolveMode, TimeStepControl, World};
@@ -27,6 +27,9 @@ use sph_porous::{buoyancy_block, coupling_blocks, needs_porous_fields, porous_fi
 /// Time constant in s of the soft start that removes initial compression.
 pub const SOFT_START_TIME: f64 = 0.05;
 
+/// Default [`SimulationOptions::neighbor_skin`].
+pub const DEFAULT_NEIGHBOR_SKIN: f64 = 0.125;
+
 /// Choices that are not part of the scene.
 #[derive(Clone, Debug, PartialEq)]
 pub struct SimulationOptions {
@@ -36,6 +39,11 @@ pub struct SimulationOptions {
     pub cg_warm_start: bool,
     /// Reorder fluid particles along a Morton curve every this many steps (0: never).
     pub reorder_every: usize,
+    /// Skin of the neighbour lists as a multiple of the support radius `h`:
+    /// candidates within `h (1 + skin)` are searched once and reused while
+    /// the particles stay within the skin (0: search every step). The lists
+    /// are exact either way; the skin trades search time for memory.
+    pub neighbor_skin: f64,
 }
 
 impl Default for SimulationOptions {
@@ -45,6 +53,7 @@ impl Default for SimulationOptions {
             cg: CgSettings::default(),
             cg_warm_start: true,
             reorder_every: 25,
+            neighbor_skin: DEFAULT_NEIGHBOR_SKIN,
         }
     }
 }
@@ -94,7 +103,11 @@ pub struct Simulation {
     pub options: SimulationOptions,
     pub kernel: CubicKernel,
     density_params: DensityParams,
-    dynamic_search: Box<dyn NeighborSearch>,
+    /// The lists among dynamic particles and against the boundary, reused
+    /// across steps within the skin.
+    dynamic_lists: SkinnedSearch,
+    boundary_lists: SkinnedSearch,
+    /// The boundary indexed at radius `h`, for its volumes.
     boundary_search: Box<dyn NeighborSearch>,
     /// The boundary bodies with a prescribed motion (None: the boundary is
     /// static, and nothing of it is recomputed during the run).
@@ -151,7 +164,8 @@ impl Simulation {
             settings: world.settings,
             domain: world.domain,
             particles,
-            dynamic_search: options.search.create(),
+            dynamic_lists: SkinnedSearch::new(options.search, options.neighbor_skin),
+            boundary_lists: SkinnedSearch::new(options.search, options.neighbor_skin),
             boundary_search,
             kinematic,
             boundary_rebuilds: 0,
@@ -280,6 +294,15 @@ impl Simulation {
         self.move_boundary(0.0, self.time);
     }
 
+    /// Of the lists among dynamic particles asked for so far (the third
+    /// number): how many were searched afresh, and how many of those
+    /// searches kept candidates within the skin; the rest were filtered
+    /// from reused candidates.
+    pub fn neighbor_searches(&self) -> [usize; 3] {
+        let l = &self.dynamic_lists;
+        [l.searches(), l.skinned_searches(), l.calls()]
+    }
+
     /// Advance one step.
     pub fn step(&mut self) -> Result<&StepReport, StepError> {
         let dt = self.next_dt();
@@ -296,7 +319,9 @@ impl Simulation {
         {
             self.reorder_fluid();
         }
+        let searches = self.dynamic_lists.searches();
         let neighborhoods = self.find_neighborhoods();
+        let fresh_neighbor_search = self.dynamic_lists.searches() > searches;
         clock.lap(PhaseKind::Neighbors);
 
         let pairs = DensityPairs::compute(&self.particles, &neighborhoods, &self.density_params);
@@ -356,17 +381,18 @@ impl Simulation {
             cg,
             pressure,
             times: clock.finish(),
+            fresh_neighbor_search,
         };
         self.stats.record(&self.last);
         Ok(&self.last)
     }
 
     fn find_neighborhoods(&mut self) -> Neighborhoods {
-        Neighborhoods::find(
+        Neighborhoods::find_reusing(
             &self.particles,
             self.kernel.h(),
-            self.dynamic_search.as_mut(),
-            Some(self.boundary_search.as_ref()),
+            &mut self.dynamic_lists,
+            &mut self.boundary_lists,
         )
     }
 

@@ -12,6 +12,9 @@ pub struct StepReport {
     pub cg: Vec<(&'static str, CgReport)>,
     pub pressure: PressureReport,
     pub times: PhaseTimes,
+    /// Whether the neighbour lists were searched afresh (false: filtered
+    /// from candidates reused within the skin).
+    pub fresh_neighbor_search: bool,
 }
 
 impl StepReport {

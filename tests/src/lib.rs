@@ -54,10 +54,20 @@ pub fn simulation_from_json(
     scene: &serde_json::Value,
     overrides: SceneOverrides,
 ) -> Simulation {
+    simulation_from_json_with_options(name, scene, overrides, SimulationOptions::default())
+}
+
+/// A simulation of a scene given as JSON, with other simulation options.
+pub fn simulation_from_json_with_options(
+    name: &str,
+    scene: &serde_json::Value,
+    overrides: SceneOverrides,
+    options: SimulationOptions,
+) -> Simulation {
     let loaded =
         sph_core::scene::load_scene_str(&scene.to_string(), &format!("{name}.json"), &overrides)
             .unwrap_or_else(|e| panic!("{e}"));
-    Simulation::new(loaded.world, SimulationOptions::default())
+    Simulation::new(loaded.world, options)
 }
 
 /// A step's pressure solve met the scene's density tolerance, unless it

@@ -1,10 +1,14 @@
 //! Long runs: a run resumed from a checkpoint continues bit for bit like an
 //! uninterrupted one (also with a kinematic plate and the CFL step that
-//! follows it), and two runs of a scene agree bit for bit.
+//! follows it), two runs of a scene agree bit for bit, and neighbour lists
+//! reused within a skin change no bit.
 
 use sph_core::scene::SceneOverrides;
-use sph_solve::Simulation;
-use sph_tests::{plate_scene, run_until, scene_json, scene_path, simulation_from_json};
+use sph_solve::{Simulation, SimulationOptions};
+use sph_tests::{
+    plate_scene, run_until, scene_json, scene_path, simulation_from_json,
+    simulation_from_json_with_options,
+};
 
 fn capillary() -> Simulation {
     let scene = scene_json(&scene_path("capillary"));
@@ -138,4 +142,51 @@ fn a_checkpoint_of_another_scene_is_refused() {
     assert!(err.to_string().contains("does not match"), "{err}");
     assert!(other.restore_checkpoint(&b"garbage"[..]).is_err());
     assert!(other.restore_checkpoint(&file[..file.len() / 2]).is_err());
+}
+
+#[test]
+fn reused_neighbour_lists_change_no_bit() {
+    // Capillary (fluid, a porous solid, a static boundary) and the moving
+    // plate (a kinematic boundary, CFL steps): without a skin every step
+    // searches afresh; with one most steps filter reused candidates. The
+    // lists are the same, so every bit of the runs must be.
+    let capillary_scene = scene_json(&scene_path("capillary"));
+    let coarse = SceneOverrides {
+        particle_radius: Some(0.06),
+        ..Default::default()
+    };
+    let mut plate = plate_scene(true, true);
+    plate["Configuration"]["cflFactor"] = 0.05.into();
+    plate["Configuration"]["cflMaxTimeStepSize"] = 0.004.into();
+    for (name, scene, overrides, until) in [
+        ("capillary", &capillary_scene, coarse, 0.12),
+        ("plate", &plate, SceneOverrides::default(), 0.3),
+    ] {
+        let run = |skin: f64| {
+            let options = SimulationOptions {
+                neighbor_skin: skin,
+                ..Default::default()
+            };
+            let mut sim =
+                simulation_from_json_with_options(name, scene, overrides.clone(), options);
+            run_until(&mut sim, until);
+            sim
+        };
+        let fresh = run(0.0);
+        let [searches, skinned, calls] = fresh.neighbor_searches();
+        assert_eq!((searches, skinned), (calls, 0), "{name}: no skin, no reuse");
+        for skin in [0.125, 0.5] {
+            let reused = run(skin);
+            let [searches, skinned, calls] = reused.neighbor_searches();
+            assert!(
+                skinned >= 1 && 2 * searches < calls,
+                "{name}, skin {skin}: {searches} searches ({skinned} with skin) for {calls} lists"
+            );
+            assert!(
+                state_bits(&fresh) == state_bits(&reused),
+                "{name}, skin {skin}: state differs"
+            );
+            assert_eq!(fresh.stats.cg_iterations, reused.stats.cg_iterations);
+        }
+    }
 }

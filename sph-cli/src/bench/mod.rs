@@ -85,7 +85,11 @@ pub fn bench(args: &BenchArgs) -> Result<(), CliError> {
                         world.boundary.len()
                     );
                 }
-                let mut sim = Simulation::new(world, SimulationOptions::default());
+                let options = SimulationOptions {
+                    neighbor_skin: args.neighbor_skin,
+                    ..Default::default()
+                };
+                let mut sim = Simulation::new(world, options);
                 let warm_up = measure(&mut sim, Stretch::Until(args.from));
                 let measured = match warm_up.error {
                     Some(_) => warm_up,

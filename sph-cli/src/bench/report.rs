@@ -184,7 +184,7 @@ pub fn markdown(rows: &[BenchRow], machine: &Machine, steps: usize, from: f64) -
     s
 }
 
-const CSV_HEADER: &str = "scene,mode,radius,fluid,solid,boundary,steps,dt_ms,step_ms,neighbor_ms,density_ms,porous_ms,nonpressure_ms,cg_iterations,pressure_ms,pressure_iterations,integration_ms,density_error_avg_percent,density_error_max_percent,over_pressure_avg_percent,cg_force_residual_max,cg_momentum_residual_max,anchor,anchor_fluid,anchor_solid,anchor_dt_ms,anchor_step_ms,anchor_nonpressure_ms,anchor_cg_iterations,anchor_pressure_ms,anchor_pressure_iterations,ratio_step_per_particle,ratio_nonpressure_per_particle_iteration,ratio_pressure_per_particle_iteration,ratio_step_direct,error";
+const CSV_HEADER: &str = "scene,mode,radius,fluid,solid,boundary,steps,dt_ms,step_ms,neighbor_ms,density_ms,porous_ms,nonpressure_ms,cg_iterations,pressure_ms,pressure_iterations,integration_ms,density_error_avg_percent,density_error_max_percent,over_pressure_avg_percent,cg_force_residual_max,cg_momentum_residual_max,neighbor_searches,anchor,anchor_fluid,anchor_solid,anchor_dt_ms,anchor_step_ms,anchor_nonpressure_ms,anchor_cg_iterations,anchor_pressure_ms,anchor_pressure_iterations,ratio_step_per_particle,ratio_nonpressure_per_particle_iteration,ratio_pressure_per_particle_iteration,ratio_step_direct,error";
 
 pub fn csv(rows: &[BenchRow]) -> String {
     let mut s = String::new();
@@ -194,7 +194,7 @@ pub fn csv(rows: &[BenchRow]) -> String {
         let m = &r.measured;
         let _ = write!(
             s,
-            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
+            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
             csv_text(&r.scene),
             r.mode.name(),
             r.radius,
@@ -217,6 +217,7 @@ pub fn csv(rows: &[BenchRow]) -> String {
             m.over_pressure_avg_mean(),
             m.force_residual_max,
             m.momentum_residual_max,
+            m.neighbor_searches,
         );
         match &r.anchor {
             Some(a) => {

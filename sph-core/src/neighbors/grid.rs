@@ -106,17 +106,27 @@ impl UniformGrid {
     /// no particular order.
     fn query_into(&self, q: &Vector3<f64>, skip: Option<u32>, out: &mut Vec<u32>) {
         let r2 = self.radius * self.radius;
+        // No point has the index u32::MAX (build admits at most that many).
+        let skip = skip.unwrap_or(u32::MAX);
         let mut scan = |from: u32, to: u32| {
-            for s in from as usize..to as usize {
+            let (from, to) = (from as usize, to as usize);
+            // Branch-free compaction: every candidate is written and the
+            // length advances only for a neighbour. Whether a candidate is
+            // one follows no pattern a branch predictor could learn, and the
+            // mispredictions cost more than the writes (a third of the
+            // search time on a lattice, measured).
+            let start = out.len();
+            out.resize(start + (to - from), 0);
+            let slots = &mut out[start..];
+            let mut kept = 0;
+            for (p, &j) in self.sorted[from..to].iter().zip(&self.order[from..to]) {
                 // The same expression as the brute-force reference, so that
                 // pairs at a distance equal to the radius are decided alike.
-                if (q - self.sorted[s]).norm_squared() < r2 {
-                    let j = self.order[s];
-                    if Some(j) != skip {
-                        out.push(j);
-                    }
-                }
+                let hit = (q - p).norm_squared() < r2;
+                slots[kept] = j;
+                kept += (hit & (j != skip)) as usize;
             }
+            out.truncate(start + kept);
         };
         let c = self.cell_of(q);
         match &self.table {

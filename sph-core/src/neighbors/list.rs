@@ -131,22 +131,60 @@ impl NeighborList {
                 (ends, indices, values)
             })
             .collect();
-        let mut offsets = Vec::with_capacity(n + 1);
-        offsets.push(0u32);
-        let mut base = 0u32;
-        for (ends, indices, _) in &chunks {
-            offsets.extend(ends.iter().map(|e| base + e));
-            base += indices.len() as u32;
-        }
-        let indices = concat(&chunks.iter().map(|c| &c.1[..]).collect::<Vec<_>>());
-        let values = concat(&chunks.iter().map(|c| &c.2[..]).collect::<Vec<_>>());
-        (NeighborList { offsets, indices }, values)
+        join_chunks(chunks)
+    }
+
+    /// The pairs `(i, j)` of every row `i` for which `keep(i, j)`, rows and
+    /// their order unchanged: [`NeighborList::filter_map`] without values,
+    /// and without a branch on `keep` (every pair is written, the row grows
+    /// only for a kept one), which pays where kept and dropped pairs follow
+    /// no pattern, as in a filter by distance.
+    pub fn retain(&self, keep: impl Fn(usize, usize) -> bool + Sync) -> NeighborList {
+        let n = self.rows();
+        let chunks: Vec<(Vec<u32>, Vec<u32>, Vec<()>)> = (0..n.div_ceil(ROWS_PER_TASK))
+            .into_par_iter()
+            .map(|c| {
+                let rows = c * ROWS_PER_TASK..((c + 1) * ROWS_PER_TASK).min(n);
+                let mut ends = Vec::with_capacity(rows.len());
+                let pairs = self.row_start(rows.end) - self.row_start(rows.start);
+                let mut indices = vec![0u32; pairs];
+                let mut kept = 0;
+                for i in rows {
+                    for &j in self.row(i) {
+                        indices[kept] = j;
+                        kept += keep(i, j as usize) as usize;
+                    }
+                    ends.push(kept as u32);
+                }
+                indices.truncate(kept);
+                (ends, indices, Vec::new())
+            })
+            .collect();
+        join_chunks(chunks).0
     }
 
     /// Bytes held.
     pub fn memory_bytes(&self) -> usize {
         (self.offsets.capacity() + self.indices.capacity()) * std::mem::size_of::<u32>()
     }
+}
+
+/// Chunks of consecutive rows (each: row ends relative to the chunk, its
+/// indices, its values) joined into one list and one value array.
+fn join_chunks<T: Copy + Send + Sync>(
+    chunks: Vec<(Vec<u32>, Vec<u32>, Vec<T>)>,
+) -> (NeighborList, Vec<T>) {
+    let rows: usize = chunks.iter().map(|c| c.0.len()).sum();
+    let mut offsets = Vec::with_capacity(rows + 1);
+    offsets.push(0u32);
+    let mut base = 0u32;
+    for (ends, indices, _) in &chunks {
+        offsets.extend(ends.iter().map(|e| base + e));
+        base += indices.len() as u32;
+    }
+    let indices = concat(&chunks.iter().map(|c| &c.1[..]).collect::<Vec<_>>());
+    let values = concat(&chunks.iter().map(|c| &c.2[..]).collect::<Vec<_>>());
+    (NeighborList { offsets, indices }, values)
 }
 
 /// The concatenation of `parts`, copied in parallel.
@@ -191,6 +229,22 @@ mod tests {
             .flat_map(|k| kept.row(k).iter().map(move |&j| (k + 3) * 10 + j as usize))
             .collect();
         assert_eq!(values, flat);
+    }
+
+    #[test]
+    fn retain_keeps_pairs_in_order() {
+        let rows: Vec<Vec<u32>> = (0..1500u32).map(|i| (0..i % 9).collect()).collect();
+        let list = NeighborList::from_rows(&rows);
+        let keep = |i: usize, j: usize| (i + j) % 3 != 0;
+        let kept = list.retain(keep);
+        let expected: Vec<Vec<u32>> = rows
+            .iter()
+            .enumerate()
+            .map(|(i, r)| r.iter().copied().filter(|&j| keep(i, j as usize)).collect())
+            .collect();
+        assert_eq!(kept, NeighborList::from_rows(&expected));
+        assert_eq!(list.retain(|_, _| true), list);
+        assert_eq!(list.retain(|_, _| false).pairs(), 0);
     }
 
     #[test]

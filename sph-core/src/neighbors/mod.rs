@@ -1,5 +1,6 @@
 //! Neighbourhood search: neighbour lists in compressed rows, one interface,
-//! a uniform cell grid, a k-d tree (kiddo), and brute force for tests.
+//! a uniform cell grid, a k-d tree (kiddo), brute force for tests, and
+//! lists reused across steps within a skin.
 
 mod brute;
 mod grid;
@@ -8,12 +9,14 @@ mod list;
 mod morton;
 #[cfg(test)]
 mod tests;
+mod verlet;
 
 pub use brute::BruteForce;
 pub use grid::UniformGrid;
 pub use kdtree::KdTreeSearch;
 pub use list::{concat, NeighborList};
 pub use morton::morton_order;
+pub use verlet::{SkinnedSearch, MIN_CALLS_PER_SEARCH};
 
 use nalgebra::Vector3;
 

@@ -354,3 +354,124 @@ fn morton_order_ties_and_degenerate_input() {
     // A non-positive cell gives the identity.
     assert!(morton_order(&pts, 0.0).into_iter().eq(0..pts.len() as u32));
 }
+
+/// Brute-force lists of `queries` against `points` (None: against themselves).
+fn brute_lists(
+    queries: &[Vector3<f64>],
+    points: Option<&[Vector3<f64>]>,
+    radius: f64,
+) -> NeighborList {
+    let mut brute = BruteForce::default();
+    brute.build(points.unwrap_or(queries), radius);
+    brute.find(queries, points.is_none())
+}
+
+/// Moves every point by a random step of at most `step` per axis.
+fn jitter(rng: &mut StdRng, points: &mut [Vector3<f64>], step: f64) {
+    for p in points {
+        *p += v(
+            rng.gen_range(-step..step),
+            rng.gen_range(-step..step),
+            rng.gen_range(-step..step),
+        );
+    }
+}
+
+#[test]
+fn skinned_lists_equal_fresh_lists_while_points_move() {
+    // Slow motion (a skin lasts several calls), a jump that exhausts it,
+    // and a reordering of the points: every list must be brute force's.
+    let mut rng = StdRng::seed_from_u64(21);
+    let radius = 0.1;
+    let mut points = random_points(&mut rng, 1500, 0.0, 1.0);
+    let mut walls = random_points(&mut rng, 400, -0.1, 1.1);
+    for kind in [SearchKind::Grid, SearchKind::KdTree] {
+        let mut own = SkinnedSearch::new(kind, 0.125);
+        let mut other = SkinnedSearch::new(kind, 0.125);
+        let mut pairs = 0;
+        for call in 0..40 {
+            match call {
+                // A jump: the skin is exhausted at once.
+                20 => jitter(&mut rng, &mut points, 0.02),
+                // A permutation, as a reordering of the particles does.
+                30 => points.shuffle(&mut rng),
+                // The walls move once (a kinematic body).
+                35 => jitter(&mut rng, &mut walls, 0.001),
+                _ => jitter(&mut rng, &mut points, 0.0008),
+            }
+            let got = own.find(&points, None, radius);
+            assert_rows_sorted(&got);
+            assert!(
+                got == brute_lists(&points, None, radius),
+                "same set, call {call}"
+            );
+            pairs += got.pairs();
+            let got = other.find(&points, Some(&walls), radius);
+            assert!(
+                got == brute_lists(&points, Some(&walls), radius),
+                "other set, call {call}"
+            );
+        }
+        assert!(pairs > 40 * 1500 * 3, "only {pairs} pairs");
+        assert_eq!(own.calls(), 40);
+        // Reused most of the time, searched again after the jump and the
+        // shuffle (and whenever the slow motion used up the skin).
+        assert!(
+            own.searches() >= 3 && own.searches() <= 20,
+            "{} searches",
+            own.searches()
+        );
+        assert!(other.searches() >= 3 && other.searches() <= 20);
+    }
+}
+
+#[test]
+fn fast_motion_searches_without_skin() {
+    // Each call moves the points by about the whole skin: candidates would
+    // not outlive a call, so after the first search no skin is used.
+    let mut rng = StdRng::seed_from_u64(22);
+    let radius = 0.1;
+    let mut points = random_points(&mut rng, 800, 0.0, 1.0);
+    let mut lists = SkinnedSearch::new(SearchKind::Grid, 0.125);
+    for _ in 0..10 {
+        jitter(&mut rng, &mut points, 0.01);
+        let got = lists.find(&points, None, radius);
+        assert!(got == brute_lists(&points, None, radius));
+    }
+    assert_eq!(lists.searches(), 10);
+    assert_eq!(
+        lists.skinned_searches(),
+        1,
+        "only the first search (no history)"
+    );
+    // At rest the skin is used again and lasts.
+    for _ in 0..5 {
+        assert!(lists.find(&points, None, radius) == brute_lists(&points, None, radius));
+    }
+    assert_eq!(lists.skinned_searches(), 2);
+    assert_eq!(lists.searches(), 11);
+}
+
+#[test]
+fn skinned_lists_after_a_non_finite_position_or_a_new_radius() {
+    let mut rng = StdRng::seed_from_u64(23);
+    let mut points = random_points(&mut rng, 300, 0.0, 1.0);
+    let mut lists = SkinnedSearch::new(SearchKind::Grid, 0.125);
+    lists.find(&points, None, 0.2);
+    // A new radius cannot reuse candidates of the old one.
+    assert!(lists.find(&points, None, 0.1) == brute_lists(&points, None, 0.1));
+    assert_eq!(lists.searches(), 2);
+    points[5] = v(f64::NAN, 0.5, 0.5);
+    assert!(lists.find(&points, None, 0.1) == brute_lists(&points, None, 0.1));
+    assert_eq!(
+        lists.searches(),
+        3,
+        "a NaN displacement must not pass the skin test"
+    );
+    // Zero skin: a fresh search every call.
+    let mut plain = SkinnedSearch::new(SearchKind::Grid, 0.0);
+    for _ in 0..3 {
+        plain.find(&points, None, 0.1);
+    }
+    assert_eq!((plain.searches(), plain.skinned_searches()), (3, 0));
+}
