@@ -3,13 +3,18 @@
 //! 4r (about 33 neighbours per particle), r = 0.01, queried on itself.
 //!
 //! `build+find` is one neighbour-search step of a simulation; `find` alone
-//! separates the query cost from the indexing cost. Measurement times are
-//! short so that the whole run takes well under two minutes.
+//! separates the query cost from the indexing cost; `reuse` is a step whose
+//! lists are filtered from candidates kept within the default skin (the
+//! points here do not move, so every call after the first reuses them).
+//! Measurement times are short so that the whole run takes well under two
+//! minutes.
 
 use criterion::{black_box, criterion_group, criterion_main, BenchmarkId, Criterion};
 use rand::rngs::StdRng;
 use rand::{Rng, SeedableRng};
-use sph_core::neighbors::{KdTreeSearch, NeighborSearch, UniformGrid};
+use sph_core::neighbors::{
+    KdTreeSearch, NeighborSearch, SearchKind, SkinnedSearch, UniformGrid, DEFAULT_SKIN,
+};
 use sph_core::Vector3;
 use std::time::Duration;
 
@@ -79,6 +84,18 @@ fn bench_neighbors(c: &mut Criterion) {
                 b.iter(|| black_box(search.find(black_box(&points), true)))
             });
         }
+        group.finish();
+
+        let mut group = c.benchmark_group("reuse");
+        group.sample_size(10);
+        group.warm_up_time(Duration::from_secs(1));
+        group.measurement_time(Duration::from_secs(3));
+        let mut lists = SkinnedSearch::new(SearchKind::Grid, DEFAULT_SKIN);
+        lists.find(&points, None, radius);
+        group.bench_function(BenchmarkId::new("grid", n), |b| {
+            b.iter(|| black_box(lists.find(black_box(&points), None, radius)))
+        });
+        assert_eq!(lists.searches(), 1, "the candidates were not reused");
         group.finish();
     }
 }

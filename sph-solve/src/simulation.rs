@@ -28,7 +28,7 @@ use sph_porous::{buoyancy_block, coupling_blocks, needs_porous_fields, porous_fi
 pub const SOFT_START_TIME: f64 = 0.05;
 
 /// Default [`SimulationOptions::neighbor_skin`].
-pub const DEFAULT_NEIGHBOR_SKIN: f64 = 0.125;
+pub const DEFAULT_NEIGHBOR_SKIN: f64 = sph_core::neighbors::DEFAULT_SKIN;
 
 /// Choices that are not part of the scene.
 #[derive(Clone, Debug, PartialEq)]
@@ -334,6 +334,9 @@ impl Simulation {
 
         let plan = SolvePlan::build(&ctx, self.elastic.as_ref());
         let explicit_viscosity = ExplicitViscosity::new(&ctx);
+        // The blocks hold what they need of the lists: free them before the
+        // solves, whose memory adds to theirs (the peak of a step).
+        drop(neighborhoods);
         let cg = self.solve_nonpressure(plan, dt)?;
         if let Some(explicit) = explicit_viscosity {
             let set = &mut self.particles.dynamic;

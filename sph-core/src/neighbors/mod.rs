@@ -16,7 +16,7 @@ pub use grid::UniformGrid;
 pub use kdtree::KdTreeSearch;
 pub use list::{concat, NeighborList};
 pub use morton::morton_order;
-pub use verlet::{SkinnedSearch, MIN_CALLS_PER_SEARCH};
+pub use verlet::{SkinnedSearch, DEFAULT_SKIN, MIN_CALLS_PER_SEARCH};
 
 use nalgebra::Vector3;
 

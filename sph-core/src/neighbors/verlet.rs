@@ -18,26 +18,45 @@
 //! Candidates cost a wider search (`(1 + s/h)³` as many pairs) and a filter
 //! on every call; they pay only when they last a few calls. So each new
 //! search estimates, from how fast the particles moved since the last one,
-//! how many calls a skin would last, and searches at `h` alone (no
-//! candidates, nothing to filter) when that is fewer than
-//! [`MIN_CALLS_PER_SEARCH`]: a dam break's fast front would exhaust any
-//! affordable skin every step.
+//! how many calls `L` a skin would last, and compares the cost per call of
+//! a skinned search and `L - 1` reuses with that of searches at `h` alone
+//! (no candidates, nothing to filter), from the measured times of the
+//! three kinds of call (running means; a model's ratios until one is
+//! measured). A dam break's fast front exhausts an affordable skin every
+//! step; a large scene whose lists overflow the caches can make the wider
+//! search and the filters dearer than the model says. Timing only chooses
+//! how the lists are found, never what they hold: runs stay bitwise
+//! reproducible.
 
 use super::{NeighborList, NeighborSearch, SearchKind};
 use nalgebra::Vector3;
 use rayon::prelude::*;
+
+/// The skin a simulation uses by default, as a multiple of the radius:
+/// `(1 + 1/8)³ ≈ 1.42` times as many candidates as neighbours. With
+/// `h = 4r` and r = 1 cm that is 5 mm, of which pairs may use 4.5 mm: at
+/// Δt = 1 ms and particles of speed `v` (m/s) it lasts about `2.25 / v` steps.
+pub const DEFAULT_SKIN: f64 = 0.125;
 
 /// Share of the skin that the displacements may use up: the rest is a
 /// margin against rounding in the computed distances (far more than the
 /// ~1e-16 relative error of a coordinate difference needs).
 const SKIN_USABLE: f64 = 0.9;
 
-/// Candidates are searched when they are expected to serve at least this
-/// many calls: on a lattice with 33 neighbours per particle the wider
-/// search (skin h/8) costs about 1.4 fresh searches and each filter about
-/// a fifth of one, so two calls gain a little and one call loses half a
-/// search; the estimate from the last interval's motion is rough.
-pub const MIN_CALLS_PER_SEARCH: f64 = 2.5;
+/// Candidates are never searched when they are expected to serve fewer
+/// calls than this, whatever the measured costs: one call cannot gain.
+pub const MIN_CALLS_PER_SEARCH: f64 = 2.0;
+
+/// The model's costs of a skinned search (with its filter) and of a reuse,
+/// relative to a search at `h` alone, for the kinds of call not yet
+/// measured: on a lattice with 33 neighbours per particle, skin h/8, the
+/// grid took 23.5 ms for a search at h, 32.1 ms at h (1 + 1/8), and 4.3 ms
+/// for a reuse (filter and displacement test), 64K points, 2 threads.
+const MODEL_SKINNED_COST: f64 = 1.6;
+const MODEL_REUSE_COST: f64 = 0.2;
+
+/// Weight of the newest time in the running means.
+const COST_SMOOTHING: f64 = 0.3;
 
 /// Neighbour lists of one query set against one point set (or against
 /// itself), reused while a skin allows; see the module documentation.
@@ -47,22 +66,30 @@ pub struct SkinnedSearch {
     skin_ratio: f64,
     /// The radius `search` was built with and, for a search against another
     /// set, the points it indexes: an index of points that have not moved
-    /// (a static boundary) serves every later search.
+    /// (a static boundary) serves every later search. These points are also
+    /// where the points were at the last search (every search indexes the
+    /// points as they are, or finds them unmoved).
     index_radius: f64,
     index_points: Vec<Vector3<f64>>,
     last: Option<LastSearch>,
+    /// Running means of the seconds of a search at `h`, a skinned search
+    /// (with its filter) and a reuse.
+    costs: [Option<f64>; 3],
     searches: usize,
     skinned_searches: usize,
     calls: usize,
 }
+
+/// Index of each kind of call in [`SkinnedSearch::costs`].
+const PLAIN: usize = 0;
+const SKINNED: usize = 1;
+const REUSE: usize = 2;
 
 /// What the last search found, and where everything was then.
 struct LastSearch {
     radius: f64,
     same_set: bool,
     query_anchor: Vec<Vector3<f64>>,
-    /// Empty for a set against itself.
-    point_anchor: Vec<Vector3<f64>>,
     /// Calls since the search (the particles moved that many times).
     calls_since: usize,
     /// Pairs closer than `radius (1 + skin)` then; None when that search
@@ -84,6 +111,7 @@ impl SkinnedSearch {
             index_radius: f64::NAN,
             index_points: Vec::new(),
             last: None,
+            costs: [None; 3],
             searches: 0,
             skinned_searches: 0,
             calls: 0,
@@ -100,31 +128,34 @@ impl SkinnedSearch {
         radius: f64,
     ) -> NeighborList {
         self.calls += 1;
+        let started = std::time::Instant::now();
         let allowed = SKIN_USABLE * self.skin_ratio * radius;
         // How far any pair may have moved apart since the last search.
+        let point_anchor = &self.index_points;
         let moved = self.last.as_mut().and_then(|last| {
             last.calls_since += 1;
-            last.moved(queries, points, radius)
+            last.moved(queries, points, point_anchor, radius)
         });
         if let (Some(last), Some(moved)) = (&self.last, moved) {
             if let Some(candidates) = &last.candidates {
                 if moved <= allowed {
-                    return filter(candidates, queries, points, radius);
+                    let list = filter(candidates, queries, points, radius);
+                    self.record(REUSE, started);
+                    return list;
                 }
             }
         }
-        // A new search. With the motion of the last interval, would a skin
-        // last long enough to pay? (No history: assume it would.)
-        let skinned = self.skin_ratio > 0.0
-            && match (&self.last, moved) {
-                (Some(last), Some(moved)) if moved > 0.0 => {
-                    let per_call = moved / last.calls_since as f64;
-                    1.0 + allowed / per_call >= MIN_CALLS_PER_SEARCH
-                }
-                // NaN (a non-finite position): no skin.
-                (_, Some(moved)) => moved == 0.0,
-                (_, None) => true,
-            };
+        // A new search. With the motion of the last interval, how many
+        // calls would a skin last? (At rest or without history: many.)
+        let lifetime = match (&self.last, moved) {
+            (Some(last), Some(moved)) if moved > 0.0 => {
+                1.0 + allowed / (moved / last.calls_since as f64)
+            }
+            // NaN (a non-finite position): no skin.
+            (_, Some(moved)) if moved.is_nan() => 1.0,
+            _ => f64::INFINITY,
+        };
+        let skinned = self.skin_ratio > 0.0 && self.skin_pays(lifetime);
         let search_radius = if skinned {
             radius * (1.0 + self.skin_ratio)
         } else {
@@ -135,8 +166,11 @@ impl SkinnedSearch {
         self.searches += 1;
         let (list, candidates) = if skinned {
             self.skinned_searches += 1;
-            (filter(&found, queries, points, radius), Some(found))
+            let list = filter(&found, queries, points, radius);
+            self.record(SKINNED, started);
+            (list, Some(found))
         } else {
+            self.record(PLAIN, started);
             (found, None)
         };
         // Anchors are kept even without candidates: the next search
@@ -145,11 +179,37 @@ impl SkinnedSearch {
             radius,
             same_set: points.is_none(),
             query_anchor: queries.to_vec(),
-            point_anchor: points.map_or_else(Vec::new, <[_]>::to_vec),
             calls_since: 0,
             candidates,
         });
         list
+    }
+
+    /// Whether a skinned search and `lifetime - 1` reuses cost less per
+    /// call than searches at `h` alone.
+    fn skin_pays(&self, lifetime: f64) -> bool {
+        if lifetime < MIN_CALLS_PER_SEARCH {
+            return false;
+        }
+        if lifetime.is_infinite() {
+            return true;
+        }
+        // Relative costs: measured where both are, else the model's.
+        let [plain, skinned, reuse] = self.costs;
+        let ratio = |cost: Option<f64>, model: f64| match (cost, plain) {
+            (Some(c), Some(p)) if p > 0.0 => c / p,
+            _ => model,
+        };
+        let skinned = ratio(skinned, MODEL_SKINNED_COST);
+        let reuse = ratio(reuse, MODEL_REUSE_COST);
+        skinned + (lifetime - 1.0) * reuse < lifetime
+    }
+
+    /// Add the time since `started` to the running mean of a kind of call.
+    fn record(&mut self, kind: usize, started: std::time::Instant) {
+        let t = started.elapsed().as_secs_f64();
+        let mean = &mut self.costs[kind];
+        *mean = Some(mean.map_or(t, |m| m + COST_SMOOTHING * (t - m)));
     }
 
     /// Index `points` at `radius`, unless the index already holds exactly
@@ -188,23 +248,26 @@ impl LastSearch {
     /// The largest possible change of a pair's distance since the search
     /// (`δ_i + δ_j`; infinite for a non-finite position), or None when the
     /// sets or the radius are not those of the search.
+    /// `point_anchor`: the points at the search (empty for a set against
+    /// itself).
     fn moved(
         &self,
         queries: &[Vector3<f64>],
         points: Option<&[Vector3<f64>]>,
+        point_anchor: &[Vector3<f64>],
         radius: f64,
     ) -> Option<f64> {
         if radius != self.radius
             || points.is_none() != self.same_set
             || queries.len() != self.query_anchor.len()
-            || points.map_or(0, <[_]>::len) != self.point_anchor.len()
+            || points.map_or(0, <[_]>::len) != point_anchor.len()
         {
             return None;
         }
         let [first, second] = largest_displacements(queries, &self.query_anchor);
         Some(match points {
             None => first + second,
-            Some(p) => first + largest_displacements(p, &self.point_anchor)[0],
+            Some(p) => first + largest_displacements(p, point_anchor)[0],
         })
     }
 }
