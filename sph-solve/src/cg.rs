@@ -144,8 +144,8 @@ struct CgOutcome {
 
 /// Preconditioned CG (Hestenes-Stiefel with `P⁻¹` = the block-Jacobi
 /// inverse) until `‖r‖ ≤ stop` or `max_iterations` products. Per iteration:
-/// one product, one pass for `p·Ap`, one fused pass updating `δ`, `r`,
-/// `z = P⁻¹ r` with `r·r` and `r·z`, one pass for `p = z + β p`. None when
+/// one product (its last pass also sums `p·Ap`), one fused pass updating
+/// `δ`, `r`, `z = P⁻¹ r` with `r·r` and `r·z`, one pass for `p = z + β p`. None when
 /// a search direction has `p·Ap ≤ 0` (not positive definite).
 fn fused_pcg(
     op: &SystemOperator,
@@ -186,8 +186,7 @@ fn fused_pcg(
     let mut direction = z.clone();
     let mut iterations = 0;
     while rr.sqrt() > stop && iterations < max_iterations {
-        op.apply_slots(&direction, &mut product);
-        let [curvature] = dot_partials(&direction, &product);
+        let curvature = op.apply_slots_dot(&direction, &mut product);
         if !(curvature > 0.0 && curvature.is_finite()) {
             return None;
         }
@@ -227,16 +226,6 @@ fn fused_pcg(
         residual,
         converged: residual <= stop,
     })
-}
-
-/// `[a·b]` by chunks, deterministically.
-fn dot_partials(a: &[Vector3<f64>], b: &[Vector3<f64>]) -> [f64; 1] {
-    let partials: Vec<[f64; 1]> = a
-        .par_chunks(CHUNK)
-        .zip(b.par_chunks(CHUNK))
-        .map(|(a, b)| [a.iter().zip(b).map(|(x, y)| x.dot(y)).sum()])
-        .collect();
-    add_partials(&partials)
 }
 
 /// The same solve by faer's CG (relative tolerance on `‖rhs‖`, absolute

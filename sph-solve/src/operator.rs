@@ -11,6 +11,7 @@ use faer::reborrow::{Reborrow, ReborrowMut};
 use faer::{MatMut, MatRef, Par};
 use rayon::prelude::*;
 use sph_core::block::Block;
+use sph_core::reduce::{add_partials, CHUNK};
 use sph_core::{Matrix3, Vector3};
 use std::sync::Mutex;
 
@@ -93,15 +94,33 @@ impl<'a> SystemOperator<'a> {
 
     /// `out = (M - Δt A) x`.
     pub fn apply_slots(&self, x: &[Vector3<f64>], out: &mut [Vector3<f64>]) {
+        self.apply_slots_dot(x, out);
+    }
+
+    /// `out = (M - Δt A) x`, and `x · out` summed chunk by chunk in a fixed
+    /// order, in the same pass (a CG iteration's product and curvature).
+    pub fn apply_slots_dot(&self, x: &[Vector3<f64>], out: &mut [Vector3<f64>]) -> f64 {
         self.force_product(x, out);
         let dt = self.dt;
-        out.par_iter_mut().enumerate().for_each(|(k, o)| {
-            *o = if self.is_fixed(k) {
-                x[k] * self.mass[k]
-            } else {
-                x[k] * self.mass[k] - *o * dt
-            };
-        });
+        let partials: Vec<[f64; 1]> = out
+            .par_chunks_mut(CHUNK)
+            .zip(x.par_chunks(CHUNK))
+            .enumerate()
+            .map(|(c, (out, x))| {
+                let mut curvature = 0.0;
+                for (k, (o, x)) in out.iter_mut().zip(x).enumerate() {
+                    let slot = c * CHUNK + k;
+                    *o = if self.is_fixed(slot) {
+                        x * self.mass[slot]
+                    } else {
+                        x * self.mass[slot] - *o * dt
+                    };
+                    curvature += x.dot(o);
+                }
+                [curvature]
+            })
+            .collect();
+        add_partials(&partials)[0]
     }
 
     /// The 3×3 diagonal blocks of `M - Δt A` (fixed rows: `m I`).

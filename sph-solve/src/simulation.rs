@@ -334,9 +334,6 @@ impl Simulation {
 
         let plan = SolvePlan::build(&ctx, self.elastic.as_ref());
         let explicit_viscosity = ExplicitViscosity::new(&ctx);
-        // The blocks hold what they need of the lists: free them before the
-        // solves, whose memory adds to theirs (the peak of a step).
-        drop(neighborhoods);
         let cg = self.solve_nonpressure(plan, dt)?;
         if let Some(explicit) = explicit_viscosity {
             let set = &mut self.particles.dynamic;
