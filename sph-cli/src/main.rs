@@ -6,6 +6,7 @@ mod bench;
 mod cli;
 mod error;
 mod font;
+mod heap;
 mod measure;
 mod output;
 mod progress;
@@ -20,6 +21,7 @@ use cli::{Cli, Command, RunArgs, DEFAULT_SCENE};
 use std::process::ExitCode;
 
 fn main() -> ExitCode {
+    heap::keep_freed_memory();
     let cli = Cli::parse();
     let result = match cli.command {
         Some(Command::Run(args)) => run::run(&args),

@@ -152,6 +152,10 @@ impl Measured {
 
 /// Step `sim` for `stretch`; a failing step ends the run and is recorded.
 pub fn measure(sim: &mut Simulation, stretch: Stretch) -> Measured {
+    crate::run::on_pool(|| measure_here(sim, stretch))
+}
+
+fn measure_here(sim: &mut Simulation, stretch: Stretch) -> Measured {
     let mut out = Measured::default();
     let start = Instant::now();
     loop {

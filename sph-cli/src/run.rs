@@ -45,6 +45,16 @@ pub fn setup_threads(threads: Option<u64>) -> Result<usize, CliError> {
     Ok(rayon::current_num_threads())
 }
 
+/// Run `work` on a thread of the global pool and wait for it. A parallel
+/// loop started from a thread outside the pool hands its job to the pool
+/// and sleeps until it is done, so every loop of a step costs the caller a
+/// sleep and a wake-up: on Porous_Float (7K particles, hundreds of short
+/// loops per step) 178,000 voluntary context switches in 800 steps, 34,000
+/// with the steps run on a worker, which splits the loops itself.
+pub fn on_pool<R: Send>(work: impl FnOnce() -> R + Send) -> R {
+    rayon::scope(|_| work())
+}
+
 /// Print the loader's warnings, once each, to stderr.
 pub fn print_warnings(warnings: &[String]) {
     for w in warnings {
@@ -218,15 +228,17 @@ pub fn run(args: &RunArgs) -> Result<(), CliError> {
         interrupt: Interrupt::install(),
         resumed: resumed.is_some(),
     };
-    let outcome = step_loop(
-        &mut sim,
-        end,
-        &mut writer,
-        &mut schedule,
-        &mut progress,
-        &mut pngs,
-        &long_run,
-    );
+    let outcome = on_pool(|| {
+        step_loop(
+            &mut sim,
+            end,
+            &mut writer,
+            &mut schedule,
+            &mut progress,
+            &mut pngs,
+            &long_run,
+        )
+    });
     progress.finish();
 
     info.frames = writer.frames();

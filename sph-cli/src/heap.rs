@@ -1,0 +1,41 @@
+//! The C allocator's settings for a simulation run. A step allocates its
+//! neighbour lists, pair data and solver vectors afresh and frees them at
+//! its end; with glibc's defaults the freed memory goes back to the kernel
+//! (heap trimming, and `munmap` of blocks above the adaptive mmap
+//! threshold) and the next step faults every page of it in again, zeroed.
+//! Measured with 2 threads (docs/benchmarks.md, session 4): Porous_Float,
+//! 800 steps, 0.9-1.0 million page faults and 3.1-3.5 s of system time in a
+//! 13-16 s run before, 5,000 faults and 1.3 s with the settings below, and
+//! a lower peak RSS (25 instead of 29 MiB); the 1M-particle porosity scene,
+//! 10 steps, 3.2 million faults and 17 s of system time before, 0.7
+//! million and 4.7 s after. Only the binary sets them: the libraries leave
+//! the allocator to whoever links them.
+
+/// Keep freed memory in the process for the next step: one arena (the steps
+/// run on a pool thread, whose own arena glibc trims eagerly), every block
+/// from the heap (no `mmap`, whose blocks are unmapped when freed: the
+/// largest lists of a big scene are above any mmap threshold), no trimming
+/// of the heap's top. A setting given in the environment
+/// (`MALLOC_ARENA_MAX`, `MALLOC_MMAP_MAX_`, `MALLOC_TRIM_THRESHOLD_`) is
+/// left as it is. Call before any other thread starts.
+pub fn keep_freed_memory() {
+    #[cfg(all(target_os = "linux", target_env = "gnu"))]
+    {
+        let settings = [
+            ("MALLOC_ARENA_MAX", libc::M_ARENA_MAX, 1),
+            ("MALLOC_MMAP_MAX_", libc::M_MMAP_MAX, 0),
+            // -1: never trim (mallopt(3)).
+            ("MALLOC_TRIM_THRESHOLD_", libc::M_TRIM_THRESHOLD, -1),
+        ];
+        for (variable, parameter, value) in settings {
+            if std::env::var_os(variable).is_none() {
+                // SAFETY: mallopt only changes the allocator's parameters;
+                // it is called before other threads exist. A rejected
+                // value (return 0) leaves the default, which is correct too.
+                unsafe {
+                    libc::mallopt(parameter, value);
+                }
+            }
+        }
+    }
+}
