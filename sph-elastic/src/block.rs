@@ -95,9 +95,15 @@ pub struct ElasticityBlock {
 
 impl ElasticSolids {
     /// This step's block from the current rotations (call
-    /// [`ElasticSolids::update_rotations`] first), positions, materials and
-    /// saturations. None when there is no solid pair.
-    pub fn block(&self, ctx: &StepContext) -> Option<ElasticityBlock> {
+    /// [`ElasticSolids::update_rotations`] first), the deformation
+    /// gradients `F` of the current positions (what `update_rotations`
+    /// returned, or [`ElasticSolids::deformation_gradients`]), materials
+    /// and saturations. None when there is no solid pair.
+    pub fn block(
+        &self,
+        ctx: &StepContext,
+        deformation: &[Matrix3<f64>],
+    ) -> Option<ElasticityBlock> {
         let n = self.len();
         let topology = &self.topology;
         if n == 0 || topology.list.pairs() == 0 {
@@ -109,6 +115,7 @@ impl ElasticSolids {
             n,
             "the solid particles changed since the elastic rest state was built"
         );
+        assert_eq!(deformation.len(), n, "one deformation gradient per solid");
         let offset = particles.n_fluid;
         let set = &particles.dynamic;
 
@@ -146,7 +153,7 @@ impl ElasticSolids {
             .into_par_iter()
             .map(|i| {
                 let r = rotation[i];
-                let f = self.deformation_gradient(particles, i);
+                let f = deformation[i];
                 let displacement_gradient = (f - r * topology.rest_frame[i]) * r.transpose();
                 // ε = sym(I + H) - I = sym(H).
                 let (mu, lambda, bloating) = law[i];

@@ -10,7 +10,8 @@
 //!
 //! Use: build [`ElasticSolids`] once at t = 0; every step call
 //! [`ElasticSolids::update_rotations`] on the current positions, then
-//! [`ElasticSolids::block`] for the step's [`ElasticityBlock`].
+//! [`ElasticSolids::block`] with the deformation gradients it returned for
+//! the step's [`ElasticityBlock`].
 
 pub mod block;
 pub mod rest;

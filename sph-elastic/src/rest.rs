@@ -272,16 +272,25 @@ impl ElasticSolids {
     }
 
     /// Extract this step's rotations from the current positions, warm-started
-    /// from the last ones (MODEL.md §5: before the right-hand side is assembled).
-    pub fn update_rotations(&mut self, particles: &ParticleSystem) {
+    /// from the last ones (MODEL.md §5: before the right-hand side is
+    /// assembled). Returns the deformation gradients `F` it extracted them
+    /// from, which [`ElasticSolids::block`] needs for the same positions:
+    /// one pass over the rest pairs serves both.
+    pub fn update_rotations(&mut self, particles: &ParticleSystem) -> Vec<Matrix3<f64>> {
         self.check(particles);
         let iterations = self.rotation_iterations;
         let mut rotation = std::mem::take(&mut self.rotation);
-        rotation.par_iter_mut().enumerate().for_each(|(s, r)| {
-            let f = self.deformation_gradient(particles, s);
-            extract_rotation(&f, r, iterations);
-        });
+        let deformation = rotation
+            .par_iter_mut()
+            .enumerate()
+            .map(|(s, r)| {
+                let f = self.deformation_gradient(particles, s);
+                extract_rotation(&f, r, iterations);
+                f
+            })
+            .collect();
         self.rotation = rotation;
+        deformation
     }
 
     /// Forget the rotations (all identity).

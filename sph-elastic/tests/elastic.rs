@@ -109,7 +109,10 @@ impl Scene {
 
     fn block(&self, solids: &ElasticSolids, porous: Option<&PorousFields>) -> ElasticityBlock {
         solids
-            .block(&self.ctx(porous))
+            .block(
+                &self.ctx(porous),
+                &solids.deformation_gradients(&self.particles),
+            )
             .expect("the scene has solids")
     }
 
@@ -797,5 +800,5 @@ fn no_solids_no_block() {
         dt: DT,
         porous: None,
     };
-    assert!(solids.block(&ctx).is_none());
+    assert!(solids.block(&ctx, &solids.deformation_gradients(&particles)).is_none());
 }

@@ -6,18 +6,19 @@
 //! only what changes over time is stored: particles in their current order, solver warm
 //! starts, rotations, time and run statistics.
 //!
-//! Layout: the magic `SPHCKPT1`, then little-endian fields in a fixed order
+//! Layout: the magic `SPHCKPT2`, then little-endian fields in a fixed order
 //! (counts as u64 before each array). Floats are stored as their bits.
 
 use crate::simulation::Simulation;
 use crate::stats::RunStats;
 use crate::timers::PhaseTimes;
+use crate::warm_start::ChangeHistory;
 use sph_core::context::PorousFields;
 use sph_core::nalgebra::{Quaternion, UnitQuaternion};
 use sph_core::Vector3;
 use std::io::{self, Read, Write};
 
-const MAGIC: &[u8; 8] = b"SPHCKPT1";
+const MAGIC: &[u8; 8] = b"SPHCKPT2";
 
 /// Why a checkpoint could not be used.
 #[derive(Debug)]
@@ -135,7 +136,9 @@ impl Simulation {
         w.vectors(&set.velocity)?;
         w.f64s(&set.pressure)?;
         w.f64s(&set.compression_allowance)?;
-        w.vectors(&self.previous_change)?;
+        let (last_change, change_before) = self.changes.parts();
+        w.vectors(last_change)?;
+        w.vectors(change_before)?;
         w.f64s(&self.density_hat)?;
         // The output fields of the last step (they were computed from the
         // positions at its start, so they cannot be recomputed from the state).
@@ -197,7 +200,16 @@ impl Simulation {
         let velocity = r.vectors(Some(n), "velocities")?;
         let pressure = r.f64s(Some(n), "pressures")?;
         let allowance = r.f64s(Some(n), "compression allowance")?;
-        let previous_change = r.vectors(Some(n), "CG warm start")?;
+        let last_change = r.vectors(None, "CG warm start")?;
+        let change_before = r.vectors(None, "CG warm start")?;
+        if [&last_change, &change_before]
+            .iter()
+            .any(|c| ![0, n].contains(&c.len()))
+        {
+            return Err(CheckpointError::Mismatch(
+                "CG warm start of another particle count".into(),
+            ));
+        }
         let density_hat = r.f64s(Some(n), "densities")?;
         let porosity = r.f64s(None, "porosity")?;
         let saturation = r.f64s(None, "saturation")?;
@@ -229,7 +241,7 @@ impl Simulation {
         set.velocity = velocity;
         set.pressure = pressure;
         set.compression_allowance = allowance;
-        self.previous_change = previous_change;
+        self.changes = ChangeHistory::from_parts(last_change, change_before);
         self.density_hat = density_hat;
         let quaternions = rotations
             .chunks_exact(4)

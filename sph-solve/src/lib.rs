@@ -19,6 +19,7 @@ pub use precond::PreconditionerKind;
 pub mod simulation;
 pub mod stats;
 pub mod timers;
+pub mod warm_start;
 
 pub use simulation::{Simulation, SimulationOptions, StepError, DEFAULT_NEIGHBOR_SKIN};
 pub use stats::{RunStats, StepReport};

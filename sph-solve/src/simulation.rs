@@ -5,6 +5,7 @@ use crate::cg::{solve_change, CgFailure, CgReport, CgSettings};
 use crate::operator::SystemOperator;
 use crate::stats::{RunStats, StepReport};
 use crate::timers::{PhaseClock, PhaseKind};
+use crate::warm_start::ChangeHistory;
 use rayon::prelude::*;
 use sph_core::block::Block;
 use sph_core::boundary::{boundary_volumes_indexed, update_boundary_volumes, KinematicBoundary};
@@ -16,7 +17,7 @@ use sph_core::neighbors::{morton_order, NeighborSearch, SearchKind, SkinnedSearc
 use sph_core::particles::{gather, ParticleSystem};
 use sph_core::reduce::sum_indexed;
 use sph_core::world::{Settings, SolveMode, TimeStepControl, World};
-use sph_core::Vector3;
+use sph_core::{Matrix3, Vector3};
 use sph_elastic::ElasticSolids;
 use sph_fluid::{
     viscosity_blocks, DensityPairs, DensityParams, ExplicitViscosity, PressureSettings,
@@ -120,8 +121,8 @@ pub struct Simulation {
     elastic: Option<ElasticSolids>,
     /// Porosity and saturation of the last step (None without porous coupling).
     pub porous: Option<PorousFields>,
-    /// `v* - v` of the last non-pressure solve, per slot (CG warm start).
-    pub(crate) previous_change: Vec<Vector3<f64>>,
+    /// `v* - v` of the last two non-pressure solves (the CG's warm start).
+    pub(crate) changes: ChangeHistory,
     /// `ρ̂` of the last step, per dynamic particle.
     pub density_hat: Vec<f64>,
     pub time: f64,
@@ -175,7 +176,7 @@ impl Simulation {
             pressure: PressureSolver::default(),
             elastic: None,
             porous: None,
-            previous_change: vec![Vector3::zeros(); n],
+            changes: ChangeHistory::default(),
             density_hat: vec![1.0; n],
             time: 0.0,
             ejected: Default::default(),
@@ -200,7 +201,7 @@ impl Simulation {
     pub fn refresh_fields(&mut self) {
         let neighborhoods = self.find_neighborhoods();
         let pairs = DensityPairs::compute(&self.particles, &neighborhoods, &self.density_params);
-        self.porous = self.porous_fields(&neighborhoods, &pairs, 0.0);
+        self.porous = self.porous_fields(&neighborhoods, &pairs, 0.0).0;
         self.density_hat = pairs.density_hat;
     }
 
@@ -328,11 +329,12 @@ impl Simulation {
         clock.lap(PhaseKind::Density);
 
         // Porosity, saturation and rotations only where the scene has solids.
-        let porous = self.porous_fields(&neighborhoods, &pairs, dt);
+        let (porous, deformation) = self.porous_fields(&neighborhoods, &pairs, dt);
         let ctx = self.context(&neighborhoods, &pairs, porous.as_ref(), dt);
         clock.lap(PhaseKind::Porous);
 
-        let plan = SolvePlan::build(&ctx, self.elastic.as_ref());
+        let elastic = self.elastic.as_ref().map(|e| (e, &deformation[..]));
+        let plan = SolvePlan::build(&ctx, elastic);
         let explicit_viscosity = ExplicitViscosity::new(&ctx);
         let cg = self.solve_nonpressure(plan, dt)?;
         if let Some(explicit) = explicit_viscosity {
@@ -397,19 +399,21 @@ impl Simulation {
     }
 
     /// Porosity and saturation (when the scene has fluid and solids), and
-    /// the solids' rotations brought up to date.
+    /// the solids' rotations brought up to date, with the elastic solids'
+    /// deformation gradients they were extracted from (none without them).
     fn porous_fields(
         &mut self,
         neighborhoods: &Neighborhoods,
         pairs: &DensityPairs,
         dt: f64,
-    ) -> Option<PorousFields> {
+    ) -> (Option<PorousFields>, Vec<Matrix3<f64>>) {
         let porous = needs_porous_fields(&self.particles)
             .then(|| porous_fields_for(&self.context(neighborhoods, pairs, None, dt)));
-        if let Some(elastic) = self.elastic.as_mut() {
-            elastic.update_rotations(&self.particles);
-        }
-        porous
+        let deformation = match self.elastic.as_mut() {
+            Some(elastic) => elastic.update_rotations(&self.particles),
+            None => Vec::new(),
+        };
+        (porous, deformation)
     }
 
     fn context<'a>(
@@ -438,10 +442,11 @@ impl Simulation {
     pub fn coupled_blocks(&mut self, dt: f64) -> Vec<Box<dyn Block>> {
         let neighborhoods = self.find_neighborhoods();
         let pairs = DensityPairs::compute(&self.particles, &neighborhoods, &self.density_params);
-        let porous = self.porous_fields(&neighborhoods, &pairs, dt);
+        let (porous, deformation) = self.porous_fields(&neighborhoods, &pairs, dt);
         let ctx = self.context(&neighborhoods, &pairs, porous.as_ref(), dt);
         let mut blocks = viscosity_blocks(&ctx);
-        blocks.extend(solid_blocks(&ctx, self.elastic.as_ref()));
+        let elastic = self.elastic.as_ref().map(|e| (e, &deformation[..]));
+        blocks.extend(solid_blocks(&ctx, elastic));
         blocks.extend(coupling_blocks(&ctx));
         blocks
     }
@@ -506,7 +511,7 @@ impl Simulation {
             .par_iter_mut()
             .zip(change.par_iter())
             .for_each(|(v, d)| *v += d);
-        self.previous_change = change;
+        self.changes.record(change);
         Ok(reports)
     }
 
@@ -563,7 +568,7 @@ impl Simulation {
                 if excluded[k] || !warm {
                     Vector3::zeros()
                 } else {
-                    self.previous_change.get(k).copied().unwrap_or_default()
+                    self.changes.predict(k)
                 }
             })
             .collect();
@@ -669,7 +674,7 @@ impl Simulation {
         let mut order = morton_order(&self.particles.dynamic.position[..nf], self.kernel.h());
         order.extend(nf as u32..self.particles.n_dynamic() as u32);
         self.particles.dynamic.permute(&order);
-        self.previous_change = gather(&self.previous_change, &order);
+        self.changes.permute(&order);
         self.density_hat = gather(&self.density_hat, &order);
     }
 
@@ -811,9 +816,12 @@ impl Simulation {
 }
 
 /// Elasticity and buoyancy (a right-hand side on the solid rows in both modes).
-fn solid_blocks(ctx: &StepContext, elastic: Option<&ElasticSolids>) -> Vec<Box<dyn Block>> {
+/// The elastic solids with this step's deformation gradients.
+type ElasticState<'a> = (&'a ElasticSolids, &'a [Matrix3<f64>]);
+
+fn solid_blocks(ctx: &StepContext, elastic: Option<ElasticState>) -> Vec<Box<dyn Block>> {
     let mut solid: Vec<Box<dyn Block>> = Vec::new();
-    if let Some(block) = elastic.and_then(|e| e.block(ctx)) {
+    if let Some(block) = elastic.and_then(|(e, deformation)| e.block(ctx, deformation)) {
         solid.push(Box::new(block));
     }
     solid.extend(buoyancy_block(ctx));
@@ -833,7 +841,7 @@ enum SolvePlan {
 }
 
 impl SolvePlan {
-    fn build(ctx: &StepContext, elastic: Option<&ElasticSolids>) -> Self {
+    fn build(ctx: &StepContext, elastic: Option<ElasticState>) -> Self {
         let fluid = viscosity_blocks(ctx);
         let solid = solid_blocks(ctx, elastic);
         let coupling = coupling_blocks(ctx);

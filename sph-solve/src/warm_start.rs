@@ -1,0 +1,82 @@
+//! The non-pressure CG's starting guess: the velocity change `δ = v* - v`
+//! of the coming solve predicted from the last two solves by linear
+//! extrapolation, `2 δ_n - δ_(n-1)` (after one solve, `δ_n`; before any,
+//! zero). The solution does not depend on the guess (the CG stops on the
+//! same residual), only the iteration count does: measured with `sph bench`
+//! on Porous_Seep and Porous_Climb at r = 1.5 cm from 0.1 s (20 steps) and
+//! Porous_Float from 0.5 s (200 steps), 4.05 → 3.60, 4.95 → 4.70 and
+//! 6.16 → 5.96 CG iterations per step against the last change alone.
+
+use sph_core::particles::gather;
+use sph_core::Vector3;
+
+/// The last two velocity changes per slot (empty until solved).
+#[derive(Clone, Debug, Default)]
+pub struct ChangeHistory {
+    last: Vec<Vector3<f64>>,
+    before_last: Vec<Vector3<f64>>,
+}
+
+impl ChangeHistory {
+    /// From stored changes (each empty or one per slot).
+    pub fn from_parts(last: Vec<Vector3<f64>>, before_last: Vec<Vector3<f64>>) -> Self {
+        Self { last, before_last }
+    }
+
+    /// The last change and the one before (for checkpoints).
+    pub fn parts(&self) -> (&[Vector3<f64>], &[Vector3<f64>]) {
+        (&self.last, &self.before_last)
+    }
+
+    /// The predicted change of slot `k`.
+    #[inline]
+    pub fn predict(&self, k: usize) -> Vector3<f64> {
+        match (self.last.get(k), self.before_last.get(k)) {
+            (Some(last), Some(before)) => last * 2.0 - before,
+            (Some(last), None) => *last,
+            _ => Vector3::zeros(),
+        }
+    }
+
+    /// Record the change of the solve just done.
+    pub fn record(&mut self, change: Vec<Vector3<f64>>) {
+        self.before_last = std::mem::replace(&mut self.last, change);
+    }
+
+    /// Follow a reordering of the slots (`new[k] = old[order[k]]`).
+    pub fn permute(&mut self, order: &[u32]) {
+        for changes in [&mut self.last, &mut self.before_last] {
+            if !changes.is_empty() {
+                *changes = gather(changes, order);
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn extrapolates_linearly_after_two_solves() {
+        let mut history = ChangeHistory::default();
+        assert_eq!(history.predict(0), Vector3::zeros());
+        history.record(vec![Vector3::new(1.0, 2.0, 3.0)]);
+        assert_eq!(history.predict(0), Vector3::new(1.0, 2.0, 3.0));
+        history.record(vec![Vector3::new(2.0, 2.0, 1.0)]);
+        assert_eq!(history.predict(0), Vector3::new(3.0, 2.0, -1.0));
+        // Out of range (a slot the history never had): no guess.
+        assert_eq!(history.predict(5), Vector3::zeros());
+    }
+
+    #[test]
+    fn permutation_moves_both_changes() {
+        let a = Vector3::new(1.0, 0.0, 0.0);
+        let b = Vector3::new(0.0, 1.0, 0.0);
+        let mut history = ChangeHistory::from_parts(vec![a, b], vec![b, a]);
+        history.permute(&[1, 0]);
+        assert_eq!(history.parts().0, &[b, a]);
+        assert_eq!(history.parts().1, &[a, b]);
+        assert_eq!(history.predict(0), b * 2.0 - a);
+    }
+}
