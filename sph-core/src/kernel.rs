@@ -104,7 +104,8 @@ impl CubicKernel {
             return 0.0;
         }
         let r = r2.sqrt();
-        -self.grad_factor(r) / r / (r2 + 0.01 * self.h * self.h)
+        // One division per pair (this runs for every viscosity and drag pair).
+        -self.grad_factor(r) / (r * (r2 + 0.01 * self.h * self.h))
     }
 
     /// `dW/dr` at distance `r` (non-positive).

@@ -13,7 +13,7 @@
 //! Rotations are kept as unit quaternions and renormalised after every
 //! update, so warm starting over many steps does not drift off the group.
 
-use nalgebra::{Matrix3, UnitQuaternion};
+use nalgebra::{Matrix3, Quaternion, UnitQuaternion};
 
 /// Default iteration budget per step (warm started, so a few suffice).
 pub const DEFAULT_ROTATION_ITERATIONS: usize = 10;
@@ -48,8 +48,11 @@ pub fn extract_rotation(
         if angle.is_nan() || angle < ROTATION_TOLERANCE {
             return iteration;
         }
-        *rotation = UnitQuaternion::from_scaled_axis(omega) * *rotation;
-        rotation.renormalize();
+        // `exp(ω)` to first order, `(1, ω/2)` normalised: the same fixed
+        // point (`ω = 0`) and the same convergence near it, without the
+        // sine and cosine (the extraction runs for every solid every step).
+        let step = Quaternion::from_parts(1.0, omega * 0.5);
+        *rotation = UnitQuaternion::new_normalize(step * rotation.into_inner());
     }
     max_iterations
 }

@@ -800,5 +800,7 @@ fn no_solids_no_block() {
         dt: DT,
         porous: None,
     };
-    assert!(solids.block(&ctx, &solids.deformation_gradients(&particles)).is_none());
+    assert!(solids
+        .block(&ctx, &solids.deformation_gradients(&particles))
+        .is_none());
 }

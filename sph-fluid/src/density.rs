@@ -22,8 +22,10 @@ pub struct DensityParams {
     /// Sampling volume `V⁰ = (2r)³`.
     pub volume0: f64,
     pub factors: VolumeFactors,
-    /// Rest density per material.
-    pub density0: Vec<f64>,
+    /// `ρ⁰_b/ρ⁰_a` at `a · materials + b`: a table lookup instead of a
+    /// division per pair.
+    density_ratio: Vec<f64>,
+    materials: usize,
 }
 
 impl DensityParams {
@@ -32,7 +34,11 @@ impl DensityParams {
             kernel,
             volume0: (2.0 * particle_radius).powi(3),
             factors: materials.volume_factors(),
-            density0: materials.iter().map(|m| m.density0).collect(),
+            density_ratio: materials
+                .iter()
+                .flat_map(|a| materials.iter().map(move |b| b.density0 / a.density0))
+                .collect(),
+            materials: materials.len(),
         }
     }
 
@@ -42,7 +48,7 @@ impl DensityParams {
         let set = &particles.dynamic;
         let (mi, mj) = (set.material[i], set.material[j]);
         let nf = particles.n_fluid;
-        let ratio = self.density0[mj as usize] / self.density0[mi as usize];
+        let ratio = self.density_ratio[mi as usize * self.materials + mj as usize];
         match (i < nf, j < nf) {
             (true, true) => (1.0, ratio),
             (true, false) => (self.factors.fluid_sees(mj), 0.0),

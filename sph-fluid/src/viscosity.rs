@@ -51,6 +51,9 @@ impl ViscosityBlock {
         // those up to the rows' end can be kept, and only their positions
         // are copied.
         let cols = 0..range.end;
+        // `V⁰/ρ̂` once per particle instead of twice per pair (a division
+        // is most of a pair's cost here).
+        let volume = particle_volumes(volume0, &density_hat[cols.clone()]);
         let pairs = PairRows::build(
             rows,
             cols,
@@ -61,10 +64,7 @@ impl ViscosityBlock {
                 if !(range.contains(&j) && set.material[i] == set.material[j] && mu > 0.0) {
                     return None;
                 }
-                let scale = VISCOSITY_DIMENSION_FACTOR
-                    * mu
-                    * (volume0 / density_hat[i])
-                    * (volume0 / density_hat[j]);
+                let scale = VISCOSITY_DIMENSION_FACTOR * mu * volume[i] * volume[j];
                 Some(PairScale {
                     iso: 0.0,
                     aniso: scale * kernel.viscous_weight(x),
@@ -91,6 +91,11 @@ impl Block for ViscosityBlock {
     fn add_entries(&self, out: &mut Vec<BlockEntry>) {
         self.rows.add_entries(out);
     }
+}
+
+/// `V⁰/ρ̂` per particle (`m/ρ` of MODEL.md §3).
+fn particle_volumes(volume0: f64, density_hat: &[f64]) -> Vec<f64> {
+    density_hat.par_iter().map(|rho| volume0 / rho).collect()
 }
 
 /// Viscosity against boundaries: `f_i = -D_i v_i + Σ_b K_ib v_b` with
@@ -130,13 +135,11 @@ impl BoundaryViscosityBlock {
                 let mut r = Vector3::zeros();
                 let mu = mu_b[set.material[i] as usize];
                 if mu > 0.0 {
+                    let volume_i = volume0 / density_hat[i];
                     for &b in neighborhoods.boundary.row(i) {
                         let b = b as usize;
                         let x = set.position[i] - boundary.position[b];
-                        let scale = VISCOSITY_DIMENSION_FACTOR
-                            * mu
-                            * (volume0 / density_hat[i])
-                            * boundary.volume[b];
+                        let scale = VISCOSITY_DIMENSION_FACTOR * mu * volume_i * boundary.volume[b];
                         let k = PairCoefficient {
                             iso: 0.0,
                             aniso: scale * kernel.viscous_weight(&x),
