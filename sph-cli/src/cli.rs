@@ -4,7 +4,7 @@
 
 use clap::{Args, CommandFactory, Parser, Subcommand, ValueEnum};
 use sph_core::world::SolveMode;
-use sph_solve::DEFAULT_NEIGHBOR_SKIN;
+use sph_solve::{DEFAULT_NEIGHBOR_SKIN, DEFAULT_PRECONDITIONER_REFRESH};
 use std::path::PathBuf;
 
 /// The scene `sph` runs when no subcommand is given.
@@ -229,6 +229,11 @@ pub struct BenchArgs {
     /// radius (0: search every step; the lists are exact either way).
     #[arg(long, value_name = "RATIO", default_value_t = DEFAULT_NEIGHBOR_SKIN, value_parser = non_negative_f64, help_heading = "Run")]
     pub neighbor_skin: f64,
+
+    /// Recompute the non-pressure preconditioner's diagonal blocks every N
+    /// solves (1: every step; the solution meets the same tolerance).
+    #[arg(long, value_name = "N", default_value_t = DEFAULT_PRECONDITIONER_REFRESH as u64, value_parser = clap::value_parser!(u64).range(1..), help_heading = "Run")]
+    pub preconditioner_refresh: u64,
 
     /// Also write the Markdown report to this file.
     #[arg(long, value_name = "FILE.md", help_heading = "Output")]

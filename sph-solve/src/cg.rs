@@ -9,7 +9,7 @@
 //! reference implementation, `‖r‖ / ‖M v + Δt b‖`, is reported beside it.
 
 use crate::operator::{as_scalars, as_scalars_mut, SystemOperator};
-use crate::precond::{Preconditioner, PreconditionerKind};
+use crate::precond::{ForceDiagonal, Preconditioner, PreconditionerKind};
 use faer::dyn_stack::{MemBuffer, MemStack};
 use faer::matrix_free::conjugate_gradient::{
     conjugate_gradient, conjugate_gradient_scratch, CgError, CgParams,
@@ -99,6 +99,21 @@ pub fn solve_change(
     momentum_rhs_norm: f64,
     settings: &CgSettings,
 ) -> Result<CgReport, CgFailure> {
+    let mut fresh = ForceDiagonal::default();
+    solve_change_with(op, rhs, delta, momentum_rhs_norm, settings, &mut fresh, 1)
+}
+
+/// [`solve_change`] with the preconditioner built from `diagonal`, whose
+/// blocks are refreshed after `refresh_every` solves (1: every solve).
+pub fn solve_change_with(
+    op: &SystemOperator,
+    rhs: &[Vector3<f64>],
+    delta: &mut [Vector3<f64>],
+    momentum_rhs_norm: f64,
+    settings: &CgSettings,
+    diagonal: &mut ForceDiagonal,
+    refresh_every: usize,
+) -> Result<CgReport, CgFailure> {
     let n = 3 * op.slots();
     if n == 0 {
         return Ok(CgReport::default());
@@ -116,7 +131,11 @@ pub fn solve_change(
             hit_limit: false,
         });
     }
-    let precond = Preconditioner::new(settings.preconditioner, &op.diagonal());
+    let precond = Preconditioner::for_operator(
+        settings.preconditioner,
+        op,
+        diagonal.for_solve(op, refresh_every),
+    );
     let stop = floor.max(settings.tolerance * rhs_norm);
     let outcome = match settings.engine {
         CgEngine::Fused => fused_pcg(op, &precond, rhs, delta, stop, settings.max_iterations),

@@ -9,13 +9,14 @@
 //! Layout: the magic `SPHCKPT2`, then little-endian fields in a fixed order
 //! (counts as u64 before each array). Floats are stored as their bits.
 
+use crate::precond::ForceDiagonal;
 use crate::simulation::Simulation;
 use crate::stats::RunStats;
 use crate::timers::PhaseTimes;
 use crate::warm_start::ChangeHistory;
 use sph_core::context::PorousFields;
 use sph_core::nalgebra::{Quaternion, UnitQuaternion};
-use sph_core::Vector3;
+use sph_core::{Matrix3, Vector3};
 use std::io::{self, Read, Write};
 
 const MAGIC: &[u8; 8] = b"SPHCKPT2";
@@ -139,6 +140,12 @@ impl Simulation {
         let (last_change, change_before) = self.changes.parts();
         w.vectors(last_change)?;
         w.vectors(change_before)?;
+        for diagonal in &self.diagonals {
+            let (blocks, uses) = diagonal.parts();
+            w.u64(uses as u64)?;
+            let flat: Vec<f64> = blocks.iter().flat_map(|m| m.iter().copied()).collect();
+            w.f64s(&flat)?;
+        }
         w.f64s(&self.density_hat)?;
         // The output fields of the last step (they were computed from the
         // positions at its start, so they cannot be recomputed from the state).
@@ -210,6 +217,21 @@ impl Simulation {
                 "CG warm start of another particle count".into(),
             ));
         }
+        let mut diagonals: [ForceDiagonal; 2] = Default::default();
+        for diagonal in &mut diagonals {
+            let uses = r.u64()? as usize;
+            let flat = r.f64s(None, "preconditioner diagonal")?;
+            if ![0, 9 * n].contains(&flat.len()) {
+                return Err(CheckpointError::Mismatch(
+                    "preconditioner diagonal of another particle count".into(),
+                ));
+            }
+            let blocks = flat
+                .chunks_exact(9)
+                .map(Matrix3::from_column_slice)
+                .collect();
+            *diagonal = ForceDiagonal::from_parts(blocks, uses);
+        }
         let density_hat = r.f64s(Some(n), "densities")?;
         let porosity = r.f64s(None, "porosity")?;
         let saturation = r.f64s(None, "saturation")?;
@@ -242,6 +264,7 @@ impl Simulation {
         set.pressure = pressure;
         set.compression_allowance = allowance;
         self.changes = ChangeHistory::from_parts(last_change, change_before);
+        self.diagonals = diagonals;
         self.density_hat = density_hat;
         let quaternions = rotations
             .chunks_exact(4)

@@ -21,6 +21,8 @@ pub mod stats;
 pub mod timers;
 pub mod warm_start;
 
-pub use simulation::{Simulation, SimulationOptions, StepError, DEFAULT_NEIGHBOR_SKIN};
+pub use simulation::{
+    Simulation, SimulationOptions, StepError, DEFAULT_NEIGHBOR_SKIN, DEFAULT_PRECONDITIONER_REFRESH,
+};
 pub use stats::{RunStats, StepReport};
 pub use timers::{PhaseKind, PhaseTimes};

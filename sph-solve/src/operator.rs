@@ -123,20 +123,33 @@ impl<'a> SystemOperator<'a> {
         add_partials(&partials)[0]
     }
 
-    /// The 3×3 diagonal blocks of `M - Δt A` (fixed rows: `m I`).
-    pub fn diagonal(&self) -> Vec<Matrix3<f64>> {
+    /// The 3×3 diagonal blocks of `A` (of the forces, without `M` and `Δt`).
+    pub fn force_diagonal(&self) -> Vec<Matrix3<f64>> {
         let mut d = vec![Matrix3::zeros(); self.slots()];
         for b in self.blocks {
             b.add_diagonal(&mut d);
         }
-        d.par_iter_mut().enumerate().for_each(|(k, dk)| {
-            let m = Matrix3::identity() * self.mass[k];
-            *dk = if self.is_fixed(k) {
-                m
-            } else {
-                m - *dk * self.dt
-            };
-        });
+        d
+    }
+
+    /// The 3×3 diagonal block of `M - Δt A` of slot `k`, from the force
+    /// diagonal block `a_kk` (fixed rows: `m I`).
+    #[inline]
+    pub fn system_diagonal(&self, k: usize, a_kk: &Matrix3<f64>) -> Matrix3<f64> {
+        let m = Matrix3::identity() * self.mass[k];
+        if self.is_fixed(k) {
+            m
+        } else {
+            m - a_kk * self.dt
+        }
+    }
+
+    /// The 3×3 diagonal blocks of `M - Δt A` (fixed rows: `m I`).
+    pub fn diagonal(&self) -> Vec<Matrix3<f64>> {
+        let mut d = self.force_diagonal();
+        d.par_iter_mut()
+            .enumerate()
+            .for_each(|(k, dk)| *dk = self.system_diagonal(k, dk));
         d
     }
 }

@@ -1,6 +1,6 @@
 //! Jacobi and 3×3 block-Jacobi preconditioners for the non-pressure CG.
 
-use crate::operator::{as_vectors_mut, for_each_column};
+use crate::operator::{as_vectors_mut, for_each_column, SystemOperator};
 use faer::dyn_stack::{MemStack, StackReq};
 use faer::matrix_free::{LinOp, Precond};
 use faer::reborrow::ReborrowMut;
@@ -36,17 +36,23 @@ pub struct Preconditioner {
 impl Preconditioner {
     /// From the 3×3 diagonal blocks of the (positive definite) operator.
     pub fn new(kind: PreconditionerKind, diagonal: &[Matrix3<f64>]) -> Self {
-        let inverse = diagonal
+        let inverse = diagonal.par_iter().map(|d| invert_block(kind, d)).collect();
+        Self { inverse }
+    }
+
+    /// For `op` from its force diagonal blocks `a_kk` (this step's, or a
+    /// few steps old: [`ForceDiagonal`]), combined with this step's masses,
+    /// `Δt` and fixed slots.
+    pub fn for_operator(
+        kind: PreconditionerKind,
+        op: &SystemOperator,
+        force_diagonal: &[Matrix3<f64>],
+    ) -> Self {
+        assert_eq!(force_diagonal.len(), op.slots());
+        let inverse = force_diagonal
             .par_iter()
-            .map(|d| match kind {
-                PreconditionerKind::Jacobi => {
-                    Matrix3::from_diagonal(&d.diagonal().map(safe_reciprocal))
-                }
-                PreconditionerKind::BlockJacobi => d
-                    .try_inverse()
-                    .filter(|m| m.iter().all(|v| v.is_finite()))
-                    .unwrap_or_else(|| Matrix3::from_diagonal(&d.diagonal().map(safe_reciprocal))),
-            })
+            .enumerate()
+            .map(|(k, a)| invert_block(kind, &op.system_diagonal(k, a)))
             .collect();
         Self { inverse }
     }
@@ -62,6 +68,61 @@ impl Preconditioner {
             .zip(x.par_iter())
             .zip(self.inverse.par_iter())
             .for_each(|((o, x), p)| *o = p * x);
+    }
+}
+
+/// `P⁻¹` of one slot from its diagonal block `d`.
+fn invert_block(kind: PreconditionerKind, d: &Matrix3<f64>) -> Matrix3<f64> {
+    match kind {
+        PreconditionerKind::Jacobi => Matrix3::from_diagonal(&d.diagonal().map(safe_reciprocal)),
+        PreconditionerKind::BlockJacobi => d
+            .try_inverse()
+            .filter(|m| m.iter().all(|v| v.is_finite()))
+            .unwrap_or_else(|| Matrix3::from_diagonal(&d.diagonal().map(safe_reciprocal))),
+    }
+}
+
+/// The force diagonal blocks `a_kk` of one system, kept for up to
+/// `refresh_every` solves. The preconditioner needs only an approximation
+/// of the diagonal (the CG stops on the same residual whatever it is), and
+/// a few steps' change of the particles' neighbourhoods, rotations and
+/// moduli barely changes it, while computing it costs about one operator
+/// product. Masses, `Δt` and fixed slots are this step's
+/// ([`Preconditioner::for_operator`]).
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct ForceDiagonal {
+    blocks: Vec<Matrix3<f64>>,
+    /// Solves that used `blocks` so far.
+    uses: usize,
+}
+
+impl ForceDiagonal {
+    /// From stored blocks (empty: none yet) and their use count.
+    pub fn from_parts(blocks: Vec<Matrix3<f64>>, uses: usize) -> Self {
+        Self { blocks, uses }
+    }
+
+    /// The blocks and their use count (for checkpoints).
+    pub fn parts(&self) -> (&[Matrix3<f64>], usize) {
+        (&self.blocks, self.uses)
+    }
+
+    /// The blocks for a solve with `op`: computed afresh when there are
+    /// none for its slots or they have served `refresh_every` solves.
+    pub fn for_solve(&mut self, op: &SystemOperator, refresh_every: usize) -> &[Matrix3<f64>] {
+        if self.blocks.len() != op.slots() || self.uses >= refresh_every.max(1) {
+            self.blocks = op.force_diagonal();
+            self.uses = 0;
+        }
+        self.uses += 1;
+        &self.blocks
+    }
+
+    /// Follow a reordering of the slots (`new[k] = old[order[k]]`).
+    pub fn permute(&mut self, order: &[u32]) {
+        if !self.blocks.is_empty() {
+            self.blocks = sph_core::particles::gather(&self.blocks, order);
+        }
     }
 }
 

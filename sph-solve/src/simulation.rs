@@ -1,8 +1,9 @@
 //! A running simulation: the particles, the solvers' state and the time step
 //! of MODEL.md §5 (Algorithm 2; Algorithm 1 behind [`SolveMode::Split`]).
 
-use crate::cg::{solve_change, CgFailure, CgReport, CgSettings};
+use crate::cg::{solve_change_with, CgFailure, CgReport, CgSettings};
 use crate::operator::SystemOperator;
+use crate::precond::ForceDiagonal;
 use crate::stats::{RunStats, StepReport};
 use crate::timers::{PhaseClock, PhaseKind};
 use crate::warm_start::ChangeHistory;
@@ -31,13 +32,21 @@ pub const SOFT_START_TIME: f64 = 0.05;
 /// Default [`SimulationOptions::neighbor_skin`].
 pub const DEFAULT_NEIGHBOR_SKIN: f64 = sph_core::neighbors::DEFAULT_SKIN;
 
+/// Default [`SimulationOptions::preconditioner_refresh`].
+pub const DEFAULT_PRECONDITIONER_REFRESH: usize = 8;
+
 /// Choices that are not part of the scene.
 #[derive(Clone, Debug, PartialEq)]
 pub struct SimulationOptions {
     pub search: SearchKind,
     pub cg: CgSettings,
-    /// Start the CG from the previous step's change `v* - v` instead of 0.
+    /// Start the CG from the change `v* - v` extrapolated from the last two
+    /// steps instead of 0.
     pub cg_warm_start: bool,
+    /// Recompute the preconditioner's diagonal blocks of the operator every
+    /// this many solves (1: every step); in between, the last ones are
+    /// combined with the step's masses and `Δt`.
+    pub preconditioner_refresh: usize,
     /// Reorder fluid particles along a Morton curve every this many steps (0: never).
     pub reorder_every: usize,
     /// Skin of the neighbour lists as a multiple of the support radius `h`:
@@ -53,6 +62,7 @@ impl Default for SimulationOptions {
             search: SearchKind::default(),
             cg: CgSettings::default(),
             cg_warm_start: true,
+            preconditioner_refresh: DEFAULT_PRECONDITIONER_REFRESH,
             reorder_every: 25,
             neighbor_skin: DEFAULT_NEIGHBOR_SKIN,
         }
@@ -123,6 +133,9 @@ pub struct Simulation {
     pub porous: Option<PorousFields>,
     /// `v* - v` of the last two non-pressure solves (the CG's warm start).
     pub(crate) changes: ChangeHistory,
+    /// The operator's diagonal blocks of each system of the step (coupled:
+    /// the first; split: fluid, solid), for the preconditioner.
+    pub(crate) diagonals: [ForceDiagonal; 2],
     /// `ρ̂` of the last step, per dynamic particle.
     pub density_hat: Vec<f64>,
     pub time: f64,
@@ -177,6 +190,7 @@ impl Simulation {
             elastic: None,
             porous: None,
             changes: ChangeHistory::default(),
+            diagonals: Default::default(),
             density_hat: vec![1.0; n],
             time: 0.0,
             ejected: Default::default(),
@@ -466,8 +480,11 @@ impl Simulation {
             SolvePlan::Coupled(blocks) => {
                 if !blocks.is_empty() {
                     let excluded = self.particles.dynamic.fixed.clone();
-                    let report = self.solve_system(&blocks, None, &excluded, dt, &mut change)?;
-                    reports.push(("coupled", report));
+                    let mut diagonal = std::mem::take(&mut self.diagonals[0]);
+                    let report =
+                        self.solve_system(&mut diagonal, &blocks, None, &excluded, dt, &mut change);
+                    self.diagonals[0] = diagonal;
+                    reports.push(("coupled", report?));
                 }
             }
             SolvePlan::Split {
@@ -485,7 +502,8 @@ impl Simulation {
                 }
                 let nf = self.particles.n_fluid;
                 let fixed = &self.particles.dynamic.fixed;
-                for (name, blocks, range) in [("fluid", &fluid, 0..nf), ("solid", &solid, nf..n)] {
+                let systems = [("fluid", &fluid, 0..nf), ("solid", &solid, nf..n)];
+                for (system, (name, blocks, range)) in systems.into_iter().enumerate() {
                     if range.is_empty() {
                         continue;
                     }
@@ -500,8 +518,17 @@ impl Simulation {
                         }
                         continue;
                     }
-                    let report =
-                        self.solve_system(blocks, Some(&coupling), &excluded, dt, &mut change)?;
+                    let mut diagonal = std::mem::take(&mut self.diagonals[system]);
+                    let report = self.solve_system(
+                        &mut diagonal,
+                        blocks,
+                        Some(&coupling),
+                        &excluded,
+                        dt,
+                        &mut change,
+                    );
+                    self.diagonals[system] = diagonal;
+                    let report = report?;
                     reports.push((name, report));
                 }
             }
@@ -520,6 +547,7 @@ impl Simulation {
     /// 0), writing δ into those slots of `change`.
     fn solve_system(
         &self,
+        diagonal: &mut ForceDiagonal,
         blocks: &[Box<dyn Block>],
         extra_force: Option<&[Vector3<f64>]>,
         excluded: &[bool],
@@ -577,13 +605,19 @@ impl Simulation {
             max_iterations: self.settings.cg_max_iterations,
             ..self.options.cg
         };
-        let report =
-            solve_change(&op, &rhs, &mut delta, momentum, &settings).map_err(|failure| {
-                StepError::NonPressure {
-                    block_names: blocks.iter().map(|b| b.name()).collect(),
-                    failure,
-                }
-            })?;
+        let report = solve_change_with(
+            &op,
+            &rhs,
+            &mut delta,
+            momentum,
+            &settings,
+            diagonal,
+            self.options.preconditioner_refresh,
+        )
+        .map_err(|failure| StepError::NonPressure {
+            block_names: blocks.iter().map(|b| b.name()).collect(),
+            failure,
+        })?;
         for (k, d) in delta.into_iter().enumerate() {
             if !excluded[k] {
                 change[k] = d;
@@ -675,6 +709,9 @@ impl Simulation {
         order.extend(nf as u32..self.particles.n_dynamic() as u32);
         self.particles.dynamic.permute(&order);
         self.changes.permute(&order);
+        for diagonal in &mut self.diagonals {
+            diagonal.permute(&order);
+        }
         self.density_hat = gather(&self.density_hat, &order);
     }
 

@@ -87,6 +87,8 @@ pub fn bench(args: &BenchArgs) -> Result<(), CliError> {
                 }
                 let options = SimulationOptions {
                     neighbor_skin: args.neighbor_skin,
+                    preconditioner_refresh: usize::try_from(args.preconditioner_refresh)
+                        .unwrap_or(usize::MAX),
                     ..Default::default()
                 };
                 let mut sim = Simulation::new(world, options);
