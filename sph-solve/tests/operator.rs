@@ -15,7 +15,8 @@ use sph_core::world::Settings;
 use sph_core::Vector3;
 use sph_fluid::{viscosity_blocks, DensityPairs, DensityParams};
 use sph_solve::assemble::{assemble, asymmetry, direct_solve, multiply};
-use sph_solve::cg::{norm, solve_change, CgEngine, CgSettings};
+use sph_solve::cg::{norm, solve_change, solve_change_with, CgEngine, CgSettings};
+use sph_solve::precond::ForceDiagonal;
 use sph_solve::{PreconditionerKind, SystemOperator};
 
 const R: f64 = 0.02;
@@ -296,4 +297,58 @@ fn fixed_slots_leave_the_system_and_keep_it_symmetric() {
         .sum::<f64>()
         .sqrt();
     assert!(err <= 1e-8 * norm(&exact));
+}
+
+#[test]
+fn preconditioner_blocks_from_another_operator_still_reach_the_direct_solution() {
+    let dt = 5e-3;
+    let (old, new) = (fixture(5, 5, 0.1), fixture(9, 5, 0.1));
+    let (old_blocks, new_blocks) = (old.blocks(), new.blocks());
+    let old_op = SystemOperator::new(&old_blocks, &old.particles.dynamic.mass, dt, None);
+    let op = SystemOperator::new(&new_blocks, &new.particles.dynamic.mass, dt, None);
+    assert_eq!(old_op.slots(), op.slots());
+    let (stale, fresh) = (old_op.force_diagonal(), op.force_diagonal());
+    assert_ne!(
+        stale, fresh,
+        "the two jittered blobs have different diagonals"
+    );
+    let rhs = random_vectors(6, op.slots());
+    let exact = direct_solve(&assemble(&op), &rhs);
+    let settings = CgSettings {
+        tolerance: 1e-10,
+        max_iterations: 500,
+        ..Default::default()
+    };
+    // Blocks of the old operator, used once so far, refreshed after 3 uses.
+    let mut diagonal = ForceDiagonal::from_parts(stale.clone(), 1);
+    for solve in 2..=4 {
+        let mut x = vec![Vector3::zeros(); rhs.len()];
+        let report =
+            solve_change_with(&op, &rhs, &mut x, 1.0, &settings, &mut diagonal, 3).expect("SPD");
+        assert!(!report.hit_limit && report.force_residual <= 1e-10);
+        let err: f64 = x
+            .iter()
+            .zip(&exact)
+            .map(|(a, b)| (a - b).norm_squared())
+            .sum::<f64>()
+            .sqrt();
+        assert!(
+            err <= 1e-8 * norm(&exact),
+            "solve {solve}: |x - x*| = {err}"
+        );
+        // Solves 2 and 3 use the old blocks, the 4th recomputes them.
+        let (blocks, uses) = diagonal.parts();
+        let expected = if solve <= 3 { &stale } else { &fresh };
+        assert_eq!(blocks, &expected[..], "solve {solve}");
+        assert_eq!(uses, if solve <= 3 { solve } else { 1 });
+    }
+    // Blocks for another slot count are never used.
+    let small = fixture(5, 4, 0.1);
+    let mut diagonal = ForceDiagonal::from_parts(fresh.clone(), 1);
+    let small_blocks = small.blocks();
+    let small_op = SystemOperator::new(&small_blocks, &small.particles.dynamic.mass, dt, None);
+    let mut x = vec![Vector3::zeros(); small_op.slots()];
+    let rhs = random_vectors(7, small_op.slots());
+    solve_change_with(&small_op, &rhs, &mut x, 1.0, &settings, &mut diagonal, 8).expect("SPD");
+    assert_eq!(diagonal.parts().0, &small_op.force_diagonal()[..]);
 }
