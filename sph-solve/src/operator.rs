@@ -143,15 +143,6 @@ impl<'a> SystemOperator<'a> {
             m - a_kk * self.dt
         }
     }
-
-    /// The 3×3 diagonal blocks of `M - Δt A` (fixed rows: `m I`).
-    pub fn diagonal(&self) -> Vec<Matrix3<f64>> {
-        let mut d = self.force_diagonal();
-        d.par_iter_mut()
-            .enumerate()
-            .for_each(|(k, dk)| *dk = self.system_diagonal(k, dk));
-        d
-    }
 }
 
 /// View a contiguous column of `3n` scalars as `n` vectors.

@@ -34,12 +34,6 @@ pub struct Preconditioner {
 }
 
 impl Preconditioner {
-    /// From the 3×3 diagonal blocks of the (positive definite) operator.
-    pub fn new(kind: PreconditionerKind, diagonal: &[Matrix3<f64>]) -> Self {
-        let inverse = diagonal.par_iter().map(|d| invert_block(kind, d)).collect();
-        Self { inverse }
-    }
-
     /// For `op` from its force diagonal blocks `a_kk` (this step's, or a
     /// few steps old: [`ForceDiagonal`]), combined with this step's masses,
     /// `Δt` and fixed slots.

@@ -115,6 +115,15 @@ impl Fixture {
     }
 }
 
+/// `‖a - b‖` over all slots.
+fn distance(a: &[Vector3<f64>], b: &[Vector3<f64>]) -> f64 {
+    a.iter()
+        .zip(b)
+        .map(|(a, b)| (a - b).norm_squared())
+        .sum::<f64>()
+        .sqrt()
+}
+
 fn random_vectors(seed: u64, n: usize) -> Vec<Vector3<f64>> {
     let mut rng = StdRng::seed_from_u64(seed);
     (0..n)
@@ -226,24 +235,14 @@ fn conjugate_gradient_reaches_the_direct_solution() {
         // The reported residual is the true one.
         let mut ax = vec![Vector3::zeros(); x.len()];
         op.apply_slots(&x, &mut ax);
-        let true_residual = ax
-            .iter()
-            .zip(&rhs)
-            .map(|(a, b)| (a - b).norm_squared())
-            .sum::<f64>()
-            .sqrt();
+        let true_residual = distance(&ax, &rhs);
         assert!(
             true_residual <= 2e-10 * norm(&rhs),
             "{kind:?}: true residual {true_residual}"
         );
         assert!(!report.hit_limit && report.iterations > 0);
         assert!(report.force_residual <= 1e-10);
-        let err: f64 = x
-            .iter()
-            .zip(&exact)
-            .map(|(a, b)| (a - b).norm_squared())
-            .sum::<f64>()
-            .sqrt();
+        let err: f64 = distance(&x, &exact);
         assert!(err <= 1e-8 * norm(&exact), "{kind:?}: |x - x*| = {err}");
         iterations.push(report.iterations);
     }
@@ -290,12 +289,7 @@ fn fixed_slots_leave_the_system_and_keep_it_symmetric() {
         }
     }
     let exact = direct_solve(&matrix, &rhs);
-    let err: f64 = x
-        .iter()
-        .zip(&exact)
-        .map(|(a, b)| (a - b).norm_squared())
-        .sum::<f64>()
-        .sqrt();
+    let err: f64 = distance(&x, &exact);
     assert!(err <= 1e-8 * norm(&exact));
 }
 
@@ -326,12 +320,7 @@ fn preconditioner_blocks_from_another_operator_still_reach_the_direct_solution()
         let report =
             solve_change_with(&op, &rhs, &mut x, 1.0, &settings, &mut diagonal, 3).expect("SPD");
         assert!(!report.hit_limit && report.force_residual <= 1e-10);
-        let err: f64 = x
-            .iter()
-            .zip(&exact)
-            .map(|(a, b)| (a - b).norm_squared())
-            .sum::<f64>()
-            .sqrt();
+        let err: f64 = distance(&x, &exact);
         assert!(
             err <= 1e-8 * norm(&exact),
             "solve {solve}: |x - x*| = {err}"
