@@ -4,10 +4,10 @@
 //! (heap trimming, and `munmap` of blocks above the adaptive mmap
 //! threshold) and the next step faults every page of it in again, zeroed.
 //! Measured with 2 threads (docs/benchmarks.md, session 4): Porous_Float,
-//! 800 steps on a pool thread, 0.9-1.0 million page faults and 3.1-3.9 s
-//! of system time in a 13-16 s run with glibc's defaults, 5,100 faults and
-//! 1.1 s with the settings below, and a lower peak RSS (25 instead of 29
-//! MiB); the 1M-particle porosity scene, 10 steps, 3.2 million faults and
+//! 800 steps on a pool thread, 0.89-0.92 million page faults and 3.1-4.2 s
+//! of system time in 12.6-16.8 s runs with glibc's defaults, 5,100 faults
+//! and 1.1 s with the settings below, and a lower peak RSS (25 instead of
+//! 28-29 MiB); the 1M-particle porosity scene, 10 steps, 3.2 million faults and
 //! 17 s of system time with the session-3 binary, 0.7 million and 4.7 s
 //! with these settings. Only the binary sets them: the libraries leave the
 //! allocator to whoever links them.

@@ -480,11 +480,8 @@ impl Simulation {
             SolvePlan::Coupled(blocks) => {
                 if !blocks.is_empty() {
                     let excluded = self.particles.dynamic.fixed.clone();
-                    let mut diagonal = std::mem::take(&mut self.diagonals[0]);
-                    let report =
-                        self.solve_system(&mut diagonal, &blocks, None, &excluded, dt, &mut change);
-                    self.diagonals[0] = diagonal;
-                    reports.push(("coupled", report?));
+                    let report = self.solve_system(0, &blocks, None, &excluded, dt, &mut change)?;
+                    reports.push(("coupled", report));
                 }
             }
             SolvePlan::Split {
@@ -501,7 +498,7 @@ impl Simulation {
                     block.add_rhs(&mut coupling);
                 }
                 let nf = self.particles.n_fluid;
-                let fixed = &self.particles.dynamic.fixed;
+                let fixed = self.particles.dynamic.fixed.clone();
                 let systems = [("fluid", &fluid, 0..nf), ("solid", &solid, nf..n)];
                 for (system, (name, blocks, range)) in systems.into_iter().enumerate() {
                     if range.is_empty() {
@@ -518,17 +515,14 @@ impl Simulation {
                         }
                         continue;
                     }
-                    let mut diagonal = std::mem::take(&mut self.diagonals[system]);
                     let report = self.solve_system(
-                        &mut diagonal,
+                        system,
                         blocks,
                         Some(&coupling),
                         &excluded,
                         dt,
                         &mut change,
-                    );
-                    self.diagonals[system] = diagonal;
-                    let report = report?;
+                    )?;
                     reports.push((name, report));
                 }
             }
@@ -544,10 +538,11 @@ impl Simulation {
 
     /// Solve `(M - Δt A) δ = Δt (A v + b + extra)` for the slots not
     /// `excluded` (their rows and columns leave the system, their δ stays
-    /// 0), writing δ into those slots of `change`.
+    /// 0), writing δ into those slots of `change`. `system` picks the
+    /// preconditioner's kept diagonal blocks (`diagonals`).
     fn solve_system(
-        &self,
-        diagonal: &mut ForceDiagonal,
+        &mut self,
+        system: usize,
         blocks: &[Box<dyn Block>],
         extra_force: Option<&[Vector3<f64>]>,
         excluded: &[bool],
@@ -611,7 +606,7 @@ impl Simulation {
             &mut delta,
             momentum,
             &settings,
-            diagonal,
+            &mut self.diagonals[system],
             self.options.preconditioner_refresh,
         )
         .map_err(|failure| StepError::NonPressure {
