@@ -67,6 +67,10 @@ pub struct PressureSolver {
     source: Vec<f64>,
     /// `α_i` (already divided by Δt²).
     alpha: Vec<f64>,
+    /// `Σ_j f V⁰ ∇W_ij + Σ_b V_b ∇W_ib` per particle: both passes of an
+    /// iteration take the `i` part of their pair terms out of the pair loop
+    /// with it.
+    gradient_sum: Vec<Vector3<f64>>,
     /// Pressure acceleration `a_i` of the current iterate.
     pub acceleration: Vec<Vector3<f64>>,
     /// `(A p)_i` of the current iterate.
@@ -90,6 +94,7 @@ impl PressureSolver {
         let n = particles.n_dynamic();
         self.source.resize(n, 0.0);
         self.alpha.resize(n, 0.0);
+        self.gradient_sum.resize(n, Vector3::zeros());
         self.ap.resize(n, 0.0);
         self.acceleration.resize(n, Vector3::zeros());
         if n == 0 {
@@ -105,15 +110,15 @@ impl PressureSolver {
         self.source
             .par_iter_mut()
             .zip(self.alpha.par_iter_mut())
+            .zip(self.gradient_sum.par_iter_mut())
             .enumerate()
-            .for_each(|(i, (s, alpha))| {
-                let start = pairs.list.row_start(i);
+            .for_each(|(i, ((s, alpha), gradient_sum))| {
                 let vi = velocity[i];
                 let mut div = 0.0;
                 let mut sum_sq = 0.0;
                 let mut sum = boundary_rows[i];
-                for (k, &j) in pairs.list.row(i).iter().enumerate() {
-                    let g: Vector3<f64> = pairs.grad[start + k].cast();
+                for (g, &j) in row_gradients(pairs, i).iter().zip(pairs.list.row(i)) {
+                    let g: Vector3<f64> = g.cast();
                     div += g.dot(&(vi - velocity[j as usize]));
                     sum_sq += g.norm_squared();
                     sum += g;
@@ -123,6 +128,7 @@ impl PressureSolver {
                 *s = 1.0 + allowance[i] - (pairs.density_hat[i] + dt * (div + boundary_div));
                 let denom = dt2 * (sum_sq + sum.norm_squared());
                 *alpha = if denom > 0.0 { 1.0 / denom } else { 0.0 };
+                *gradient_sum = sum;
             });
 
         let pressure = &mut particles.dynamic.pressure;
@@ -137,9 +143,15 @@ impl PressureSolver {
             per_material[*m as usize].1 += 1;
         }
         loop {
-            pressure_acceleration(pressure, pairs, fixed, &mut self.acceleration);
+            pressure_acceleration(
+                pressure,
+                pairs,
+                &self.gradient_sum,
+                fixed,
+                &mut self.acceleration,
+            );
             let acc = &self.acceleration;
-            let source = &self.source;
+            let (source, gradient_sum) = (&self.source, &self.gradient_sum);
             // `(A p)_i` and, in the same pass, the compression error and the
             // over-pressure of the current iterate per material and the
             // largest compression, summed per fixed chunk and the chunks in
@@ -153,14 +165,15 @@ impl PressureSolver {
                     let mut max_err = 0.0f64;
                     for (offset, ap) in chunk.iter_mut().enumerate() {
                         let i = c * CHUNK + offset;
-                        let start = pairs.list.row_start(i);
-                        let ai = acc[i];
-                        let mut sum = ai.dot(&boundary_rows[i]);
-                        for (k, &j) in pairs.list.row(i).iter().enumerate() {
-                            let g: Vector3<f64> = pairs.grad[start + k].cast();
-                            sum += g.dot(&(ai - acc[j as usize]));
+                        // Σ_b V_b ∇W_ib·a_i + Σ_j g_ij·(a_i - a_j)
+                        //   = a_i·(gradient sum) - Σ_j g_ij·a_j,
+                        // the pair sum kept per component (no reduction
+                        // per pair).
+                        let mut gathered = Vector3::zeros();
+                        for (g, &j) in row_gradients(pairs, i).iter().zip(pairs.list.row(i)) {
+                            gathered += g.cast::<f64>().component_mul(&acc[j as usize]);
                         }
-                        *ap = dt2 * sum;
+                        *ap = dt2 * (acc[i].dot(&gradient_sum[i]) - gathered.sum());
                         let deviation = *ap - source[i];
                         let err = deviation.max(0.0);
                         let sum = &mut sums[material[i] as usize];
@@ -213,10 +226,13 @@ impl PressureSolver {
 }
 
 /// `a_i = -Σ_j (p̃_i + f(j,i) (ρ⁰_j/ρ⁰_i) p̃_j) f(i,j) V⁰ ∇W_ij - p̃_i Σ_b V_b ∇W_ib`
-/// (MODEL.md §4); fixed particles get none.
-pub fn pressure_acceleration(
+/// (MODEL.md §4), as `-(p̃_i G_i + Σ_j f(j,i) (ρ⁰_j/ρ⁰_i) p̃_j f(i,j) V⁰ ∇W_ij)`
+/// with `G_i = Σ_j f(i,j) V⁰ ∇W_ij + Σ_b V_b ∇W_ib` (`gradient_sum`); fixed
+/// particles get none.
+fn pressure_acceleration(
     pressure: &[f64],
     pairs: &DensityPairs,
+    gradient_sum: &[Vector3<f64>],
     fixed: &[bool],
     out: &mut [Vector3<f64>],
 ) {
@@ -226,15 +242,24 @@ pub fn pressure_acceleration(
             return;
         }
         let start = pairs.list.row_start(i);
-        let pi = pressure[i];
-        let mut sum = pairs.boundary_grad[i] * pi;
-        for (k, &j) in pairs.list.row(i).iter().enumerate() {
-            let g: Vector3<f64> = pairs.grad[start + k].cast();
-            let back = f64::from(pairs.back[start + k]);
-            sum += g * (pi + back * pressure[j as usize]);
+        let back = &pairs.back[start..start + pairs.list.row(i).len()];
+        let mut sum = gradient_sum[i] * pressure[i];
+        for ((g, &back), &j) in row_gradients(pairs, i)
+            .iter()
+            .zip(back)
+            .zip(pairs.list.row(i))
+        {
+            sum += g.cast::<f64>() * (f64::from(back) * pressure[j as usize]);
         }
         *a = -sum;
     });
+}
+
+/// The pair gradients `f(i,j) V⁰ ∇W_ij` of row `i`.
+#[inline]
+fn row_gradients(pairs: &DensityPairs, i: usize) -> &[Vector3<f32>] {
+    let start = pairs.list.row_start(i);
+    &pairs.grad[start..start + pairs.list.row(i).len()]
 }
 
 #[cfg(test)]
