@@ -88,9 +88,18 @@ pub struct ElasticityBlock {
     lambda: Vec<f64>,
     /// Forces of the present deformation per solid.
     rhs: Vec<Vector3<f64>>,
-    /// `Z_i` of the last product: scratch kept so that the CG's products
-    /// do not allocate it every iteration.
-    stress: Mutex<Vec<Matrix3<f64>>>,
+    /// Scratch of the last product, kept so that the CG's products do not
+    /// allocate it every iteration.
+    scratch: Mutex<ProductScratch>,
+}
+
+/// The per-solid intermediates of a product.
+#[derive(Default)]
+struct ProductScratch {
+    /// `V̄_j v_j`.
+    weighted_velocity: Vec<Vector3<f64>>,
+    /// `Z_i`.
+    stress: Vec<Matrix3<f64>>,
 }
 
 impl ElasticSolids {
@@ -144,7 +153,10 @@ impl ElasticSolids {
             mu: law.iter().map(|l| l.0).collect(),
             lambda: law.iter().map(|l| l.1).collect(),
             rhs: Vec::new(),
-            stress: Mutex::new(vec![Matrix3::zeros(); n]),
+            scratch: Mutex::new(ProductScratch {
+                weighted_velocity: vec![Vector3::zeros(); n],
+                stress: vec![Matrix3::zeros(); n],
+            }),
         };
 
         // Right-hand side: stresses of the present (corotated) deformation,
@@ -257,17 +269,28 @@ impl Block for ElasticityBlock {
         let t = &self.topology;
         let vs = &v[self.offset..self.offset + n];
         let dt = self.dt;
-        let mut stress = self.stress.lock().unwrap_or_else(|e| e.into_inner());
+        let mut scratch = self.scratch.lock().unwrap_or_else(|e| e.into_inner());
+        let ProductScratch {
+            weighted_velocity,
+            stress,
+        } = &mut *scratch;
+        weighted_velocity
+            .par_iter_mut()
+            .zip(vs.par_iter().zip(t.volume.par_iter()))
+            .for_each(|(u, (v, volume))| *u = v * *volume);
+        let weighted_velocity = &*weighted_velocity;
         stress.par_iter_mut().enumerate().for_each(|(i, z)| {
-            let vi = vs[i];
-            let velocity_gradient = t.outer_sum(i, |j| vs[j] - vi) * self.frame[i].transpose() * dt;
+            // B_i(v) = Σ_j V̄_j (v_j - v_i) ⊗ w_ij = Σ_j V̄_j v_j ⊗ w_ij - v_i ⊗ σ_i.
+            let outer = t.weighted_outer_sum(i, weighted_velocity)
+                - vs[i] * t.volume_gradient_sum[i].transpose();
+            let velocity_gradient = outer * self.frame[i].transpose() * dt;
             let p = isotropic_stress(&velocity_gradient, self.mu[i], self.lambda[i]);
             *z = self.weighted_stress(i, &p);
         });
         out[self.offset..self.offset + n]
             .par_iter_mut()
             .enumerate()
-            .for_each(|(i, o)| *o += self.force(&stress, i));
+            .for_each(|(i, o)| *o += self.force(stress, i));
     }
 
     fn add_rhs(&self, out: &mut [Vector3<f64>]) {

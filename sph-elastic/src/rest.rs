@@ -84,6 +84,18 @@ impl RestTopology {
         sum
     }
 
+    /// `Σ_j u_j ⊗ w_ij` over row `i` for values already weighted by their
+    /// volume (`u_j = V̄_j v_j`): with `σ_i`, `B_i(v) = Σ_j u_j ⊗ w_ij -
+    /// v_i ⊗ σ_i` needs no per-pair volume or difference.
+    #[inline]
+    pub(crate) fn weighted_outer_sum(&self, i: usize, u: &[Vector3<f64>]) -> Matrix3<f64> {
+        let mut sum = Matrix3::zeros();
+        for (j, w) in self.pairs(i) {
+            sum += u[j] * w.transpose();
+        }
+        sum
+    }
+
     /// `Σ_j Z_j w_ij` over row `i`.
     #[inline]
     pub(crate) fn weighted_sum(&self, i: usize, z: &[Matrix3<f64>]) -> Vector3<f64> {
