@@ -142,13 +142,59 @@ impl SymmetricSum {
     }
 }
 
-/// The scalars of one pair's coefficient `K = iso·I + aniso·x xᵀ`; the
+/// What a pair stores of its coefficient `K = iso·I + aniso·x xᵀ`; the
 /// direction `x = x_i - x_j` is taken from the particles' positions when
-/// the coefficient is used, so a pair stores 16 bytes instead of 40.
+/// the coefficient is used. Two forms, so that a coupling without the
+/// isotropic part (viscosity) neither stores nor multiplies its zero.
+pub trait CoefficientScale: Copy + Send + Sync + std::fmt::Debug {
+    /// The full coefficient at direction `x`.
+    fn coefficient(&self, x: Vector3<f64>) -> PairCoefficient;
+
+    /// `K w` at direction `x` (the product's pair term).
+    fn apply(&self, x: &Vector3<f64>, w: &Vector3<f64>) -> Vector3<f64>;
+}
+
+/// Both scalars (16 bytes per pair instead of 40 with the direction).
 #[derive(Clone, Copy, Debug, PartialEq, Default)]
 pub struct PairScale {
     pub iso: f64,
     pub aniso: f64,
+}
+
+impl CoefficientScale for PairScale {
+    #[inline]
+    fn coefficient(&self, x: Vector3<f64>) -> PairCoefficient {
+        PairCoefficient {
+            iso: self.iso,
+            aniso: self.aniso,
+            x,
+        }
+    }
+
+    #[inline]
+    fn apply(&self, x: &Vector3<f64>, w: &Vector3<f64>) -> Vector3<f64> {
+        self.coefficient(*x).apply(w)
+    }
+}
+
+/// The anisotropic scalar alone: `K = aniso·x xᵀ` (8 bytes per pair).
+#[derive(Clone, Copy, Debug, PartialEq, Default)]
+pub struct AnisoScale(pub f64);
+
+impl CoefficientScale for AnisoScale {
+    #[inline]
+    fn coefficient(&self, x: Vector3<f64>) -> PairCoefficient {
+        PairCoefficient {
+            iso: 0.0,
+            aniso: self.0,
+            x,
+        }
+    }
+
+    #[inline]
+    fn apply(&self, x: &Vector3<f64>, w: &Vector3<f64>) -> Vector3<f64> {
+        x * (self.0 * x.dot(w))
+    }
 }
 
 /// Rows of a pair coupling: row `i` (a particle of the row set) feels
@@ -161,21 +207,21 @@ pub struct PairScale {
 /// so the assembled operator is exactly symmetric and momentum-conserving
 /// (`x_ji = -x_ij` bit for bit, and `K` is even in `x`).
 #[derive(Clone, Debug, Default)]
-pub struct PairRows {
+pub struct PairRows<S: CoefficientScale = PairScale> {
     /// Slot of this set's first particle in the global unknowns.
     pub row_offset: usize,
     /// Slot of the column set's first particle.
     pub col_offset: usize,
     pub list: NeighborList,
     /// One coefficient's scalars per pair of `list`.
-    pub scales: Vec<PairScale>,
+    pub scales: Vec<S>,
     /// Positions of the row particles and of the column particles (by
     /// local index; copies of this step's positions).
     row_position: Vec<Vector3<f64>>,
     col_position: Vec<Vector3<f64>>,
 }
 
-impl PairRows {
+impl<S: CoefficientScale> PairRows<S> {
     /// The rows `rows` of `list` (slots `rows` of the unknowns; columns from
     /// `col_offset`, `cols` of them), keeping the pairs `(i, j)` for which
     /// `scale(i, j, x_i - x_j)` is `Some` (global indices into `positions`):
@@ -185,7 +231,7 @@ impl PairRows {
         cols: std::ops::Range<usize>,
         list: &NeighborList,
         positions: &[Vector3<f64>],
-        scale: impl Fn(usize, usize, &Vector3<f64>) -> Option<PairScale> + Sync,
+        scale: impl Fn(usize, usize, &Vector3<f64>) -> Option<S> + Sync,
     ) -> Self {
         let (first_col, n_cols) = (cols.start, cols.len());
         let (list, scales) = list.filter_map(rows.clone(), |i, j| {
@@ -201,7 +247,7 @@ impl PairRows {
         rows: std::ops::Range<usize>,
         cols: std::ops::Range<usize>,
         list: NeighborList,
-        scales: Vec<PairScale>,
+        scales: Vec<S>,
         positions: &[Vector3<f64>],
     ) -> Self {
         assert_eq!(list.rows(), rows.len());
@@ -232,26 +278,22 @@ impl PairRows {
         }
     }
 
-    /// The coefficient of pair `p` between row `i` and column `j` (local indices).
+    /// The pairs of row `i`: column index, direction `x_i - x_j` and
+    /// scalars (local indices).
     #[inline]
-    fn coefficient(&self, i: usize, p: usize, j: usize) -> PairCoefficient {
-        let PairScale { iso, aniso } = self.scales[p];
-        PairCoefficient {
-            iso,
-            aniso,
-            x: self.row_position[i] - self.col_position[j],
-        }
+    fn row_pairs(&self, i: usize) -> impl Iterator<Item = (usize, Vector3<f64>, &S)> + '_ {
+        let start = self.list.row_start(i);
+        let row = self.list.row(i);
+        let xi = self.row_position[i];
+        row.iter()
+            .zip(&self.scales[start..start + row.len()])
+            .map(move |(&j, s)| (j as usize, xi - self.col_position[j as usize], s))
     }
 
     /// The coefficients of row `i` with their column indices.
     #[inline]
     fn row_coefficients(&self, i: usize) -> impl Iterator<Item = (usize, PairCoefficient)> + '_ {
-        let start = self.list.row_start(i);
-        self.list
-            .row(i)
-            .iter()
-            .enumerate()
-            .map(move |(k, &j)| (j as usize, self.coefficient(i, start + k, j as usize)))
+        self.row_pairs(i).map(|(j, x, s)| (j, s.coefficient(x)))
     }
 
     pub fn rows(&self) -> usize {
@@ -264,8 +306,8 @@ impl PairRows {
         rows.par_iter_mut().enumerate().for_each(|(i, out_i)| {
             let vi = v[self.row_offset + i];
             let mut f = Vector3::zeros();
-            for (j, k) in self.row_coefficients(i) {
-                f += k.apply(&(v[self.col_offset + j] - vi));
+            for (j, x, s) in self.row_pairs(i) {
+                f += s.apply(&x, &(v[self.col_offset + j] - vi));
             }
             *out_i += f;
         });
@@ -301,7 +343,7 @@ impl PairRows {
 
     pub fn memory_bytes(&self) -> usize {
         self.list.memory_bytes()
-            + self.scales.capacity() * std::mem::size_of::<PairScale>()
+            + self.scales.capacity() * std::mem::size_of::<S>()
             + (self.row_position.capacity() + self.col_position.capacity())
                 * std::mem::size_of::<Vector3<f64>>()
     }

@@ -14,7 +14,7 @@
 //! (solid rows, see [`crate::explicit_viscosity`]).
 
 use rayon::prelude::*;
-use sph_core::block::{Block, BlockEntry, PairCoefficient, PairRows, PairScale};
+use sph_core::block::{AnisoScale, Block, BlockEntry, PairCoefficient, PairRows};
 use sph_core::context::StepContext;
 use sph_core::{Matrix3, Vector3};
 use std::ops::Range;
@@ -24,7 +24,8 @@ pub const VISCOSITY_DIMENSION_FACTOR: f64 = 10.0;
 
 /// Viscosity between dynamic particles of the same material.
 pub struct ViscosityBlock {
-    rows: PairRows,
+    /// `K_ij = aniso x xᵀ`: the form has no isotropic part.
+    rows: PairRows<AnisoScale>,
 }
 
 impl ViscosityBlock {
@@ -65,10 +66,7 @@ impl ViscosityBlock {
                     return None;
                 }
                 let scale = VISCOSITY_DIMENSION_FACTOR * mu * volume[i] * volume[j];
-                Some(PairScale {
-                    iso: 0.0,
-                    aniso: scale * kernel.viscous_weight(x),
-                })
+                Some(AnisoScale(scale * kernel.viscous_weight(x)))
             },
         );
         Self { rows: pairs }
