@@ -194,7 +194,7 @@ fn fused_pcg(
         .map(|((z, r), p)| {
             let mut sums = [0.0; 2];
             for ((z, r), p) in z.iter_mut().zip(r).zip(p) {
-                *z = p * r;
+                *z = p.apply(r);
                 sums[0] += r.norm_squared();
                 sums[1] += r.dot(z);
             }
@@ -222,7 +222,7 @@ fn fused_pcg(
                 for k in 0..d.len() {
                     d[k] += p[k] * alpha;
                     r[k] -= ap[k] * alpha;
-                    z[k] = inv[k] * r[k];
+                    z[k] = inv[k].apply(&r[k]);
                     sums[0] += r[k].norm_squared();
                     sums[1] += r[k].dot(&z[k]);
                 }

@@ -27,10 +27,46 @@ impl PreconditionerKind {
     }
 }
 
-/// `P⁻¹` as one 3×3 matrix per slot (diagonal for Jacobi).
+/// `P⁻¹` as one symmetric 3×3 block per slot (diagonal for Jacobi).
 #[derive(Clone, Debug)]
 pub struct Preconditioner {
-    inverse: Vec<Matrix3<f64>>,
+    inverse: Vec<SymmetricBlock>,
+}
+
+/// A symmetric 3×3 block as its six distinct entries `[xx, xy, xz, yy, yz,
+/// zz]` in single precision. Every CG iteration streams one per slot, so
+/// this is 24 bytes read instead of 72. A preconditioner only steers the
+/// search directions (the residual the CG stops on is computed in double
+/// precision from the operator), and storing one triangle makes `P⁻¹`
+/// exactly symmetric, as CG's theory asks, where a computed inverse is so
+/// only up to rounding.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SymmetricBlock([f32; 6]);
+
+impl SymmetricBlock {
+    /// The block of a (nearly) symmetric `m`, from its mean with `mᵀ`.
+    pub fn from_matrix(m: &Matrix3<f64>) -> Self {
+        let entry = |r: usize, c: usize| (0.5 * (m[(r, c)] + m[(c, r)])) as f32;
+        Self([
+            entry(0, 0),
+            entry(0, 1),
+            entry(0, 2),
+            entry(1, 1),
+            entry(1, 2),
+            entry(2, 2),
+        ])
+    }
+
+    /// `B x`.
+    #[inline]
+    pub fn apply(&self, x: &Vector3<f64>) -> Vector3<f64> {
+        let e = self.0.map(f64::from);
+        Vector3::new(
+            e[0] * x[0] + e[1] * x[1] + e[2] * x[2],
+            e[1] * x[0] + e[3] * x[1] + e[4] * x[2],
+            e[2] * x[0] + e[4] * x[1] + e[5] * x[2],
+        )
+    }
 }
 
 impl Preconditioner {
@@ -46,13 +82,15 @@ impl Preconditioner {
         let inverse = force_diagonal
             .par_iter()
             .enumerate()
-            .map(|(k, a)| invert_block(kind, &op.system_diagonal(k, a)))
+            .map(|(k, a)| {
+                SymmetricBlock::from_matrix(&invert_block(kind, &op.system_diagonal(k, a)))
+            })
             .collect();
         Self { inverse }
     }
 
     /// `P⁻¹` per slot.
-    pub fn inverse(&self) -> &[Matrix3<f64>] {
+    pub fn inverse(&self) -> &[SymmetricBlock] {
         &self.inverse
     }
 
@@ -61,7 +99,7 @@ impl Preconditioner {
         out.par_iter_mut()
             .zip(x.par_iter())
             .zip(self.inverse.par_iter())
-            .for_each(|((o, x), p)| *o = p * x);
+            .for_each(|((o, x), p)| *o = p.apply(x));
     }
 }
 
@@ -169,7 +207,7 @@ impl Precond<f64> for Preconditioner {
             let v = as_vectors_mut(&mut copy);
             v.par_iter_mut()
                 .zip(self.inverse.par_iter())
-                .for_each(|(x, p)| *x = *p * *x);
+                .for_each(|(x, p)| *x = p.apply(x));
             for (r, value) in copy.iter().enumerate() {
                 col[r] = *value;
             }

@@ -586,12 +586,14 @@ impl Simulation {
         })
         .sqrt();
         let warm = self.options.cg_warm_start;
+        let changes = &self.changes;
         let mut delta: Vec<Vector3<f64>> = (0..v0.len())
+            .into_par_iter()
             .map(|k| {
                 if excluded[k] || !warm {
                     Vector3::zeros()
                 } else {
-                    self.changes.predict(k)
+                    changes.predict(k)
                 }
             })
             .collect();
