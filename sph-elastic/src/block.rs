@@ -222,11 +222,12 @@ impl ElasticityBlock {
     }
 
     /// The pieces `(k, a_ik)` of `G_i`: `(i, -K_i σ_i)` and `(j, K_i V̄_j w_ij)`.
-    fn pieces(&self, i: usize) -> impl Iterator<Item = (usize, Vector3<f64>)> + '_ {
+    fn pieces(&self, i: usize) -> Vec<(usize, Vector3<f64>)> {
         let t = &self.topology;
         let k = self.frame[i];
-        std::iter::once((i, -(k * t.volume_gradient_sum[i])))
-            .chain(t.pairs(i).map(move |(j, w)| (j, k * w * t.volume[j])))
+        let mut pieces = vec![(i, -(k * t.volume_gradient_sum[i]))];
+        t.for_each_pair(i, |j, w| pieces.push((j, k * w * t.volume[j])));
+        pieces
     }
 }
 
@@ -320,9 +321,7 @@ impl Block for ElasticityBlock {
                 add(self.frame[k] * t.volume_gradient_sum[k], k);
                 // From every i that has k as a rest neighbour:
                 // a_ik = K_i V̄_k w_ik = -V̄_k K_i w_ki.
-                for (i, w) in t.pairs(k) {
-                    add(self.frame[i] * w * t.volume[k], i);
-                }
+                t.for_each_pair(k, |i, w| add(self.frame[i] * w * t.volume[k], i));
                 *d -= sum.matrix() * dt;
             });
     }
@@ -341,6 +340,7 @@ impl Block for ElasticityBlock {
                 let d = constitutive_matrix(self.mu[i], self.lambda[i]);
                 let pieces: Vec<(usize, SMatrix<f64, 9, 3>)> = self
                     .pieces(i)
+                    .into_iter()
                     .map(|(k, a)| (k, gradient_piece(&a)))
                     .collect();
                 let scale = -dt * volume[i];

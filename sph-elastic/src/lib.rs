@@ -14,6 +14,7 @@
 //! the step's [`ElasticityBlock`].
 
 pub mod block;
+mod gradients;
 pub mod rest;
 pub mod rotation;
 

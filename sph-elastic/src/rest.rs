@@ -29,6 +29,7 @@
 //! `x = A x⁰ + t` the sum in `F_i` is `A B_i(x⁰) L_iᵀ = A B_i(x⁰) B_i(x⁰)⁻¹ = A`
 //! at every particle whose correction is invertible (tested).
 
+use crate::gradients::{RestGradients, RowGradients};
 use crate::rotation::{extract_rotation, DEFAULT_ROTATION_ITERATIONS};
 use nalgebra::{Matrix3, UnitQuaternion, Vector3};
 use rayon::prelude::*;
@@ -52,8 +53,9 @@ pub(crate) struct RestTopology {
     /// Rest SPH volume `V̄_i`.
     pub(crate) volume: Vec<f64>,
     /// `w_ij = ∇W(x⁰_i - x⁰_j)` per pair `(i, j)` of `list` (single
-    /// precision: 12 bytes per pair, and the only per-pair data).
-    pub(crate) kernel_gradient: Vec<Vector3<f32>>,
+    /// precision; a palette and 2 bytes per pair on a lattice: the only
+    /// per-pair data).
+    pub(crate) kernel_gradient: RestGradients,
     /// `L_i`.
     pub(crate) correction: Vec<Matrix3<f64>>,
     /// `σ_i = Σ_j V̄_j w_ij` per particle.
@@ -63,14 +65,24 @@ pub(crate) struct RestTopology {
 }
 
 impl RestTopology {
-    /// The rest neighbours `j` of row `i` with their `w_ij`.
+    /// `f(j, w_ij)` for the rest neighbours `j` of row `i`, in row order:
+    /// the one place that reads the stored gradients (the storage is
+    /// matched once per row, not per pair).
     #[inline]
-    pub(crate) fn pairs(&self, i: usize) -> impl Iterator<Item = (usize, Vector3<f64>)> + '_ {
-        self.list
-            .row(i)
-            .iter()
-            .zip(row_values(&self.list, &self.kernel_gradient, i))
-            .map(|(&j, w)| (j as usize, w.cast()))
+    pub(crate) fn for_each_pair(&self, i: usize, mut f: impl FnMut(usize, Vector3<f64>)) {
+        let row = self.list.row(i);
+        match self.kernel_gradient.row(self.list.row_start(i), row.len()) {
+            RowGradients::Palette { values, index } => {
+                for (&j, &k) in row.iter().zip(index) {
+                    f(j as usize, values[k as usize].cast());
+                }
+            }
+            RowGradients::PerPair(w) => {
+                for (&j, w) in row.iter().zip(w) {
+                    f(j as usize, w.cast());
+                }
+            }
+        }
     }
 
     /// `B_i(u) = Σ_j V̄_j u(j) ⊗ w_ij`: every rest-gradient sum of row `i`
@@ -78,9 +90,7 @@ impl RestTopology {
     #[inline]
     pub(crate) fn outer_sum(&self, i: usize, u: impl Fn(usize) -> Vector3<f64>) -> Matrix3<f64> {
         let mut sum = Matrix3::zeros();
-        for (j, w) in self.pairs(i) {
-            sum += (u(j) * self.volume[j]) * w.transpose();
-        }
+        self.for_each_pair(i, |j, w| sum += (u(j) * self.volume[j]) * w.transpose());
         sum
     }
 
@@ -90,9 +100,7 @@ impl RestTopology {
     #[inline]
     pub(crate) fn weighted_outer_sum(&self, i: usize, u: &[Vector3<f64>]) -> Matrix3<f64> {
         let mut sum = Matrix3::zeros();
-        for (j, w) in self.pairs(i) {
-            sum += u[j] * w.transpose();
-        }
+        self.for_each_pair(i, |j, w| sum += u[j] * w.transpose());
         sum
     }
 
@@ -100,9 +108,7 @@ impl RestTopology {
     #[inline]
     pub(crate) fn weighted_sum(&self, i: usize, z: &[Matrix3<f64>]) -> Vector3<f64> {
         let mut sum = Vector3::zeros();
-        for (j, w) in self.pairs(i) {
-            sum += z[j] * w;
-        }
+        self.for_each_pair(i, |j, w| sum += z[j] * w);
         sum
     }
 }
@@ -190,7 +196,7 @@ impl ElasticSolids {
         let mut topology = RestTopology {
             list,
             volume,
-            kernel_gradient,
+            kernel_gradient: RestGradients::new(kernel_gradient),
             correction: Vec::new(),
             volume_gradient_sum: Vec::new(),
             rest_frame: Vec::new(),
@@ -211,7 +217,11 @@ impl ElasticSolids {
             .collect();
         topology.volume_gradient_sum = (0..n)
             .into_par_iter()
-            .map(|i| topology.pairs(i).map(|(j, w)| w * topology.volume[j]).sum())
+            .map(|i| {
+                let mut sum = Vector3::zeros();
+                topology.for_each_pair(i, |j, w| sum += w * topology.volume[j]);
+                sum
+            })
             .collect();
 
         Self {
@@ -244,6 +254,13 @@ impl ElasticSolids {
     /// Rest positions `x⁰` per solid.
     pub fn rest_positions(&self) -> &[Vector3<f64>] {
         &self.rest_position
+    }
+
+    /// How many distinct rest kernel gradients the pairs share when they
+    /// are kept as a palette (a lattice sampling); None when each pair
+    /// keeps its own.
+    pub fn rest_gradient_palette(&self) -> Option<usize> {
+        self.topology.kernel_gradient.palette_len()
     }
 
     /// Kernel correction `L` per solid.
@@ -327,17 +344,11 @@ impl ElasticSolids {
         let matrix = std::mem::size_of::<Matrix3<f64>>();
         t.list.memory_bytes()
             + t.volume.capacity() * 8
-            + t.kernel_gradient.capacity() * std::mem::size_of::<Vector3<f32>>()
+            + t.kernel_gradient.memory_bytes()
             + (t.volume_gradient_sum.capacity() + self.rest_position.capacity()) * vector
             + (t.rest_frame.capacity() + t.correction.capacity()) * matrix
             + self.rotation.capacity() * std::mem::size_of::<UnitQuaternion<f64>>()
     }
-}
-
-/// The values of row `i` of a per-pair array of `list`.
-#[inline]
-pub(crate) fn row_values<'a, T>(list: &NeighborList, values: &'a [T], i: usize) -> &'a [T] {
-    &values[list.row_start(i)..list.row_start(i + 1)]
 }
 
 /// `m⁻¹`, or the identity when `m` is singular or the inverse is not finite.

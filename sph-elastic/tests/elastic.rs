@@ -338,18 +338,43 @@ fn rest_volume_matches_the_sampling_volume_inside_a_regular_lattice() {
 
 #[test]
 fn affine_deformation_is_reconstructed_exactly_at_every_particle() {
-    let mut sc = default_scene(3);
-    let solids = sc.solids();
-    let a = Matrix3::new(1.1, 0.05, -0.02, 0.03, 0.95, 0.07, -0.04, 0.01, 1.02);
-    let t = Vector3::new(0.3, -0.1, 0.2);
-    sc.deform(&solids, |x0| a * x0 + t);
-    for (s, f) in solids
-        .deformation_gradients(&sc.particles)
-        .iter()
-        .enumerate()
-    {
-        assert!((f - a).norm() < 1e-10 * a.norm(), "solid {s}: F = {f}");
+    // Jittered (a gradient per pair) and on a lattice (a shared palette of
+    // gradients): the values read back must be those the corrections were
+    // built from, or the reconstruction is not exact.
+    for mut sc in [
+        default_scene(3),
+        scene(3, 7, 1, 0.0, SolidParams::default()),
+    ] {
+        let solids = sc.solids();
+        let a = Matrix3::new(1.1, 0.05, -0.02, 0.03, 0.95, 0.07, -0.04, 0.01, 1.02);
+        let t = Vector3::new(0.3, -0.1, 0.2);
+        sc.deform(&solids, |x0| a * x0 + t);
+        for (s, f) in solids
+            .deformation_gradients(&sc.particles)
+            .iter()
+            .enumerate()
+        {
+            assert!((f - a).norm() < 1e-10 * a.norm(), "solid {s}: F = {f}");
+        }
     }
+}
+
+#[test]
+fn a_lattice_shares_few_rest_gradients_and_a_jittered_sampling_keeps_its_own() {
+    // 7³ lattice points: 26 offsets within h, each gradient and its
+    // negation; rounding of the positions may split a few.
+    let lattice = scene(4, 7, 1, 0.0, SolidParams::default()).solids();
+    let distinct = lattice
+        .rest_gradient_palette()
+        .expect("a lattice gets a palette");
+    assert!(
+        (26..=4 * 26).contains(&distinct),
+        "{distinct} distinct gradients"
+    );
+    // 9³ jittered points: every pair its own value, more than a palette holds.
+    let jittered = scene(4, 9, 1, 0.3, SolidParams::default()).solids();
+    assert!(jittered.rest_neighbors().pairs() > 4096);
+    assert_eq!(jittered.rest_gradient_palette(), None);
 }
 
 #[test]
