@@ -74,8 +74,8 @@ fn isotropic_stress(x: &Matrix3<f64>, mu: f64, lambda: f64) -> Matrix3<f64> {
 /// correction out: `∇u_i = Δt B_i(v) K_iᵀ` with `B_i(v) = Σ_j V̄_j (v_j -
 /// v_i) ⊗ w_ij`, and, as `w_ji = -w_ij`, `f_i = Z_i σ_i + V̄_i Σ_j Z_j w_ij`
 /// with `Z_j = V̄_j P_j K_j` and `σ_i = Σ_j V̄_j w_ij`. So a step builds
-/// nothing per pair, and both passes of a product read one 12-byte
-/// gradient per pair, in row order.
+/// nothing per pair, and both passes of a product read one stored
+/// gradient per pair, in row order (2 bytes on a lattice: `gradients.rs`).
 pub struct ElasticityBlock {
     topology: Arc<RestTopology>,
     /// Slot of solid 0 (the number of fluid particles).
