@@ -87,6 +87,14 @@ pub struct DensityPairs {
 }
 
 impl DensityPairs {
+    /// Row `i`'s neighbours with their `f(i,j) V⁰ ∇W_ij` and back factors.
+    #[inline]
+    pub fn row(&self, i: usize) -> (&[u32], &[Vector3<f32>], &[f32]) {
+        let neighbors = self.list.row(i);
+        let pairs = self.list.row_start(i)..self.list.row_start(i) + neighbors.len();
+        (neighbors, &self.grad[pairs.clone()], &self.back[pairs])
+    }
+
     /// One fused walk over `neighborhoods` (MODEL.md §2), in parallel over
     /// chunks of rows. A first, cheap pass counts each row's pairs with
     /// `f(i,j) > 0` (no kernel evaluation), so that the walk writes every

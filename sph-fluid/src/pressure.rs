@@ -117,7 +117,8 @@ impl PressureSolver {
                 let mut div = 0.0;
                 let mut sum_sq = 0.0;
                 let mut sum = boundary_rows[i];
-                for (g, &j) in row_gradients(pairs, i).iter().zip(pairs.list.row(i)) {
+                let (neighbors, gradients, _) = pairs.row(i);
+                for (g, &j) in gradients.iter().zip(neighbors) {
                     let g: Vector3<f64> = g.cast();
                     div += g.dot(&(vi - velocity[j as usize]));
                     sum_sq += g.norm_squared();
@@ -169,8 +170,9 @@ impl PressureSolver {
                         //   = a_i·(gradient sum) - Σ_j g_ij·a_j,
                         // the pair sum kept per component (no reduction
                         // per pair).
+                        let (neighbors, gradients, _) = pairs.row(i);
                         let mut gathered = Vector3::zeros();
-                        for (g, &j) in row_gradients(pairs, i).iter().zip(pairs.list.row(i)) {
+                        for (g, &j) in gradients.iter().zip(neighbors) {
                             gathered += g.cast::<f64>().component_mul(&acc[j as usize]);
                         }
                         *ap = dt2 * (acc[i].dot(&gradient_sum[i]) - gathered.sum());
@@ -241,25 +243,13 @@ fn pressure_acceleration(
             *a = Vector3::zeros();
             return;
         }
-        let start = pairs.list.row_start(i);
-        let back = &pairs.back[start..start + pairs.list.row(i).len()];
+        let (neighbors, gradients, back) = pairs.row(i);
         let mut sum = gradient_sum[i] * pressure[i];
-        for ((g, &back), &j) in row_gradients(pairs, i)
-            .iter()
-            .zip(back)
-            .zip(pairs.list.row(i))
-        {
+        for ((g, &back), &j) in gradients.iter().zip(back).zip(neighbors) {
             sum += g.cast::<f64>() * (f64::from(back) * pressure[j as usize]);
         }
         *a = -sum;
     });
-}
-
-/// The pair gradients `f(i,j) V⁰ ∇W_ij` of row `i`.
-#[inline]
-fn row_gradients(pairs: &DensityPairs, i: usize) -> &[Vector3<f32>] {
-    let start = pairs.list.row_start(i);
-    &pairs.grad[start..start + pairs.list.row(i).len()]
 }
 
 #[cfg(test)]
