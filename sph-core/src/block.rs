@@ -305,11 +305,8 @@ impl<S: CoefficientScale> PairRows<S> {
         let rows = &mut out[self.row_offset..self.row_offset + self.rows()];
         rows.par_iter_mut().enumerate().for_each(|(i, out_i)| {
             let vi = v[self.row_offset + i];
-            let mut f = Vector3::zeros();
-            for (j, x, s) in self.row_pairs(i) {
-                f += s.apply(&x, &(v[self.col_offset + j] - vi));
-            }
-            *out_i += f;
+            let pairs = self.row_pairs(i);
+            *out_i += pair_force(vi, pairs.map(|(j, x, s)| (x, *s, v[self.col_offset + j])));
         });
     }
 
@@ -347,4 +344,50 @@ impl<S: CoefficientScale> PairRows<S> {
             + (self.row_position.capacity() + self.col_position.capacity())
                 * std::mem::size_of::<Vector3<f64>>()
     }
+}
+
+/// `Σ_j K_ij (v_j - v_i)` over a row's pairs `(x_i - x_j, scalars, v_j)`:
+/// the pair term of every product of a pair coupling, stored or streamed.
+#[inline]
+fn pair_force<S: CoefficientScale>(
+    vi: Vector3<f64>,
+    pairs: impl Iterator<Item = (Vector3<f64>, S, Vector3<f64>)>,
+) -> Vector3<f64> {
+    let mut f = Vector3::zeros();
+    for (x, s, vj) in pairs {
+        f += s.apply(&x, &(vj - vi));
+    }
+    f
+}
+
+/// `out[k] += Σ_j K_ij (v_j - v_i)` for the rows `i = rows.start + k` of
+/// `list`, each pair's coefficient computed as it is used
+/// (`scale(i, j, x_i - x_j)`; `None`: no pair) and never stored; rows and
+/// columns index `positions` and `v` alike. The pairs, coefficients and
+/// order of summation of [`PairRows::build`] followed by
+/// [`PairRows::add_product`], without the pair storage: for a coupling
+/// applied once per step (an explicit force), where storing would only cost
+/// memory.
+pub fn add_streamed_product<S: CoefficientScale>(
+    rows: std::ops::Range<usize>,
+    list: &NeighborList,
+    positions: &[Vector3<f64>],
+    scale: impl Fn(usize, usize, &Vector3<f64>) -> Option<S> + Sync,
+    v: &[Vector3<f64>],
+    out: &mut [Vector3<f64>],
+) {
+    let first = rows.start;
+    out[..rows.len()]
+        .par_iter_mut()
+        .enumerate()
+        .for_each(|(k, out_i)| {
+            let i = first + k;
+            let xi = positions[i];
+            let pairs = list.row(i).iter().filter_map(|&j| {
+                let j = j as usize;
+                let x = xi - positions[j];
+                scale(i, j, &x).map(|s| (x, s, v[j]))
+            });
+            *out_i += pair_force(v[i], pairs);
+        });
 }

@@ -13,4 +13,6 @@ pub mod viscosity;
 pub use density::{DensityPairs, DensityParams};
 pub use explicit_viscosity::ExplicitViscosity;
 pub use pressure::{PressureReport, PressureSettings, PressureSolver};
-pub use viscosity::{viscosity_blocks, viscous_blocks, BoundaryViscosityBlock, ViscosityBlock};
+pub use viscosity::{
+    viscosity_blocks, viscous_blocks, viscous_forces, BoundaryViscosityBlock, ViscosityBlock,
+};

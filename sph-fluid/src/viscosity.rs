@@ -14,7 +14,9 @@
 //! (solid rows, see [`crate::explicit_viscosity`]).
 
 use rayon::prelude::*;
-use sph_core::block::{AnisoScale, Block, BlockEntry, PairCoefficient, PairRows};
+use sph_core::block::{
+    add_streamed_product, AnisoScale, Block, BlockEntry, PairCoefficient, PairRows,
+};
 use sph_core::context::StepContext;
 use sph_core::{Matrix3, Vector3};
 use std::ops::Range;
@@ -32,45 +34,65 @@ impl ViscosityBlock {
     /// Pairs among the dynamic particles `rows` of the same material, with
     /// kinematic viscosity `nu[material]` (pairs with `ν = 0` are dropped).
     pub fn new(ctx: &StepContext, rows: Range<usize>, nu: &[f64]) -> Self {
-        let StepContext {
-            particles,
-            neighborhoods,
-            density_hat,
-            kernel,
-            volume0,
-            materials,
-            ..
-        } = *ctx;
-        let set = &particles.dynamic;
-        let mu: Vec<f64> = materials
-            .iter()
-            .zip(nu)
-            .map(|(m, nu)| nu * m.density0)
-            .collect();
-        let range = rows.clone();
+        let viscous = ViscousPairs::new(ctx, rows.clone(), nu);
         // Columns are dynamic indices (the list's), so they start at 0; only
         // those up to the rows' end can be kept, and only their positions
         // are copied.
-        let cols = 0..range.end;
-        // `V⁰/ρ̂` once per particle instead of twice per pair (a division
-        // is most of a pair's cost here).
-        let volume = particle_volumes(volume0, &density_hat[cols.clone()]);
         let pairs = PairRows::build(
-            rows,
-            cols,
-            &neighborhoods.dynamic,
-            &set.position,
-            |i, j, x| {
-                let mu = mu[set.material[i] as usize];
-                if !(range.contains(&j) && set.material[i] == set.material[j] && mu > 0.0) {
-                    return None;
-                }
-                let scale = VISCOSITY_DIMENSION_FACTOR * mu * volume[i] * volume[j];
-                Some(AnisoScale(scale * kernel.viscous_weight(x)))
-            },
+            rows.clone(),
+            0..rows.end,
+            &ctx.neighborhoods.dynamic,
+            &ctx.particles.dynamic.position,
+            |i, j, x| viscous.scale(i, j, x),
         );
         Self { rows: pairs }
     }
+}
+
+/// The pair coefficients `K_ij` of one step among the dynamic particles
+/// `rows` (MODEL.md §3): the one place both the stored block and the
+/// streamed explicit force take them from.
+struct ViscousPairs<'a> {
+    ctx: &'a StepContext<'a>,
+    rows: Range<usize>,
+    /// `μ = ν ρ⁰` per material.
+    mu: Vec<f64>,
+    /// `V⁰/ρ̂` per dynamic particle up to the rows' end, once per particle
+    /// instead of twice per pair (a division is most of a pair's cost here).
+    volume: Vec<f64>,
+}
+
+impl<'a> ViscousPairs<'a> {
+    fn new(ctx: &'a StepContext<'a>, rows: Range<usize>, nu: &[f64]) -> Self {
+        Self {
+            mu: dynamic_viscosities(ctx, nu),
+            volume: particle_volumes(ctx.volume0, &ctx.density_hat[..rows.end]),
+            ctx,
+            rows,
+        }
+    }
+
+    /// `K_ij = d μ (V⁰/ρ̂_i)(V⁰/ρ̂_j) w_ij x xᵀ` for rows `i`, `j` of the
+    /// same viscous material at `x = x_i - x_j`; `None` for any other pair.
+    #[inline]
+    fn scale(&self, i: usize, j: usize, x: &Vector3<f64>) -> Option<AnisoScale> {
+        let material = &self.ctx.particles.dynamic.material;
+        let mu = self.mu[material[i] as usize];
+        if !(self.rows.contains(&j) && material[i] == material[j] && mu > 0.0) {
+            return None;
+        }
+        let scale = VISCOSITY_DIMENSION_FACTOR * mu * self.volume[i] * self.volume[j];
+        Some(AnisoScale(scale * self.ctx.kernel.viscous_weight(x)))
+    }
+}
+
+/// `μ = ν ρ⁰` per material.
+fn dynamic_viscosities(ctx: &StepContext, nu: &[f64]) -> Vec<f64> {
+    ctx.materials
+        .iter()
+        .zip(nu)
+        .map(|(m, nu)| nu * m.density0)
+        .collect()
 }
 
 impl Block for ViscosityBlock {
@@ -109,44 +131,17 @@ pub struct BoundaryViscosityBlock {
 impl BoundaryViscosityBlock {
     /// For the dynamic particles `rows`, with kinematic boundary viscosity `nu_b[material]`.
     pub fn new(ctx: &StepContext, rows: Range<usize>, nu_b: &[f64]) -> Self {
-        let StepContext {
-            particles,
-            neighborhoods,
-            density_hat,
-            kernel,
-            volume0,
-            materials,
-            ..
-        } = *ctx;
-        let set = &particles.dynamic;
-        let boundary = &particles.boundary;
-        let mu_b: Vec<f64> = materials
-            .iter()
-            .zip(nu_b)
-            .map(|(m, nu)| nu * m.density0)
-            .collect();
+        let boundary = BoundaryViscousPairs::new(ctx, nu_b);
         let first = rows.start;
         let (diagonal, rhs) = rows
             .into_par_iter()
             .map(|i| {
                 let mut d = Matrix3::zeros();
                 let mut r = Vector3::zeros();
-                let mu = mu_b[set.material[i] as usize];
-                if mu > 0.0 {
-                    let volume_i = volume0 / density_hat[i];
-                    for &b in neighborhoods.boundary.row(i) {
-                        let b = b as usize;
-                        let x = set.position[i] - boundary.position[b];
-                        let scale = VISCOSITY_DIMENSION_FACTOR * mu * volume_i * boundary.volume[b];
-                        let k = PairCoefficient {
-                            iso: 0.0,
-                            aniso: scale * kernel.viscous_weight(&x),
-                            x,
-                        };
-                        d += k.matrix();
-                        r += k.apply(&boundary.velocity[b]);
-                    }
-                }
+                boundary.for_each(i, |k, v_b| {
+                    d += k.matrix();
+                    r += k.apply(v_b);
+                });
                 (d, r)
             })
             .unzip();
@@ -154,6 +149,56 @@ impl BoundaryViscosityBlock {
             first,
             diagonal,
             rhs,
+        }
+    }
+}
+
+/// The boundary pair coefficients `K_ib` of one step: the one place both
+/// the stored block and the streamed explicit force take them from.
+struct BoundaryViscousPairs<'a> {
+    ctx: &'a StepContext<'a>,
+    /// `μ_b = ν_b ρ⁰` per material.
+    mu_b: Vec<f64>,
+}
+
+impl<'a> BoundaryViscousPairs<'a> {
+    fn new(ctx: &'a StepContext<'a>, nu_b: &[f64]) -> Self {
+        Self {
+            mu_b: dynamic_viscosities(ctx, nu_b),
+            ctx,
+        }
+    }
+
+    /// `visit(K_ib, v_b)` for every boundary neighbour `b` of dynamic
+    /// particle `i`, `K_ib = d μ_b (V⁰/ρ̂_i) V_b w_ib x_ib x_ibᵀ`; nothing
+    /// where the material has no boundary viscosity.
+    #[inline]
+    fn for_each(&self, i: usize, mut visit: impl FnMut(PairCoefficient, &Vector3<f64>)) {
+        let StepContext {
+            particles,
+            neighborhoods,
+            density_hat,
+            kernel,
+            volume0,
+            ..
+        } = *self.ctx;
+        let set = &particles.dynamic;
+        let boundary = &particles.boundary;
+        let mu = self.mu_b[set.material[i] as usize];
+        if mu <= 0.0 {
+            return;
+        }
+        let volume_i = volume0 / density_hat[i];
+        for &b in neighborhoods.boundary.row(i) {
+            let b = b as usize;
+            let x = set.position[i] - boundary.position[b];
+            let scale = VISCOSITY_DIMENSION_FACTOR * mu * volume_i * boundary.volume[b];
+            let k = PairCoefficient {
+                iso: 0.0,
+                aniso: scale * kernel.viscous_weight(&x),
+                x,
+            };
+            visit(k, &boundary.velocity[b]);
         }
     }
 }
@@ -239,4 +284,43 @@ pub fn viscous_blocks(
         blocks.push(Box::new(BoundaryViscosityBlock::new(ctx, rows, nu_b)));
     }
     blocks
+}
+
+/// The force `f = A v + b` that [`viscous_blocks`] for `rows` would apply at
+/// the dynamic velocities `v`, one entry per row, with every pair's
+/// coefficient computed as it is used and none stored: for a force applied
+/// once per step (the explicit solid viscosity), where blocks would hold
+/// their pairs only for one product. The same coefficients as the blocks'.
+pub fn viscous_forces(
+    ctx: &StepContext,
+    rows: Range<usize>,
+    nu: &[f64],
+    nu_b: &[f64],
+    v: &[Vector3<f64>],
+) -> Vec<Vector3<f64>> {
+    let mut force = vec![Vector3::zeros(); rows.len()];
+    if rows.is_empty() {
+        return force;
+    }
+    let set = &ctx.particles.dynamic;
+    let used = |table: &[f64]| table.iter().any(|&nu| nu > 0.0);
+    if used(nu) {
+        let viscous = ViscousPairs::new(ctx, rows.clone(), nu);
+        add_streamed_product(
+            rows.clone(),
+            &ctx.neighborhoods.dynamic,
+            &set.position,
+            |i, j, x| viscous.scale(i, j, x),
+            v,
+            &mut force,
+        );
+    }
+    if !ctx.particles.boundary.is_empty() && used(nu_b) {
+        let boundary = BoundaryViscousPairs::new(ctx, nu_b);
+        force.par_iter_mut().enumerate().for_each(|(k, f)| {
+            let i = rows.start + k;
+            boundary.for_each(i, |coefficient, v_b| *f += coefficient.apply(&(v_b - v[i])));
+        });
+    }
+    force
 }

@@ -349,11 +349,18 @@ impl Simulation {
 
         let elastic = self.elastic.as_ref().map(|e| (e, &deformation[..]));
         let plan = SolvePlan::build(&ctx, elastic);
-        let explicit_viscosity = ExplicitViscosity::new(&ctx);
         let cg = self.solve_nonpressure(plan, dt)?;
-        if let Some(explicit) = explicit_viscosity {
-            let set = &mut self.particles.dynamic;
-            explicit.apply(&mut set.velocity, &set.mass, &set.fixed, dt);
+        if let Some(explicit) = ExplicitViscosity::new(&self.materials) {
+            // Streamed from the neighbourhoods after the solve, at the solved
+            // velocities: nothing of it is held while the CG runs.
+            let ctx = self.context(&neighborhoods, &pairs, porous.as_ref(), dt);
+            let change = explicit.velocity_change(&ctx);
+            let solids = self.particles.solid_range();
+            let velocity = &mut self.particles.dynamic.velocity[solids];
+            velocity
+                .par_iter_mut()
+                .zip(&change)
+                .for_each(|(v, dv)| *v += dv);
         }
         clock.lap(PhaseKind::NonPressure);
         self.porous = porous;

@@ -13,7 +13,7 @@ use sph_core::neighbors::{BruteForce, NeighborSearch};
 use sph_core::particles::{BoundarySet, ParticleSet, ParticleSystem};
 use sph_core::world::Settings;
 use sph_core::Vector3;
-use sph_fluid::{viscosity_blocks, DensityPairs, DensityParams};
+use sph_fluid::{viscosity_blocks, viscous_forces, DensityPairs, DensityParams};
 use sph_solve::assemble::{assemble, asymmetry, direct_solve, multiply};
 use sph_solve::cg::{norm, solve_change, solve_change_with, CgEngine, CgSettings};
 use sph_solve::precond::ForceDiagonal;
@@ -100,8 +100,8 @@ fn fixture(seed: u64, n: usize, boundary_viscosity: f64) -> Fixture {
 }
 
 impl Fixture {
-    fn blocks(&self) -> Vec<Box<dyn Block>> {
-        viscosity_blocks(&StepContext {
+    fn context(&self) -> StepContext<'_> {
+        StepContext {
             particles: &self.particles,
             neighborhoods: &self.neighborhoods,
             density_hat: &self.density.density_hat,
@@ -111,7 +111,11 @@ impl Fixture {
             settings: &self.settings,
             dt: 1e-3,
             porous: None,
-        })
+        }
+    }
+
+    fn blocks(&self) -> Vec<Box<dyn Block>> {
+        viscosity_blocks(&self.context())
     }
 }
 
@@ -151,6 +155,43 @@ fn matrix_free_product_equals_assembled_matrix() {
     let scale = norm(&free);
     for (a, b) in free.iter().zip(&assembled) {
         assert!((a - b).norm() <= 1e-12 * scale, "{a} vs {b}");
+    }
+}
+
+/// The streamed viscous force (how the explicit solid viscosity is
+/// applied) is the stored blocks' `A v + b`: the pair part bit for bit (the
+/// same coefficients summed in the same order), the boundary part, summed
+/// per pair instead of as `-D_i v_i + Σ_b K_ib v_b`, to rounding.
+#[test]
+fn streamed_viscous_forces_equal_the_stored_blocks() {
+    for boundary_viscosity in [0.0, 0.1] {
+        let f = fixture(5, 5, boundary_viscosity);
+        let blocks = f.blocks();
+        let v = &f.particles.dynamic.velocity;
+        let mut stored = vec![Vector3::zeros(); v.len()];
+        for block in &blocks {
+            block.add_product(v, &mut stored);
+            block.add_rhs(&mut stored);
+        }
+        let ctx = f.context();
+        let rows = f.particles.fluid_range();
+        let nu: Vec<f64> = f
+            .materials
+            .iter()
+            .map(|m| m.fluid_params().map_or(0.0, |p| p.viscosity))
+            .collect();
+        let nu_b = vec![boundary_viscosity; nu.len()];
+        let streamed = viscous_forces(&ctx, rows.clone(), &nu, &nu_b, v);
+        assert_eq!(streamed.len(), rows.len());
+        let scale = norm(&stored);
+        assert!(scale > 0.0);
+        for (a, b) in streamed.iter().zip(&stored[rows]) {
+            if boundary_viscosity == 0.0 {
+                assert_eq!(a, b);
+            } else {
+                assert!((a - b).norm() <= 1e-13 * scale, "{a} vs {b}");
+            }
+        }
     }
 }
 
