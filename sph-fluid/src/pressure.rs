@@ -86,7 +86,7 @@ impl PressureSolver {
     pub fn solve(
         &mut self,
         particles: &mut ParticleSystem,
-        pairs: &DensityPairs,
+        pairs: &DensityPairs<'_>,
         dt: f64,
         settings: &PressureSettings,
         material_count: usize,
@@ -233,7 +233,7 @@ impl PressureSolver {
 /// particles get none.
 fn pressure_acceleration(
     pressure: &[f64],
-    pairs: &DensityPairs,
+    pairs: &DensityPairs<'_>,
     gradient_sum: &[Vector3<f64>],
     fixed: &[bool],
     out: &mut [Vector3<f64>],
@@ -272,9 +272,11 @@ mod tests {
         let mut particles =
             ParticleSystem::new(fluid, ParticleSet::default(), BoundarySet::default());
         let g = Vector3::new(-3.0f32, 0.5, 0.25);
+        let neighbors = NeighborList::from_rows(&[vec![1], vec![0]]);
         let pairs = DensityPairs {
             density_hat: vec![1.0, 1.0],
-            list: NeighborList::from_rows(&[vec![1], vec![0]]),
+            neighbors: &neighbors,
+            offsets: vec![0, 1, 2],
             grad: vec![g, -g],
             back: vec![1.0, 1.0],
             boundary_grad: vec![Vector3::zeros(); 2],

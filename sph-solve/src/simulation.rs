@@ -425,7 +425,7 @@ impl Simulation {
     fn porous_fields(
         &mut self,
         neighborhoods: &Neighborhoods,
-        pairs: &DensityPairs,
+        pairs: &DensityPairs<'_>,
         dt: f64,
     ) -> (Option<PorousFields>, Vec<Matrix3<f64>>) {
         let porous = needs_porous_fields(&self.particles)
@@ -440,7 +440,7 @@ impl Simulation {
     fn context<'a>(
         &'a self,
         neighborhoods: &'a Neighborhoods,
-        pairs: &'a DensityPairs,
+        pairs: &'a DensityPairs<'a>,
         porous: Option<&'a PorousFields>,
         dt: f64,
     ) -> StepContext<'a> {

@@ -71,7 +71,7 @@ struct Fixture {
     particles: ParticleSystem,
     materials: Materials,
     neighborhoods: Neighborhoods,
-    density: DensityPairs,
+    density_hat: Vec<f64>,
     kernel: CubicKernel,
     settings: Settings,
 }
@@ -84,16 +84,17 @@ fn fixture(seed: u64, n: usize, boundary_viscosity: f64) -> Fixture {
     boundary_search.build(&particles.boundary.position, kernel.h());
     let neighborhoods =
         Neighborhoods::find(&particles, kernel.h(), &mut search, Some(&boundary_search));
-    let density = DensityPairs::compute(
+    let density_hat = DensityPairs::compute(
         &particles,
         &neighborhoods,
         &DensityParams::new(kernel, R, &materials),
-    );
+    )
+    .density_hat;
     Fixture {
         particles,
         materials,
         neighborhoods,
-        density,
+        density_hat,
         kernel,
         settings: Settings::default(),
     }
@@ -104,7 +105,7 @@ impl Fixture {
         StepContext {
             particles: &self.particles,
             neighborhoods: &self.neighborhoods,
-            density_hat: &self.density.density_hat,
+            density_hat: &self.density_hat,
             kernel: self.kernel,
             volume0: (2.0 * R).powi(3),
             materials: &self.materials,
