@@ -146,7 +146,7 @@ impl SymmetricSum {
 /// direction `x = x_i - x_j` is taken from the particles' positions when
 /// the coefficient is used. Two forms, so that a coupling without the
 /// isotropic part (viscosity) neither stores nor multiplies its zero.
-pub trait CoefficientScale: Copy + Send + Sync + std::fmt::Debug {
+pub trait CoefficientScale: Copy + Default + Send + Sync + std::fmt::Debug {
     /// The full coefficient at direction `x`.
     fn coefficient(&self, x: Vector3<f64>) -> PairCoefficient;
 
@@ -224,19 +224,22 @@ pub struct PairRows<S: CoefficientScale = PairScale> {
 impl<S: CoefficientScale> PairRows<S> {
     /// The rows `rows` of `list` (slots `rows` of the unknowns; columns from
     /// `col_offset`, `cols` of them), keeping the pairs `(i, j)` for which
-    /// `scale(i, j, x_i - x_j)` is `Some` (global indices into `positions`):
-    /// filter and coefficients in one pass ([`NeighborList::filter_map`]).
+    /// `keep(i, j)`, with coefficients `scale(i, j, x_i - x_j)` (global
+    /// indices into `positions`), written in place ([`NeighborList::select`]).
     pub fn build(
         rows: std::ops::Range<usize>,
         cols: std::ops::Range<usize>,
         list: &NeighborList,
         positions: &[Vector3<f64>],
-        scale: impl Fn(usize, usize, &Vector3<f64>) -> Option<S> + Sync,
+        keep: impl Fn(usize, usize) -> bool + Sync,
+        scale: impl Fn(usize, usize, &Vector3<f64>) -> S + Sync,
     ) -> Self {
         let (first_col, n_cols) = (cols.start, cols.len());
-        let (list, scales) = list.filter_map(rows.clone(), |i, j| {
-            scale(i, first_col + j, &(positions[i] - positions[first_col + j]))
-        });
+        let (list, scales) = list.select(
+            rows.clone(),
+            |i, j| keep(i, first_col + j),
+            |i, j| scale(i, first_col + j, &(positions[i] - positions[first_col + j])),
+        );
         debug_assert!(list.indices().iter().all(|&j| (j as usize) < n_cols));
         Self::from_parts(rows, cols, list, scales, positions)
     }
@@ -361,8 +364,8 @@ fn pair_force<S: CoefficientScale>(
 }
 
 /// `out[k] += Σ_j K_ij (v_j - v_i)` for the rows `i = rows.start + k` of
-/// `list`, each pair's coefficient computed as it is used
-/// (`scale(i, j, x_i - x_j)`; `None`: no pair) and never stored; rows and
+/// `list` over the pairs with `keep(i, j)`, each pair's coefficient computed
+/// as it is used (`scale(i, j, x_i - x_j)`) and never stored; rows and
 /// columns index `positions` and `v` alike. The pairs, coefficients and
 /// order of summation of [`PairRows::build`] followed by
 /// [`PairRows::add_product`], without the pair storage: for a coupling
@@ -372,7 +375,8 @@ pub fn add_streamed_product<S: CoefficientScale>(
     rows: std::ops::Range<usize>,
     list: &NeighborList,
     positions: &[Vector3<f64>],
-    scale: impl Fn(usize, usize, &Vector3<f64>) -> Option<S> + Sync,
+    keep: impl Fn(usize, usize) -> bool + Sync,
+    scale: impl Fn(usize, usize, &Vector3<f64>) -> S + Sync,
     v: &[Vector3<f64>],
     out: &mut [Vector3<f64>],
 ) {
@@ -385,8 +389,10 @@ pub fn add_streamed_product<S: CoefficientScale>(
             let xi = positions[i];
             let pairs = list.row(i).iter().filter_map(|&j| {
                 let j = j as usize;
-                let x = xi - positions[j];
-                scale(i, j, &x).map(|s| (x, s, v[j]))
+                keep(i, j).then(|| {
+                    let x = xi - positions[j];
+                    (x, scale(i, j, &x), v[j])
+                })
             });
             *out_i += pair_force(v[i], pairs);
         });

@@ -43,6 +43,7 @@ impl ViscosityBlock {
             0..rows.end,
             &ctx.neighborhoods.dynamic,
             &ctx.particles.dynamic.position,
+            |i, j| viscous.sees(i, j),
             |i, j, x| viscous.scale(i, j, x),
         );
         Self { rows: pairs }
@@ -72,17 +73,20 @@ impl<'a> ViscousPairs<'a> {
         }
     }
 
-    /// `K_ij = d μ (V⁰/ρ̂_i)(V⁰/ρ̂_j) w_ij x xᵀ` for rows `i`, `j` of the
-    /// same viscous material at `x = x_i - x_j`; `None` for any other pair.
+    /// Whether `i`, `j` are rows of the same viscous material (a pair).
     #[inline]
-    fn scale(&self, i: usize, j: usize, x: &Vector3<f64>) -> Option<AnisoScale> {
+    fn sees(&self, i: usize, j: usize) -> bool {
         let material = &self.ctx.particles.dynamic.material;
-        let mu = self.mu[material[i] as usize];
-        if !(self.rows.contains(&j) && material[i] == material[j] && mu > 0.0) {
-            return None;
-        }
+        self.rows.contains(&j) && material[i] == material[j] && self.mu[material[i] as usize] > 0.0
+    }
+
+    /// `K_ij = d μ (V⁰/ρ̂_i)(V⁰/ρ̂_j) w_ij x xᵀ` for a pair `i`, `j`
+    /// ([`Self::sees`]) at `x = x_i - x_j`.
+    #[inline]
+    fn scale(&self, i: usize, j: usize, x: &Vector3<f64>) -> AnisoScale {
+        let mu = self.mu[self.ctx.particles.dynamic.material[i] as usize];
         let scale = VISCOSITY_DIMENSION_FACTOR * mu * self.volume[i] * self.volume[j];
-        Some(AnisoScale(scale * self.ctx.kernel.viscous_weight(x)))
+        AnisoScale(scale * self.ctx.kernel.viscous_weight(x))
     }
 }
 
@@ -310,6 +314,7 @@ pub fn viscous_forces(
             rows.clone(),
             &ctx.neighborhoods.dynamic,
             &set.position,
+            |i, j| viscous.sees(i, j),
             |i, j, x| viscous.scale(i, j, x),
             v,
             &mut force,

@@ -100,42 +100,64 @@ impl NeighborList {
     }
 
     /// The rows `rows` of this list, keeping the pairs `(i, j)` for which
-    /// `value(i, j)` is `Some`, with those values in pair order: row `k` of
+    /// `keep(i, j)`, with `value(i, j)` for each in pair order: row `k` of
     /// the result is row `rows.start + k` of `self`, column indices are
-    /// unchanged. One parallel pass over chunks of rows that each fill their
-    /// own buffers (no allocation per row), joined in order.
-    pub fn filter_map<T: Copy + Send + Sync>(
+    /// unchanged. Two parallel passes: the first counts each row's kept
+    /// pairs (`keep` only, which should be cheap), the second writes indices
+    /// and values straight into their final places (no buffer per chunk, no
+    /// join, nothing allocated beyond the result).
+    pub fn select<T: Copy + Default + Send + Sync>(
         &self,
         rows: Range<usize>,
-        value: impl Fn(usize, usize) -> Option<T> + Sync,
+        keep: impl Fn(usize, usize) -> bool + Sync,
+        value: impl Fn(usize, usize) -> T + Sync,
     ) -> (NeighborList, Vec<T>) {
-        let (first, n) = (rows.start, rows.len());
-        let chunks: Vec<(Vec<u32>, Vec<u32>, Vec<T>)> = (0..n.div_ceil(ROWS_PER_TASK))
+        let first = rows.start;
+        let counts: Vec<u32> = rows
+            .clone()
             .into_par_iter()
-            .map(|c| {
-                let rows = first + c * ROWS_PER_TASK..first + ((c + 1) * ROWS_PER_TASK).min(n);
-                let mut ends = Vec::with_capacity(rows.len());
-                // At most every pair of the rows is kept: no buffer grows.
-                let pairs = self.row_start(rows.end) - self.row_start(rows.start);
-                let mut indices = Vec::with_capacity(pairs);
-                let mut values = Vec::with_capacity(pairs);
-                for i in rows {
+            .map(|i| self.row(i).iter().filter(|&&j| keep(i, j as usize)).count() as u32)
+            .collect();
+        let mut offsets = Vec::with_capacity(counts.len() + 1);
+        offsets.push(0u32);
+        let mut total = 0u32;
+        for c in counts {
+            total += c;
+            offsets.push(total);
+        }
+        let mut indices = vec![0u32; total as usize];
+        let mut values = vec![T::default(); total as usize];
+        // Disjoint output slices, one pair per chunk of rows.
+        let mut tasks = Vec::with_capacity(rows.len().div_ceil(ROWS_PER_TASK));
+        let (mut index_rest, mut value_rest) = (&mut indices[..], &mut values[..]);
+        for start in (0..rows.len()).step_by(ROWS_PER_TASK) {
+            let end = (start + ROWS_PER_TASK).min(rows.len());
+            let pairs = (offsets[end] - offsets[start]) as usize;
+            let (index_head, index_tail) = index_rest.split_at_mut(pairs);
+            let (value_head, value_tail) = value_rest.split_at_mut(pairs);
+            tasks.push((start..end, index_head, value_head));
+            (index_rest, value_rest) = (index_tail, value_tail);
+        }
+        tasks
+            .into_par_iter()
+            .for_each(|(local, index_out, value_out)| {
+                let mut p = 0;
+                for i in first + local.start..first + local.end {
                     for &j in self.row(i) {
-                        if let Some(v) = value(i, j as usize) {
-                            indices.push(j);
-                            values.push(v);
+                        if keep(i, j as usize) {
+                            index_out[p] = j;
+                            value_out[p] = value(i, j as usize);
+                            p += 1;
                         }
                     }
-                    ends.push(indices.len() as u32);
                 }
-                (ends, indices, values)
-            })
-            .collect();
-        join_chunks(chunks)
+                debug_assert_eq!(p, index_out.len());
+            });
+        (NeighborList { offsets, indices }, values)
     }
 
     /// The pairs `(i, j)` of every row `i` for which `keep(i, j)`, rows and
-    /// their order unchanged: [`NeighborList::filter_map`] without values,
+    /// their order unchanged: [`NeighborList::select`] without values,
     /// and without a branch on `keep` (every pair is written, the row grows
     /// only for a kept one), which pays where kept and dropped pairs follow
     /// no pattern, as in a filter by distance.
@@ -216,10 +238,10 @@ mod tests {
     use super::*;
 
     #[test]
-    fn filter_map_keeps_rows_in_order() {
+    fn select_keeps_rows_in_order() {
         let rows: Vec<Vec<u32>> = (0..1500u32).map(|i| (0..i % 7).collect()).collect();
         let list = NeighborList::from_rows(&rows);
-        let (kept, values) = list.filter_map(3..1400, |i, j| (j % 2 == 0).then_some(i * 10 + j));
+        let (kept, values) = list.select(3..1400, |_, j| j % 2 == 0, |i, j| i * 10 + j);
         let expected: Vec<Vec<u32>> = rows[3..1400]
             .iter()
             .map(|r| r.iter().copied().filter(|j| j % 2 == 0).collect())
