@@ -59,8 +59,11 @@ pub struct PressureReport {
     pub hit_limit: bool,
 }
 
-/// Scratch and results of the pressure solve; kept between steps so that
-/// no step allocates.
+/// Scratch and results of the pressure solve. The step gives them back
+/// after integrating ([`PressureSolver::release`]): the step's memory peaks
+/// in the non-pressure solve, which needs none of them, and the allocator
+/// keeps freed memory for the next use (the `sph` binary's heap settings),
+/// so the next solve's allocation costs no page faults.
 #[derive(Clone, Debug, Default)]
 pub struct PressureSolver {
     /// `s_i = 1 - ρ̂_adv,i`.
@@ -78,6 +81,11 @@ pub struct PressureSolver {
 }
 
 impl PressureSolver {
+    /// Free the scratch and the acceleration (the next solve allocates them again).
+    pub fn release(&mut self) {
+        *self = Self::default();
+    }
+
     /// Solve for `p̃` (warm-started from `particles.dynamic.pressure`) given the
     /// velocities after the non-pressure forces and gravity, and leave the
     /// final pressure acceleration in [`PressureSolver::acceleration`]

@@ -382,6 +382,7 @@ impl Simulation {
         clock.lap(PhaseKind::Pressure);
 
         self.integrate(dt);
+        self.pressure.release();
         self.relax_compression_allowance(dt);
         self.record_ejected();
         self.density_hat = pairs.density_hat;
@@ -592,6 +593,8 @@ impl Simulation {
             }
         })
         .sqrt();
+        // Not needed by the CG: given back before it runs (the step's peak).
+        drop((product, known));
         let warm = self.options.cg_warm_start;
         let changes = &self.changes;
         let mut delta: Vec<Vector3<f64>> = (0..v0.len())
