@@ -146,7 +146,7 @@ impl SymmetricSum {
 /// direction `x = x_i - x_j` is taken from the particles' positions when
 /// the coefficient is used. Two forms, so that a coupling without the
 /// isotropic part (viscosity) neither stores nor multiplies its zero.
-pub trait CoefficientScale: Copy + Default + Send + Sync + std::fmt::Debug {
+pub trait CoefficientScale: Copy + Send + Sync + std::fmt::Debug {
     /// The full coefficient at direction `x`.
     fn coefficient(&self, x: Vector3<f64>) -> PairCoefficient;
 

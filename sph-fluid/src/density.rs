@@ -15,6 +15,7 @@ use sph_core::neighborhoods::Neighborhoods;
 use sph_core::neighbors::NeighborList;
 use sph_core::particles::ParticleSystem;
 use sph_core::Vector3;
+use std::mem::MaybeUninit;
 
 /// What the density walk needs besides the particles.
 #[derive(Clone, Debug)]
@@ -131,8 +132,9 @@ impl<'n> DensityPairs<'n> {
             density_hat: vec![0.0; n],
             neighbors: dynamic,
             offsets: Vec::new(),
-            grad: vec![Vector3::zeros(); pairs],
-            back: vec![0.0; pairs],
+            // Filled below, every pair exactly once (no zeroing pass).
+            grad: Vec::with_capacity(pairs),
+            back: Vec::with_capacity(pairs),
             boundary_grad: vec![Vector3::zeros(); n],
             boundary_flux: vec![0.0; n],
         };
@@ -145,8 +147,8 @@ impl<'n> DensityPairs<'n> {
                 density: &mut out.density_hat,
                 boundary_grad: &mut out.boundary_grad,
                 boundary_flux: &mut out.boundary_flux,
-                grad: &mut out.grad,
-                back: &mut out.back,
+                grad: &mut out.grad.spare_capacity_mut()[..pairs],
+                back: &mut out.back.spare_capacity_mut()[..pairs],
             };
             while !rest.density.is_empty() {
                 let rows = ROWS_PER_CHUNK.min(rest.density.len());
@@ -161,6 +163,13 @@ impl<'n> DensityPairs<'n> {
                     walk_row(particles, neighborhoods, params, i, &offsets, &mut task);
                 }
             });
+        }
+        // SAFETY: the rows' pair ranges `offsets[i]..offsets[i + 1]` cover
+        // `0..pairs` without overlap, and `walk_row` wrote every pair of
+        // its row (its seen neighbours and its range have the same length).
+        unsafe {
+            out.grad.set_len(pairs);
+            out.back.set_len(pairs);
         }
         out.offsets = offsets;
         out
@@ -192,8 +201,8 @@ struct RowsOut<'a> {
     density: &'a mut [f64],
     boundary_grad: &'a mut [Vector3<f64>],
     boundary_flux: &'a mut [f64],
-    grad: &'a mut [Vector3<f32>],
-    back: &'a mut [f32],
+    grad: &'a mut [MaybeUninit<Vector3<f32>>],
+    back: &'a mut [MaybeUninit<f32>],
 }
 
 impl<'a> RowsOut<'a> {
@@ -258,8 +267,8 @@ fn walk_row(
         let (f, back) = params.pair_factors(particles, i, j);
         let (w, grad) = kernel.w_and_grad(&(xi - set.position[j]));
         rho += f * v0 * w;
-        *g = (grad * (f * v0)).cast::<f32>();
-        *b = back as f32;
+        g.write((grad * (f * v0)).cast::<f32>());
+        b.write(back as f32);
     }
     let mut gb = Vector3::zeros();
     let mut flux = 0.0;

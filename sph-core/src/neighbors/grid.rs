@@ -19,7 +19,7 @@
 //! The module also holds [`gather_rows`], the parallel compressed-row
 //! assembly shared with the k-d tree search.
 
-use super::{NeighborList, NeighborSearch};
+use super::{concat, NeighborList, NeighborSearch};
 use nalgebra::Vector3;
 use rayon::prelude::*;
 
@@ -377,17 +377,6 @@ where
         }
     }
 
-    let mut indices = vec![0u32; total];
-    let mut rest = indices.as_mut_slice();
-    let mut targets = Vec::with_capacity(blocks.len());
-    for (_, idx) in &blocks {
-        let (head, tail) = rest.split_at_mut(idx.len());
-        targets.push(head);
-        rest = tail;
-    }
-    targets
-        .into_par_iter()
-        .zip(blocks.par_iter())
-        .for_each(|(target, (_, idx))| target.copy_from_slice(idx));
+    let indices = concat(&blocks.iter().map(|(_, idx)| &idx[..]).collect::<Vec<_>>());
     NeighborList::from_parts(offsets, indices)
 }

@@ -106,7 +106,7 @@ impl NeighborList {
     /// pairs (`keep` only, which should be cheap), the second writes indices
     /// and values straight into their final places (no buffer per chunk, no
     /// join, nothing allocated beyond the result).
-    pub fn select<T: Copy + Default + Send + Sync>(
+    pub fn select<T: Copy + Send + Sync>(
         &self,
         rows: Range<usize>,
         keep: impl Fn(usize, usize) -> bool + Sync,
@@ -125,11 +125,16 @@ impl NeighborList {
             total += c;
             offsets.push(total);
         }
-        let mut indices = vec![0u32; total as usize];
-        let mut values = vec![T::default(); total as usize];
+        let pairs = total as usize;
+        // Filled below, every pair exactly once (no zeroing pass).
+        let mut indices: Vec<u32> = Vec::with_capacity(pairs);
+        let mut values: Vec<T> = Vec::with_capacity(pairs);
         // Disjoint output slices, one pair per chunk of rows.
         let mut tasks = Vec::with_capacity(rows.len().div_ceil(ROWS_PER_TASK));
-        let (mut index_rest, mut value_rest) = (&mut indices[..], &mut values[..]);
+        let (mut index_rest, mut value_rest) = (
+            &mut indices.spare_capacity_mut()[..pairs],
+            &mut values.spare_capacity_mut()[..pairs],
+        );
         for start in (0..rows.len()).step_by(ROWS_PER_TASK) {
             let end = (start + ROWS_PER_TASK).min(rows.len());
             let pairs = (offsets[end] - offsets[start]) as usize;
@@ -145,14 +150,25 @@ impl NeighborList {
                 for i in first + local.start..first + local.end {
                     for &j in self.row(i) {
                         if keep(i, j as usize) {
-                            index_out[p] = j;
-                            value_out[p] = value(i, j as usize);
+                            index_out[p].write(j);
+                            value_out[p].write(value(i, j as usize));
                             p += 1;
                         }
                     }
                 }
-                debug_assert_eq!(p, index_out.len());
+                // The count pass kept the same pairs: the slices are full.
+                assert_eq!(
+                    p,
+                    index_out.len(),
+                    "keep must decide a pair alike in both passes"
+                );
             });
+        // SAFETY: the chunks' slices cover `0..pairs` without overlap, and
+        // each chunk wrote all of its slice (asserted above).
+        unsafe {
+            indices.set_len(pairs);
+            values.set_len(pairs);
+        }
         (NeighborList { offsets, indices }, values)
     }
 
@@ -169,16 +185,19 @@ impl NeighborList {
                 let rows = c * ROWS_PER_TASK..((c + 1) * ROWS_PER_TASK).min(n);
                 let mut ends = Vec::with_capacity(rows.len());
                 let pairs = self.row_start(rows.end) - self.row_start(rows.start);
-                let mut indices = vec![0u32; pairs];
+                let mut indices: Vec<u32> = Vec::with_capacity(pairs);
+                let slots = &mut indices.spare_capacity_mut()[..pairs];
                 let mut kept = 0;
                 for i in rows {
                     for &j in self.row(i) {
-                        indices[kept] = j;
+                        slots[kept].write(j);
                         kept += keep(i, j as usize) as usize;
                     }
                     ends.push(kept as u32);
                 }
-                indices.truncate(kept);
+                // SAFETY: every slot below `kept` was written when `kept`
+                // passed it (no zeroing pass over the candidates).
+                unsafe { indices.set_len(kept) };
                 (ends, indices, Vec::new())
             })
             .collect();
