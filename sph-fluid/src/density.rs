@@ -12,7 +12,7 @@ use rayon::prelude::*;
 use sph_core::kernel::CubicKernel;
 use sph_core::material::{Materials, VolumeFactors};
 use sph_core::neighborhoods::Neighborhoods;
-use sph_core::neighbors::NeighborList;
+use sph_core::neighbors::{offsets_of, NeighborList};
 use sph_core::particles::ParticleSystem;
 use sph_core::Vector3;
 use std::mem::MaybeUninit;
@@ -120,14 +120,9 @@ impl<'n> DensityPairs<'n> {
     ) -> Self {
         let n = particles.n_dynamic();
         let dynamic = &neighborhoods.dynamic;
-        let mut offsets = Vec::with_capacity(n + 1);
-        offsets.push(0u32);
-        let mut total = 0u32;
-        for i in 0..n {
-            total += (dynamic.row(i).len() - skipped_neighbors(particles, dynamic, i)) as u32;
-            offsets.push(total);
-        }
-        let pairs = total as usize;
+        let offsets =
+            offsets_of((0..n).map(|i| seen_neighbors(particles, neighborhoods, i).len() as u32));
+        let pairs = offsets[n] as usize;
         let mut out = DensityPairs {
             density_hat: vec![0.0; n],
             neighbors: dynamic,
@@ -176,18 +171,21 @@ impl<'n> DensityPairs<'n> {
     }
 }
 
-/// How many of row `i`'s first neighbours it does not see: for a solid,
-/// its fluid neighbours (`f(s,i) = 0`), which the ascending row lists
-/// first; none for a fluid particle.
+/// The neighbours row `i` sees (`f(i,j)` stored, MODEL.md §2): all of a
+/// fluid particle's, a solid's solid ones (a solid does not see fluid,
+/// `f(s,i) = 0`), which its ascending row lists last.
 #[inline]
-fn skipped_neighbors(particles: &ParticleSystem, list: &NeighborList, i: usize) -> usize {
+fn seen_neighbors<'a>(
+    particles: &ParticleSystem,
+    neighborhoods: &'a Neighborhoods,
+    i: usize,
+) -> &'a [u32] {
     let nf = particles.n_fluid;
     if i < nf {
-        return 0;
+        neighborhoods.dynamic.row(i)
+    } else {
+        neighborhoods.split_row(i, nf).1
     }
-    let row = list.row(i);
-    debug_assert!(row.windows(2).all(|w| w[0] < w[1]), "row {i} not ascending");
-    row.partition_point(|&j| (j as usize) < nf)
 }
 
 /// Rows handled by one parallel task.
@@ -258,8 +256,8 @@ fn walk_row(
     };
     let mut rho = c_i * v0 * kernel.w0();
     let pairs = offsets[i] as usize - out.first_pair..offsets[i + 1] as usize - out.first_pair;
-    let row = neighborhoods.dynamic.row(i);
-    let seen = &row[row.len() - pairs.len()..];
+    let seen = seen_neighbors(particles, neighborhoods, i);
+    debug_assert_eq!(seen.len(), pairs.len());
     let grads = &mut out.grad[pairs.clone()];
     let backs = &mut out.back[pairs];
     for ((&j, g), b) in seen.iter().zip(grads).zip(backs) {

@@ -14,7 +14,7 @@ use rayon::prelude::*;
 use sph_core::block::{PairRows, PairScale};
 use sph_core::context::StepContext;
 use sph_core::neighborhoods::Neighborhoods;
-use sph_core::neighbors::NeighborList;
+use sph_core::neighbors::{offsets_of, NeighborList};
 use sph_core::particles::ParticleSystem;
 use sph_core::Vector3;
 
@@ -41,13 +41,7 @@ impl FluidSolidPairs {
             .into_par_iter()
             .map(|i| neighborhoods.split_row(i, nf).1.len() as u32)
             .collect();
-        let mut offsets = Vec::with_capacity(nf + 1);
-        offsets.push(0u32);
-        let mut total = 0u32;
-        for c in counts {
-            total += c;
-            offsets.push(total);
-        }
+        let offsets = offsets_of(counts.into_iter());
         let nf32 = nf as u32;
         let indices: Vec<u32> = (0..nf)
             .into_par_iter()

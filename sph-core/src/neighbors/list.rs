@@ -118,14 +118,8 @@ impl NeighborList {
             .into_par_iter()
             .map(|i| self.row(i).iter().filter(|&&j| keep(i, j as usize)).count() as u32)
             .collect();
-        let mut offsets = Vec::with_capacity(counts.len() + 1);
-        offsets.push(0u32);
-        let mut total = 0u32;
-        for c in counts {
-            total += c;
-            offsets.push(total);
-        }
-        let pairs = total as usize;
+        let offsets = offsets_of(counts.into_iter());
+        let pairs = offsets[offsets.len() - 1] as usize;
         // Filled below, every pair exactly once (no zeroing pass).
         let mut indices: Vec<u32> = Vec::with_capacity(pairs);
         let mut values: Vec<T> = Vec::with_capacity(pairs);
@@ -226,6 +220,19 @@ fn join_chunks<T: Copy + Send + Sync>(
     let indices = concat(&chunks.iter().map(|c| &c.1[..]).collect::<Vec<_>>());
     let values = concat(&chunks.iter().map(|c| &c.2[..]).collect::<Vec<_>>());
     (NeighborList { offsets, indices }, values)
+}
+
+/// Row offsets (`rows + 1` of them, from 0) of rows with `counts` pairs:
+/// their running sum.
+pub fn offsets_of(counts: impl ExactSizeIterator<Item = u32>) -> Vec<u32> {
+    let mut offsets = Vec::with_capacity(counts.len() + 1);
+    offsets.push(0u32);
+    let mut total = 0u32;
+    for c in counts {
+        total += c;
+        offsets.push(total);
+    }
+    offsets
 }
 
 /// The concatenation of `parts`, copied in parallel.

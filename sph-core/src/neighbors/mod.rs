@@ -14,7 +14,7 @@ mod verlet;
 pub use brute::BruteForce;
 pub use grid::UniformGrid;
 pub use kdtree::KdTreeSearch;
-pub use list::{concat, NeighborList};
+pub use list::{concat, offsets_of, NeighborList};
 pub use morton::morton_order;
 pub use verlet::{SkinnedSearch, DEFAULT_SKIN, MIN_CALLS_PER_SEARCH};
 
