@@ -114,6 +114,8 @@ pub struct Simulation {
     pub options: SimulationOptions,
     pub kernel: CubicKernel,
     density_params: DensityParams,
+    /// The solids' explicit viscosity (None when no solid material has one).
+    explicit_viscosity: Option<ExplicitViscosity>,
     /// The lists among dynamic particles and against the boundary, reused
     /// across steps within the skin.
     dynamic_lists: SkinnedSearch,
@@ -150,6 +152,7 @@ impl Simulation {
     pub fn new(world: World, options: SimulationOptions) -> Self {
         let kernel = CubicKernel::for_particle_radius(world.particle_radius);
         let density_params = DensityParams::new(kernel, world.particle_radius, &world.materials);
+        let explicit_viscosity = ExplicitViscosity::new(&world.materials);
         let mut particles = ParticleSystem::new(world.fluid, world.solid, world.boundary);
         let mut boundary_search = options.search.create();
         // Sort the boundary once for locality and index it; a static
@@ -186,6 +189,7 @@ impl Simulation {
             options,
             kernel,
             density_params,
+            explicit_viscosity,
             pressure: PressureSolver::default(),
             elastic: None,
             porous: None,
@@ -350,7 +354,7 @@ impl Simulation {
         let elastic = self.elastic.as_ref().map(|e| (e, &deformation[..]));
         let plan = SolvePlan::build(&ctx, elastic);
         let cg = self.solve_nonpressure(plan, dt)?;
-        if let Some(explicit) = ExplicitViscosity::new(&self.materials) {
+        if let Some(explicit) = &self.explicit_viscosity {
             // Streamed from the neighbourhoods after the solve, at the solved
             // velocities: nothing of it is held while the CG runs.
             let ctx = self.context(&neighborhoods, &pairs, porous.as_ref(), dt);
