@@ -1,5 +1,5 @@
 //! Storage of the rest kernel gradients `w_ij` of the elastic pairs
-//! ([`crate::rest`]), in single precision.
+//! ([`crate::rest`]), rounded to single precision.
 //!
 //! Solids are sampled on lattices, so the rest offsets `x⁰_i - x⁰_j`, and
 //! with them the gradients, take a few dozen distinct values (a few per
@@ -7,21 +7,26 @@
 //! kept once, as a palette, and each pair holds a 2-byte index into it:
 //! the elastic passes, which read every pair twice per CG iteration,
 //! stream 6 instead of 16 bytes per pair, and the values are bit for bit
-//! those of one vector per pair. Irregular samplings, with more distinct
-//! values than fit a small palette, keep one vector per pair.
+//! those of one vector per pair. The palette holds the single-precision
+//! values widened to double (exactly), so that the passes, which are
+//! bound by arithmetic rather than memory, do not widen them again for
+//! every pair (on Porous_Climb that made the two passes 24 % and 32 %
+//! faster). Irregular samplings, with more distinct values than fit a
+//! palette, keep one single-precision vector per pair.
 
 use nalgebra::Vector3;
 use std::collections::HashMap;
 
-/// Largest palette: 48 KB of values, so that the lookups stay in the
-/// nearest caches (a larger one would trade the streamed bytes for
-/// scattered reads).
+/// Largest palette: 96 KB of values, so that the lookups stay in the
+/// core's caches (a larger one would trade the streamed bytes for
+/// scattered reads); a lattice's few dozen values take a few hundred bytes.
 pub const MAX_PALETTE: usize = 4096;
 
 #[derive(Debug)]
 pub(crate) enum RestGradients {
     Palette {
-        values: Vec<Vector3<f32>>,
+        /// The distinct single-precision values, widened.
+        values: Vec<Vector3<f64>>,
         index: Vec<u16>,
     },
     PerPair(Vec<Vector3<f32>>),
@@ -37,7 +42,7 @@ impl Default for RestGradients {
 #[derive(Clone, Copy)]
 pub(crate) enum RowGradients<'a> {
     Palette {
-        values: &'a [Vector3<f32>],
+        values: &'a [Vector3<f64>],
         index: &'a [u16],
     },
     PerPair(&'a [Vector3<f32>]),
@@ -60,7 +65,7 @@ impl RestGradients {
                     }
                     let k = values.len() as u16;
                     slot.insert(key, k);
-                    values.push(*w);
+                    values.push(w.cast());
                     k
                 }
             };
@@ -91,12 +96,11 @@ impl RestGradients {
 
     /// Bytes held.
     pub(crate) fn memory_bytes(&self) -> usize {
-        let vector = std::mem::size_of::<Vector3<f32>>();
         match self {
             RestGradients::Palette { values, index } => {
-                values.capacity() * vector + index.capacity() * 2
+                values.capacity() * std::mem::size_of::<Vector3<f64>>() + index.capacity() * 2
             }
-            RestGradients::PerPair(w) => w.capacity() * vector,
+            RestGradients::PerPair(w) => w.capacity() * std::mem::size_of::<Vector3<f32>>(),
         }
     }
 }
@@ -108,7 +112,7 @@ mod tests {
     fn all(g: &RestGradients, len: usize) -> Vec<Vector3<f32>> {
         match g.row(0, len) {
             RowGradients::Palette { values, index } => {
-                index.iter().map(|&k| values[k as usize]).collect()
+                index.iter().map(|&k| values[k as usize].cast()).collect()
             }
             RowGradients::PerPair(w) => w.to_vec(),
         }
@@ -129,7 +133,8 @@ mod tests {
         // A row in the middle.
         match g.row(2, 3) {
             RowGradients::Palette { values, index } => {
-                let row: Vec<_> = index.iter().map(|&k| values[k as usize]).collect();
+                let row: Vec<Vector3<f32>> =
+                    index.iter().map(|&k| values[k as usize].cast()).collect();
                 assert_eq!(row, vec![a, c, b]);
             }
             _ => unreachable!(),

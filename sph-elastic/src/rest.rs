@@ -74,7 +74,7 @@ impl RestTopology {
         match self.kernel_gradient.row(self.list.row_start(i), row.len()) {
             RowGradients::Palette { values, index } => {
                 for (&j, &k) in row.iter().zip(index) {
-                    f(j as usize, values[k as usize].cast());
+                    f(j as usize, values[k as usize]);
                 }
             }
             RowGradients::PerPair(w) => {
