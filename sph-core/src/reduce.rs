@@ -29,6 +29,28 @@ pub fn sum_indexed(n: usize, f: impl Fn(usize) -> f64 + Sync) -> f64 {
     partial.iter().sum()
 }
 
+/// `Σ terms` in two partial sums, of the odd and of the even terms, added
+/// at the end. A neighbour sum whose terms are independent of each other is
+/// bound by the latency of one running sum (every addition waits for the
+/// one before), not by the arithmetic or the memory traffic of its terms;
+/// two sums halve that chain. The order of the additions is fixed, so the
+/// result is as deterministic as a plain sum (it rounds differently).
+#[inline]
+pub fn interleaved_sum<T>(mut terms: impl Iterator<Item = T>) -> T
+where
+    T: Default + std::ops::AddAssign + std::ops::Add<Output = T>,
+{
+    let (mut odd, mut even) = (T::default(), T::default());
+    while let Some(term) = terms.next() {
+        odd += term;
+        match terms.next() {
+            Some(term) => even += term,
+            None => break,
+        }
+    }
+    odd + even
+}
+
 /// The sums of per-chunk partial sums (several at once), added in chunk
 /// order: with chunks of [`CHUNK`] values the result does not depend on
 /// the thread count.
@@ -45,6 +67,27 @@ pub fn add_partials<const K: usize>(partials: &[[f64; K]]) -> [f64; K] {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn interleaved_sums_add_odd_and_even_terms_apart() {
+        assert_eq!(interleaved_sum(std::iter::empty::<f64>()), 0.0);
+        assert_eq!(interleaved_sum([2.5].into_iter()), 2.5);
+        let terms = [1e16, 1.0, -1e16, 1.0, 3.0];
+        // (1e16 - 1e16 + 3) + (1 + 1); a left-to-right sum loses the first
+        // one in 1e16 (its spacing there is 2): the order is the defined one.
+        assert_eq!(interleaved_sum(terms.into_iter()), 5.0);
+        assert_eq!(terms.iter().sum::<f64>(), 4.0);
+        let v = [
+            sph_core_vector(1.0),
+            sph_core_vector(2.0),
+            sph_core_vector(4.0),
+        ];
+        assert_eq!(interleaved_sum(v.into_iter()), sph_core_vector(7.0));
+    }
+
+    fn sph_core_vector(x: f64) -> nalgebra::Vector3<f64> {
+        nalgebra::Vector3::new(x, -x, 2.0 * x)
+    }
 
     #[test]
     fn sums_are_exact_and_independent_of_threads() {

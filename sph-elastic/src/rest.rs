@@ -36,6 +36,7 @@ use rayon::prelude::*;
 use sph_core::kernel::CubicKernel;
 use sph_core::neighbors::{NeighborList, NeighborSearch, SearchKind};
 use sph_core::particles::ParticleSystem;
+use sph_core::reduce::interleaved_sum;
 use std::sync::Arc;
 
 /// A kernel correction whose matrix has `|det| ≤` this is singular (the
@@ -85,13 +86,34 @@ impl RestTopology {
         }
     }
 
+    /// `Σ_j term(j, w_ij)` over the rest neighbours of row `i`, in two
+    /// interleaved partial sums ([`interleaved_sum`]): the sums of the
+    /// elastic passes wait on their running sum, not on their terms (on
+    /// Porous_Climb, timed in one run against one running sum, the
+    /// outer-product pass took 10-18 % less time, the force pass 6-20 %).
+    #[inline]
+    fn pair_sum<T>(&self, i: usize, term: impl Fn(usize, Vector3<f64>) -> T) -> T
+    where
+        T: Default + std::ops::AddAssign + std::ops::Add<Output = T>,
+    {
+        let row = self.list.row(i);
+        match self.kernel_gradient.row(self.list.row_start(i), row.len()) {
+            RowGradients::Palette { values, index } => interleaved_sum(
+                row.iter()
+                    .zip(index)
+                    .map(|(&j, &k)| term(j as usize, values[k as usize])),
+            ),
+            RowGradients::PerPair(w) => {
+                interleaved_sum(row.iter().zip(w).map(|(&j, w)| term(j as usize, w.cast())))
+            }
+        }
+    }
+
     /// `B_i(u) = Σ_j V̄_j u(j) ⊗ w_ij`: every rest-gradient sum of row `i`
     /// before its correction (`Σ_j u(j) ⊗ c_ij = B_i(u) L_iᵀ`).
     #[inline]
     pub(crate) fn outer_sum(&self, i: usize, u: impl Fn(usize) -> Vector3<f64>) -> Matrix3<f64> {
-        let mut sum = Matrix3::zeros();
-        self.for_each_pair(i, |j, w| sum += (u(j) * self.volume[j]) * w.transpose());
-        sum
+        self.pair_sum(i, |j, w| (u(j) * self.volume[j]) * w.transpose())
     }
 
     /// `Σ_j u_j ⊗ w_ij` over row `i` for values already weighted by their
@@ -99,17 +121,13 @@ impl RestTopology {
     /// v_i ⊗ σ_i` needs no per-pair volume or difference.
     #[inline]
     pub(crate) fn weighted_outer_sum(&self, i: usize, u: &[Vector3<f64>]) -> Matrix3<f64> {
-        let mut sum = Matrix3::zeros();
-        self.for_each_pair(i, |j, w| sum += u[j] * w.transpose());
-        sum
+        self.pair_sum(i, |j, w| u[j] * w.transpose())
     }
 
     /// `Σ_j Z_j w_ij` over row `i`.
     #[inline]
     pub(crate) fn weighted_sum(&self, i: usize, z: &[Matrix3<f64>]) -> Vector3<f64> {
-        let mut sum = Vector3::zeros();
-        self.for_each_pair(i, |j, w| sum += z[j] * w);
-        sum
+        self.pair_sum(i, |j, w| z[j] * w)
     }
 }
 
