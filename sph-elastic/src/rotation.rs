@@ -74,19 +74,29 @@ pub fn extract_rotation(
 /// The step `φ` in the frame of `R`, from `M = Rᵀ A`: Newton's where it
 /// climbs (see the module documentation), else Müller's.
 fn rotation_step(m: &Matrix3<f64>) -> Vector3<f64> {
-    let gradient = Vector3::new(
-        m[(2, 1)] - m[(1, 2)],
-        m[(0, 2)] - m[(2, 0)],
-        m[(1, 0)] - m[(0, 1)],
-    );
+    let gradient = gradient(m);
     let trace = m.trace();
-    let jacobian = Matrix3::identity() * trace - m;
+    let jacobian = negative_jacobian(m);
     if climbs(&jacobian, trace) {
         if let Some(inverse) = jacobian.try_inverse() {
             return inverse * gradient;
         }
     }
     gradient / (trace.abs() + 1e-9)
+}
+
+/// `g = Σ_c e_c × M e_c`: the gradient of `tr(Rᵀ A)` under `R ← R exp(φ)`.
+fn gradient(m: &Matrix3<f64>) -> Vector3<f64> {
+    Vector3::new(
+        m[(2, 1)] - m[(1, 2)],
+        m[(0, 2)] - m[(2, 0)],
+        m[(1, 0)] - m[(0, 1)],
+    )
+}
+
+/// `tr(M) I - M`: minus the Jacobian of [`gradient`] in `φ`.
+fn negative_jacobian(m: &Matrix3<f64>) -> Matrix3<f64> {
+    Matrix3::identity() * m.trace() - m
 }
 
 /// Whether the symmetric part of `j` is positive definite with the margin
@@ -141,21 +151,12 @@ mod tests {
         assert!(angle_between(&r, q.matrix()) < 1e-5);
     }
 
-    /// `g(M)` of the module documentation, as the solver computes it.
-    fn gradient(m: &Matrix3<f64>) -> Vector3<f64> {
-        Vector3::new(
-            m[(2, 1)] - m[(1, 2)],
-            m[(0, 2)] - m[(2, 0)],
-            m[(1, 0)] - m[(0, 1)],
-        )
-    }
-
     #[test]
     fn the_newton_jacobian_is_the_derivative_of_the_gradient() {
         // A general (non-symmetric) M near the identity; R ← R exp(φ)
         // turns M = Rᵀ A into exp(-φ) M.
         let m = Matrix3::new(1.1, 0.2, -0.3, 0.05, 0.9, 0.15, 0.25, -0.1, 1.2);
-        let jacobian = Matrix3::identity() * m.trace() - m;
+        let jacobian = negative_jacobian(&m);
         let eps = 1e-6;
         for k in 0..3 {
             let phi = Vector3::ith(k, eps);
