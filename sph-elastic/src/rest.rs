@@ -90,7 +90,7 @@ impl RestTopology {
     /// interleaved partial sums ([`interleaved_sum`]): the sums of the
     /// elastic passes wait on their running sum, not on their terms (on
     /// Porous_Climb, timed in one run against one running sum, the
-    /// outer-product pass took 10-18 % less time, the force pass 6-20 %).
+    /// outer-product pass took 9-18 % less time, the force pass 2-20 %).
     #[inline]
     fn pair_sum<T>(&self, i: usize, term: impl Fn(usize, Vector3<f64>) -> T) -> T
     where
