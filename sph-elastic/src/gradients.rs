@@ -11,8 +11,9 @@
 //! values widened to double (exactly), so that the passes, which are
 //! bound by arithmetic rather than memory, do not widen them again for
 //! every pair (on Porous_Climb, timed in one run, that made the force
-//! pass 24-35 % and the outer-product pass 32 % faster). Irregular samplings, with more distinct values than fit a
-//! palette, keep one single-precision vector per pair.
+//! pass 24-35 % and the outer-product pass 32 % faster). Irregular
+//! samplings, with more distinct values than fit a palette, keep one
+//! single-precision vector per pair.
 
 use nalgebra::Vector3;
 use std::collections::HashMap;

@@ -115,7 +115,9 @@ fn climbs(j: &Matrix3<f64>, trace: f64) -> bool {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use nalgebra::{Rotation3, Vector3};
+    use nalgebra::Rotation3;
+    use rand::rngs::StdRng;
+    use rand::{Rng, SeedableRng};
 
     fn angle_between(a: &UnitQuaternion<f64>, b: &Matrix3<f64>) -> f64 {
         let b = UnitQuaternion::from_matrix(b);
@@ -187,20 +189,15 @@ mod tests {
 
     #[test]
     fn agrees_with_the_polar_decomposition_by_svd() {
-        let mut rng_state = 7u64;
-        let mut uniform = || {
-            // A small linear congruential generator: no extra dependency.
-            rng_state = rng_state
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            (rng_state >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
-        };
+        let mut rng = StdRng::seed_from_u64(7);
+        let mut tested = 0;
         for _ in 0..20 {
+            // A stretch and shear of up to 0.4 about the identity, turned by up
+            // to 2·√3 rad, from the identity as the guess.
+            let mut uniform = || rng.gen_range(-1.0..1.0);
             let a = Matrix3::from_fn(|i, j| if i == j { 1.0 } else { 0.0 } + 0.4 * uniform());
-            let a =
-                Rotation3::from_scaled_axis(Vector3::new(uniform(), uniform(), uniform()) * 2.0)
-                    .matrix()
-                    * a;
+            let axis = Vector3::new(uniform(), uniform(), uniform()) * 2.0;
+            let a = Rotation3::from_scaled_axis(axis).matrix() * a;
             if a.determinant() <= 0.1 {
                 continue;
             }
@@ -210,7 +207,9 @@ mod tests {
             let steps = extract_rotation(&a, &mut r, 100);
             assert!(steps < 100, "did not converge for {a}");
             assert!(angle_between(&r, &polar) < 1e-9, "{a}");
+            tested += 1;
         }
+        assert!(tested >= 15, "only {tested} deformations with det > 0.1");
     }
 
     #[test]
