@@ -4,7 +4,9 @@
 
 use clap::{Args, CommandFactory, Parser, Subcommand, ValueEnum};
 use sph_core::world::SolveMode;
-use sph_solve::{DEFAULT_NEIGHBOR_SKIN, DEFAULT_PRECONDITIONER_REFRESH};
+use sph_solve::{
+    DEFAULT_NEIGHBOR_SKIN, DEFAULT_PRECONDITIONER_REFRESH, DEFAULT_PRESSURE_PAIRS_HELD_BYTES,
+};
 use std::path::PathBuf;
 
 /// The scene `sph` runs when no subcommand is given.
@@ -234,6 +236,12 @@ pub struct BenchArgs {
     /// solves (1: every step; the solution meets the same tolerance).
     #[arg(long, value_name = "N", default_value_t = DEFAULT_PRECONDITIONER_REFRESH as u64, value_parser = clap::value_parser!(u64).range(1..), help_heading = "Run")]
     pub preconditioner_refresh: u64,
+
+    /// Largest pressure pair data in MiB built with the densities and held
+    /// through the non-pressure solve; larger ones are built after it by a
+    /// walk of their own, which lowers the step's memory peak (0: always).
+    #[arg(long, value_name = "MIB", default_value_t = (DEFAULT_PRESSURE_PAIRS_HELD_BYTES >> 20) as u64, help_heading = "Run")]
+    pub pressure_pairs_held_mib: u64,
 
     /// Also write the Markdown report to this file.
     #[arg(long, value_name = "FILE.md", help_heading = "Output")]

@@ -82,16 +82,33 @@ impl CubicKernel {
     pub fn w_and_grad(&self, x: &Vector3<f64>) -> (f64, Vector3<f64>) {
         let r2 = x.norm_squared();
         let r = r2.sqrt();
-        (self.w(r), self.grad_at(x, r2, r))
+        (self.w(r), x * self.grad_scale_at(r2, r))
+    }
+
+    /// `(W(x), c)` with `∇W(x) = c x` (`c = W'(r)/r`; zero at `x = 0` and
+    /// outside the support), from one square root: `x * c` is bitwise
+    /// [`Self::grad`]`(x)`. A pair's gradient kept as the scalar `c` costs a
+    /// third of the vector's memory.
+    #[inline]
+    pub fn w_and_grad_scale(&self, x: &Vector3<f64>) -> (f64, f64) {
+        let r2 = x.norm_squared();
+        let r = r2.sqrt();
+        (self.w(r), self.grad_scale_at(r2, r))
     }
 
     /// `∇W(x)` given `r2 = |x|²` and `r = √r2`.
     #[inline]
     fn grad_at(&self, x: &Vector3<f64>, r2: f64, r: f64) -> Vector3<f64> {
+        x * self.grad_scale_at(r2, r)
+    }
+
+    /// `W'(r)/r` given `r2 = r²`: zero at `r = 0` and outside the support.
+    #[inline]
+    fn grad_scale_at(&self, r2: f64, r: f64) -> f64 {
         if r2 <= 1e-24 * self.h * self.h || r2 > self.h * self.h {
-            return Vector3::zeros();
+            return 0.0;
         }
-        x * (self.grad_factor(r) / r)
+        self.grad_factor(r) / r
     }
 
     /// The weight `w ≥ 0` of the kernel form of Weiler et al. 2018 used by
@@ -215,6 +232,8 @@ mod tests {
             Vector3::new(0.2, 0.0, 0.0),
         ] {
             assert_eq!(kernel.w_and_grad(&x), (kernel.w_vec(&x), kernel.grad(&x)));
+            let (w, scale) = kernel.w_and_grad_scale(&x);
+            assert_eq!((w, x * scale), (kernel.w_vec(&x), kernel.grad(&x)));
         }
     }
 

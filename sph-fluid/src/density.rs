@@ -1,21 +1,17 @@
 //! Normalised densities with overlapping phases (MODEL.md §2) and the
 //! per-pair data the pressure solve reuses.
 //!
-//! `ρ̂_i = c_i V⁰ W_0 + Σ_j f(i,j) V⁰ W_ij + Σ_b V_b W_ib`. One walk over the
-//! neighbourhoods computes the densities and stores, for every pair a
-//! particle sees (all of a fluid particle's, a solid's solid neighbours),
-//! the scaled gradient `f(i,j) V⁰ ∇W_ij` and the back factor
-//! `f(j,i) ρ⁰_j / ρ⁰_i`, so that the pressure iterations never evaluate the
-//! kernel again.
+//! `ρ̂_i = c_i V⁰ W_0 + Σ_j f(i,j) V⁰ W_ij + Σ_b V_b W_ib`, over the pairs a
+//! particle sees (all of a fluid particle's, a solid's solid neighbours).
+//! The volume factors `f(i,j)` of a pair come from [`DensityParams`], the
+//! one place the pressure solve's pair data take them from too.
 
 use rayon::prelude::*;
 use sph_core::kernel::CubicKernel;
 use sph_core::material::{Materials, VolumeFactors};
 use sph_core::neighborhoods::Neighborhoods;
-use sph_core::neighbors::{offsets_of, NeighborList};
 use sph_core::particles::ParticleSystem;
 use sph_core::Vector3;
-use std::mem::MaybeUninit;
 
 /// What the density walk needs besides the particles.
 #[derive(Clone, Debug)]
@@ -69,113 +65,122 @@ impl DensityParams {
     }
 }
 
-/// Densities of one step and the pair data for the pressure solve.
-///
-/// The pairs are those of the step's dynamic neighbour list (whose rows are
-/// sorted ascending, fluid before solid, [`NeighborList`]): a fluid row keeps
-/// all its neighbours, a solid row its solid ones (a solid does not see
-/// fluid, `f(s,i) = 0`), so a row's pairs are a suffix of its list row and
-/// need no index array of their own. A pair with `f(i,j) = 0` (a fully
-/// porous material) keeps a zero gradient and back factor, which add
-/// nothing to any sum.
-#[derive(Clone, Debug)]
-pub struct DensityPairs<'n> {
+/// The densities of one step's positions, with the boundary's part of the
+/// pressure solve's sums, which the same kernel evaluations give (a
+/// boundary pair's gradient is never stored).
+#[derive(Clone, Debug, Default)]
+pub struct Densities {
     /// `ρ̂_i` per dynamic particle.
     pub density_hat: Vec<f64>,
-    /// The step's neighbour list among dynamic particles.
-    pub(crate) neighbors: &'n NeighborList,
-    /// Start of row `i`'s pairs in `grad` and `back` (`n + 1` entries).
-    pub(crate) offsets: Vec<u32>,
-    /// `f(i,j) V⁰ ∇W_ij` per pair, in single precision: the pressure
-    /// iterations stream these every pass (memory-bound), and their relative
-    /// rounding (6e-8) is far below the 5e-4 density tolerance.
-    pub(crate) grad: Vec<Vector3<f32>>,
-    /// `f(j,i) ρ⁰_j/ρ⁰_i` per pair (single precision, as `grad`).
-    pub(crate) back: Vec<f32>,
     /// `Σ_b V_b ∇W_ib` per dynamic particle.
     pub boundary_grad: Vec<Vector3<f64>>,
     /// `Σ_b V_b v_b·∇W_ib` per dynamic particle (zero for static boundaries).
     pub boundary_flux: Vec<f64>,
 }
 
-impl<'n> DensityPairs<'n> {
-    /// Row `i`'s neighbours with their `f(i,j) V⁰ ∇W_ij` and back factors.
-    #[inline]
-    pub fn row(&self, i: usize) -> (&[u32], &[Vector3<f32>], &[f32]) {
-        let pairs = self.offsets[i] as usize..self.offsets[i + 1] as usize;
-        let row = self.neighbors.row(i);
-        let neighbors = &row[row.len() - pairs.len()..];
-        (neighbors, &self.grad[pairs.clone()], &self.back[pairs])
-    }
-
-    /// One fused walk over `neighborhoods` (MODEL.md §2), in parallel over
-    /// chunks of rows, writing every row's values straight into its place
-    /// in the final arrays (no chunk buffers and no copy). Each row's pair
-    /// count is its list row's length less, for a solid row, its fluid
-    /// neighbours: found by bisection in the sorted row.
-    pub fn compute(
-        particles: &ParticleSystem,
-        neighborhoods: &'n Neighborhoods,
-        params: &DensityParams,
-    ) -> Self {
-        let n = particles.n_dynamic();
-        let dynamic = &neighborhoods.dynamic;
-        let offsets =
-            offsets_of((0..n).map(|i| seen_neighbors(particles, neighborhoods, i).len() as u32));
-        let pairs = offsets[n] as usize;
-        let mut out = DensityPairs {
+impl Densities {
+    /// Zeroed, for `n` particles.
+    pub(crate) fn zeros(n: usize) -> Self {
+        Self {
             density_hat: vec![0.0; n],
-            neighbors: dynamic,
-            offsets: Vec::new(),
-            // Filled below, every pair exactly once (no zeroing pass).
-            grad: Vec::with_capacity(pairs),
-            back: Vec::with_capacity(pairs),
             boundary_grad: vec![Vector3::zeros(); n],
             boundary_flux: vec![0.0; n],
-        };
-        {
-            // Disjoint slices of the outputs, one set per chunk of rows.
-            let mut tasks = Vec::with_capacity(n.div_ceil(ROWS_PER_CHUNK));
-            let mut rest = RowsOut {
-                first_row: 0,
-                first_pair: 0,
-                density: &mut out.density_hat,
-                boundary_grad: &mut out.boundary_grad,
-                boundary_flux: &mut out.boundary_flux,
-                grad: &mut out.grad.spare_capacity_mut()[..pairs],
-                back: &mut out.back.spare_capacity_mut()[..pairs],
-            };
-            while !rest.density.is_empty() {
-                let rows = ROWS_PER_CHUNK.min(rest.density.len());
-                let end = rest.first_row + rows;
-                let pairs = (offsets[end] - offsets[rest.first_row]) as usize;
-                let (head, tail) = rest.split(rows, pairs);
-                tasks.push(head);
-                rest = tail;
-            }
-            tasks.into_par_iter().for_each(|mut task| {
-                for i in task.first_row..task.first_row + task.density.len() {
-                    walk_row(particles, neighborhoods, params, i, &offsets, &mut task);
-                }
+        }
+    }
+
+    /// `ρ̂_i` (MODEL.md §2) and the boundary sums, in parallel over rows,
+    /// without pair data (see [`crate::PressurePairs::with_densities`] for
+    /// the walk that stores them too).
+    pub fn compute(
+        particles: &ParticleSystem,
+        neighborhoods: &Neighborhoods,
+        params: &DensityParams,
+    ) -> Self {
+        let mut out = Self::zeros(particles.n_dynamic());
+        out.density_hat
+            .par_iter_mut()
+            .zip(out.boundary_grad.par_iter_mut())
+            .zip(out.boundary_flux.par_iter_mut())
+            .enumerate()
+            .with_min_len(ROWS_PER_TASK)
+            .for_each(|(i, ((rho, boundary_grad), boundary_flux))| {
+                let pairs = row_pairs(particles, neighborhoods, params, i, |_, _, _, _| {});
+                (*rho, *boundary_grad, *boundary_flux) =
+                    row_boundary(particles, neighborhoods, params, i, pairs);
             });
-        }
-        // SAFETY: the rows' pair ranges `offsets[i]..offsets[i + 1]` cover
-        // `0..pairs` without overlap, and `walk_row` wrote every pair of
-        // its row (its seen neighbours and its range have the same length).
-        unsafe {
-            out.grad.set_len(pairs);
-            out.back.set_len(pairs);
-        }
-        out.offsets = offsets;
         out
     }
+}
+
+/// `c_i V⁰ W_0 + Σ_j f(i,j) V⁰ W_ij` over row `i`'s seen pairs, handing
+/// each pair's place in the row, `f(i,j)`, back factor `f(j,i) ρ⁰_j/ρ⁰_i`
+/// and gradient scale `c_ij` (`∇W_ij = c_ij x_ij`,
+/// [`CubicKernel::w_and_grad_scale`]) to `visit`: the one place a pair's
+/// factors and kernel are evaluated. (A caller that ignores the sum or the
+/// gradients lets the compiler drop their arithmetic.)
+#[inline(always)]
+pub(crate) fn row_pairs(
+    particles: &ParticleSystem,
+    neighborhoods: &Neighborhoods,
+    params: &DensityParams,
+    i: usize,
+    mut visit: impl FnMut(usize, f64, f64, f64),
+) -> f64 {
+    let set = &particles.dynamic;
+    let kernel = params.kernel;
+    let v0 = params.volume0;
+    let xi = set.position[i];
+    let c_i = if i < particles.n_fluid {
+        1.0
+    } else {
+        params.factors.self_factor(set.material[i])
+    };
+    let mut rho = c_i * v0 * kernel.w0();
+    for (k, &j) in seen_neighbors(particles, neighborhoods, i)
+        .iter()
+        .enumerate()
+    {
+        let j = j as usize;
+        let (f, back) = params.pair_factors(particles, i, j);
+        let (w, grad_scale) = kernel.w_and_grad_scale(&(xi - set.position[j]));
+        rho += f * v0 * w;
+        visit(k, f, back, grad_scale);
+    }
+    rho
+}
+
+/// `ρ̂_i` from `pairs` (the sum of [`row_pairs`]) plus the boundary's
+/// `Σ_b V_b W_ib`, with `Σ_b V_b ∇W_ib` and `Σ_b V_b v_b·∇W_ib`.
+#[inline]
+pub(crate) fn row_boundary(
+    particles: &ParticleSystem,
+    neighborhoods: &Neighborhoods,
+    params: &DensityParams,
+    i: usize,
+    pairs: f64,
+) -> (f64, Vector3<f64>, f64) {
+    let boundary = &particles.boundary;
+    let kernel = params.kernel;
+    let xi = particles.dynamic.position[i];
+    let mut rho = pairs;
+    let mut grad_sum = Vector3::zeros();
+    let mut flux = 0.0;
+    for &b in neighborhoods.boundary.row(i) {
+        let b = b as usize;
+        let (w, grad) = kernel.w_and_grad(&(xi - boundary.position[b]));
+        rho += boundary.volume[b] * w;
+        let g = grad * boundary.volume[b];
+        grad_sum += g;
+        flux += boundary.velocity[b].dot(&g);
+    }
+    (rho, grad_sum, flux)
 }
 
 /// The neighbours row `i` sees (`f(i,j)` stored, MODEL.md §2): all of a
 /// fluid particle's, a solid's solid ones (a solid does not see fluid,
 /// `f(s,i) = 0`), which its ascending row lists last.
 #[inline]
-fn seen_neighbors<'a>(
+pub(crate) fn seen_neighbors<'a>(
     particles: &ParticleSystem,
     neighborhoods: &'a Neighborhoods,
     i: usize,
@@ -188,104 +193,11 @@ fn seen_neighbors<'a>(
     }
 }
 
-/// Rows handled by one parallel task.
-const ROWS_PER_CHUNK: usize = 512;
-
-/// The output slices of a run of rows starting at `first_row`, whose pairs
-/// start at flat index `first_pair`.
-struct RowsOut<'a> {
-    first_row: usize,
-    first_pair: usize,
-    density: &'a mut [f64],
-    boundary_grad: &'a mut [Vector3<f64>],
-    boundary_flux: &'a mut [f64],
-    grad: &'a mut [MaybeUninit<Vector3<f32>>],
-    back: &'a mut [MaybeUninit<f32>],
-}
-
-impl<'a> RowsOut<'a> {
-    /// The first `rows` rows (with their `pairs` pairs) and the rest.
-    fn split(self, rows: usize, pairs: usize) -> (Self, Self) {
-        let (density, density_rest) = self.density.split_at_mut(rows);
-        let (boundary_grad, boundary_grad_rest) = self.boundary_grad.split_at_mut(rows);
-        let (boundary_flux, boundary_flux_rest) = self.boundary_flux.split_at_mut(rows);
-        let (grad, grad_rest) = self.grad.split_at_mut(pairs);
-        let (back, back_rest) = self.back.split_at_mut(pairs);
-        (
-            RowsOut {
-                first_row: self.first_row,
-                first_pair: self.first_pair,
-                density,
-                boundary_grad,
-                boundary_flux,
-                grad,
-                back,
-            },
-            RowsOut {
-                first_row: self.first_row + rows,
-                first_pair: self.first_pair + pairs,
-                density: density_rest,
-                boundary_grad: boundary_grad_rest,
-                boundary_flux: boundary_flux_rest,
-                grad: grad_rest,
-                back: back_rest,
-            },
-        )
-    }
-}
-
-/// The density and pair data of row `i`, written into `out` (the row's
-/// pairs at `offsets[i]..`: the suffix of its list row that it sees).
-fn walk_row(
-    particles: &ParticleSystem,
-    neighborhoods: &Neighborhoods,
-    params: &DensityParams,
-    i: usize,
-    offsets: &[u32],
-    out: &mut RowsOut,
-) {
-    let set = &particles.dynamic;
-    let boundary = &particles.boundary;
-    let kernel = params.kernel;
-    let v0 = params.volume0;
-    let xi = set.position[i];
-    let c_i = if i < particles.n_fluid {
-        1.0
-    } else {
-        params.factors.self_factor(set.material[i])
-    };
-    let mut rho = c_i * v0 * kernel.w0();
-    let pairs = offsets[i] as usize - out.first_pair..offsets[i + 1] as usize - out.first_pair;
-    let seen = seen_neighbors(particles, neighborhoods, i);
-    debug_assert_eq!(seen.len(), pairs.len());
-    let grads = &mut out.grad[pairs.clone()];
-    let backs = &mut out.back[pairs];
-    for ((&j, g), b) in seen.iter().zip(grads).zip(backs) {
-        let j = j as usize;
-        let (f, back) = params.pair_factors(particles, i, j);
-        let (w, grad) = kernel.w_and_grad(&(xi - set.position[j]));
-        rho += f * v0 * w;
-        g.write((grad * (f * v0)).cast::<f32>());
-        b.write(back as f32);
-    }
-    let mut gb = Vector3::zeros();
-    let mut flux = 0.0;
-    for &b in neighborhoods.boundary.row(i) {
-        let b = b as usize;
-        let (w, grad) = kernel.w_and_grad(&(xi - boundary.position[b]));
-        rho += boundary.volume[b] * w;
-        let g = grad * boundary.volume[b];
-        gb += g;
-        flux += boundary.velocity[b].dot(&g);
-    }
-    let local = i - out.first_row;
-    out.density[local] = rho;
-    out.boundary_grad[local] = gb;
-    out.boundary_flux[local] = flux;
-}
+/// Rows per parallel task (rayon's split no finer).
+const ROWS_PER_TASK: usize = 512;
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
     use sph_core::material::{Material, MaterialKind, SolidParams};
     use sph_core::neighbors::BruteForce;
@@ -293,12 +205,10 @@ mod tests {
 
     /// Fluid overlapping two touching solid objects, one of a material
     /// with compressible pores and one fully porous (`f = 0` for fluid
-    /// seeing it), on a floor: every row's pairs are, in order, its list
-    /// neighbours with `f(i,j) > 0` plus the zero-factor ones a fluid row
-    /// keeps, with exactly the gradient and back factor of
-    /// [`DensityParams::pair_factors`], and the densities are the direct sums.
-    #[test]
-    fn pairs_are_the_seen_neighbours_with_their_factors_and_densities_the_direct_sums() {
+    /// seeing it), on a floor moving along x: every kind of pair a density
+    /// or pressure pair walk meets. The fluid moves, so that velocity
+    /// differences are not zero.
+    pub(crate) fn overlapping_phases() -> (ParticleSystem, Neighborhoods, DensityParams) {
         let r = 0.05;
         let solid = |porosity: f64, compressible: bool| Material {
             name: format!("solid {porosity}"),
@@ -327,6 +237,9 @@ mod tests {
             let (material, object) = if i < 3 { (1, 1) } else { (2, 2) };
             solids.push(material, object, lattice(i, j, k), 1.0);
         }
+        for (k, v) in fluid.velocity.iter_mut().enumerate() {
+            *v = Vector3::new((k % 5) as f64, -((k % 3) as f64), 0.5) * 0.1;
+        }
         let mut boundary = BoundarySet::default();
         for (i, k) in (0..6).flat_map(|i| (0..4).map(move |k| (i, k))) {
             boundary
@@ -348,43 +261,41 @@ mod tests {
         let neighborhoods =
             Neighborhoods::find(&particles, kernel.h(), &mut search, Some(&boundary_search));
         let params = DensityParams::new(kernel, r, &materials);
-        let pairs = DensityPairs::compute(&particles, &neighborhoods, &params);
+        (particles, neighborhoods, params)
+    }
 
+    /// The densities are the direct sums over every list neighbour with its
+    /// volume factor (a solid's fluid neighbours have `f = 0`) and the
+    /// boundary, and the scene has solids that are compressed by the fluid
+    /// they hold (so the factors matter).
+    #[test]
+    fn densities_are_the_direct_sums_with_the_volume_factors() {
+        let (particles, neighborhoods, params) = overlapping_phases();
+        let kernel = params.kernel;
+        let Densities {
+            density_hat,
+            boundary_grad,
+            boundary_flux,
+        } = Densities::compute(&particles, &neighborhoods, &params);
         let set = &particles.dynamic;
         let nf = particles.n_fluid;
-        let (mut fluid_pairs, mut zero_pairs, mut solid_pairs) = (0, 0, 0);
+        let mut unseen_fluid = 0;
         for i in 0..particles.n_dynamic() {
-            let (neighbors, grads, backs) = pairs.row(i);
-            let expected: Vec<u32> = neighborhoods
-                .dynamic
-                .row(i)
-                .iter()
-                .copied()
-                .filter(|&j| i < nf || j as usize >= nf)
-                .collect();
-            assert_eq!(neighbors, &expected[..], "row {i}");
             let c_i = if i < nf {
                 1.0
             } else {
                 params.factors.self_factor(set.material[i])
             };
             let mut rho = c_i * params.volume0 * kernel.w0();
-            for ((&j, g), &back) in neighbors.iter().zip(grads).zip(backs) {
+            for &j in neighborhoods.dynamic.row(i) {
                 let j = j as usize;
-                let (f, expected_back) = params.pair_factors(&particles, i, j);
                 let x = set.position[i] - set.position[j];
-                let expected_grad = (kernel.grad(&x) * (f * params.volume0)).cast::<f32>();
-                assert_eq!(*g, expected_grad, "pair ({i}, {j})");
-                assert_eq!(back, expected_back as f32, "pair ({i}, {j})");
-                rho += f * params.volume0 * kernel.w_vec(&x);
-                match (i < nf, f > 0.0) {
-                    (true, true) => fluid_pairs += 1,
-                    (true, false) => zero_pairs += 1,
-                    (false, _) => {
-                        assert!(f > 0.0);
-                        solid_pairs += 1
-                    }
+                if i >= nf && j < nf {
+                    unseen_fluid += 1;
+                    continue;
                 }
+                let (f, _) = params.pair_factors(&particles, i, j);
+                rho += f * params.volume0 * kernel.w_vec(&x);
             }
             for &b in neighborhoods.boundary.row(i) {
                 let b = b as usize;
@@ -392,13 +303,11 @@ mod tests {
                     * kernel.w_vec(&(set.position[i] - particles.boundary.position[b]));
             }
             assert!(
-                (pairs.density_hat[i] - rho).abs() <= 1e-12 * rho,
+                (density_hat[i] - rho).abs() <= 1e-12 * rho,
                 "ρ̂_{i} = {} vs {rho}",
-                pairs.density_hat[i]
+                density_hat[i]
             );
         }
-        // Every kind of pair occurs: seen, fully porous (kept at zero), and
-        // solid-solid within and across objects.
-        assert!(fluid_pairs > 0 && zero_pairs > 0 && solid_pairs > 0);
+        assert!(unseen_fluid > 0);
     }
 }

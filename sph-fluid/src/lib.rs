@@ -8,11 +8,13 @@
 pub mod density;
 pub mod explicit_viscosity;
 pub mod pressure;
+pub mod pressure_pairs;
 pub mod viscosity;
 
-pub use density::{DensityPairs, DensityParams};
+pub use density::{Densities, DensityParams};
 pub use explicit_viscosity::ExplicitViscosity;
 pub use pressure::{PressureReport, PressureSettings, PressureSolver};
+pub use pressure_pairs::PressurePairs;
 pub use viscosity::{
     viscosity_blocks, viscous_blocks, viscous_forces, BoundaryViscosityBlock, ViscosityBlock,
 };

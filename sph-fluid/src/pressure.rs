@@ -9,7 +9,8 @@
 //! (for fluid-solid pairs it differs from the exact Jacobi diagonal, which
 //! would drop the first sum's solid terms because `f(s,i) = 0`).
 
-use crate::density::DensityPairs;
+use crate::density::Densities;
+use crate::pressure_pairs::PressurePairs;
 use rayon::prelude::*;
 use sph_core::particles::ParticleSystem;
 use sph_core::reduce::CHUNK;
@@ -86,7 +87,8 @@ impl PressureSolver {
         *self = Self::default();
     }
 
-    /// Solve for `p̃` (warm-started from `particles.dynamic.pressure`) given the
+    /// Solve for `p̃` (warm-started from `particles.dynamic.pressure`) given
+    /// the step's pair data and densities (of its positions) and the
     /// velocities after the non-pressure forces and gravity, and leave the
     /// final pressure acceleration in [`PressureSolver::acceleration`]
     /// (zero for fixed particles). `material_count` sizes the per-material
@@ -94,7 +96,8 @@ impl PressureSolver {
     pub fn solve(
         &mut self,
         particles: &mut ParticleSystem,
-        pairs: &DensityPairs<'_>,
+        pairs: &PressurePairs<'_>,
+        densities: &Densities,
         dt: f64,
         settings: &PressureSettings,
         material_count: usize,
@@ -110,31 +113,33 @@ impl PressureSolver {
         }
         let set = &particles.dynamic;
         let velocity = &set.velocity;
+        let position = &set.position;
         let allowance = &set.compression_allowance;
         let dt2 = dt * dt;
 
         // Advected density and diagonal (MODEL.md §4).
-        let boundary_rows = &pairs.boundary_grad;
+        let boundary_rows = &densities.boundary_grad;
         self.source
             .par_iter_mut()
             .zip(self.alpha.par_iter_mut())
             .zip(self.gradient_sum.par_iter_mut())
             .enumerate()
             .for_each(|(i, ((s, alpha), gradient_sum))| {
-                let vi = velocity[i];
+                let (xi, vi) = (position[i], velocity[i]);
                 let mut div = 0.0;
                 let mut sum_sq = 0.0;
                 let mut sum = boundary_rows[i];
-                let (neighbors, gradients, _) = pairs.row(i);
-                for (g, &j) in gradients.iter().zip(neighbors) {
-                    let g: Vector3<f64> = g.cast();
-                    div += g.dot(&(vi - velocity[j as usize]));
+                let (neighbors, scales, _) = pairs.row(i);
+                for (&s, &j) in scales.iter().zip(neighbors) {
+                    let j = j as usize;
+                    let g = (xi - position[j]) * f64::from(s);
+                    div += g.dot(&(vi - velocity[j]));
                     sum_sq += g.norm_squared();
                     sum += g;
                 }
                 // Σ_b V_b (v_i - v_b)·∇W_ib = v_i·Σ_b V_b ∇W_ib - Σ_b V_b v_b·∇W_ib
-                let boundary_div = vi.dot(&boundary_rows[i]) - pairs.boundary_flux[i];
-                *s = 1.0 + allowance[i] - (pairs.density_hat[i] + dt * (div + boundary_div));
+                let boundary_div = vi.dot(&boundary_rows[i]) - densities.boundary_flux[i];
+                *s = 1.0 + allowance[i] - (densities.density_hat[i] + dt * (div + boundary_div));
                 let denom = dt2 * (sum_sq + sum.norm_squared());
                 *alpha = if denom > 0.0 { 1.0 / denom } else { 0.0 };
                 *gradient_sum = sum;
@@ -146,6 +151,7 @@ impl PressureSolver {
             .for_each(|p| *p *= settings.warm_start);
         let material = &particles.dynamic.material;
         let fixed = &particles.dynamic.fixed;
+        let position = &particles.dynamic.position;
         let mut report = PressureReport::default();
         let mut per_material = vec![([0.0f64; 2], 0usize); material_count];
         for m in material.iter() {
@@ -154,6 +160,7 @@ impl PressureSolver {
         loop {
             pressure_acceleration(
                 pressure,
+                position,
                 pairs,
                 &self.gradient_sum,
                 fixed,
@@ -178,10 +185,12 @@ impl PressureSolver {
                         //   = a_i·(gradient sum) - Σ_j g_ij·a_j,
                         // the pair sum kept per component (no reduction
                         // per pair).
-                        let (neighbors, gradients, _) = pairs.row(i);
+                        let (neighbors, scales, _) = pairs.row(i);
+                        let xi = position[i];
                         let mut gathered = Vector3::zeros();
-                        for (g, &j) in gradients.iter().zip(neighbors) {
-                            gathered += g.cast::<f64>().component_mul(&acc[j as usize]);
+                        for (&s, &j) in scales.iter().zip(neighbors) {
+                            let j = j as usize;
+                            gathered += (xi - position[j]).component_mul(&acc[j]) * f64::from(s);
                         }
                         *ap = dt2 * (acc[i].dot(&gradient_sum[i]) - gathered.sum());
                         let deviation = *ap - source[i];
@@ -237,11 +246,12 @@ impl PressureSolver {
 
 /// `a_i = -Σ_j (p̃_i + f(j,i) (ρ⁰_j/ρ⁰_i) p̃_j) f(i,j) V⁰ ∇W_ij - p̃_i Σ_b V_b ∇W_ib`
 /// (MODEL.md §4), as `-(p̃_i G_i + Σ_j f(j,i) (ρ⁰_j/ρ⁰_i) p̃_j f(i,j) V⁰ ∇W_ij)`
-/// with `G_i = Σ_j f(i,j) V⁰ ∇W_ij + Σ_b V_b ∇W_ib` (`gradient_sum`); fixed
-/// particles get none.
+/// with `G_i = Σ_j f(i,j) V⁰ ∇W_ij + Σ_b V_b ∇W_ib` (`gradient_sum`) and
+/// `f(i,j) V⁰ ∇W_ij = s_ij (x_i - x_j)`; fixed particles get none.
 fn pressure_acceleration(
     pressure: &[f64],
-    pairs: &DensityPairs<'_>,
+    position: &[Vector3<f64>],
+    pairs: &PressurePairs<'_>,
     gradient_sum: &[Vector3<f64>],
     fixed: &[bool],
     out: &mut [Vector3<f64>],
@@ -251,10 +261,12 @@ fn pressure_acceleration(
             *a = Vector3::zeros();
             return;
         }
-        let (neighbors, gradients, back) = pairs.row(i);
+        let (neighbors, scales, back) = pairs.row(i);
+        let xi = position[i];
         let mut sum = gradient_sum[i] * pressure[i];
-        for ((g, &back), &j) in gradients.iter().zip(back).zip(neighbors) {
-            sum += g.cast::<f64>() * (f64::from(back) * pressure[j as usize]);
+        for ((&s, &back), &j) in scales.iter().zip(back).zip(neighbors) {
+            let j = j as usize;
+            sum += (xi - position[j]) * (f64::from(s) * f64::from(back) * pressure[j]);
         }
         *a = -sum;
     });
@@ -267,7 +279,7 @@ mod tests {
     use sph_core::particles::{BoundarySet, ParticleSet};
 
     /// Two fluid particles at rest and at rest density, one pair with
-    /// `f V⁰ ∇W_01 = g`, and a start with pressure only on particle 0: it
+    /// `f V⁰ ∇W_01 = s x_01 = g`, and a start with pressure only on particle 0: it
     /// pushes both apart, `(A p)_0 = (A p)_1 = -2 p̃ Δt² |g|²`, so nothing
     /// is compressed, and particle 0 (p > 0) is predicted `2 p̃ Δt² |g|²`
     /// below its target: the over-pressure, averaged over both, is
@@ -276,17 +288,20 @@ mod tests {
     fn over_pressure_of_a_pushing_start_is_exact_and_invisible_to_the_compression_error() {
         let mut fluid = ParticleSet::default();
         fluid.push(0, 0, Vector3::zeros(), 1.0);
-        fluid.push(0, 0, Vector3::new(0.01, 0.0, 0.0), 1.0);
+        fluid.push(0, 0, Vector3::new(0.01, -0.002, -0.001), 1.0);
         let mut particles =
             ParticleSystem::new(fluid, ParticleSet::default(), BoundarySet::default());
-        let g = Vector3::new(-3.0f32, 0.5, 0.25);
+        let scale = -300.0f32;
+        let g = (particles.dynamic.position[0] - particles.dynamic.position[1]) * f64::from(scale);
         let neighbors = NeighborList::from_rows(&[vec![1], vec![0]]);
-        let pairs = DensityPairs {
-            density_hat: vec![1.0, 1.0],
+        let pairs = PressurePairs {
             neighbors: &neighbors,
             offsets: vec![0, 1, 2],
-            grad: vec![g, -g],
+            scale: vec![scale, scale],
             back: vec![1.0, 1.0],
+        };
+        let densities = Densities {
+            density_hat: vec![1.0, 1.0],
             boundary_grad: vec![Vector3::zeros(); 2],
             boundary_flux: vec![0.0; 2],
         };
@@ -298,8 +313,8 @@ mod tests {
             max_error_percent: 0.05,
             warm_start: 1.0,
         };
-        let report = PressureSolver::default().solve(&mut particles, &pairs, dt, &settings, 1);
-        let g: Vector3<f64> = g.cast();
+        let report =
+            PressureSolver::default().solve(&mut particles, &pairs, &densities, dt, &settings, 1);
         let expected = 100.0 * start * dt * dt * g.norm_squared();
         assert_eq!(report.density_error_avg_percent, 0.0);
         assert!(
@@ -310,7 +325,8 @@ mod tests {
         // Pressure on both: each pushes the pair apart, `(A p)_i = -4 p̃ Δt²
         // |g|²` for both, and both have p > 0: four times the above.
         particles.dynamic.pressure = vec![start, start];
-        let report = PressureSolver::default().solve(&mut particles, &pairs, dt, &settings, 1);
+        let report =
+            PressureSolver::default().solve(&mut particles, &pairs, &densities, dt, &settings, 1);
         assert!((report.over_pressure_avg_percent - 4.0 * expected).abs() <= 1e-12 * expected);
     }
 }

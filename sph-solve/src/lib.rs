@@ -22,7 +22,8 @@ pub mod timers;
 pub mod warm_start;
 
 pub use simulation::{
-    Simulation, SimulationOptions, StepError, DEFAULT_NEIGHBOR_SKIN, DEFAULT_PRECONDITIONER_REFRESH,
+    Simulation, SimulationOptions, StepError, DEFAULT_NEIGHBOR_SKIN,
+    DEFAULT_PRECONDITIONER_REFRESH, DEFAULT_PRESSURE_PAIRS_HELD_BYTES,
 };
 pub use stats::{RunStats, StepReport};
 pub use timers::{PhaseKind, PhaseTimes};

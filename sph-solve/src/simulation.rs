@@ -21,7 +21,7 @@ use sph_core::world::{Settings, SolveMode, TimeStepControl, World};
 use sph_core::{Matrix3, Vector3};
 use sph_elastic::ElasticSolids;
 use sph_fluid::{
-    viscosity_blocks, DensityPairs, DensityParams, ExplicitViscosity, PressureSettings,
+    viscosity_blocks, Densities, DensityParams, ExplicitViscosity, PressurePairs, PressureSettings,
     PressureSolver,
 };
 use sph_porous::{buoyancy_block, coupling_blocks, needs_porous_fields, porous_fields_for};
@@ -34,6 +34,13 @@ pub const DEFAULT_NEIGHBOR_SKIN: f64 = sph_core::neighbors::DEFAULT_SKIN;
 
 /// Default [`SimulationOptions::preconditioner_refresh`].
 pub const DEFAULT_PRECONDITIONER_REFRESH: usize = 8;
+
+/// Default [`SimulationOptions::pressure_pairs_held_bytes`]: 64 MiB, about
+/// 4 million pairs. The small scenes, whose steps are short, keep the one
+/// walk (Porous_Float: 5.5 MB of pairs, the second walk measured at 0.6-1.0
+/// ms of a 12-14 ms step); the large ones, whose memory matters, do not hold
+/// 16 bytes per pair through the CG (docs/benchmarks.md, session 8).
+pub const DEFAULT_PRESSURE_PAIRS_HELD_BYTES: usize = 64 << 20;
 
 /// Choices that are not part of the scene.
 #[derive(Clone, Debug, PartialEq)]
@@ -54,6 +61,12 @@ pub struct SimulationOptions {
     /// the particles stay within the skin (0: search every step). The lists
     /// are exact either way; the skin trades search time for memory.
     pub neighbor_skin: f64,
+    /// Largest pressure pair data, in bytes ([`PressurePairs::bytes_at_most`]),
+    /// built in the density walk and held through the non-pressure solve;
+    /// larger ones are built after it by a walk of their own (a second
+    /// kernel evaluation per pair), so that the step's memory peak, in the
+    /// CG, does not hold them. 0: always after.
+    pub pressure_pairs_held_bytes: usize,
 }
 
 impl Default for SimulationOptions {
@@ -65,6 +78,7 @@ impl Default for SimulationOptions {
             preconditioner_refresh: DEFAULT_PRECONDITIONER_REFRESH,
             reorder_every: 25,
             neighbor_skin: DEFAULT_NEIGHBOR_SKIN,
+            pressure_pairs_held_bytes: DEFAULT_PRESSURE_PAIRS_HELD_BYTES,
         }
     }
 }
@@ -218,9 +232,11 @@ impl Simulation {
     /// so that output at t = 0 shows real values.
     pub fn refresh_fields(&mut self) {
         let neighborhoods = self.find_neighborhoods();
-        let pairs = DensityPairs::compute(&self.particles, &neighborhoods, &self.density_params);
-        self.porous = self.porous_fields(&neighborhoods, &pairs, 0.0).0;
-        self.density_hat = pairs.density_hat;
+        let densities = Densities::compute(&self.particles, &neighborhoods, &self.density_params);
+        self.porous = self
+            .porous_fields(&neighborhoods, &densities.density_hat, 0.0)
+            .0;
+        self.density_hat = densities.density_hat;
     }
 
     /// Δt for the next step (MODEL.md §5). The CFL speed is the largest of
@@ -343,12 +359,28 @@ impl Simulation {
         let fresh_neighbor_search = self.dynamic_lists.searches() > searches;
         clock.lap(PhaseKind::Neighbors);
 
-        let pairs = DensityPairs::compute(&self.particles, &neighborhoods, &self.density_params);
+        // The pressure pairs with the densities (one walk) if they are
+        // small enough to hold through the non-pressure solve.
+        let held =
+            PressurePairs::bytes_at_most(&neighborhoods) <= self.options.pressure_pairs_held_bytes;
+        let (densities, held_pairs) = if held {
+            let (densities, pairs) = PressurePairs::with_densities(
+                &self.particles,
+                &neighborhoods,
+                &self.density_params,
+            );
+            (densities, Some(pairs))
+        } else {
+            let densities =
+                Densities::compute(&self.particles, &neighborhoods, &self.density_params);
+            (densities, None)
+        };
         clock.lap(PhaseKind::Density);
 
         // Porosity, saturation and rotations only where the scene has solids.
-        let (porous, deformation) = self.porous_fields(&neighborhoods, &pairs, dt);
-        let ctx = self.context(&neighborhoods, &pairs, porous.as_ref(), dt);
+        let density_hat = &densities.density_hat;
+        let (porous, deformation) = self.porous_fields(&neighborhoods, density_hat, dt);
+        let ctx = self.context(&neighborhoods, density_hat, porous.as_ref(), dt);
         clock.lap(PhaseKind::Porous);
 
         let elastic = self.elastic.as_ref().map(|e| (e, &deformation[..]));
@@ -357,7 +389,7 @@ impl Simulation {
         if let Some(explicit) = &self.explicit_viscosity {
             // Streamed from the neighbourhoods after the solve, at the solved
             // velocities: nothing of it is held while the CG runs.
-            let ctx = self.context(&neighborhoods, &pairs, porous.as_ref(), dt);
+            let ctx = self.context(&neighborhoods, &densities.density_hat, porous.as_ref(), dt);
             let change = explicit.velocity_change(&ctx);
             let solids = self.particles.solid_range();
             let velocity = &mut self.particles.dynamic.velocity[solids];
@@ -368,6 +400,10 @@ impl Simulation {
         }
         clock.lap(PhaseKind::NonPressure);
         self.porous = porous;
+        let pairs = held_pairs.unwrap_or_else(|| {
+            PressurePairs::compute(&self.particles, &neighborhoods, &self.density_params)
+        });
+        clock.lap(PhaseKind::Density);
 
         self.apply_gravity(dt);
         let pressure_settings = PressureSettings {
@@ -379,6 +415,7 @@ impl Simulation {
         let pressure = self.pressure.solve(
             &mut self.particles,
             &pairs,
+            &densities,
             dt,
             &pressure_settings,
             self.materials.len(),
@@ -389,7 +426,7 @@ impl Simulation {
         self.pressure.release();
         self.relax_compression_allowance(dt);
         self.record_ejected();
-        self.density_hat = pairs.density_hat;
+        self.density_hat = densities.density_hat;
         if let Some(particle) = self.first_non_finite() {
             return Err(StepError::NotFinite {
                 phase: "integration",
@@ -430,11 +467,11 @@ impl Simulation {
     fn porous_fields(
         &mut self,
         neighborhoods: &Neighborhoods,
-        pairs: &DensityPairs<'_>,
+        density_hat: &[f64],
         dt: f64,
     ) -> (Option<PorousFields>, Vec<Matrix3<f64>>) {
         let porous = needs_porous_fields(&self.particles)
-            .then(|| porous_fields_for(&self.context(neighborhoods, pairs, None, dt)));
+            .then(|| porous_fields_for(&self.context(neighborhoods, density_hat, None, dt)));
         let deformation = match self.elastic.as_mut() {
             Some(elastic) => elastic.update_rotations(&self.particles),
             None => Vec::new(),
@@ -445,14 +482,14 @@ impl Simulation {
     fn context<'a>(
         &'a self,
         neighborhoods: &'a Neighborhoods,
-        pairs: &'a DensityPairs<'a>,
+        density_hat: &'a [f64],
         porous: Option<&'a PorousFields>,
         dt: f64,
     ) -> StepContext<'a> {
         StepContext {
             particles: &self.particles,
             neighborhoods,
-            density_hat: &pairs.density_hat,
+            density_hat,
             kernel: self.kernel,
             volume0: self.density_params.volume0,
             materials: &self.materials,
@@ -467,9 +504,10 @@ impl Simulation {
     /// diagnostics of the operator a step would solve.
     pub fn coupled_blocks(&mut self, dt: f64) -> Vec<Box<dyn Block>> {
         let neighborhoods = self.find_neighborhoods();
-        let pairs = DensityPairs::compute(&self.particles, &neighborhoods, &self.density_params);
-        let (porous, deformation) = self.porous_fields(&neighborhoods, &pairs, dt);
-        let ctx = self.context(&neighborhoods, &pairs, porous.as_ref(), dt);
+        let densities = Densities::compute(&self.particles, &neighborhoods, &self.density_params);
+        let density_hat = &densities.density_hat;
+        let (porous, deformation) = self.porous_fields(&neighborhoods, density_hat, dt);
+        let ctx = self.context(&neighborhoods, density_hat, porous.as_ref(), dt);
         let mut blocks = viscosity_blocks(&ctx);
         let elastic = self.elastic.as_ref().map(|e| (e, &deformation[..]));
         blocks.extend(solid_blocks(&ctx, elastic));

@@ -89,6 +89,10 @@ pub fn bench(args: &BenchArgs) -> Result<(), CliError> {
                     neighbor_skin: args.neighbor_skin,
                     preconditioner_refresh: usize::try_from(args.preconditioner_refresh)
                         .unwrap_or(usize::MAX),
+                    pressure_pairs_held_bytes: usize::try_from(args.pressure_pairs_held_mib)
+                        .ok()
+                        .and_then(|mib| mib.checked_mul(1 << 20))
+                        .unwrap_or(usize::MAX),
                     ..Default::default()
                 };
                 let mut sim = Simulation::new(world, options);
