@@ -10,6 +10,7 @@
 use crate::neighbors::NeighborList;
 use nalgebra::{Matrix3, Vector3};
 use rayon::prelude::*;
+use std::sync::Arc;
 
 /// Layout of the unknown velocities: all fluid particles, then all solid
 /// particles. Fixed solid particles keep their slot; the solver removes their
@@ -177,23 +178,34 @@ impl CoefficientScale for PairScale {
     }
 }
 
-/// The anisotropic scalar alone: `K = aniso·x xᵀ` (8 bytes per pair).
+/// The anisotropic scalar alone: `K = aniso·x xᵀ`, in single precision (4
+/// bytes per pair). The product, the diagonal and the entries all read the
+/// same rounded value, so the operator stays exactly symmetric; the
+/// rounding (6e-8 relative) is far below the CG's 1e-4 tolerance.
 #[derive(Clone, Copy, Debug, PartialEq, Default)]
-pub struct AnisoScale(pub f64);
+pub struct AnisoScale(pub f32);
+
+impl AnisoScale {
+    /// From a double-precision scalar (rounded to nearest).
+    #[inline]
+    pub fn new(aniso: f64) -> Self {
+        Self(aniso as f32)
+    }
+}
 
 impl CoefficientScale for AnisoScale {
     #[inline]
     fn coefficient(&self, x: Vector3<f64>) -> PairCoefficient {
         PairCoefficient {
             iso: 0.0,
-            aniso: self.0,
+            aniso: f64::from(self.0),
             x,
         }
     }
 
     #[inline]
     fn apply(&self, x: &Vector3<f64>, w: &Vector3<f64>) -> Vector3<f64> {
-        x * (self.0 * x.dot(w))
+        x * (f64::from(self.0) * x.dot(w))
     }
 }
 
@@ -216,9 +228,11 @@ pub struct PairRows<S: CoefficientScale = PairScale> {
     /// One coefficient's scalars per pair of `list`.
     pub scales: Vec<S>,
     /// Positions of the row particles and of the column particles (by
-    /// local index; copies of this step's positions).
-    row_position: Vec<Vector3<f64>>,
-    col_position: Vec<Vector3<f64>>,
+    /// local index; copies of this step's positions, shared between the
+    /// two sides when they are the same particles and with the transposed
+    /// rows).
+    row_position: Arc<[Vector3<f64>]>,
+    col_position: Arc<[Vector3<f64>]>,
 }
 
 impl<S: CoefficientScale> PairRows<S> {
@@ -241,27 +255,37 @@ impl<S: CoefficientScale> PairRows<S> {
             |i, j| scale(i, first_col + j, &(positions[i] - positions[first_col + j])),
         );
         debug_assert!(list.indices().iter().all(|&j| (j as usize) < n_cols));
-        Self::from_parts(rows, cols, list, scales, positions)
+        let row_position: Arc<[Vector3<f64>]> = Arc::from(&positions[rows.clone()]);
+        let col_position = if cols == rows {
+            Arc::clone(&row_position)
+        } else {
+            Arc::from(&positions[cols.clone()])
+        };
+        Self::from_shared(rows, cols, list, scales, row_position, col_position)
     }
 
     /// From a list whose row `k` is slot `rows.start + k` and whose column
-    /// `j` is slot `cols.start + j`, with one scale per pair.
-    pub fn from_parts(
+    /// `j` is slot `cols.start + j`, with one scale per pair, and the
+    /// positions of the rows' and the columns' particles (by local index).
+    pub fn from_shared(
         rows: std::ops::Range<usize>,
         cols: std::ops::Range<usize>,
         list: NeighborList,
         scales: Vec<S>,
-        positions: &[Vector3<f64>],
+        row_position: Arc<[Vector3<f64>]>,
+        col_position: Arc<[Vector3<f64>]>,
     ) -> Self {
         assert_eq!(list.rows(), rows.len());
         assert_eq!(list.pairs(), scales.len());
+        assert_eq!(row_position.len(), rows.len());
+        assert_eq!(col_position.len(), cols.len());
         Self {
             row_offset: rows.start,
             col_offset: cols.start,
             list,
             scales,
-            row_position: positions[rows].to_vec(),
-            col_position: positions[cols].to_vec(),
+            row_position,
+            col_position,
         }
     }
 
@@ -276,8 +300,8 @@ impl<S: CoefficientScale> PairRows<S> {
             col_offset: self.row_offset,
             list,
             scales,
-            row_position: self.col_position.clone(),
-            col_position: self.row_position.clone(),
+            row_position: Arc::clone(&self.col_position),
+            col_position: Arc::clone(&self.row_position),
         }
     }
 
@@ -341,11 +365,13 @@ impl<S: CoefficientScale> PairRows<S> {
         }
     }
 
+    /// Bytes held, counting the shared positions in full.
     pub fn memory_bytes(&self) -> usize {
+        let shared = Arc::ptr_eq(&self.row_position, &self.col_position);
+        let positions = self.row_position.len() + if shared { 0 } else { self.col_position.len() };
         self.list.memory_bytes()
             + self.scales.capacity() * std::mem::size_of::<S>()
-            + (self.row_position.capacity() + self.col_position.capacity())
-                * std::mem::size_of::<Vector3<f64>>()
+            + positions * std::mem::size_of::<Vector3<f64>>()
     }
 }
 

@@ -86,7 +86,7 @@ impl<'a> ViscousPairs<'a> {
     fn scale(&self, i: usize, j: usize, x: &Vector3<f64>) -> AnisoScale {
         let mu = self.mu[self.ctx.particles.dynamic.material[i] as usize];
         let scale = VISCOSITY_DIMENSION_FACTOR * mu * self.volume[i] * self.volume[j];
-        AnisoScale(scale * self.ctx.kernel.viscous_weight(x))
+        AnisoScale::new(scale * self.ctx.kernel.viscous_weight(x))
     }
 }
 

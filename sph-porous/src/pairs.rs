@@ -17,6 +17,7 @@ use sph_core::neighborhoods::Neighborhoods;
 use sph_core::neighbors::{offsets_of, NeighborList};
 use sph_core::particles::ParticleSystem;
 use sph_core::Vector3;
+use std::sync::Arc;
 
 /// Fluid → solid pairs and their transpose.
 #[derive(Clone, Debug, Default)]
@@ -113,15 +114,25 @@ impl FluidSolidPairs {
     ) -> (PairRows, PairRows) {
         assert_eq!(scales.len(), self.len());
         let (fluid, solid) = (0..self.n_fluid, self.n_fluid..positions.len());
-        let solid_rows = PairRows::from_parts(
+        // One copy of each side's positions, shared by both directions.
+        let fluid_position: Arc<[Vector3<f64>]> = Arc::from(&positions[fluid.clone()]);
+        let solid_position: Arc<[Vector3<f64>]> = Arc::from(&positions[solid.clone()]);
+        let solid_rows = PairRows::from_shared(
             solid.clone(),
             fluid.clone(),
             self.solid_rows.clone(),
             self.to_solid_order(&scales),
-            positions,
+            Arc::clone(&solid_position),
+            Arc::clone(&fluid_position),
         );
-        let fluid_rows =
-            PairRows::from_parts(fluid, solid, self.fluid_rows.clone(), scales, positions);
+        let fluid_rows = PairRows::from_shared(
+            fluid,
+            solid,
+            self.fluid_rows.clone(),
+            scales,
+            fluid_position,
+            solid_position,
+        );
         (fluid_rows, solid_rows)
     }
 

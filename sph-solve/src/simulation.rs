@@ -36,10 +36,11 @@ pub const DEFAULT_NEIGHBOR_SKIN: f64 = sph_core::neighbors::DEFAULT_SKIN;
 pub const DEFAULT_PRECONDITIONER_REFRESH: usize = 8;
 
 /// Default [`SimulationOptions::pressure_pairs_held_bytes`]: 64 MiB, about
-/// 4 million pairs. The small scenes, whose steps are short, keep the one
-/// walk (Porous_Float: 5.5 MB of pairs, the second walk measured at 0.6-1.0
-/// ms of a 12-14 ms step); the large ones, whose memory matters, do not hold
-/// 16 bytes per pair through the CG (docs/benchmarks.md, session 8).
+/// 8 million pairs. The small scenes, whose steps are short, keep the one
+/// walk (Porous_Float: 2.8 MB of pairs; a walk of their own measured at
+/// 0.7-1.0 ms more per 12-14 ms step); the large ones, whose memory
+/// matters, do not hold 8 bytes per pair through the CG (docs/benchmarks.md,
+/// session 8).
 pub const DEFAULT_PRESSURE_PAIRS_HELD_BYTES: usize = 64 << 20;
 
 /// Choices that are not part of the scene.
