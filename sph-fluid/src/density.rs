@@ -65,51 +65,22 @@ impl DensityParams {
     }
 }
 
-/// The densities of one step's positions, with the boundary's part of the
-/// pressure solve's sums, which the same kernel evaluations give (a
-/// boundary pair's gradient is never stored).
-#[derive(Clone, Debug, Default)]
-pub struct Densities {
-    /// `ρ̂_i` per dynamic particle.
-    pub density_hat: Vec<f64>,
-    /// `Σ_b V_b ∇W_ib` per dynamic particle.
-    pub boundary_grad: Vec<Vector3<f64>>,
-    /// `Σ_b V_b v_b·∇W_ib` per dynamic particle (zero for static boundaries).
-    pub boundary_flux: Vec<f64>,
-}
-
-impl Densities {
-    /// Zeroed, for `n` particles.
-    pub(crate) fn zeros(n: usize) -> Self {
-        Self {
-            density_hat: vec![0.0; n],
-            boundary_grad: vec![Vector3::zeros(); n],
-            boundary_flux: vec![0.0; n],
-        }
-    }
-
-    /// `ρ̂_i` (MODEL.md §2) and the boundary sums, in parallel over rows,
-    /// without pair data (see [`crate::PressurePairs::with_densities`] for
-    /// the walk that stores them too).
-    pub fn compute(
-        particles: &ParticleSystem,
-        neighborhoods: &Neighborhoods,
-        params: &DensityParams,
-    ) -> Self {
-        let mut out = Self::zeros(particles.n_dynamic());
-        out.density_hat
-            .par_iter_mut()
-            .zip(out.boundary_grad.par_iter_mut())
-            .zip(out.boundary_flux.par_iter_mut())
-            .enumerate()
-            .with_min_len(ROWS_PER_TASK)
-            .for_each(|(i, ((rho, boundary_grad), boundary_flux))| {
-                let pairs = row_pairs(particles, neighborhoods, params, i, |_, _, _, _| {});
-                (*rho, *boundary_grad, *boundary_flux) =
-                    row_boundary(particles, neighborhoods, params, i, pairs);
-            });
-        out
-    }
+/// `ρ̂_i` per dynamic particle (MODEL.md §2), in parallel over rows, without
+/// pair data (see [`crate::PressurePairs::with_densities`] for the walk that
+/// stores them too).
+pub fn densities(
+    particles: &ParticleSystem,
+    neighborhoods: &Neighborhoods,
+    params: &DensityParams,
+) -> Vec<f64> {
+    (0..particles.n_dynamic())
+        .into_par_iter()
+        .with_min_len(ROWS_PER_TASK)
+        .map(|i| {
+            let pairs = row_pairs(particles, neighborhoods, params, i, |_, _, _, _| {});
+            row_boundary(particles, neighborhoods, params, i, pairs).0
+        })
+        .collect()
 }
 
 /// `c_i V⁰ W_0 + Σ_j f(i,j) V⁰ W_ij` over row `i`'s seen pairs, handing
@@ -272,11 +243,7 @@ pub(crate) mod tests {
     fn densities_are_the_direct_sums_with_the_volume_factors() {
         let (particles, neighborhoods, params) = overlapping_phases();
         let kernel = params.kernel;
-        let Densities {
-            density_hat,
-            boundary_grad,
-            boundary_flux,
-        } = Densities::compute(&particles, &neighborhoods, &params);
+        let density_hat = densities(&particles, &neighborhoods, &params);
         let set = &particles.dynamic;
         let nf = particles.n_fluid;
         let mut unseen_fluid = 0;

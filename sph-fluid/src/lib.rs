@@ -11,7 +11,7 @@ pub mod pressure;
 pub mod pressure_pairs;
 pub mod viscosity;
 
-pub use density::{Densities, DensityParams};
+pub use density::{densities, DensityParams};
 pub use explicit_viscosity::ExplicitViscosity;
 pub use pressure::{PressureReport, PressureSettings, PressureSolver};
 pub use pressure_pairs::PressurePairs;

@@ -9,7 +9,6 @@
 //! (for fluid-solid pairs it differs from the exact Jacobi diagonal, which
 //! would drop the first sum's solid terms because `f(s,i) = 0`).
 
-use crate::density::Densities;
 use crate::pressure_pairs::PressurePairs;
 use rayon::prelude::*;
 use sph_core::particles::ParticleSystem;
@@ -88,7 +87,7 @@ impl PressureSolver {
     }
 
     /// Solve for `p̃` (warm-started from `particles.dynamic.pressure`) given
-    /// the step's pair data and densities (of its positions) and the
+    /// the step's pair data and densities `density_hat` (of its positions) and the
     /// velocities after the non-pressure forces and gravity, and leave the
     /// final pressure acceleration in [`PressureSolver::acceleration`]
     /// (zero for fixed particles). `material_count` sizes the per-material
@@ -97,7 +96,7 @@ impl PressureSolver {
         &mut self,
         particles: &mut ParticleSystem,
         pairs: &PressurePairs<'_>,
-        densities: &Densities,
+        density_hat: &[f64],
         dt: f64,
         settings: &PressureSettings,
         material_count: usize,
@@ -118,7 +117,7 @@ impl PressureSolver {
         let dt2 = dt * dt;
 
         // Advected density and diagonal (MODEL.md §4).
-        let boundary_rows = &densities.boundary_grad;
+        let boundary_rows = &pairs.boundary_grad;
         self.source
             .par_iter_mut()
             .zip(self.alpha.par_iter_mut())
@@ -138,8 +137,8 @@ impl PressureSolver {
                     sum += g;
                 }
                 // Σ_b V_b (v_i - v_b)·∇W_ib = v_i·Σ_b V_b ∇W_ib - Σ_b V_b v_b·∇W_ib
-                let boundary_div = vi.dot(&boundary_rows[i]) - densities.boundary_flux[i];
-                *s = 1.0 + allowance[i] - (densities.density_hat[i] + dt * (div + boundary_div));
+                let boundary_div = vi.dot(&boundary_rows[i]) - pairs.boundary_flux[i];
+                *s = 1.0 + allowance[i] - (density_hat[i] + dt * (div + boundary_div));
                 let denom = dt2 * (sum_sq + sum.norm_squared());
                 *alpha = if denom > 0.0 { 1.0 / denom } else { 0.0 };
                 *gradient_sum = sum;
@@ -299,12 +298,10 @@ mod tests {
             offsets: vec![0, 1, 2],
             scale: vec![scale, scale],
             back: vec![1.0, 1.0],
-        };
-        let densities = Densities {
-            density_hat: vec![1.0, 1.0],
             boundary_grad: vec![Vector3::zeros(); 2],
             boundary_flux: vec![0.0; 2],
         };
+        let density_hat = [1.0, 1.0];
         let (dt, start) = (1e-3, 40.0);
         particles.dynamic.pressure = vec![start, 0.0];
         let settings = PressureSettings {
@@ -314,7 +311,7 @@ mod tests {
             warm_start: 1.0,
         };
         let report =
-            PressureSolver::default().solve(&mut particles, &pairs, &densities, dt, &settings, 1);
+            PressureSolver::default().solve(&mut particles, &pairs, &density_hat, dt, &settings, 1);
         let expected = 100.0 * start * dt * dt * g.norm_squared();
         assert_eq!(report.density_error_avg_percent, 0.0);
         assert!(
@@ -326,7 +323,7 @@ mod tests {
         // |g|²` for both, and both have p > 0: four times the above.
         particles.dynamic.pressure = vec![start, start];
         let report =
-            PressureSolver::default().solve(&mut particles, &pairs, &densities, dt, &settings, 1);
+            PressureSolver::default().solve(&mut particles, &pairs, &density_hat, dt, &settings, 1);
         assert!((report.over_pressure_avg_percent - 4.0 * expected).abs() <= 1e-12 * expected);
     }
 }

@@ -3,7 +3,8 @@
 //! solid ones, `f(s,i) = 0`: a suffix of its sorted list row, so no index
 //! array of its own) the scaled gradient `g_ij = f(i,j) V⁰ ∇W_ij` and the
 //! back factor `f(j,i) ρ⁰_j/ρ⁰_i`, so that the iterations never evaluate the
-//! kernel. The gradient is kept as the scalar `s_ij` with
+//! kernel; and per particle the boundary's sums `Σ_b V_b ∇W_ib` and
+//! `Σ_b V_b v_b·∇W_ib`. The gradient is kept as the scalar `s_ij` with
 //! `g_ij = s_ij (x_i - x_j)` (the kernel's gradient is radial): 8 bytes per
 //! pair instead of 16, the direction taken from the positions, which the
 //! passes read for neighbours whose data they read anyway.
@@ -15,7 +16,7 @@
 //! but the arrays, the largest per-pair data of a step, are then never held
 //! at the same time as the CG's blocks and vectors, the step's memory peak).
 
-use crate::density::{row_boundary, row_pairs, seen_neighbors, Densities, DensityParams};
+use crate::density::{row_boundary, row_pairs, seen_neighbors, DensityParams};
 use rayon::prelude::*;
 use sph_core::neighborhoods::Neighborhoods;
 use sph_core::neighbors::{offsets_of, NeighborList};
@@ -39,6 +40,10 @@ pub struct PressurePairs<'n> {
     pub(crate) scale: Vec<f32>,
     /// `f(j,i) ρ⁰_j/ρ⁰_i` per pair (single precision, as `scale`).
     pub(crate) back: Vec<f32>,
+    /// `Σ_b V_b ∇W_ib` per dynamic particle.
+    pub(crate) boundary_grad: Vec<Vector3<f64>>,
+    /// `Σ_b V_b v_b·∇W_ib` per dynamic particle (zero for static boundaries).
+    pub(crate) boundary_flux: Vec<f64>,
 }
 
 impl<'n> PressurePairs<'n> {
@@ -54,7 +59,9 @@ impl<'n> PressurePairs<'n> {
     /// Bytes of pair data `neighborhoods` would give at most (every list
     /// pair seen): what holding them through the non-pressure solve costs.
     pub fn bytes_at_most(neighborhoods: &Neighborhoods) -> usize {
+        let rows = neighborhoods.dynamic.rows();
         neighborhoods.dynamic.pairs() * 2 * std::mem::size_of::<f32>()
+            + rows * (std::mem::size_of::<Vector3<f64>>() + std::mem::size_of::<f64>())
     }
 
     /// The pair data alone, from one walk at the current positions.
@@ -66,16 +73,16 @@ impl<'n> PressurePairs<'n> {
         Self::walk(particles, neighborhoods, params, None)
     }
 
-    /// The densities (as [`Densities::compute`]) and the pair data, from
-    /// one walk.
+    /// The densities (as [`crate::density::densities`]) and the pair
+    /// data, from one walk.
     pub fn with_densities(
         particles: &ParticleSystem,
         neighborhoods: &'n Neighborhoods,
         params: &DensityParams,
-    ) -> (Densities, Self) {
-        let mut densities = Densities::zeros(particles.n_dynamic());
-        let pairs = Self::walk(particles, neighborhoods, params, Some(&mut densities));
-        (densities, pairs)
+    ) -> (Vec<f64>, Self) {
+        let mut density_hat = vec![0.0; particles.n_dynamic()];
+        let pairs = Self::walk(particles, neighborhoods, params, Some(&mut density_hat));
+        (density_hat, pairs)
     }
 
     /// One walk over `neighborhoods` in parallel over chunks of rows,
@@ -85,7 +92,7 @@ impl<'n> PressurePairs<'n> {
         particles: &ParticleSystem,
         neighborhoods: &'n Neighborhoods,
         params: &DensityParams,
-        densities: Option<&mut Densities>,
+        density_hat: Option<&mut [f64]>,
     ) -> Self {
         let n = particles.n_dynamic();
         let offsets =
@@ -94,18 +101,16 @@ impl<'n> PressurePairs<'n> {
         // Filled below, every pair exactly once (no zeroing pass).
         let mut scale = Vec::with_capacity(pairs);
         let mut back = Vec::with_capacity(pairs);
+        let mut boundary_grad = vec![Vector3::zeros(); n];
+        let mut boundary_flux = vec![0.0; n];
         {
             let mut tasks = Vec::with_capacity(n.div_ceil(ROWS_PER_CHUNK));
             let mut rest = RowsOut {
                 rows: 0..n,
                 first_pair: 0,
-                densities: densities.map(|d| {
-                    (
-                        &mut d.density_hat[..],
-                        &mut d.boundary_grad[..],
-                        &mut d.boundary_flux[..],
-                    )
-                }),
+                density: density_hat,
+                boundary_grad: &mut boundary_grad,
+                boundary_flux: &mut boundary_flux,
                 scale: &mut scale.spare_capacity_mut()[..pairs],
                 back: &mut back.spare_capacity_mut()[..pairs],
             };
@@ -127,9 +132,14 @@ impl<'n> PressurePairs<'n> {
                         scales[k].write((c * (f * params.volume0)) as f32);
                         backs[k].write(b as f32);
                     });
-                    if let Some((density, boundary_grad, boundary_flux)) = &mut task.densities {
-                        (density[local], boundary_grad[local], boundary_flux[local]) =
-                            row_boundary(particles, neighborhoods, params, i, rho);
+                    let density;
+                    (
+                        density,
+                        task.boundary_grad[local],
+                        task.boundary_flux[local],
+                    ) = row_boundary(particles, neighborhoods, params, i, rho);
+                    if let Some(out) = &mut task.density {
+                        out[local] = density;
                     }
                 }
             });
@@ -146,6 +156,8 @@ impl<'n> PressurePairs<'n> {
             offsets,
             scale,
             back,
+            boundary_grad,
+            boundary_flux,
         }
     }
 }
@@ -153,15 +165,14 @@ impl<'n> PressurePairs<'n> {
 /// Rows handled by one parallel task.
 const ROWS_PER_CHUNK: usize = 512;
 
-/// `ρ̂`, `Σ_b V_b ∇W_ib` and `Σ_b V_b v_b·∇W_ib` of a run of rows.
-type DensitySlices<'a> = (&'a mut [f64], &'a mut [Vector3<f64>], &'a mut [f64]);
-
 /// The output slices of a run of rows, whose pairs start at flat index
 /// `first_pair`.
 struct RowsOut<'a> {
     rows: std::ops::Range<usize>,
     first_pair: usize,
-    densities: Option<DensitySlices<'a>>,
+    density: Option<&'a mut [f64]>,
+    boundary_grad: &'a mut [Vector3<f64>],
+    boundary_flux: &'a mut [f64],
     scale: &'a mut [MaybeUninit<f32>],
     back: &'a mut [MaybeUninit<f32>],
 }
@@ -169,18 +180,15 @@ struct RowsOut<'a> {
 impl<'a> RowsOut<'a> {
     /// The first `rows` rows (with their `pairs` pairs) and the rest.
     fn split(self, rows: usize, pairs: usize) -> (Self, Self) {
-        let (densities, densities_rest) = match self.densities {
-            Some((density, grad, flux)) => {
-                let (density, density_rest) = density.split_at_mut(rows);
-                let (grad, grad_rest) = grad.split_at_mut(rows);
-                let (flux, flux_rest) = flux.split_at_mut(rows);
-                (
-                    Some((density, grad, flux)),
-                    Some((density_rest, grad_rest, flux_rest)),
-                )
+        let (density, density_rest) = match self.density {
+            Some(density) => {
+                let (head, tail) = density.split_at_mut(rows);
+                (Some(head), Some(tail))
             }
             None => (None, None),
         };
+        let (boundary_grad, boundary_grad_rest) = self.boundary_grad.split_at_mut(rows);
+        let (boundary_flux, boundary_flux_rest) = self.boundary_flux.split_at_mut(rows);
         let (scale, scale_rest) = self.scale.split_at_mut(pairs);
         let (back, back_rest) = self.back.split_at_mut(pairs);
         let middle = self.rows.start + rows;
@@ -188,14 +196,18 @@ impl<'a> RowsOut<'a> {
             RowsOut {
                 rows: self.rows.start..middle,
                 first_pair: self.first_pair,
-                densities,
+                density,
+                boundary_grad,
+                boundary_flux,
                 scale,
                 back,
             },
             RowsOut {
                 rows: middle..self.rows.end,
                 first_pair: self.first_pair + pairs,
-                densities: densities_rest,
+                density: density_rest,
+                boundary_grad: boundary_grad_rest,
+                boundary_flux: boundary_flux_rest,
                 scale: scale_rest,
                 back: back_rest,
             },
@@ -206,30 +218,35 @@ impl<'a> RowsOut<'a> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::density::densities;
     use crate::density::tests::overlapping_phases;
 
     /// Every row's pairs are, in order, its list neighbours with `f(i,j) > 0`
     /// plus the zero-factor ones a fluid row keeps, with exactly the gradient
-    /// and back factor of [`DensityParams::pair_factors`]; both walks give
-    /// the same pairs, and the one with densities the same densities and
-    /// boundary sums as [`Densities::compute`].
+    /// and back factor of [`DensityParams::pair_factors`], and its boundary
+    /// sums are the direct sums; both walks give the same pairs, and the one
+    /// with densities the same densities as [`densities`].
     #[test]
     fn pairs_are_the_seen_neighbours_with_their_factors_in_both_walks() {
         let (particles, neighborhoods, params) = overlapping_phases();
         let kernel = params.kernel;
         let pairs = PressurePairs::compute(&particles, &neighborhoods, &params);
-        let (densities, held) = PressurePairs::with_densities(&particles, &neighborhoods, &params);
-        let alone = Densities::compute(&particles, &neighborhoods, &params);
-        assert_eq!(densities.density_hat, alone.density_hat);
-        assert_eq!(densities.boundary_grad, alone.boundary_grad);
-        assert_eq!(densities.boundary_flux, alone.boundary_flux);
+        let (density_hat, held) =
+            PressurePairs::with_densities(&particles, &neighborhoods, &params);
+        assert_eq!(density_hat, densities(&particles, &neighborhoods, &params));
         assert_eq!(
             (&pairs.offsets, &pairs.scale, &pairs.back),
             (&held.offsets, &held.scale, &held.back)
         );
+        assert_eq!(
+            (&pairs.boundary_grad, &pairs.boundary_flux),
+            (&held.boundary_grad, &held.boundary_flux)
+        );
         assert!(pairs.scale.len() * 8 <= PressurePairs::bytes_at_most(&neighborhoods));
         let set = &particles.dynamic;
+        let boundary = &particles.boundary;
         let nf = particles.n_fluid;
+        let mut moving_boundary_rows = 0;
         let (mut fluid_pairs, mut zero_pairs, mut solid_pairs) = (0, 0, 0);
         for i in 0..particles.n_dynamic() {
             let (neighbors, scales, backs) = pairs.row(i);
@@ -263,9 +280,27 @@ mod tests {
                     }
                 }
             }
+            let (mut grad_sum, mut flux) = (Vector3::zeros(), 0.0);
+            for &b in neighborhoods.boundary.row(i) {
+                let b = b as usize;
+                let g = kernel.grad(&(set.position[i] - boundary.position[b])) * boundary.volume[b];
+                grad_sum += g;
+                flux += boundary.velocity[b].dot(&g);
+            }
+            let scale = grad_sum.norm() + 1.0;
+            assert!(
+                (pairs.boundary_grad[i] - grad_sum).norm() <= 1e-12 * scale,
+                "row {i}"
+            );
+            assert!(
+                (pairs.boundary_flux[i] - flux).abs() <= 1e-12 * scale,
+                "row {i}"
+            );
+            moving_boundary_rows += usize::from(flux != 0.0);
         }
         // Every kind of pair occurs: seen, fully porous (kept at zero), and
-        // solid-solid within and across objects.
+        // solid-solid within and across objects; rows see the moving floor.
         assert!(fluid_pairs > 0 && zero_pairs > 0 && solid_pairs > 0);
+        assert!(moving_boundary_rows > 0);
     }
 }

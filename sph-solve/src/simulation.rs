@@ -21,7 +21,7 @@ use sph_core::world::{Settings, SolveMode, TimeStepControl, World};
 use sph_core::{Matrix3, Vector3};
 use sph_elastic::ElasticSolids;
 use sph_fluid::{
-    viscosity_blocks, Densities, DensityParams, ExplicitViscosity, PressurePairs, PressureSettings,
+    densities, viscosity_blocks, DensityParams, ExplicitViscosity, PressurePairs, PressureSettings,
     PressureSolver,
 };
 use sph_porous::{buoyancy_block, coupling_blocks, needs_porous_fields, porous_fields_for};
@@ -233,11 +233,9 @@ impl Simulation {
     /// so that output at t = 0 shows real values.
     pub fn refresh_fields(&mut self) {
         let neighborhoods = self.find_neighborhoods();
-        let densities = Densities::compute(&self.particles, &neighborhoods, &self.density_params);
-        self.porous = self
-            .porous_fields(&neighborhoods, &densities.density_hat, 0.0)
-            .0;
-        self.density_hat = densities.density_hat;
+        let density_hat = densities(&self.particles, &neighborhoods, &self.density_params);
+        self.porous = self.porous_fields(&neighborhoods, &density_hat, 0.0).0;
+        self.density_hat = density_hat;
     }
 
     /// Δt for the next step (MODEL.md §5). The CFL speed is the largest of
@@ -364,33 +362,33 @@ impl Simulation {
         // small enough to hold through the non-pressure solve.
         let held =
             PressurePairs::bytes_at_most(&neighborhoods) <= self.options.pressure_pairs_held_bytes;
-        let (densities, held_pairs) = if held {
-            let (densities, pairs) = PressurePairs::with_densities(
+        let (density_hat, held_pairs) = if held {
+            let (density_hat, pairs) = PressurePairs::with_densities(
                 &self.particles,
                 &neighborhoods,
                 &self.density_params,
             );
-            (densities, Some(pairs))
+            (density_hat, Some(pairs))
         } else {
-            let densities =
-                Densities::compute(&self.particles, &neighborhoods, &self.density_params);
-            (densities, None)
+            let density_hat = densities(&self.particles, &neighborhoods, &self.density_params);
+            (density_hat, None)
         };
         clock.lap(PhaseKind::Density);
 
         // Porosity, saturation and rotations only where the scene has solids.
-        let density_hat = &densities.density_hat;
-        let (porous, deformation) = self.porous_fields(&neighborhoods, density_hat, dt);
-        let ctx = self.context(&neighborhoods, density_hat, porous.as_ref(), dt);
+        let (porous, deformation) = self.porous_fields(&neighborhoods, &density_hat, dt);
+        let ctx = self.context(&neighborhoods, &density_hat, porous.as_ref(), dt);
         clock.lap(PhaseKind::Porous);
 
         let elastic = self.elastic.as_ref().map(|e| (e, &deformation[..]));
         let plan = SolvePlan::build(&ctx, elastic);
+        // The blocks keep what they need of it: not held during the CG.
+        drop(deformation);
         let cg = self.solve_nonpressure(plan, dt)?;
         if let Some(explicit) = &self.explicit_viscosity {
             // Streamed from the neighbourhoods after the solve, at the solved
             // velocities: nothing of it is held while the CG runs.
-            let ctx = self.context(&neighborhoods, &densities.density_hat, porous.as_ref(), dt);
+            let ctx = self.context(&neighborhoods, &density_hat, porous.as_ref(), dt);
             let change = explicit.velocity_change(&ctx);
             let solids = self.particles.solid_range();
             let velocity = &mut self.particles.dynamic.velocity[solids];
@@ -416,7 +414,7 @@ impl Simulation {
         let pressure = self.pressure.solve(
             &mut self.particles,
             &pairs,
-            &densities,
+            &density_hat,
             dt,
             &pressure_settings,
             self.materials.len(),
@@ -427,7 +425,7 @@ impl Simulation {
         self.pressure.release();
         self.relax_compression_allowance(dt);
         self.record_ejected();
-        self.density_hat = densities.density_hat;
+        self.density_hat = density_hat;
         if let Some(particle) = self.first_non_finite() {
             return Err(StepError::NotFinite {
                 phase: "integration",
@@ -505,10 +503,9 @@ impl Simulation {
     /// diagnostics of the operator a step would solve.
     pub fn coupled_blocks(&mut self, dt: f64) -> Vec<Box<dyn Block>> {
         let neighborhoods = self.find_neighborhoods();
-        let densities = Densities::compute(&self.particles, &neighborhoods, &self.density_params);
-        let density_hat = &densities.density_hat;
-        let (porous, deformation) = self.porous_fields(&neighborhoods, density_hat, dt);
-        let ctx = self.context(&neighborhoods, density_hat, porous.as_ref(), dt);
+        let density_hat = densities(&self.particles, &neighborhoods, &self.density_params);
+        let (porous, deformation) = self.porous_fields(&neighborhoods, &density_hat, dt);
+        let ctx = self.context(&neighborhoods, &density_hat, porous.as_ref(), dt);
         let mut blocks = viscosity_blocks(&ctx);
         let elastic = self.elastic.as_ref().map(|e| (e, &deformation[..]));
         blocks.extend(solid_blocks(&ctx, elastic));

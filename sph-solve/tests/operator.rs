@@ -13,7 +13,7 @@ use sph_core::neighbors::{BruteForce, NeighborSearch};
 use sph_core::particles::{BoundarySet, ParticleSet, ParticleSystem};
 use sph_core::world::Settings;
 use sph_core::Vector3;
-use sph_fluid::{viscosity_blocks, viscous_forces, Densities, DensityParams};
+use sph_fluid::{densities, viscosity_blocks, viscous_forces, DensityParams};
 use sph_solve::assemble::{assemble, asymmetry, direct_solve, multiply};
 use sph_solve::cg::{norm, solve_change, solve_change_with, CgEngine, CgSettings};
 use sph_solve::precond::ForceDiagonal;
@@ -84,12 +84,11 @@ fn fixture(seed: u64, n: usize, boundary_viscosity: f64) -> Fixture {
     boundary_search.build(&particles.boundary.position, kernel.h());
     let neighborhoods =
         Neighborhoods::find(&particles, kernel.h(), &mut search, Some(&boundary_search));
-    let density_hat = Densities::compute(
+    let density_hat = densities(
         &particles,
         &neighborhoods,
         &DensityParams::new(kernel, R, &materials),
-    )
-    .density_hat;
+    );
     Fixture {
         particles,
         materials,

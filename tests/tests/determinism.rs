@@ -193,3 +193,35 @@ fn reused_neighbour_lists_change_no_bit() {
         }
     }
 }
+
+#[test]
+fn pressure_pairs_built_after_the_solve_change_no_bit() {
+    // Capillary (fluid, a porous solid, a static boundary, viscosity):
+    // pressure pairs from the density walk and held through the CG, or
+    // built after it by a walk of their own, are the same numbers, so
+    // every bit of the runs must be.
+    let scene = scene_json(&scene_path("capillary"));
+    let coarse = SceneOverrides {
+        particle_radius: Some(0.06),
+        ..Default::default()
+    };
+    let run = |held_bytes: usize| {
+        let options = SimulationOptions {
+            pressure_pairs_held_bytes: held_bytes,
+            ..Default::default()
+        };
+        let mut sim =
+            simulation_from_json_with_options("capillary", &scene, coarse.clone(), options);
+        run_until(&mut sim, 0.08);
+        sim
+    };
+    let held = run(usize::MAX);
+    let after = run(0);
+    assert!(held.stats.steps > 10 && held.stats.pressure_iterations > 0);
+    assert!(state_bits(&held) == state_bits(&after), "state differs");
+    assert_eq!(held.stats.cg_iterations, after.stats.cg_iterations);
+    assert_eq!(
+        held.stats.pressure_iterations,
+        after.stats.pressure_iterations
+    );
+}
