@@ -57,6 +57,12 @@ impl SymmetricBlock {
         ])
     }
 
+    /// The full matrix (exactly symmetric).
+    pub fn to_matrix(&self) -> Matrix3<f64> {
+        let e = self.0.map(f64::from);
+        Matrix3::new(e[0], e[1], e[2], e[1], e[3], e[4], e[2], e[4], e[5])
+    }
+
     /// `B x`.
     #[inline]
     pub fn apply(&self, x: &Vector3<f64>) -> Vector3<f64> {
@@ -76,14 +82,15 @@ impl Preconditioner {
     pub fn for_operator(
         kind: PreconditionerKind,
         op: &SystemOperator,
-        force_diagonal: &[Matrix3<f64>],
+        force_diagonal: &[SymmetricBlock],
     ) -> Self {
         assert_eq!(force_diagonal.len(), op.slots());
         let inverse = force_diagonal
             .par_iter()
             .enumerate()
             .map(|(k, a)| {
-                SymmetricBlock::from_matrix(&invert_block(kind, &op.system_diagonal(k, a)))
+                let a = a.to_matrix();
+                SymmetricBlock::from_matrix(&invert_block(kind, &op.system_diagonal(k, &a)))
             })
             .collect();
         Self { inverse }
@@ -120,30 +127,46 @@ fn invert_block(kind: PreconditionerKind, d: &Matrix3<f64>) -> Matrix3<f64> {
 /// a few steps' change of the particles' neighbourhoods, rotations and
 /// moduli barely changes it, while computing it costs about one operator
 /// product. Masses, `Δt` and fixed slots are this step's
-/// ([`Preconditioner::for_operator`]).
+/// ([`Preconditioner::for_operator`]). Kept between steps, so stored as
+/// [`SymmetricBlock`]s (24 instead of 72 bytes per slot): the blocks of a
+/// symmetric operator are symmetric, and single precision is as much as a
+/// preconditioner's blocks need (see there).
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct ForceDiagonal {
-    blocks: Vec<Matrix3<f64>>,
+    blocks: Vec<SymmetricBlock>,
     /// Solves that used `blocks` so far.
     uses: usize,
 }
 
 impl ForceDiagonal {
-    /// From stored blocks (empty: none yet) and their use count.
+    /// From blocks (empty: none yet; stored as [`SymmetricBlock`]s, which
+    /// the blocks of [`Self::parts`] are exactly) and their use count.
     pub fn from_parts(blocks: Vec<Matrix3<f64>>, uses: usize) -> Self {
-        Self { blocks, uses }
+        Self {
+            blocks: blocks.iter().map(SymmetricBlock::from_matrix).collect(),
+            uses,
+        }
     }
 
-    /// The blocks and their use count (for checkpoints).
-    pub fn parts(&self) -> (&[Matrix3<f64>], usize) {
-        (&self.blocks, self.uses)
+    /// The stored blocks as matrices and their use count (for checkpoints).
+    pub fn parts(&self) -> (Vec<Matrix3<f64>>, usize) {
+        (
+            self.blocks.iter().map(SymmetricBlock::to_matrix).collect(),
+            self.uses,
+        )
     }
 
     /// The blocks for a solve with `op`: computed afresh when there are
     /// none for its slots or they have served `refresh_every` solves.
-    pub fn for_solve(&mut self, op: &SystemOperator, refresh_every: usize) -> &[Matrix3<f64>] {
+    pub fn for_solve(&mut self, op: &SystemOperator, refresh_every: usize) -> &[SymmetricBlock] {
         if self.blocks.len() != op.slots() || self.uses >= refresh_every.max(1) {
-            self.blocks = op.force_diagonal();
+            // The old blocks are given back before the full ones are summed.
+            self.blocks = Vec::new();
+            self.blocks = op
+                .force_diagonal()
+                .par_iter()
+                .map(SymmetricBlock::from_matrix)
+                .collect();
             self.uses = 0;
         }
         self.uses += 1;

@@ -12,7 +12,7 @@ use sph_core::neighborhoods::Neighborhoods;
 use sph_core::neighbors::{BruteForce, NeighborSearch};
 use sph_core::particles::{BoundarySet, ParticleSet, ParticleSystem};
 use sph_core::world::Settings;
-use sph_core::Vector3;
+use sph_core::{Matrix3, Vector3};
 use sph_fluid::{densities, viscosity_blocks, viscous_forces, DensityParams};
 use sph_solve::assemble::{assemble, asymmetry, direct_solve, multiply};
 use sph_solve::cg::{norm, solve_change, solve_change_with, CgEngine, CgSettings};
@@ -354,6 +354,13 @@ fn preconditioner_blocks_from_another_operator_still_reach_the_direct_solution()
         max_iterations: 500,
         ..Default::default()
     };
+    // As stored: the symmetric single-precision blocks.
+    let stored = |blocks: &[Matrix3<f64>]| ForceDiagonal::from_parts(blocks.to_vec(), 0).parts().0;
+    let (stale, fresh) = (stored(&stale), stored(&fresh));
+    assert!(stale
+        .iter()
+        .zip(&old_op.force_diagonal())
+        .all(|(s, a)| (s - a).norm() <= 1e-6 * a.norm()));
     // Blocks of the old operator, used once so far, refreshed after 3 uses.
     let mut diagonal = ForceDiagonal::from_parts(stale.clone(), 1);
     for solve in 2..=4 {
@@ -369,7 +376,7 @@ fn preconditioner_blocks_from_another_operator_still_reach_the_direct_solution()
         // Solves 2 and 3 use the old blocks, the 4th recomputes them.
         let (blocks, uses) = diagonal.parts();
         let expected = if solve <= 3 { &stale } else { &fresh };
-        assert_eq!(blocks, &expected[..], "solve {solve}");
+        assert_eq!(&blocks, expected, "solve {solve}");
         assert_eq!(uses, if solve <= 3 { solve } else { 1 });
     }
     // Blocks for another slot count are never used.
@@ -380,5 +387,5 @@ fn preconditioner_blocks_from_another_operator_still_reach_the_direct_solution()
     let mut x = vec![Vector3::zeros(); small_op.slots()];
     let rhs = random_vectors(7, small_op.slots());
     solve_change_with(&small_op, &rhs, &mut x, 1.0, &settings, &mut diagonal, 8).expect("SPD");
-    assert_eq!(diagonal.parts().0, &small_op.force_diagonal()[..]);
+    assert_eq!(diagonal.parts().0, stored(&small_op.force_diagonal()));
 }
