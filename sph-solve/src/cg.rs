@@ -164,7 +164,7 @@ struct CgOutcome {
 /// Preconditioned CG (Hestenes-Stiefel with `P⁻¹` = the block-Jacobi
 /// inverse) until `‖r‖ ≤ stop` or `max_iterations` products. Per iteration:
 /// one product (its last pass also sums `p·Ap`), one fused pass updating
-/// `δ`, `r`, `z = P⁻¹ r` with `r·r` and `r·z`, one pass for `p = z + β p`. None when
+/// `δ`, `r` with `r·r` and `r·z` (`z = P⁻¹ r`), one pass for `p = z + β p`. None when
 /// a search direction has `p·Ap ≤ 0` (not positive definite).
 fn fused_pcg(
     op: &SystemOperator,
@@ -186,8 +186,11 @@ fn fused_pcg(
             .zip(product.par_iter())
             .for_each(|(r, a)| *r -= a);
     }
-    let mut z = vec![Vector3::zeros(); slots];
-    let partials: Vec<[f64; 2]> = z
+    // z = P⁻¹ r is not stored: the passes that need it apply P⁻¹ to r
+    // again (one slot's block read instead of a vector's, and one vector
+    // less held while the CG runs, the step's memory peak).
+    let mut direction = vec![Vector3::zeros(); slots];
+    let partials: Vec<[f64; 2]> = direction
         .par_chunks_mut(CHUNK)
         .zip(residual.par_chunks(CHUNK))
         .zip(inverse.par_chunks(CHUNK))
@@ -202,7 +205,6 @@ fn fused_pcg(
         })
         .collect();
     let [mut rr, mut rz] = add_partials(&partials);
-    let mut direction = z.clone();
     let mut iterations = 0;
     while rr.sqrt() > stop && iterations < max_iterations {
         let curvature = op.apply_slots_dot(&direction, &mut product);
@@ -213,18 +215,17 @@ fn fused_pcg(
         let partials: Vec<[f64; 2]> = delta
             .par_chunks_mut(CHUNK)
             .zip(residual.par_chunks_mut(CHUNK))
-            .zip(z.par_chunks_mut(CHUNK))
             .zip(direction.par_chunks(CHUNK))
             .zip(product.par_chunks(CHUNK))
             .zip(inverse.par_chunks(CHUNK))
-            .map(|(((((d, r), z), p), ap), inv)| {
+            .map(|((((d, r), p), ap), inv)| {
                 let mut sums = [0.0; 2];
                 for k in 0..d.len() {
                     d[k] += p[k] * alpha;
                     r[k] -= ap[k] * alpha;
-                    z[k] = inv[k].apply(&r[k]);
+                    let z = inv[k].apply(&r[k]);
                     sums[0] += r[k].norm_squared();
-                    sums[1] += r[k].dot(&z[k]);
+                    sums[1] += r[k].dot(&z);
                 }
                 sums
             })
@@ -233,8 +234,9 @@ fn fused_pcg(
         let beta = rz_next / rz;
         direction
             .par_iter_mut()
-            .zip(z.par_iter())
-            .for_each(|(p, z)| *p = z + *p * beta);
+            .zip(residual.par_iter())
+            .zip(inverse.par_iter())
+            .for_each(|((p, r), inv)| *p = inv.apply(r) + *p * beta);
         rr = rr_next;
         rz = rz_next;
         iterations += 1;
