@@ -4,7 +4,7 @@ use rayon::prelude::*;
 use std::ops::Range;
 
 /// Rows handled by one parallel task of [`NeighborList::filter_map`].
-const ROWS_PER_TASK: usize = 512;
+pub(crate) const ROWS_PER_TASK: usize = 512;
 
 /// Neighbours of each query point in compressed rows: row `i` is
 /// `indices[offsets[i]..offsets[i+1]]`.
@@ -206,7 +206,7 @@ impl NeighborList {
 
 /// Chunks of consecutive rows (each: row ends relative to the chunk, its
 /// indices, its values) joined into one list and one value array.
-fn join_chunks<T: Copy + Send + Sync>(
+pub(crate) fn join_chunks<T: Copy + Send + Sync>(
     chunks: Vec<(Vec<u32>, Vec<u32>, Vec<T>)>,
 ) -> (NeighborList, Vec<T>) {
     let rows: usize = chunks.iter().map(|c| c.0.len()).sum();

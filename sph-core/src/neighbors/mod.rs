@@ -1,12 +1,13 @@
 //! Neighbourhood search: neighbour lists in compressed rows, one interface,
 //! a uniform cell grid, a k-d tree (kiddo), brute force for tests, and
-//! lists reused across steps within a skin.
+//! lists reused across steps within a skin (kept packed by index gaps).
 
 mod brute;
 mod grid;
 mod kdtree;
 mod list;
 mod morton;
+mod packed;
 #[cfg(test)]
 mod tests;
 mod verlet;
@@ -16,6 +17,7 @@ pub use grid::UniformGrid;
 pub use kdtree::KdTreeSearch;
 pub use list::{concat, offsets_of, NeighborList};
 pub use morton::morton_order;
+pub use packed::PackedList;
 pub use verlet::{SkinnedSearch, DEFAULT_SKIN, MIN_CALLS_PER_SEARCH};
 
 use nalgebra::Vector3;

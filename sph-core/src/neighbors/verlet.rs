@@ -28,7 +28,7 @@
 //! how the lists are found, never what they hold: runs stay bitwise
 //! reproducible.
 
-use super::{NeighborList, NeighborSearch, SearchKind};
+use super::{NeighborList, NeighborSearch, PackedList, SearchKind};
 use nalgebra::Vector3;
 use rayon::prelude::*;
 
@@ -92,9 +92,10 @@ struct LastSearch {
     query_anchor: Vec<Vector3<f64>>,
     /// Calls since the search (the particles moved that many times).
     calls_since: usize,
-    /// Pairs closer than `radius (1 + skin)` then; None when that search
-    /// was at `radius` alone.
-    candidates: Option<NeighborList>,
+    /// Pairs closer than `radius (1 + skin)` then, packed by index gaps
+    /// (about half the bytes of the list: they are kept between steps);
+    /// None when that search was at `radius` alone.
+    candidates: Option<PackedList>,
 }
 
 impl SkinnedSearch {
@@ -139,7 +140,7 @@ impl SkinnedSearch {
         if let (Some(last), Some(moved)) = (&self.last, moved) {
             if let Some(candidates) = &last.candidates {
                 if moved <= allowed {
-                    let list = filter(candidates, queries, points, radius);
+                    let list = candidates.retain(closer_than(queries, points, radius));
                     self.record(REUSE, started);
                     return list;
                 }
@@ -166,9 +167,11 @@ impl SkinnedSearch {
         self.searches += 1;
         let (list, candidates) = if skinned {
             self.skinned_searches += 1;
-            let list = filter(&found, queries, points, radius);
+            let list = found.retain(closer_than(queries, points, radius));
+            let packed = PackedList::pack(&found);
+            drop(found);
             self.record(SKINNED, started);
-            (list, Some(found))
+            (list, Some(packed))
         } else {
             self.record(PLAIN, started);
             (found, None)
@@ -272,18 +275,18 @@ impl LastSearch {
     }
 }
 
-/// The pairs of `candidates` closer than `radius`, with the same expression
-/// as the fast searches' distance test (query minus point), so that pairs at
-/// a distance equal to the radius are decided alike.
-fn filter(
-    candidates: &NeighborList,
-    queries: &[Vector3<f64>],
-    points: Option<&[Vector3<f64>]>,
+/// Whether query `i` and point `j` are closer than `radius`, with the same
+/// expression as the fast searches' distance test (query minus point), so
+/// that pairs at a distance equal to the radius are decided alike: the
+/// filter of the candidates.
+fn closer_than<'a>(
+    queries: &'a [Vector3<f64>],
+    points: Option<&'a [Vector3<f64>]>,
     radius: f64,
-) -> NeighborList {
+) -> impl Fn(usize, usize) -> bool + Sync + 'a {
     let points = points.unwrap_or(queries);
     let r2 = radius * radius;
-    candidates.retain(|i, j| (queries[i] - points[j]).norm_squared() < r2)
+    move |i, j| (queries[i] - points[j]).norm_squared() < r2
 }
 
 /// The largest and the second largest `|now_k - then_k|` (infinite if a
