@@ -1,5 +1,6 @@
-//! Normalised densities with overlapping phases (MODEL.md §2) and the
-//! per-pair data the pressure solve reuses.
+//! Normalised densities with overlapping phases (MODEL.md §2), and the walk
+//! over a row's pairs that the pressure solve's pair data
+//! ([`crate::pressure_pairs`]) share.
 //!
 //! `ρ̂_i = c_i V⁰ W_0 + Σ_j f(i,j) V⁰ W_ij + Σ_b V_b W_ib`, over the pairs a
 //! particle sees (all of a fluid particle's, a solid's solid neighbours).

@@ -172,30 +172,12 @@ impl NeighborList {
     /// only for a kept one), which pays where kept and dropped pairs follow
     /// no pattern, as in a filter by distance.
     pub fn retain(&self, keep: impl Fn(usize, usize) -> bool + Sync) -> NeighborList {
-        let n = self.rows();
-        let chunks: Vec<(Vec<u32>, Vec<u32>, Vec<()>)> = (0..n.div_ceil(ROWS_PER_TASK))
-            .into_par_iter()
-            .map(|c| {
-                let rows = c * ROWS_PER_TASK..((c + 1) * ROWS_PER_TASK).min(n);
-                let mut ends = Vec::with_capacity(rows.len());
-                let pairs = self.row_start(rows.end) - self.row_start(rows.start);
-                let mut indices: Vec<u32> = Vec::with_capacity(pairs);
-                let slots = &mut indices.spare_capacity_mut()[..pairs];
-                let mut kept = 0;
-                for i in rows {
-                    for &j in self.row(i) {
-                        slots[kept].write(j);
-                        kept += keep(i, j as usize) as usize;
-                    }
-                    ends.push(kept as u32);
-                }
-                // SAFETY: every slot below `kept` was written when `kept`
-                // passed it (no zeroing pass over the candidates).
-                unsafe { indices.set_len(kept) };
-                (ends, indices, Vec::new())
-            })
-            .collect();
-        join_chunks(chunks).0
+        retain_rows(
+            self.rows(),
+            |rows| self.row_start(rows.end) - self.row_start(rows.start),
+            |i| self.row(i).iter().copied(),
+            keep,
+        )
     }
 
     /// Bytes held.
@@ -204,9 +186,44 @@ impl NeighborList {
     }
 }
 
+/// The pairs `(i, j)` of rows `0..rows` (row `i`'s indices from `row(i)`)
+/// for which `keep(i, j)`, in parallel over chunks of rows, each chunk's
+/// pairs written into room for at most `bound(its rows)` of them: every pair
+/// is written, and the row grows only for a kept one (no branch on `keep`).
+pub(crate) fn retain_rows<R: Iterator<Item = u32>>(
+    rows: usize,
+    bound: impl Fn(Range<usize>) -> usize + Sync,
+    row: impl Fn(usize) -> R + Sync,
+    keep: impl Fn(usize, usize) -> bool + Sync,
+) -> NeighborList {
+    let chunks: Vec<(Vec<u32>, Vec<u32>, Vec<()>)> = (0..rows.div_ceil(ROWS_PER_TASK))
+        .into_par_iter()
+        .map(|c| {
+            let chunk = c * ROWS_PER_TASK..((c + 1) * ROWS_PER_TASK).min(rows);
+            let mut ends = Vec::with_capacity(chunk.len());
+            let room = bound(chunk.clone());
+            let mut indices: Vec<u32> = Vec::with_capacity(room);
+            let slots = &mut indices.spare_capacity_mut()[..room];
+            let mut kept = 0;
+            for i in chunk {
+                for j in row(i) {
+                    slots[kept].write(j);
+                    kept += keep(i, j as usize) as usize;
+                }
+                ends.push(kept as u32);
+            }
+            // SAFETY: every slot below `kept` was written when `kept`
+            // passed it (no zeroing pass over the candidates).
+            unsafe { indices.set_len(kept) };
+            (ends, indices, Vec::new())
+        })
+        .collect();
+    join_chunks(chunks).0
+}
+
 /// Chunks of consecutive rows (each: row ends relative to the chunk, its
 /// indices, its values) joined into one list and one value array.
-pub(crate) fn join_chunks<T: Copy + Send + Sync>(
+fn join_chunks<T: Copy + Send + Sync>(
     chunks: Vec<(Vec<u32>, Vec<u32>, Vec<T>)>,
 ) -> (NeighborList, Vec<T>) {
     let rows: usize = chunks.iter().map(|c| c.0.len()).sum();

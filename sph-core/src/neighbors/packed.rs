@@ -8,7 +8,7 @@
 //! of 4), any other index three (the escape `0xFFFF` and the index itself,
 //! high half first). The first index of a row is a gap from 0.
 
-use super::list::{join_chunks, offsets_of, NeighborList, ROWS_PER_TASK};
+use super::list::{offsets_of, retain_rows, NeighborList, ROWS_PER_TASK};
 use rayon::prelude::*;
 
 /// The unit that announces a full index in the next two units.
@@ -75,31 +75,13 @@ impl PackedList {
     /// [`NeighborList::retain`], every pair is written and the row grows
     /// only for a kept one).
     pub fn retain(&self, keep: impl Fn(usize, usize) -> bool + Sync) -> NeighborList {
-        let n = self.rows();
-        let chunks: Vec<(Vec<u32>, Vec<u32>, Vec<()>)> = (0..n.div_ceil(ROWS_PER_TASK))
-            .into_par_iter()
-            .map(|c| {
-                let rows = c * ROWS_PER_TASK..((c + 1) * ROWS_PER_TASK).min(n);
-                let mut ends = Vec::with_capacity(rows.len());
-                // At most one pair per unit.
-                let bound = (self.offsets[rows.end] - self.offsets[rows.start]) as usize;
-                let mut indices: Vec<u32> = Vec::with_capacity(bound);
-                let slots = &mut indices.spare_capacity_mut()[..bound];
-                let mut kept = 0;
-                for i in rows {
-                    for j in self.row(i) {
-                        slots[kept].write(j);
-                        kept += keep(i, j as usize) as usize;
-                    }
-                    ends.push(kept as u32);
-                }
-                // SAFETY: every slot below `kept` was written when `kept`
-                // passed it.
-                unsafe { indices.set_len(kept) };
-                (ends, indices, Vec::new())
-            })
-            .collect();
-        join_chunks(chunks).0
+        // At most one pair per unit.
+        retain_rows(
+            self.rows(),
+            |rows| (self.offsets[rows.end] - self.offsets[rows.start]) as usize,
+            |i| self.row(i),
+            keep,
+        )
     }
 
     /// Bytes held.
