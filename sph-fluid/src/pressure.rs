@@ -124,14 +124,12 @@ impl PressureSolver {
             .zip(self.gradient_sum.par_iter_mut())
             .enumerate()
             .for_each(|(i, ((s, alpha), gradient_sum))| {
-                let (xi, vi) = (position[i], velocity[i]);
+                let vi = velocity[i];
                 let mut div = 0.0;
                 let mut sum_sq = 0.0;
                 let mut sum = boundary_rows[i];
-                let (neighbors, scales, _) = pairs.row(i);
-                for (&s, &j) in scales.iter().zip(neighbors) {
-                    let j = j as usize;
-                    let g = (xi - position[j]) * f64::from(s);
+                for (j, x, s, _) in pairs.terms(i, position) {
+                    let g = x * s;
                     div += g.dot(&(vi - velocity[j]));
                     sum_sq += g.norm_squared();
                     sum += g;
@@ -184,12 +182,9 @@ impl PressureSolver {
                         //   = a_i·(gradient sum) - Σ_j g_ij·a_j,
                         // the pair sum kept per component (no reduction
                         // per pair).
-                        let (neighbors, scales, _) = pairs.row(i);
-                        let xi = position[i];
                         let mut gathered = Vector3::zeros();
-                        for (&s, &j) in scales.iter().zip(neighbors) {
-                            let j = j as usize;
-                            gathered += (xi - position[j]).component_mul(&acc[j]) * f64::from(s);
+                        for (j, x, s, _) in pairs.terms(i, position) {
+                            gathered += x.component_mul(&acc[j]) * s;
                         }
                         *ap = dt2 * (acc[i].dot(&gradient_sum[i]) - gathered.sum());
                         let deviation = *ap - source[i];
@@ -260,12 +255,9 @@ fn pressure_acceleration(
             *a = Vector3::zeros();
             return;
         }
-        let (neighbors, scales, back) = pairs.row(i);
-        let xi = position[i];
         let mut sum = gradient_sum[i] * pressure[i];
-        for ((&s, &back), &j) in scales.iter().zip(back).zip(neighbors) {
-            let j = j as usize;
-            sum += (xi - position[j]) * (f64::from(s) * f64::from(back) * pressure[j]);
+        for (j, x, s, back) in pairs.terms(i, position) {
+            sum += x * (s * back * pressure[j]);
         }
         *a = -sum;
     });

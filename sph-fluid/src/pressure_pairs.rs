@@ -56,6 +56,28 @@ impl<'n> PressurePairs<'n> {
         (neighbors, &self.scale[pairs.clone()], &self.back[pairs])
     }
 
+    /// Row `i`'s pairs as `(j, x_i - x_j, s_ij, f(j,i) ρ⁰_j/ρ⁰_i)` at
+    /// `position` (the step's), with `f(i,j) V⁰ ∇W_ij = s_ij (x_i - x_j)`:
+    /// the one place the solve's passes read the pair data (each applies
+    /// `s_ij` where it costs the fewest products).
+    #[inline]
+    pub fn terms<'a>(
+        &'a self,
+        i: usize,
+        position: &'a [Vector3<f64>],
+    ) -> impl Iterator<Item = (usize, Vector3<f64>, f64, f64)> + 'a {
+        let (neighbors, scales, backs) = self.row(i);
+        let xi = position[i];
+        neighbors
+            .iter()
+            .zip(scales)
+            .zip(backs)
+            .map(move |((&j, &s), &back)| {
+                let j = j as usize;
+                (j, xi - position[j], f64::from(s), f64::from(back))
+            })
+    }
+
     /// Bytes of pair data `neighborhoods` would give at most (every list
     /// pair seen): what holding them through the non-pressure solve costs.
     pub fn bytes_at_most(neighborhoods: &Neighborhoods) -> usize {
@@ -279,6 +301,16 @@ mod tests {
                         solid_pairs += 1
                     }
                 }
+            }
+            // The passes' view: the same pairs, directions and factors.
+            let terms: Vec<_> = pairs.terms(i, &set.position).collect();
+            assert_eq!(terms.len(), neighbors.len());
+            for (&(j, x, s, back), ((&expected_j, &expected_s), &b)) in
+                terms.iter().zip(neighbors.iter().zip(scales).zip(backs))
+            {
+                assert_eq!(j, expected_j as usize);
+                assert_eq!(x, set.position[i] - set.position[j]);
+                assert_eq!((s, back), (f64::from(expected_s), f64::from(b)));
             }
             let (mut grad_sum, mut flux) = (Vector3::zeros(), 0.0);
             for &b in neighborhoods.boundary.row(i) {
