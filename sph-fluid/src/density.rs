@@ -88,8 +88,8 @@ pub fn densities(
 /// each pair's place in the row, `f(i,j)`, back factor `f(j,i) ρ⁰_j/ρ⁰_i`
 /// and gradient scale `c_ij` (`∇W_ij = c_ij x_ij`,
 /// [`CubicKernel::w_and_grad_scale`]) to `visit`: the one place a pair's
-/// factors and kernel are evaluated. (A caller that ignores the sum or the
-/// gradients lets the compiler drop their arithmetic.)
+/// factors and kernel are evaluated. (What a caller ignores, the sum or
+/// the gradient scales, is pure arithmetic the optimiser may drop.)
 #[inline(always)]
 pub(crate) fn row_pairs(
     particles: &ParticleSystem,

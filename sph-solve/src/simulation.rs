@@ -37,10 +37,10 @@ pub const DEFAULT_PRECONDITIONER_REFRESH: usize = 8;
 
 /// Default [`SimulationOptions::pressure_pairs_held_bytes`]: 64 MiB, about
 /// 8 million pairs. The small scenes, whose steps are short, keep the one
-/// walk (Porous_Float: 2.8 MB of pairs; a walk of their own measured at
-/// 0.7-1.0 ms more per 12-14 ms step); the large ones, whose memory
-/// matters, do not hold 8 bytes per pair through the CG (docs/benchmarks.md,
-/// session 8).
+/// walk (Porous_Float: 1.7 MB of pressure pair data; built by a walk of
+/// their own, its density phase took 0.65-1.07 ms more per 12-16 ms step);
+/// the large ones, whose memory matters, do not hold 8 bytes per pair
+/// through the CG (docs/benchmarks.md, session 8).
 pub const DEFAULT_PRESSURE_PAIRS_HELD_BYTES: usize = 64 << 20;
 
 /// Choices that are not part of the scene.

@@ -3,7 +3,8 @@
 use rayon::prelude::*;
 use std::ops::Range;
 
-/// Rows handled by one parallel task of [`NeighborList::filter_map`].
+/// Rows handled by one parallel task of the list passes here and in
+/// `packed.rs`.
 pub(crate) const ROWS_PER_TASK: usize = 512;
 
 /// Neighbours of each query point in compressed rows: row `i` is
