@@ -100,14 +100,24 @@ pub fn solve_change(
     settings: &CgSettings,
 ) -> Result<CgReport, CgFailure> {
     let mut fresh = ForceDiagonal::default();
-    solve_change_with(op, rhs, delta, momentum_rhs_norm, settings, &mut fresh, 1)
+    solve_change_with(
+        op,
+        rhs.to_vec(),
+        delta,
+        momentum_rhs_norm,
+        settings,
+        &mut fresh,
+        1,
+    )
 }
 
 /// [`solve_change`] with the preconditioner built from `diagonal`, whose
-/// blocks are refreshed after `refresh_every` solves (1: every solve).
+/// blocks are refreshed after `refresh_every` solves (1: every solve). The
+/// right-hand side is consumed: the CG's residual starts in its place (one
+/// vector fewer held while it runs, the step's memory peak).
 pub fn solve_change_with(
     op: &SystemOperator,
-    rhs: &[Vector3<f64>],
+    rhs: Vec<Vector3<f64>>,
     delta: &mut [Vector3<f64>],
     momentum_rhs_norm: f64,
     settings: &CgSettings,
@@ -118,7 +128,7 @@ pub fn solve_change_with(
     if n == 0 {
         return Ok(CgReport::default());
     }
-    let rhs_norm = norm(rhs);
+    let rhs_norm = norm(&rhs);
     let mass_norm = sum_by(op.mass, |m| 3.0 * m * m).sqrt();
     let floor = settings.velocity_floor * mass_norm;
     if rhs_norm <= floor {
@@ -139,7 +149,7 @@ pub fn solve_change_with(
     let stop = floor.max(settings.tolerance * rhs_norm);
     let outcome = match settings.engine {
         CgEngine::Fused => fused_pcg(op, &precond, rhs, delta, stop, settings.max_iterations),
-        CgEngine::Faer => faer_pcg(op, &precond, rhs, delta, settings, floor),
+        CgEngine::Faer => faer_pcg(op, &precond, &rhs, delta, settings, floor),
     }
     .ok_or(CgFailure::NotPositiveDefinite {
         iterations_allowed: settings.max_iterations,
@@ -169,7 +179,7 @@ struct CgOutcome {
 fn fused_pcg(
     op: &SystemOperator,
     precond: &Preconditioner,
-    rhs: &[Vector3<f64>],
+    rhs: Vec<Vector3<f64>>,
     delta: &mut [Vector3<f64>],
     stop: f64,
     max_iterations: usize,
@@ -177,8 +187,8 @@ fn fused_pcg(
     let slots = rhs.len();
     let inverse = precond.inverse();
     let mut product = vec![Vector3::zeros(); slots];
-    // r = rhs - op δ (no product for a zero start).
-    let mut residual = rhs.to_vec();
+    // r = rhs - op δ (no product for a zero start), in the right-hand side's place.
+    let mut residual = rhs;
     if delta.par_iter().any(|d| *d != Vector3::zeros()) {
         op.apply_slots(delta, &mut product);
         residual

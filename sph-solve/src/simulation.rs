@@ -522,15 +522,17 @@ impl Simulation {
         dt: f64,
     ) -> Result<Vec<(&'static str, CgReport)>, StepError> {
         let n = self.particles.n_dynamic();
+        let warm = self.options.cg_warm_start;
         let mut reports = Vec::new();
-        let mut change = vec![Vector3::zeros(); n];
-        match plan {
+        let change = match plan {
+            SolvePlan::Coupled(blocks) if blocks.is_empty() => vec![Vector3::zeros(); n],
             SolvePlan::Coupled(blocks) => {
-                if !blocks.is_empty() {
-                    let excluded = self.particles.dynamic.fixed.clone();
-                    let report = self.solve_system(0, &blocks, None, &excluded, dt, &mut change)?;
-                    reports.push(("coupled", report));
-                }
+                let excluded = self.particles.dynamic.fixed.clone();
+                // Solved in place of the guess, which reuses the change before last.
+                let mut change = self.changes.take_guess(n, &excluded, warm);
+                let report = self.solve_system(0, &blocks, None, &excluded, dt, &mut change)?;
+                reports.push(("coupled", report));
+                change
             }
             SolvePlan::Split {
                 fluid,
@@ -545,6 +547,7 @@ impl Simulation {
                     block.add_product(v0, &mut coupling);
                     block.add_rhs(&mut coupling);
                 }
+                let mut change = vec![Vector3::zeros(); n];
                 let nf = self.particles.n_fluid;
                 let fixed = self.particles.dynamic.fixed.clone();
                 let systems = [("fluid", &fluid, 0..nf), ("solid", &solid, nf..n)];
@@ -563,18 +566,26 @@ impl Simulation {
                         }
                         continue;
                     }
+                    // The operator's row of an excluded slot is `m_k δ_k = 0`,
+                    // which would undo the other system's solution in a
+                    // shared vector: each system solves a guess of its own.
+                    let mut delta = self.changes.guess(n, &excluded, warm);
                     let report = self.solve_system(
                         system,
                         blocks,
                         Some(&coupling),
                         &excluded,
                         dt,
-                        &mut change,
+                        &mut delta,
                     )?;
+                    for k in range.filter(|&k| !excluded[k]) {
+                        change[k] = delta[k];
+                    }
                     reports.push((name, report));
                 }
+                change
             }
-        }
+        };
         let velocity = &mut self.particles.dynamic.velocity;
         velocity
             .par_iter_mut()
@@ -585,9 +596,10 @@ impl Simulation {
     }
 
     /// Solve `(M - Δt A) δ = Δt (A v + b + extra)` for the slots not
-    /// `excluded` (their rows and columns leave the system, their δ stays
-    /// 0), writing δ into those slots of `change`. `system` picks the
-    /// preconditioner's kept diagonal blocks (`diagonals`).
+    /// `excluded` (their rows and columns leave the system), in place of
+    /// the starting guess `delta`, which is zero at the excluded slots and
+    /// stays so. `system` picks the preconditioner's kept diagonal blocks
+    /// (`diagonals`).
     fn solve_system(
         &mut self,
         system: usize,
@@ -595,7 +607,7 @@ impl Simulation {
         extra_force: Option<&[Vector3<f64>]>,
         excluded: &[bool],
         dt: f64,
-        change: &mut [Vector3<f64>],
+        delta: &mut [Vector3<f64>],
     ) -> Result<CgReport, StepError> {
         let set = &self.particles.dynamic;
         let op = SystemOperator::new(blocks, &set.mass, dt, Some(excluded));
@@ -635,18 +647,6 @@ impl Simulation {
         .sqrt();
         // Not needed by the CG: given back before it runs (the step's peak).
         drop((product, known));
-        let warm = self.options.cg_warm_start;
-        let changes = &self.changes;
-        let mut delta: Vec<Vector3<f64>> = (0..v0.len())
-            .into_par_iter()
-            .map(|k| {
-                if excluded[k] || !warm {
-                    Vector3::zeros()
-                } else {
-                    changes.predict(k)
-                }
-            })
-            .collect();
         let settings = CgSettings {
             tolerance: self.settings.cg_tolerance,
             max_iterations: self.settings.cg_max_iterations,
@@ -654,8 +654,8 @@ impl Simulation {
         };
         let report = solve_change_with(
             &op,
-            &rhs,
-            &mut delta,
+            rhs,
+            delta,
             momentum,
             &settings,
             &mut self.diagonals[system],
@@ -665,11 +665,6 @@ impl Simulation {
             block_names: blocks.iter().map(|b| b.name()).collect(),
             failure,
         })?;
-        for (k, d) in delta.into_iter().enumerate() {
-            if !excluded[k] {
-                change[k] = d;
-            }
-        }
         Ok(report)
     }
 

@@ -7,8 +7,15 @@
 //! Porous_Float from 0.5 s (200 steps), 4.05 → 3.60, 4.95 → 4.70 and
 //! 6.16 → 5.96 CG iterations per step against the last change alone.
 
+use rayon::prelude::*;
 use sph_core::particles::gather;
 use sph_core::Vector3;
+
+/// `2 δ_n - δ_(n-1)`.
+#[inline]
+fn extrapolate(last: &Vector3<f64>, before_last: &Vector3<f64>) -> Vector3<f64> {
+    last * 2.0 - before_last
+}
 
 /// The last two velocity changes per slot (empty until solved).
 #[derive(Clone, Debug, Default)]
@@ -32,10 +39,48 @@ impl ChangeHistory {
     #[inline]
     pub fn predict(&self, k: usize) -> Vector3<f64> {
         match (self.last.get(k), self.before_last.get(k)) {
-            (Some(last), Some(before)) => last * 2.0 - before,
+            (Some(last), Some(before)) => extrapolate(last, before),
             (Some(last), None) => *last,
             _ => Vector3::zeros(),
         }
+    }
+
+    /// The starting guesses of a solve over `slots`: the predicted change,
+    /// zero where `excluded` (and everywhere without `warm`).
+    pub fn guess(&self, slots: usize, excluded: &[bool], warm: bool) -> Vec<Vector3<f64>> {
+        (0..slots)
+            .into_par_iter()
+            .map(|k| {
+                if excluded[k] || !warm {
+                    Vector3::zeros()
+                } else {
+                    self.predict(k)
+                }
+            })
+            .collect()
+    }
+
+    /// [`ChangeHistory::guess`] written over the change before last, which
+    /// no later prediction needs: one vector fewer held while the solve
+    /// runs (the step's memory peak). The history then holds only the last
+    /// change until [`ChangeHistory::record`] gets this guess solved in place.
+    pub fn take_guess(&mut self, slots: usize, excluded: &[bool], warm: bool) -> Vec<Vector3<f64>> {
+        if self.before_last.len() != slots || self.last.len() != slots {
+            return self.guess(slots, excluded, warm);
+        }
+        let mut guess = std::mem::take(&mut self.before_last);
+        guess
+            .par_iter_mut()
+            .zip(self.last.par_iter())
+            .zip(excluded.par_iter())
+            .for_each(|((g, last), &excluded)| {
+                *g = if excluded || !warm {
+                    Vector3::zeros()
+                } else {
+                    extrapolate(last, g)
+                };
+            });
+        guess
     }
 
     /// Record the change of the solve just done.
@@ -67,6 +112,43 @@ mod tests {
         assert_eq!(history.predict(0), Vector3::new(3.0, 2.0, -1.0));
         // Out of range (a slot the history never had): no guess.
         assert_eq!(history.predict(5), Vector3::zeros());
+    }
+
+    #[test]
+    fn guess_in_place_equals_the_fresh_guess() {
+        let changes = |c: f64| -> Vec<Vector3<f64>> {
+            (0..5)
+                .map(|k| Vector3::new(k as f64 * c, 1.0 - c, c * c))
+                .collect()
+        };
+        let excluded = [false, true, false, false, true];
+        let mut history = ChangeHistory::default();
+        assert_eq!(
+            history.take_guess(5, &excluded, true),
+            vec![Vector3::zeros(); 5]
+        );
+        history.record(changes(0.3));
+        let fresh = history.guess(5, &excluded, true);
+        assert_eq!(history.take_guess(5, &excluded, true), fresh);
+        history.record(changes(0.7));
+        for warm in [true, false] {
+            let mut recycled = history.clone();
+            let fresh = history.guess(5, &excluded, warm);
+            let guess = recycled.take_guess(5, &excluded, warm);
+            assert_eq!(guess, fresh);
+            for k in 0..5 {
+                let expected = if excluded[k] || !warm {
+                    Vector3::zeros()
+                } else {
+                    history.predict(k)
+                };
+                assert_eq!(guess[k], expected);
+            }
+            // The solution goes back in: the history shifts as with a fresh vector.
+            recycled.record(guess.clone());
+            assert_eq!(recycled.parts().0, &guess[..]);
+            assert_eq!(recycled.parts().1, history.parts().0);
+        }
     }
 
     #[test]

@@ -365,8 +365,8 @@ fn preconditioner_blocks_from_another_operator_still_reach_the_direct_solution()
     let mut diagonal = ForceDiagonal::from_parts(stale.clone(), 1);
     for solve in 2..=4 {
         let mut x = vec![Vector3::zeros(); rhs.len()];
-        let report =
-            solve_change_with(&op, &rhs, &mut x, 1.0, &settings, &mut diagonal, 3).expect("SPD");
+        let report = solve_change_with(&op, rhs.clone(), &mut x, 1.0, &settings, &mut diagonal, 3)
+            .expect("SPD");
         assert!(!report.hit_limit && report.force_residual <= 1e-10);
         let err: f64 = distance(&x, &exact);
         assert!(
@@ -386,6 +386,6 @@ fn preconditioner_blocks_from_another_operator_still_reach_the_direct_solution()
     let small_op = SystemOperator::new(&small_blocks, &small.particles.dynamic.mass, dt, None);
     let mut x = vec![Vector3::zeros(); small_op.slots()];
     let rhs = random_vectors(7, small_op.slots());
-    solve_change_with(&small_op, &rhs, &mut x, 1.0, &settings, &mut diagonal, 8).expect("SPD");
+    solve_change_with(&small_op, rhs, &mut x, 1.0, &settings, &mut diagonal, 8).expect("SPD");
     assert_eq!(diagonal.parts().0, stored(&small_op.force_diagonal()));
 }

@@ -157,6 +157,10 @@ impl SkinnedSearch {
             _ => f64::INFINITY,
         };
         let skinned = self.skin_ratio > 0.0 && self.skin_pays(lifetime);
+        // The last search's candidates and anchors are of no further use:
+        // given back before the new search builds its lists (at 1M
+        // particles 115 + 25 MB, held through the search's own peak).
+        self.last = None;
         let search_radius = if skinned {
             radius * (1.0 + self.skin_ratio)
         } else {
