@@ -147,8 +147,8 @@ impl ElasticSolids {
             dt: ctx.dt,
             frame: rotation
                 .par_iter()
-                .zip(topology.correction.par_iter())
-                .map(|(r, l)| r * l)
+                .enumerate()
+                .map(|(s, r)| r * topology.correction(s))
                 .collect(),
             mu: law.iter().map(|l| l.0).collect(),
             lambda: law.iter().map(|l| l.1).collect(),
@@ -166,7 +166,7 @@ impl ElasticSolids {
             .map(|i| {
                 let r = rotation[i];
                 let f = deformation[i];
-                let displacement_gradient = (f - r * topology.rest_frame[i]) * r.transpose();
+                let displacement_gradient = (f - r * topology.rest_frame(i)) * r.transpose();
                 // ε = sym(I + H) - I = sym(H).
                 let (mu, lambda, bloating) = law[i];
                 let p = isotropic_stress(&displacement_gradient, mu, lambda)

@@ -15,8 +15,8 @@
 //! samplings, with more distinct values than fit a palette, keep one
 //! single-precision vector per pair.
 
+use crate::palette::dedupe;
 use nalgebra::Vector3;
-use std::collections::HashMap;
 
 /// Largest palette: 96 KB of values, so that the lookups stay in the
 /// core's caches (a larger one would trade the streamed bytes for
@@ -53,26 +53,14 @@ impl RestGradients {
     /// A palette where the distinct values (by bit pattern) are at most
     /// [`MAX_PALETTE`], else one vector per pair; in pair order either way.
     pub(crate) fn new(gradients: Vec<Vector3<f32>>) -> Self {
-        let mut slot: HashMap<[u32; 3], u16> = HashMap::new();
-        let mut values = Vec::new();
-        let mut index = Vec::with_capacity(gradients.len());
-        for w in &gradients {
-            let key = [w.x.to_bits(), w.y.to_bits(), w.z.to_bits()];
-            let k = match slot.get(&key) {
-                Some(&k) => k,
-                None => {
-                    if values.len() == MAX_PALETTE {
-                        return RestGradients::PerPair(gradients);
-                    }
-                    let k = values.len() as u16;
-                    slot.insert(key, k);
-                    values.push(w.cast());
-                    k
-                }
-            };
-            index.push(k);
+        let key = |w: &Vector3<f32>| [w.x.to_bits(), w.y.to_bits(), w.z.to_bits()];
+        match dedupe(&gradients, MAX_PALETTE, key) {
+            Some((first, index)) => RestGradients::Palette {
+                values: first.iter().map(|&p| gradients[p].cast()).collect(),
+                index,
+            },
+            None => RestGradients::PerPair(gradients),
         }
-        RestGradients::Palette { values, index }
     }
 
     /// The gradients of the `len` pairs from flat pair index `start`.

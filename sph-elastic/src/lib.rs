@@ -14,7 +14,9 @@
 //! the step's [`ElasticityBlock`].
 
 pub mod block;
+mod frames;
 mod gradients;
+mod palette;
 pub mod rest;
 pub mod rotation;
 

@@ -29,6 +29,7 @@
 //! `x = A x⁰ + t` the sum in `F_i` is `A B_i(x⁰) L_iᵀ = A B_i(x⁰) B_i(x⁰)⁻¹ = A`
 //! at every particle whose correction is invertible (tested).
 
+use crate::frames::{RestFrame, RestFrames};
 use crate::gradients::{RestGradients, RowGradients};
 use crate::rotation::{extract_rotation, DEFAULT_ROTATION_ITERATIONS};
 use nalgebra::{Matrix3, UnitQuaternion, Vector3};
@@ -57,15 +58,27 @@ pub(crate) struct RestTopology {
     /// precision; a palette and 2 bytes per pair on a lattice: the only
     /// per-pair data).
     pub(crate) kernel_gradient: RestGradients,
-    /// `L_i`.
-    pub(crate) correction: Vec<Matrix3<f64>>,
-    /// `σ_i = Σ_j V̄_j w_ij` per particle.
+    /// `L_i` and `E_i = Σ_j (x⁰_j - x⁰_i) ⊗ c_ij` per particle (a palette
+    /// on a lattice: `frames.rs`).
+    pub(crate) frames: RestFrames,
+    /// `σ_i = Σ_j V̄_j w_ij` per particle (read in every product: one
+    /// vector per particle, in order).
     pub(crate) volume_gradient_sum: Vec<Vector3<f64>>,
-    /// `E_i = Σ_j (x⁰_j - x⁰_i) ⊗ c_ij` per particle.
-    pub(crate) rest_frame: Vec<Matrix3<f64>>,
 }
 
 impl RestTopology {
+    /// `L_i`.
+    #[inline]
+    pub(crate) fn correction(&self, i: usize) -> &Matrix3<f64> {
+        &self.frames.get(i).correction
+    }
+
+    /// `E_i`.
+    #[inline]
+    pub(crate) fn rest_frame(&self, i: usize) -> &Matrix3<f64> {
+        &self.frames.get(i).rest_frame
+    }
+
     /// `f(j, w_ij)` for the rest neighbours `j` of row `i`, in row order:
     /// the one place that reads the stored gradients (the storage is
     /// matched once per row, not per pair).
@@ -215,24 +228,26 @@ impl ElasticSolids {
             list,
             volume,
             kernel_gradient: RestGradients::new(kernel_gradient),
-            correction: Vec::new(),
+            frames: RestFrames::default(),
             volume_gradient_sum: Vec::new(),
-            rest_frame: Vec::new(),
         };
         // B_i(x⁰) with x⁰_ji = x⁰_j - x⁰_i; L_i = (B_iᵀ)⁻¹ and E_i = B_i L_iᵀ.
         let rest_sum: Vec<Matrix3<f64>> = (0..n)
             .into_par_iter()
             .map(|i| topology.outer_sum(i, |j| rest_position[j] - rest_position[i]))
             .collect();
-        topology.correction = rest_sum
-            .par_iter()
-            .map(|b| invert_correction(&b.transpose()))
-            .collect();
-        topology.rest_frame = rest_sum
-            .par_iter()
-            .zip(topology.correction.par_iter())
-            .map(|(b, l)| b * l.transpose())
-            .collect();
+        topology.frames = RestFrames::new(
+            rest_sum
+                .par_iter()
+                .map(|b| {
+                    let correction = invert_correction(&b.transpose());
+                    RestFrame {
+                        correction,
+                        rest_frame: b * correction.transpose(),
+                    }
+                })
+                .collect(),
+        );
         topology.volume_gradient_sum = (0..n)
             .into_par_iter()
             .map(|i| {
@@ -281,9 +296,16 @@ impl ElasticSolids {
         self.topology.kernel_gradient.palette_len()
     }
 
-    /// Kernel correction `L` per solid.
-    pub fn corrections(&self) -> &[Matrix3<f64>] {
-        &self.topology.correction
+    /// Kernel correction `L_s` of solid `s`.
+    pub fn correction(&self, s: usize) -> Matrix3<f64> {
+        *self.topology.correction(s)
+    }
+
+    /// How many distinct pairs of correction and rest frame the solids
+    /// share when they are kept as a palette (a lattice sampling); None
+    /// when each solid keeps its own.
+    pub fn rest_frame_palette(&self) -> Option<usize> {
+        self.topology.frames.palette_len()
     }
 
     /// The current rotation `R_s` of solid `s`.
@@ -306,7 +328,7 @@ impl ElasticSolids {
     pub fn deformation_gradient(&self, particles: &ParticleSystem, s: usize) -> Matrix3<f64> {
         let x = &particles.dynamic.position[particles.n_fluid..];
         let t = &self.topology;
-        t.outer_sum(s, |j| x[j] - x[s]) * t.correction[s].transpose()
+        t.outer_sum(s, |j| x[j] - x[s]) * t.correction(s).transpose()
     }
 
     /// `F` of every solid.
@@ -359,12 +381,11 @@ impl ElasticSolids {
     pub fn memory_bytes(&self) -> usize {
         let t = &self.topology;
         let vector = std::mem::size_of::<Vector3<f64>>();
-        let matrix = std::mem::size_of::<Matrix3<f64>>();
         t.list.memory_bytes()
             + t.volume.capacity() * 8
             + t.kernel_gradient.memory_bytes()
+            + t.frames.memory_bytes()
             + (t.volume_gradient_sum.capacity() + self.rest_position.capacity()) * vector
-            + (t.rest_frame.capacity() + t.correction.capacity()) * matrix
             + self.rotation.capacity() * std::mem::size_of::<UnitQuaternion<f64>>()
     }
 }

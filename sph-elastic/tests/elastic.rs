@@ -332,7 +332,7 @@ fn rest_volume_matches_the_sampling_volume_inside_a_regular_lattice() {
     assert!(solids.rest_volumes()[corner] > v);
     // Full neighbourhood: the correction is near the identity (regular
     // lattice, symmetric neighbours).
-    let l = solids.corrections()[center];
+    let l = solids.correction(center);
     assert!((l - Matrix3::identity()).norm() < 0.05, "L = {l}");
 }
 
@@ -345,18 +345,50 @@ fn affine_deformation_is_reconstructed_exactly_at_every_particle() {
         default_scene(3),
         scene(3, 7, 1, 0.0, SolidParams::default()),
     ] {
-        let solids = sc.solids();
-        let a = Matrix3::new(1.1, 0.05, -0.02, 0.03, 0.95, 0.07, -0.04, 0.01, 1.02);
-        let t = Vector3::new(0.3, -0.1, 0.2);
-        sc.deform(&solids, |x0| a * x0 + t);
-        for (s, f) in solids
-            .deformation_gradients(&sc.particles)
-            .iter()
-            .enumerate()
-        {
-            assert!((f - a).norm() < 1e-10 * a.norm(), "solid {s}: F = {f}");
-        }
+        assert_affine_reconstruction(&mut sc);
     }
+}
+
+/// `F = A` at every solid of `sc` after the map `x⁰ ↦ A x⁰ + t`.
+fn assert_affine_reconstruction(sc: &mut Scene) {
+    let solids = sc.solids();
+    let a = Matrix3::new(1.1, 0.05, -0.02, 0.03, 0.95, 0.07, -0.04, 0.01, 1.02);
+    let t = Vector3::new(0.3, -0.1, 0.2);
+    sc.deform(&solids, |x0| a * x0 + t);
+    for (s, f) in solids
+        .deformation_gradients(&sc.particles)
+        .iter()
+        .enumerate()
+    {
+        assert!((f - a).norm() < 1e-10 * a.norm(), "solid {s}: F = {f}");
+    }
+}
+
+#[test]
+fn a_lattice_shares_rest_frames_and_a_jittered_sampling_keeps_its_own() {
+    // A 20³ lattice whose coordinates are exact in binary (1 + k/32, one
+    // binade): every interior solid sees the same offsets bit for bit, so
+    // their corrections and rest frames are one value; the surface layers
+    // add one per kind of neighbourhood.
+    let mut sc = scene(4, 20, 1, 0.0, SolidParams::default());
+    let offset = sc.particles.n_fluid;
+    for (s, [a, b, c]) in sc.lattice.clone().into_iter().enumerate() {
+        let exact = |k: usize| 1.0 + k as f64 / 32.0;
+        sc.particles.dynamic.position[offset + s] = Vector3::new(exact(a), exact(b), exact(c));
+    }
+    let lattice = sc.solids();
+    let distinct = lattice
+        .rest_frame_palette()
+        .expect("a lattice gets a palette");
+    // h = 2.56 spacings: a solid's L and E see its neighbours' volumes, so
+    // the lattice within 4 layers; depths 0-3 from either face or deeper
+    // make 9 kinds per axis.
+    assert!(distinct <= 9 * 9 * 9, "{distinct} of {}", lattice.len());
+    // The values read back through the palette reconstruct affine maps
+    // exactly, as those stored per solid do.
+    assert_affine_reconstruction(&mut sc);
+    let jittered = scene(4, 9, 1, 0.3, SolidParams::default()).solids();
+    assert_eq!(jittered.rest_frame_palette(), None);
 }
 
 #[test]
