@@ -7,7 +7,7 @@
 //! product, its right-hand side, its 3×3 diagonal (for preconditioning) and
 //! its entries (to assemble the same operator as a sparse matrix in tests).
 
-use crate::neighbors::NeighborList;
+use crate::neighbors::{NeighborList, SelectedPairs};
 use nalgebra::{Matrix3, Vector3};
 use rayon::prelude::*;
 use std::sync::Arc;
@@ -224,8 +224,9 @@ pub struct PairRows<S: CoefficientScale = PairScale> {
     pub row_offset: usize,
     /// Slot of the column set's first particle.
     pub col_offset: usize,
-    pub list: NeighborList,
-    /// One coefficient's scalars per pair of `list`.
+    /// The column indices of each row's pairs.
+    index: PairIndex,
+    /// One coefficient's scalars per pair, in row order.
     pub scales: Vec<S>,
     /// Positions of the row particles and of the column particles (by
     /// local index; copies of this step's positions, shared between the
@@ -235,33 +236,124 @@ pub struct PairRows<S: CoefficientScale = PairScale> {
     col_position: Arc<[Vector3<f64>]>,
 }
 
+/// Where the column indices of a pair coupling's rows are.
+#[derive(Clone, Debug)]
+enum PairIndex {
+    /// A list of its own.
+    Own(NeighborList),
+    /// The first pairs of rows `first_row..` of a list shared with the
+    /// step (row `k` holds `offsets[k + 1] - offsets[k]` of them): nothing
+    /// per pair but the coefficients.
+    Prefix {
+        list: Arc<NeighborList>,
+        first_row: usize,
+        offsets: Vec<u32>,
+    },
+}
+
+impl Default for PairIndex {
+    fn default() -> Self {
+        PairIndex::Own(NeighborList::default())
+    }
+}
+
+impl PairIndex {
+    fn rows(&self) -> usize {
+        match self {
+            PairIndex::Own(list) => list.rows(),
+            PairIndex::Prefix { offsets, .. } => offsets.len() - 1,
+        }
+    }
+
+    fn pairs(&self) -> usize {
+        match self {
+            PairIndex::Own(list) => list.pairs(),
+            PairIndex::Prefix { offsets, .. } => offsets[offsets.len() - 1] as usize,
+        }
+    }
+
+    /// Row `i`'s column indices and the position of its first pair among
+    /// all pairs.
+    #[inline]
+    fn row(&self, i: usize) -> (&[u32], usize) {
+        match self {
+            PairIndex::Own(list) => (list.row(i), list.row_start(i)),
+            PairIndex::Prefix {
+                list,
+                first_row,
+                offsets,
+            } => {
+                let (start, end) = (offsets[i] as usize, offsets[i + 1] as usize);
+                (&list.row(first_row + i)[..end - start], start)
+            }
+        }
+    }
+
+    /// The rows as a list of their own.
+    fn to_list(&self) -> NeighborList {
+        match self {
+            PairIndex::Own(list) => list.clone(),
+            PairIndex::Prefix { offsets, .. } => {
+                let indices = (0..self.rows())
+                    .flat_map(|i| self.row(i).0)
+                    .copied()
+                    .collect();
+                NeighborList::from_parts(offsets.clone(), indices)
+            }
+        }
+    }
+
+    /// Bytes held, not counting a shared list.
+    fn memory_bytes(&self) -> usize {
+        match self {
+            PairIndex::Own(list) => list.memory_bytes(),
+            PairIndex::Prefix { offsets, .. } => offsets.capacity() * std::mem::size_of::<u32>(),
+        }
+    }
+}
+
 impl<S: CoefficientScale> PairRows<S> {
     /// The rows `rows` of `list` (slots `rows` of the unknowns; columns from
     /// `col_offset`, `cols` of them), keeping the pairs `(i, j)` for which
     /// `keep(i, j)`, with coefficients `scale(i, j, x_i - x_j)` (global
-    /// indices into `positions`), written in place ([`NeighborList::select`]).
+    /// indices into `positions`), written in place
+    /// ([`NeighborList::select_pairs`]). Where each row keeps its first
+    /// pairs, they are read from `list` itself, which the rows then share.
     pub fn build(
         rows: std::ops::Range<usize>,
         cols: std::ops::Range<usize>,
-        list: &NeighborList,
+        list: &Arc<NeighborList>,
         positions: &[Vector3<f64>],
         keep: impl Fn(usize, usize) -> bool + Sync,
         scale: impl Fn(usize, usize, &Vector3<f64>) -> S + Sync,
     ) -> Self {
         let (first_col, n_cols) = (cols.start, cols.len());
-        let (list, scales) = list.select(
+        let (selected, scales) = list.select_pairs(
             rows.clone(),
             |i, j| keep(i, first_col + j),
             |i, j| scale(i, first_col + j, &(positions[i] - positions[first_col + j])),
+            true,
         );
-        debug_assert!(list.indices().iter().all(|&j| (j as usize) < n_cols));
+        let index = match selected {
+            SelectedPairs::List(own) => PairIndex::Own(own),
+            SelectedPairs::Prefix(offsets) => PairIndex::Prefix {
+                list: Arc::clone(list),
+                first_row: rows.start,
+                offsets,
+            },
+        };
+        debug_assert!((0..index.rows()).all(|i| index
+            .row(i)
+            .0
+            .iter()
+            .all(|&j| (j as usize) < n_cols)));
         let row_position: Arc<[Vector3<f64>]> = Arc::from(&positions[rows.clone()]);
         let col_position = if cols == rows {
             Arc::clone(&row_position)
         } else {
             Arc::from(&positions[cols.clone()])
         };
-        Self::from_shared(rows, cols, list, scales, row_position, col_position)
+        Self::with_index(rows, cols, index, scales, row_position, col_position)
     }
 
     /// From a list whose row `k` is slot `rows.start + k` and whose column
@@ -275,30 +367,61 @@ impl<S: CoefficientScale> PairRows<S> {
         row_position: Arc<[Vector3<f64>]>,
         col_position: Arc<[Vector3<f64>]>,
     ) -> Self {
-        assert_eq!(list.rows(), rows.len());
-        assert_eq!(list.pairs(), scales.len());
+        let index = PairIndex::Own(list);
+        Self::with_index(rows, cols, index, scales, row_position, col_position)
+    }
+
+    fn with_index(
+        rows: std::ops::Range<usize>,
+        cols: std::ops::Range<usize>,
+        index: PairIndex,
+        scales: Vec<S>,
+        row_position: Arc<[Vector3<f64>]>,
+        col_position: Arc<[Vector3<f64>]>,
+    ) -> Self {
+        assert_eq!(index.rows(), rows.len());
+        assert_eq!(index.pairs(), scales.len());
         assert_eq!(row_position.len(), rows.len());
         assert_eq!(col_position.len(), cols.len());
         Self {
             row_offset: rows.start,
             col_offset: cols.start,
-            list,
+            index,
             scales,
             row_position,
             col_position,
         }
     }
 
+    /// Whether the rows read their column indices from the list they were
+    /// built from (each row kept its first pairs) rather than a copy.
+    pub fn shares_list(&self) -> bool {
+        matches!(self.index, PairIndex::Prefix { .. })
+    }
+
+    /// Number of pairs.
+    pub fn pairs(&self) -> usize {
+        self.index.pairs()
+    }
+
+    /// The column indices (local) of row `i`'s pairs.
+    pub fn columns(&self, i: usize) -> &[u32] {
+        self.index.row(i).0
+    }
+
     /// The same pairs seen from the column set (`cols` particles): row `j`
     /// holds `K_ji = K_ij` for every `i` that had `j`.
     pub fn transposed(&self, cols: usize) -> Self {
         assert_eq!(cols, self.col_position.len());
-        let (list, source) = self.list.transpose(cols);
+        let (list, source) = match &self.index {
+            PairIndex::Own(list) => list.transpose(cols),
+            shared => shared.to_list().transpose(cols),
+        };
         let scales = source.iter().map(|&p| self.scales[p as usize]).collect();
         Self {
             row_offset: self.col_offset,
             col_offset: self.row_offset,
-            list,
+            index: PairIndex::Own(list),
             scales,
             row_position: Arc::clone(&self.col_position),
             col_position: Arc::clone(&self.row_position),
@@ -309,8 +432,7 @@ impl<S: CoefficientScale> PairRows<S> {
     /// scalars (local indices).
     #[inline]
     fn row_pairs(&self, i: usize) -> impl Iterator<Item = (usize, Vector3<f64>, &S)> + '_ {
-        let start = self.list.row_start(i);
-        let row = self.list.row(i);
+        let (row, start) = self.index.row(i);
         let xi = self.row_position[i];
         row.iter()
             .zip(&self.scales[start..start + row.len()])
@@ -324,7 +446,7 @@ impl<S: CoefficientScale> PairRows<S> {
     }
 
     pub fn rows(&self) -> usize {
-        self.list.rows()
+        self.index.rows()
     }
 
     /// `out_i += Σ_j K_ij (v_j - v_i)` for this set's rows.
@@ -365,11 +487,12 @@ impl<S: CoefficientScale> PairRows<S> {
         }
     }
 
-    /// Bytes held, counting the shared positions in full.
+    /// Bytes held, counting the shared positions in full and a shared list
+    /// not at all.
     pub fn memory_bytes(&self) -> usize {
         let shared = Arc::ptr_eq(&self.row_position, &self.col_position);
         let positions = self.row_position.len() + if shared { 0 } else { self.col_position.len() };
-        self.list.memory_bytes()
+        self.index.memory_bytes()
             + self.scales.capacity() * std::mem::size_of::<S>()
             + positions * std::mem::size_of::<Vector3<f64>>()
     }
@@ -422,4 +545,88 @@ pub fn add_streamed_product<S: CoefficientScale>(
             });
             *out_i += pair_force(v[i], pairs);
         });
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A chain of particles, each the neighbour of the next `reach` on
+    /// either side, with velocities of no pattern.
+    fn chain(n: usize, reach: usize) -> (Arc<NeighborList>, Vec<Vector3<f64>>, Vec<Vector3<f64>>) {
+        let rows: Vec<Vec<u32>> = (0..n)
+            .map(|i| {
+                (i.saturating_sub(reach)..(i + reach + 1).min(n))
+                    .filter(|&j| j != i)
+                    .map(|j| j as u32)
+                    .collect()
+            })
+            .collect();
+        let position = (0..n)
+            .map(|i| Vector3::new(i as f64 * 0.1, (i % 3) as f64 * 0.02, 0.0))
+            .collect();
+        let velocity = (0..n)
+            .map(|i| Vector3::new((i * 7 % 5) as f64, -(i as f64), 0.5))
+            .collect();
+        (Arc::new(NeighborList::from_rows(&rows)), position, velocity)
+    }
+
+    #[test]
+    fn rows_sharing_the_list_equal_rows_of_their_own() {
+        // Rows 0..30 with the columns below 30: each row's first pairs.
+        let (list, x, v) = chain(40, 4);
+        let (rows, cols) = (0..30, 0..30);
+        let keep = |_: usize, j: usize| j < 30;
+        let scale =
+            |i: usize, j: usize, d: &Vector3<f64>| AnisoScale::new((i + 2 * j) as f64 * d.norm());
+        let shared = PairRows::build(rows.clone(), cols.clone(), &list, &x, keep, scale);
+        assert!(shared.shares_list());
+        let (own_list, own_scales) =
+            list.select(rows.clone(), keep, |i, j| scale(i, j, &(x[i] - x[j])));
+        let positions: Arc<[Vector3<f64>]> = Arc::from(&x[..30]);
+        let own = PairRows::from_shared(
+            rows,
+            cols,
+            own_list,
+            own_scales,
+            Arc::clone(&positions),
+            positions,
+        );
+        assert!(!own.shares_list());
+        assert_eq!(shared.pairs(), own.pairs());
+        let (mut a, mut b) = (vec![Vector3::zeros(); 40], vec![Vector3::zeros(); 40]);
+        shared.add_product(&v, &mut a);
+        own.add_product(&v, &mut b);
+        assert_eq!(a, b);
+        let (mut a, mut b) = (vec![Matrix3::zeros(); 40], vec![Matrix3::zeros(); 40]);
+        shared.add_diagonal(&mut a);
+        own.add_diagonal(&mut b);
+        assert_eq!(a, b);
+        let (mut a, mut b) = (Vec::new(), Vec::new());
+        shared.add_entries(&mut a);
+        own.add_entries(&mut b);
+        assert_eq!(a.len(), b.len());
+        assert!(a
+            .iter()
+            .zip(&b)
+            .all(|(p, q)| (p.row, p.col, p.value) == (q.row, q.col, q.value)));
+        let (ta, tb) = (shared.transposed(30), own.transposed(30));
+        let (mut a, mut b) = (vec![Vector3::zeros(); 40], vec![Vector3::zeros(); 40]);
+        ta.add_product(&v, &mut a);
+        tb.add_product(&v, &mut b);
+        assert_eq!(a, b);
+        // The shared rows hold no index of their own.
+        assert!(shared.memory_bytes() + 4 * own.pairs() <= own.memory_bytes());
+    }
+
+    #[test]
+    fn rows_that_skip_a_first_pair_keep_a_list_of_their_own() {
+        let (list, x, _) = chain(40, 4);
+        let keep = |i: usize, j: usize| j < 30 && (i, j) != (10, 6);
+        let rows = PairRows::build(0..30, 0..30, &list, &x, keep, |_, _, _| {
+            AnisoScale::new(1.0)
+        });
+        assert!(!rows.shares_list());
+        assert_eq!(rows.columns(10), &[7, 8, 9, 11, 12, 13, 14]);
+    }
 }

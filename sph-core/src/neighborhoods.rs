@@ -2,13 +2,15 @@
 
 use crate::neighbors::{NeighborList, NeighborSearch, SkinnedSearch};
 use crate::particles::ParticleSystem;
+use std::sync::Arc;
 
 /// Neighbours within the support radius `h` of every dynamic particle:
 /// among dynamic particles (rows sorted, so fluid neighbours `j < n_fluid`
-/// come before solid ones) and among boundary particles.
+/// come before solid ones) and among boundary particles. The dynamic list
+/// is shared with the blocks that read their pairs' indices from it.
 #[derive(Clone, Debug, Default)]
 pub struct Neighborhoods {
-    pub dynamic: NeighborList,
+    pub dynamic: Arc<NeighborList>,
     pub boundary: NeighborList,
 }
 
@@ -28,7 +30,10 @@ impl Neighborhoods {
             Some(b) if !particles.boundary.is_empty() => b.find(positions, false),
             _ => NeighborList::empty(positions.len()),
         };
-        Self { dynamic, boundary }
+        Self {
+            dynamic: Arc::new(dynamic),
+            boundary,
+        }
     }
 
     /// The same lists from searches that reuse their candidates across
@@ -47,7 +52,10 @@ impl Neighborhoods {
         } else {
             boundary_lists.find(positions, Some(&particles.boundary.position), h)
         };
-        Self { dynamic, boundary }
+        Self {
+            dynamic: Arc::new(dynamic),
+            boundary,
+        }
     }
 
     /// Split of row `k` of `dynamic` into its fluid and solid neighbours.

@@ -419,7 +419,8 @@ fn solid_rows_are_the_transpose_of_the_fluid_rows() {
     for (fluid, solid) in [drag.rows(), capillary.rows(), fused.rows()] {
         assert!(!fluid.scales.is_empty());
         let t = fluid.transposed(ns);
-        assert_eq!(t.list, solid.list);
+        assert_eq!(t.rows(), solid.rows());
+        assert!((0..t.rows()).all(|i| t.columns(i) == solid.columns(i)));
         assert_eq!(t.scales, solid.scales);
         assert_eq!(
             (t.row_offset, t.col_offset),

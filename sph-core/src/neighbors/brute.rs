@@ -37,4 +37,8 @@ impl NeighborSearch for BruteForce {
             .collect();
         NeighborList::from_rows(&rows)
     }
+
+    fn release(&mut self) {
+        *self = Self::default();
+    }
 }

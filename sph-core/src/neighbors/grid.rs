@@ -330,6 +330,10 @@ impl NeighborSearch for UniformGrid {
             self.query_into(&queries[i], skip, out);
         })
     }
+
+    fn release(&mut self) {
+        *self = Self::default();
+    }
 }
 
 /// Builds a neighbour list of `rows` rows in parallel. `row(i, out)` appends

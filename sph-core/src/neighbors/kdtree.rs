@@ -79,4 +79,8 @@ impl NeighborSearch for KdTreeSearch {
                 });
         })
     }
+
+    fn release(&mut self) {
+        *self = Self::default();
+    }
 }

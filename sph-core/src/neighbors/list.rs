@@ -15,6 +15,16 @@ pub struct NeighborList {
     indices: Vec<u32>,
 }
 
+/// The pairs a [`NeighborList::select_pairs`] kept.
+#[derive(Clone, Debug, PartialEq)]
+pub enum SelectedPairs {
+    /// Row `k` kept the first `offsets[k + 1] - offsets[k]` pairs of the
+    /// selected row `rows.start + k` of the source list.
+    Prefix(Vec<u32>),
+    /// A list of their own.
+    List(NeighborList),
+}
+
 impl NeighborList {
     /// An empty list for `rows` query points.
     pub fn empty(rows: usize) -> Self {
@@ -103,47 +113,92 @@ impl NeighborList {
     /// The rows `rows` of this list, keeping the pairs `(i, j)` for which
     /// `keep(i, j)`, with `value(i, j)` for each in pair order: row `k` of
     /// the result is row `rows.start + k` of `self`, column indices are
-    /// unchanged. Two parallel passes: the first counts each row's kept
-    /// pairs (`keep` only, which should be cheap), the second writes indices
-    /// and values straight into their final places (no buffer per chunk, no
-    /// join, nothing allocated beyond the result).
+    /// unchanged ([`NeighborList::select_pairs`] as a list of its own).
     pub fn select<T: Copy + Send + Sync>(
         &self,
         rows: Range<usize>,
         keep: impl Fn(usize, usize) -> bool + Sync,
         value: impl Fn(usize, usize) -> T + Sync,
     ) -> (NeighborList, Vec<T>) {
+        match self.select_pairs(rows, keep, value, false) {
+            (SelectedPairs::List(list), values) => (list, values),
+            (SelectedPairs::Prefix(_), _) => unreachable!("no prefix was allowed"),
+        }
+    }
+
+    /// [`NeighborList::select`], or, with `allow_prefix` and where every
+    /// row keeps the first of its pairs and drops the rest (as a viscosity
+    /// among the fluid does, whose neighbours come first in a sorted row),
+    /// only the kept pairs' row offsets: the column indices are then this
+    /// list's own, and a copy of them would only cost memory. Two parallel
+    /// passes: the first counts each row's kept pairs (`keep` only, which
+    /// should be cheap), the second writes indices (unless a prefix) and
+    /// values straight into their final places (no buffer per chunk, no
+    /// join, nothing allocated beyond the result).
+    pub fn select_pairs<T: Copy + Send + Sync>(
+        &self,
+        rows: Range<usize>,
+        keep: impl Fn(usize, usize) -> bool + Sync,
+        value: impl Fn(usize, usize) -> T + Sync,
+        allow_prefix: bool,
+    ) -> (SelectedPairs, Vec<T>) {
         let first = rows.start;
-        let counts: Vec<u32> = rows
+        // Per row: the kept pairs, and whether they are the row's first ones
+        // (as many kept as come before the first dropped one).
+        let counts: Vec<(u32, bool)> = rows
             .clone()
             .into_par_iter()
-            .map(|i| self.row(i).iter().filter(|&&j| keep(i, j as usize)).count() as u32)
+            .map(|i| {
+                let row = self.row(i);
+                let mut kept = 0;
+                let mut first_dropped = None;
+                for (p, &j) in row.iter().enumerate() {
+                    if keep(i, j as usize) {
+                        kept += 1;
+                    } else if first_dropped.is_none() {
+                        first_dropped = Some(p);
+                    }
+                }
+                (kept as u32, kept == first_dropped.unwrap_or(row.len()))
+            })
             .collect();
-        let offsets = offsets_of(counts.into_iter());
+        let prefix = allow_prefix && counts.par_iter().all(|&(_, prefix)| prefix);
+        let offsets = offsets_of(counts.into_iter().map(|(kept, _)| kept));
         let pairs = offsets[offsets.len() - 1] as usize;
         // Filled below, every pair exactly once (no zeroing pass).
-        let mut indices: Vec<u32> = Vec::with_capacity(pairs);
+        let mut indices: Vec<u32> = Vec::with_capacity(if prefix { 0 } else { pairs });
         let mut values: Vec<T> = Vec::with_capacity(pairs);
         // Disjoint output slices, one pair per chunk of rows.
         let mut tasks = Vec::with_capacity(rows.len().div_ceil(ROWS_PER_TASK));
         let (mut index_rest, mut value_rest) = (
-            &mut indices.spare_capacity_mut()[..pairs],
+            &mut indices.spare_capacity_mut()[..if prefix { 0 } else { pairs }],
             &mut values.spare_capacity_mut()[..pairs],
         );
         for start in (0..rows.len()).step_by(ROWS_PER_TASK) {
             let end = (start + ROWS_PER_TASK).min(rows.len());
             let pairs = (offsets[end] - offsets[start]) as usize;
-            let (index_head, index_tail) = index_rest.split_at_mut(pairs);
+            let (index_head, index_tail) = index_rest.split_at_mut(if prefix { 0 } else { pairs });
             let (value_head, value_tail) = value_rest.split_at_mut(pairs);
             tasks.push((start..end, index_head, value_head));
             (index_rest, value_rest) = (index_tail, value_tail);
         }
+        let offsets_ref = &offsets;
         tasks
             .into_par_iter()
             .for_each(|(local, index_out, value_out)| {
                 let mut p = 0;
-                for i in first + local.start..first + local.end {
-                    for &j in self.row(i) {
+                for k in local.clone() {
+                    let i = first + k;
+                    let row = self.row(i);
+                    if prefix {
+                        let kept = (offsets_ref[k + 1] - offsets_ref[k]) as usize;
+                        for &j in &row[..kept] {
+                            value_out[p].write(value(i, j as usize));
+                            p += 1;
+                        }
+                        continue;
+                    }
+                    for &j in row {
                         if keep(i, j as usize) {
                             index_out[p].write(j);
                             value_out[p].write(value(i, j as usize));
@@ -154,17 +209,25 @@ impl NeighborList {
                 // The count pass kept the same pairs: the slices are full.
                 assert_eq!(
                     p,
-                    index_out.len(),
+                    value_out.len(),
                     "keep must decide a pair alike in both passes"
                 );
             });
-        // SAFETY: the chunks' slices cover `0..pairs` without overlap, and
-        // each chunk wrote all of its slice (asserted above).
+        // SAFETY: the chunks' slices cover `0..pairs` (indices: none for a
+        // prefix) without overlap, and each chunk wrote all of its slices
+        // (asserted above).
         unsafe {
-            indices.set_len(pairs);
             values.set_len(pairs);
+            if !prefix {
+                indices.set_len(pairs);
+            }
         }
-        (NeighborList { offsets, indices }, values)
+        let selected = if prefix {
+            SelectedPairs::Prefix(offsets)
+        } else {
+            SelectedPairs::List(NeighborList { offsets, indices })
+        };
+        (selected, values)
     }
 
     /// The pairs `(i, j)` of every row `i` for which `keep(i, j)`, rows and
@@ -295,6 +358,35 @@ mod tests {
             .flat_map(|k| kept.row(k).iter().map(move |&j| (k + 3) * 10 + j as usize))
             .collect();
         assert_eq!(values, flat);
+    }
+
+    #[test]
+    fn a_selection_of_each_row_s_first_pairs_keeps_only_their_offsets() {
+        let rows: Vec<Vec<u32>> = (0..1500u32).map(|i| (0..i % 11).collect()).collect();
+        let list = NeighborList::from_rows(&rows);
+        let first_ones = |i: usize, j: usize| j < i % 5;
+        let value = |i: usize, j: usize| i * 10 + j;
+        let (own, own_values) = list.select(3..1400, first_ones, value);
+        match list.select_pairs(3..1400, first_ones, value, true) {
+            (SelectedPairs::Prefix(offsets), values) => {
+                assert_eq!(offsets, own.offsets());
+                assert_eq!(values, own_values);
+                for k in 0..own.rows() {
+                    let kept = (offsets[k + 1] - offsets[k]) as usize;
+                    assert_eq!(&list.row(3 + k)[..kept], own.row(k));
+                }
+            }
+            other => panic!("each row keeps its first pairs: {other:?}"),
+        }
+        // One row that drops a pair before a kept one: a list of its own.
+        let gap = |i: usize, j: usize| first_ones(i, j) && !(i == 702 && j == 0);
+        let (selected, values) = list.select_pairs(3..1400, gap, value, true);
+        let (expected, expected_values) = list.select(3..1400, gap, value);
+        assert!(
+            selected == SelectedPairs::List(expected),
+            "a list of its own"
+        );
+        assert_eq!(values, expected_values);
     }
 
     #[test]

@@ -15,7 +15,7 @@ mod verlet;
 pub use brute::BruteForce;
 pub use grid::UniformGrid;
 pub use kdtree::KdTreeSearch;
-pub use list::{concat, offsets_of, NeighborList};
+pub use list::{concat, offsets_of, NeighborList, SelectedPairs};
 pub use morton::morton_order;
 pub use packed::PackedList;
 pub use verlet::{SkinnedSearch, DEFAULT_SKIN, MIN_CALLS_PER_SEARCH};
@@ -32,6 +32,10 @@ pub trait NeighborSearch: Send + Sync {
     fn name(&self) -> &'static str;
     fn build(&mut self, points: &[Vector3<f64>], radius: f64);
     fn find(&self, queries: &[Vector3<f64>], same_set: bool) -> NeighborList;
+    /// Give back the index's memory: as if nothing were indexed, until the
+    /// next `build`. For an index that a search over moving points rebuilds
+    /// anyway (at 1M particles the grid holds 28 bytes per point).
+    fn release(&mut self);
 }
 
 /// Which search to use.

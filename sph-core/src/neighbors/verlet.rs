@@ -168,6 +168,11 @@ impl SkinnedSearch {
         };
         self.index(points.unwrap_or(queries), points.is_some(), search_radius);
         let found = self.search.find(queries, points.is_none());
+        if points.is_none() {
+            // The queries' own index: rebuilt by the next search, so not
+            // held until then ([`SkinnedSearch::index`]).
+            self.search.release();
+        }
         self.searches += 1;
         let (list, candidates) = if skinned {
             self.skinned_searches += 1;
