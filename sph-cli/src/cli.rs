@@ -21,6 +21,14 @@ pub const DEFAULT_SCENE: &str = "dam_break";
 pub struct Cli {
     #[command(subcommand)]
     pub command: Option<Command>,
+
+    /// Give every freed block of 32 KiB or more back to the system at once:
+    /// a lower peak RSS for big scenes, for more page faults (at 1M
+    /// particles about 24 % less peak RSS for about 30 % more time per
+    /// step; docs/benchmarks.md, session 9). Default: keep freed memory for
+    /// the next step. Results are the same either way.
+    #[arg(long, global = true)]
+    pub lean_memory: bool,
 }
 
 impl CommandFactory for Cli {

@@ -21,8 +21,12 @@ use cli::{Cli, Command, RunArgs, DEFAULT_SCENE};
 use std::process::ExitCode;
 
 fn main() -> ExitCode {
-    heap::keep_freed_memory();
     let cli = Cli::parse();
+    heap::configure(if cli.lean_memory {
+        heap::Policy::ReturnFreedMemory
+    } else {
+        heap::Policy::KeepFreedMemory
+    });
     let result = match cli.command {
         Some(Command::Run(args)) => run::run(&args),
         None => run::run(&RunArgs::defaults_for(DEFAULT_SCENE)),
