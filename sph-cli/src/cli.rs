@@ -24,9 +24,9 @@ pub struct Cli {
 
     /// Give every freed block of 32 KiB or more back to the system at once:
     /// a lower peak RSS for big scenes, for more page faults (at 1M
-    /// particles about 24 % less peak RSS for about 30 % more time per
-    /// step; docs/benchmarks.md, session 9). Default: keep freed memory for
-    /// the next step. Results are the same either way.
+    /// particles 15-27 % less peak RSS for 28-39 % more time per step;
+    /// docs/benchmarks.md, session 9). Default: keep freed memory for the
+    /// next step. Results are the same either way.
     #[arg(long, global = true)]
     pub lean_memory: bool,
 }

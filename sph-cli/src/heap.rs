@@ -22,8 +22,8 @@ pub enum Policy {
     /// freed: the largest lists of a big scene are above any mmap
     /// threshold), no trimming of the heap's top. The fastest, but the
     /// heap keeps the peak of every step's pattern of blocks: at 1M
-    /// particles its peak RSS is about a third above the peak heap
-    /// (1,313,860 KB against 0.974 GB).
+    /// particles its peak RSS is 38-45 % above the peak heap (1,313,860
+    /// KB over 3 steps, 1,381,496 KB over 10, against 0.974 GB).
     KeepFreedMemory,
     /// Every block of 32 KiB or more from `mmap` (freed blocks go back to
     /// the system at once) and the heap's top trimmed as glibc does by

@@ -342,11 +342,9 @@ impl<S: CoefficientScale> PairRows<S> {
                 offsets,
             },
         };
-        debug_assert!((0..index.rows()).all(|i| index
-            .row(i)
-            .0
-            .iter()
-            .all(|&j| (j as usize) < n_cols)));
+        debug_assert!((0..index.rows())
+            .flat_map(|i| index.row(i).0)
+            .all(|&j| (j as usize) < n_cols));
         let row_position: Arc<[Vector3<f64>]> = Arc::from(&positions[rows.clone()]);
         let col_position = if cols == rows {
             Arc::clone(&row_position)

@@ -17,6 +17,21 @@ fn extrapolate(last: &Vector3<f64>, before_last: &Vector3<f64>) -> Vector3<f64> 
     last * 2.0 - before_last
 }
 
+/// A slot's starting guess: zero where it is no unknown or without a warm
+/// start, else the prediction.
+#[inline]
+fn starting_guess(
+    excluded: bool,
+    warm: bool,
+    predicted: impl FnOnce() -> Vector3<f64>,
+) -> Vector3<f64> {
+    if excluded || !warm {
+        Vector3::zeros()
+    } else {
+        predicted()
+    }
+}
+
 /// The last two velocity changes per slot (empty until solved).
 #[derive(Clone, Debug, Default)]
 pub struct ChangeHistory {
@@ -50,13 +65,7 @@ impl ChangeHistory {
     pub fn guess(&self, slots: usize, excluded: &[bool], warm: bool) -> Vec<Vector3<f64>> {
         (0..slots)
             .into_par_iter()
-            .map(|k| {
-                if excluded[k] || !warm {
-                    Vector3::zeros()
-                } else {
-                    self.predict(k)
-                }
-            })
+            .map(|k| starting_guess(excluded[k], warm, || self.predict(k)))
             .collect()
     }
 
@@ -74,11 +83,7 @@ impl ChangeHistory {
             .zip(self.last.par_iter())
             .zip(excluded.par_iter())
             .for_each(|((g, last), &excluded)| {
-                *g = if excluded || !warm {
-                    Vector3::zeros()
-                } else {
-                    extrapolate(last, g)
-                };
+                *g = starting_guess(excluded, warm, || extrapolate(last, g));
             });
         guess
     }
