@@ -165,19 +165,21 @@ impl NeighborList {
         let prefix = allow_prefix && counts.par_iter().all(|&(_, prefix)| prefix);
         let offsets = offsets_of(counts.into_iter().map(|(kept, _)| kept));
         let pairs = offsets[offsets.len() - 1] as usize;
+        // Of `n` pairs, the indices to store: none for a prefix.
+        let stored = |n: usize| if prefix { 0 } else { n };
         // Filled below, every pair exactly once (no zeroing pass).
-        let mut indices: Vec<u32> = Vec::with_capacity(if prefix { 0 } else { pairs });
+        let mut indices: Vec<u32> = Vec::with_capacity(stored(pairs));
         let mut values: Vec<T> = Vec::with_capacity(pairs);
         // Disjoint output slices, one pair per chunk of rows.
         let mut tasks = Vec::with_capacity(rows.len().div_ceil(ROWS_PER_TASK));
         let (mut index_rest, mut value_rest) = (
-            &mut indices.spare_capacity_mut()[..if prefix { 0 } else { pairs }],
+            &mut indices.spare_capacity_mut()[..stored(pairs)],
             &mut values.spare_capacity_mut()[..pairs],
         );
         for start in (0..rows.len()).step_by(ROWS_PER_TASK) {
             let end = (start + ROWS_PER_TASK).min(rows.len());
             let pairs = (offsets[end] - offsets[start]) as usize;
-            let (index_head, index_tail) = index_rest.split_at_mut(if prefix { 0 } else { pairs });
+            let (index_head, index_tail) = index_rest.split_at_mut(stored(pairs));
             let (value_head, value_tail) = value_rest.split_at_mut(pairs);
             tasks.push((start..end, index_head, value_head));
             (index_rest, value_rest) = (index_tail, value_tail);
