@@ -22,11 +22,11 @@ pub struct Cli {
     #[command(subcommand)]
     pub command: Option<Command>,
 
-    /// Give every freed block of 32 KiB or more back to the system at once:
-    /// a lower peak RSS for big scenes, for more page faults (at 1M
-    /// particles 15-27 % less peak RSS for 28-39 % more time per step;
-    /// docs/benchmarks.md, session 9). Default: keep freed memory for the
-    /// next step. Results are the same either way.
+    /// Give every freed block of 32 KiB or more back to the system at once,
+    /// for more page faults per step. Default: keep freed pages for the
+    /// next blocks, within the peak of live memory (the peak RSS is the
+    /// same either way; docs/benchmarks.md, session 10). Results are the
+    /// same either way.
     #[arg(long, global = true)]
     pub lean_memory: bool,
 }
