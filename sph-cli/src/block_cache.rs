@@ -7,7 +7,7 @@
 //! afresh and frees them at its end. Kept in one heap (glibc with the
 //! settings of [`crate::heap`]), the pages are reused, but the heap's free
 //! blocks do not fit the next step's pattern of sizes: at 1M particles its
-//! peak RSS was 35-45 % above the memory live at its peak
+//! peak RSS was 38-45 % above the memory live at its peak
 //! (docs/benchmarks.md, session 9). Returned to the system at once
 //! (`--lean-memory`), the RSS follows the live memory, but each step faults
 //! every page of its big arrays in again, zeroed (28-39 % more time per
@@ -116,7 +116,9 @@ impl BlockCache {
     fn lock(&self) -> MutexGuard<'_, Blocks> {
         // Nothing panics while the lock is held (no allocation, no
         // unwrap inside), and an allocator must not panic on poison.
-        self.blocks.lock().unwrap_or_else(|poisoned| poisoned.into_inner())
+        self.blocks
+            .lock()
+            .unwrap_or_else(|poisoned| poisoned.into_inner())
     }
 
     /// A mapped block of `size` bytes and how many of its first bytes are
@@ -245,7 +247,9 @@ impl Blocks {
     fn fill(&mut self, target: usize, length: usize) -> usize {
         let mut filled = 0;
         while filled < length && self.kept_count > 0 {
-            let slot = (0..self.kept_count).max_by_key(|&s| self.kept[s].1).unwrap_or(0);
+            let slot = (0..self.kept_count)
+                .max_by_key(|&s| self.kept[s].1)
+                .unwrap_or(0);
             let (address, have) = self.kept[slot];
             let mut take = have.min(length - filled);
             // SAFETY: `[address, address + take)` is kept (mapped, owned
@@ -397,12 +401,7 @@ impl BlockCache {
             blocks.add_live(to - from);
             return block;
         }
-        let moved = libc::mremap(
-            address as *mut libc::c_void,
-            from,
-            to,
-            libc::MREMAP_MAYMOVE,
-        );
+        let moved = libc::mremap(address as *mut libc::c_void, from, to, libc::MREMAP_MAYMOVE);
         if moved != libc::MAP_FAILED {
             blocks.fill(moved as usize + from, to - from);
             blocks.add_live(to - from);
@@ -439,7 +438,11 @@ mod tests {
     }
 
     fn all(block: *const u64, count: usize, value: u64) -> bool {
-        unsafe { std::slice::from_raw_parts(block, count).iter().all(|&x| x == value) }
+        unsafe {
+            std::slice::from_raw_parts(block, count)
+                .iter()
+                .all(|&x| x == value)
+        }
     }
 
     #[test]
@@ -524,7 +527,14 @@ mod tests {
         cache.set_keep_freed(false);
         let (block, layout) = words(&cache, 1 << 17);
         unsafe { cache.dealloc(block as *mut u8, layout) };
-        assert_eq!(cache.usage(), Usage { live_bytes: 0, kept_bytes: 0, peak_live_bytes: 1 << 20 });
+        assert_eq!(
+            cache.usage(),
+            Usage {
+                live_bytes: 0,
+                kept_bytes: 0,
+                peak_live_bytes: 1 << 20
+            }
+        );
     }
 
     #[test]
