@@ -18,8 +18,12 @@
 //! enough, a fresh mapping whose pages are replaced by kept ones (`mremap`
 //! moves pages to another address without copying or faulting them), as
 //! many as there are. A new page is faulted in only when nothing is kept,
-//! that is when the live bytes reach a new peak; so the bytes mapped stay
+//! that is when the live bytes reach a new peak (or when the kernel will
+//! not move a kept page: `fill` then leaves the rest fresh); so the bytes mapped stay
 //! within the peak of the live bytes, whatever the pattern of sizes.
+//! What this costs: a lock and a scan of the kept ranges per big block,
+//! and `mremap`/`mmap` calls where no kept range is long enough (on
+//! Porous_Float about nine per step, docs/benchmarks.md, session 10).
 //!
 //! Blocks below [`SMALLEST_MAPPED`] or aligned to more than a page go to
 //! the system allocator (glibc, set up by [`crate::heap`]).
@@ -181,6 +185,17 @@ fn mapped_length(size: usize) -> usize {
 }
 
 impl Blocks {
+    /// Hand out the first `length` bytes of the kept range in `slot`.
+    fn take_front(&mut self, slot: usize, length: usize) {
+        let (address, have) = self.kept[slot];
+        if have == length {
+            self.remove(slot);
+        } else {
+            self.kept[slot] = (address + length, have - length);
+            self.kept_bytes -= length;
+        }
+    }
+
     fn add_live(&mut self, length: usize) {
         self.live_bytes += length;
         self.peak_live_bytes = self.peak_live_bytes.max(self.live_bytes);
@@ -232,13 +247,8 @@ impl Blocks {
         let slot = (0..self.kept_count)
             .filter(|&s| self.kept[s].1 >= length)
             .min_by_key(|&s| self.kept[s].1)?;
-        let (address, have) = self.kept[slot];
-        if have == length {
-            self.remove(slot);
-        } else {
-            self.kept[slot] = (address + length, have - length);
-            self.kept_bytes -= length;
-        }
+        let address = self.kept[slot].0;
+        self.take_front(slot, length);
         Some(address)
     }
 
@@ -273,12 +283,7 @@ impl Blocks {
                 }
                 take = (take / 2).div_ceil(PAGE) * PAGE;
             }
-            if take == have {
-                self.remove(slot);
-            } else {
-                self.kept[slot] = (address + take, have - take);
-                self.kept_bytes -= take;
-            }
+            self.take_front(slot, take);
             filled += take;
         }
         filled
@@ -292,13 +297,7 @@ impl Blocks {
         if slot == count || self.kept[slot].0 != address || self.kept[slot].1 < length {
             return false;
         }
-        let have = self.kept[slot].1;
-        if have == length {
-            self.remove(slot);
-        } else {
-            self.kept[slot] = (address + length, have - length);
-            self.kept_bytes -= length;
-        }
+        self.take_front(slot, length);
         true
     }
 }

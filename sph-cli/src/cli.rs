@@ -22,10 +22,11 @@ pub struct Cli {
     #[command(subcommand)]
     pub command: Option<Command>,
 
-    /// Give every freed block of 32 KiB or more back to the system at once,
-    /// for more page faults per step. Default: keep freed pages for the
-    /// next blocks, within the peak of live memory (the peak RSS is the
-    /// same either way; docs/benchmarks.md, session 10). Results are the
+    /// Give every freed block of 32 KiB or more back to the system at once:
+    /// a lower RSS between the peaks of a step, for more page faults and
+    /// time. Default: keep freed pages for the next blocks, within the
+    /// peak of live memory (at 1M particles no higher a peak RSS than
+    /// this, and faster; docs/benchmarks.md, session 10). Results are the
     /// same either way.
     #[arg(long, global = true)]
     pub lean_memory: bool,

@@ -5,11 +5,12 @@
 //! within the peak of live memory (no fragmentation); the small ones from
 //! glibc, one arena, the heap's top trimmed as glibc does by default.
 //! Measured with 2 threads (docs/benchmarks.md, session 10): the porosity
-//! scene widened to 1M particles, 10 steps from 0.03 s, peak RSS 1,304,776
-//! KB with the session-9 binary (every block in a heap it never trimmed)
-//! and 949,320 KB with this one. `sph --lean-memory` unmaps every freed
-//! big block at once ([`Policy::ReturnFreedMemory`]); the RSS is then the
-//! live memory of the moment, for more time per step. Only the binary sets
+//! scene widened to 1M particles, 10 steps from 0.03 s, peak RSS
+//! 1,292,664 and 1,304,728 KB with the session-9 binary (every block in a
+//! heap it never trimmed), 956,736 and 949,100 KB with this allocator, at
+//! 5-10 % more time per step. `sph --lean-memory` unmaps every freed big
+//! block at once ([`Policy::ReturnFreedMemory`]): between peaks the RSS is
+//! then the live memory of the moment. Only the binary sets
 //! this: the libraries leave the allocator to whoever links them.
 
 use crate::block_cache::BlockCache;
@@ -24,8 +25,8 @@ pub enum Policy {
     KeepFreedMemory,
     /// Freed big blocks unmapped at once: the RSS follows live memory
     /// also between peaks, and every step faults its big arrays in afresh,
-    /// zeroed (session 9, with glibc's mmap threshold at 32 KiB: 28-39 %
-    /// more time per step at 1M particles).
+    /// zeroed. On the 1M scene above: 1,529.2 ms per step and a peak RSS
+    /// of 986,812 KB, against 1,431.2 ms and 956,736 KB keeping (one batch).
     ReturnFreedMemory,
 }
 
