@@ -68,13 +68,14 @@ pub enum Command {
 /// `sph validate`.
 #[derive(clap::Args, Debug, Clone)]
 pub struct ValidateArgs {
-    /// The cases to run [default: all]: hydrostatic, dam-break, darcy, duct,
-    /// archimedes, cantilever.
+    /// The cases to run [default: all]: hydrostatic, dam-break, darcy,
+    /// shear-wave, duct, archimedes, cantilever.
     #[arg(value_name = "CASE")]
     pub cases: Vec<String>,
 
     /// `ci`: coarse, for CI on two cores; `fine`: the resolution the
-    /// tolerances aim at (minutes per case).
+    /// tolerances aim at (minutes per case); `mid`: between the two, the
+    /// third point of a convergence study.
     #[arg(long, value_enum, default_value = "ci")]
     pub resolution: crate::validate::Resolution,
 

@@ -39,3 +39,32 @@ fn validation_cases_pass_at_ci_resolution() {
     assert!(stdout.contains(" passed, 0 failed"), "{stdout}");
     let _ = std::fs::remove_dir_all(&out);
 }
+
+/// The shear wave's decay is the viscosity operator's own (its brute-force
+/// value on the sampling lattice, within 2 %), so that the bulk viscosity
+/// it reports is the operator's, not a solver's shortfall; the first row,
+/// the operator against the exact ν, is the documented limit (exit 1).
+#[test]
+fn shear_wave_decays_at_the_viscosity_operators_rate() {
+    let out = std::env::temp_dir().join(format!("sph-validate-shear-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&out);
+    let output = Command::new(env!("CARGO_BIN_EXE_sph"))
+        .args(["validate", "shear-wave", "--threads", "2", "--out"])
+        .arg(&out)
+        .output()
+        .expect("run sph validate");
+    let csv = std::fs::read_to_string(out.join("validation.csv")).expect("validation.csv");
+    let rows: Vec<&str> = csv.lines().skip(1).collect();
+    assert_eq!(rows.len(), 2, "{csv}");
+    assert!(
+        rows[1].contains("lattice") && rows[1].ends_with(",true"),
+        "{csv}"
+    );
+    let measured: f64 = rows[0].split(',').nth(2).unwrap().parse().unwrap();
+    assert!(measured > 0.5 && measured < 1.05, "{csv}");
+    assert_eq!(
+        output.status.code(),
+        Some(if rows[0].ends_with(",true") { 0 } else { 1 })
+    );
+    let _ = std::fs::remove_dir_all(&out);
+}

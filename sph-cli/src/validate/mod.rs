@@ -25,6 +25,9 @@ use std::time::Instant;
 pub enum Resolution {
     /// Coarse enough for CI on two cores (seconds to a minute per case).
     Ci,
+    /// Between the two (the geometric mean of their particle radii) with
+    /// the fine aims: the third point of a convergence study.
+    Mid,
     /// The resolution the tolerances are aimed at.
     Fine,
 }
@@ -33,14 +36,25 @@ impl Resolution {
     pub fn name(self) -> &'static str {
         match self {
             Resolution::Ci => "ci",
+            Resolution::Mid => "mid",
             Resolution::Fine => "fine",
         }
     }
 
-    /// `ci` or `fine` of a pair.
+    /// `ci` or `fine` of a pair (an aim or a window: `mid` takes `fine`'s).
     pub fn pick<T>(self, ci: T, fine: T) -> T {
         match self {
             Resolution::Ci => ci,
+            Resolution::Mid | Resolution::Fine => fine,
+        }
+    }
+
+    /// A particle radius (or spacing) from those of `ci` and `fine`:
+    /// `mid` is their geometric mean.
+    pub fn radius(self, ci: f64, fine: f64) -> f64 {
+        match self {
+            Resolution::Ci => ci,
+            Resolution::Mid => (ci * fine).sqrt(),
             Resolution::Fine => fine,
         }
     }

@@ -157,7 +157,7 @@ fn float(r: f64, dt: f64, f0: f64, end: f64) -> Result<Float, CliError> {
 }
 
 pub fn run(ctx: &CaseContext) -> Result<CaseOutcome, CliError> {
-    let r = ctx.resolution.pick(0.012, 0.0075);
+    let r = ctx.resolution.radius(0.012, 0.0075);
     let dt = 2e-3;
     let (end, window) = (1.5, 0.5);
     let runs: Vec<Float> = STARTS

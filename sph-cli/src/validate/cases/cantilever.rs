@@ -195,7 +195,7 @@ fn standing(r: f64, dt: f64, end: f64, window: f64) -> Result<Standing, CliError
 }
 
 pub fn run(ctx: &CaseContext) -> Result<CaseOutcome, CliError> {
-    let r = ctx.resolution.pick(0.01, 0.005);
+    let r = ctx.resolution.radius(0.01, 0.005);
     // The implicit elasticity damps the beam's first mode (2.3 Hz at 2e7 Pa,
     // Euler-Bernoulli: f = 1.875² / (2π) √(E I / (ρ A L⁴))) by
     // (1 + ω² Δt²)^(-1/2) per step; at 5 ms its amplitude falls to about a

@@ -98,7 +98,7 @@ fn best_shift(curve: &[(f64, f64)]) -> (f64, f64) {
 
 pub fn run(ctx: &CaseContext) -> Result<CaseOutcome, CliError> {
     // Particles across the column's width.
-    let nx: usize = ctx.resolution.pick(10, 20);
+    let nx = ctx.resolution.radius(10.0, 20.0).round() as usize;
     let r = A / (2.0 * nx as f64);
     // Δt ∝ r: 0.5 ms at r = 5 mm (the front moves at most 0.3 r per step).
     let dt = ctx.dt(0.1 * r);

@@ -139,7 +139,7 @@ fn seep(
 }
 
 pub fn run(ctx: &CaseContext) -> Result<CaseOutcome, CliError> {
-    let r = ctx.resolution.pick(0.01, 0.005);
+    let r = ctx.resolution.radius(0.01, 0.005);
     // After the soft start (50 ms) has let the pore water expand to rest density.
     let window = ctx.resolution.pick((0.2, 0.25), (0.25, 0.3));
     let mut outcome = CaseOutcome::default();

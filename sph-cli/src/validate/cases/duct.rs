@@ -6,9 +6,13 @@
 //! `u(x, z) = 16 ρ g b²/(μ π³) Σ_{n odd} (-1)^((n-1)/2) [1 - cosh(nπz/2b)/cosh(nπ/2)] cos(nπx/2b)/n³`
 //! for the square `-b ≤ x, z ≤ b`. The no-slip wall is the fluid–wall
 //! viscosity (`boundaryViscosity` = ν) with the wall's velocity mirrored.
+//! The exact speed scales as 1/ν, so the case also compares at the
+//! viscosity the bulk acts with (the shear wave at the same r): that
+//! ratio is the wall's share of the error.
 
 use super::super::scene::{advance, block, configuration, container, simulation, world};
 use super::super::{CaseContext, CaseOutcome, Check, Plot, Series, Tolerance};
+use super::shear_wave;
 use crate::error::CliError;
 use serde_json::json;
 
@@ -34,7 +38,7 @@ pub fn exact_speed(x: f64, z: f64) -> f64 {
 }
 
 pub fn run(ctx: &CaseContext) -> Result<CaseOutcome, CliError> {
-    let r = ctx.resolution.pick(0.005, 0.0025);
+    let r = ctx.resolution.radius(0.005, 0.0025);
     let (bottom, height) = (0.6, 0.3);
     let scene = json!({
         "Configuration": configuration(r, 5e-4, 0.05),
@@ -80,6 +84,10 @@ pub fn run(ctx: &CaseContext) -> Result<CaseOutcome, CliError> {
     })?;
     let ratio = measured / exact;
     let centre_ratio = centre.0 / centre.1;
+    // The exact speed scales as 1/ν: at the viscosity the bulk acts with
+    // (the shear wave at the same r), what is left is the wall's error.
+    let bulk = shear_wave::decay(r, NU)?;
+    let wall_ratio = ratio * bulk.nu_eff / NU;
     let checks = vec![
         Check::new(
             "mean speed / exact mean speed",
@@ -95,6 +103,13 @@ pub fn run(ctx: &CaseContext) -> Result<CaseOutcome, CliError> {
             Tolerance::Relative(ctx.resolution.pick(0.10, 0.05)),
             "",
         ),
+        Check::new(
+            "mean speed / exact at the bulk's viscosity ν_eff",
+            wall_ratio,
+            1.0,
+            Tolerance::Relative(ctx.resolution.pick(0.10, 0.05)),
+            "",
+        ),
     ];
     let curve: Vec<(f64, f64)> = (0..=100)
         .map(|k| {
@@ -104,7 +119,7 @@ pub fn run(ctx: &CaseContext) -> Result<CaseOutcome, CliError> {
         .collect();
     let plots = vec![Plot {
         title: format!(
-            "Square duct, profile across the middle at {to} s, r = {} mm",
+            "Square duct, profile across the middle at {to} s, r = {:.2} mm",
             r * 1e3
         ),
         x_label: "x (m)".into(),
@@ -116,10 +131,16 @@ pub fn run(ctx: &CaseContext) -> Result<CaseOutcome, CliError> {
     }];
     let notes = vec![
         format!(
-            "{} particles (r = {r} m): a {height} m column of water (ν = {NU} m²/s, \
+            "{} particles (r = {:.2} mm): a {height} m column of water (ν = {NU} m²/s, \
              boundaryViscosity = ν) in a {} m wide square duct, Δt 0.5 ms",
             sim.particles.n_fluid,
+            r * 1e3,
             2.0 * B
+        ),
+        format!(
+            "the bulk acts with ν_eff = {:.4} ν (the shear wave at the same r): \
+             the exact speed scales as 1/ν, so the last row is the wall's share",
+            bulk.nu_eff / NU
         ),
         format!(
             "speeds summed over the middle third of the column in {samples} steps \

@@ -56,7 +56,7 @@ fn profile(sim: &Simulation) -> Profile {
 }
 
 pub fn run(ctx: &CaseContext) -> Result<CaseOutcome, CliError> {
-    let r = ctx.resolution.pick(0.02, 0.01);
+    let r = ctx.resolution.radius(0.02, 0.01);
     let end = 10.0;
     let scene = json!({
         "Configuration": configuration(r, 1e-3, MAX_ERROR),

@@ -6,6 +6,7 @@ mod dam_break;
 mod darcy;
 mod duct;
 mod hydrostatic;
+mod shear_wave;
 
 use super::Case;
 
@@ -28,6 +29,12 @@ pub fn all() -> Vec<Case> {
             summary: "seepage through a fixed saturated porous block against Darcy's law in the \
                       drag law's terms (supplement Eq. 23-25)",
             run: darcy::run,
+        },
+        Case {
+            name: "shear-wave",
+            summary: "decay of a shear wave in a weightless block against the Stokes solution \
+                      (the bulk viscosity, no wall)",
+            run: shear_wave::run,
         },
         Case {
             name: "duct",
