@@ -5,7 +5,9 @@
 //! §3), so the fluid seeps at `v_D = Σ_i m_i (g + a^p_i)_y / Σ_i K_i,yy` over
 //! the seeping particles. Gravity is in the implicit solve's right-hand side;
 //! with `gravityAfterSolve` (the reference implementation's order) the
-//! speed is `g Δt` above it.
+//! speed is `g Δt` above it. The pressure acceleration still comes after the
+//! drag solve, so the time-discrete steady state is Darcy's speed plus
+//! `-Δt a^p_y`, a first-order lag that the case measures beside it.
 
 use super::super::scene::{advance, block, configuration, container, world};
 use super::super::{CaseContext, CaseOutcome, Check, Plot, Series, Tolerance};
@@ -45,7 +47,7 @@ fn seeping(sim: &Simulation) -> Vec<usize> {
 /// diagonal (the operator's diagonal is `-K_i`). Weighting by `K_i` makes
 /// both sides sums of forces, so particles that pass the solid lattice at
 /// different speeds are compared as a whole.
-fn speeds(sim: &mut Simulation, which: &[usize], dt: f64) -> (f64, f64) {
+fn speeds(sim: &mut Simulation, which: &[usize], dt: f64) -> (f64, f64, f64) {
     let pressure = sim
         .pressure_acceleration()
         .map(<[_]>::to_vec)
@@ -65,7 +67,25 @@ fn speeds(sim: &mut Simulation, which: &[usize], dt: f64) -> (f64, f64) {
         .iter()
         .map(|&k| -diagonal[k][(1, 1)] * -set.velocity[k].y)
         .sum();
-    (flux / drag, push / drag)
+    let lag: f64 = which
+        .iter()
+        .map(|&k| -diagonal[k][(1, 1)] * -dt * pressure.get(k).map_or(0.0, |a| a.y))
+        .sum();
+    (flux / drag, push / drag, lag / drag)
+}
+
+/// What one seepage run measured (m/s, averaged over its window).
+struct Seepage {
+    /// The drag-weighted downward speed of the seeping particles.
+    speed: f64,
+    /// Darcy's speed in the drag law's terms.
+    darcy: f64,
+    /// `-Δt a^p_y` weighted alike: the step's pressure acceleration comes
+    /// after the implicit drag solve, so the time-discrete steady state of
+    /// `(M + Δt K) v* = M v + Δt M g`, `v = v* + Δt a^p` is
+    /// `K v = M (g + a^p) + Δt K a^p`: Darcy's speed plus this term.
+    lag: f64,
+    particles: usize,
 }
 
 /// Drag-weighted downward speed of the seeping particles and Darcy's speed,
@@ -78,7 +98,7 @@ fn seep(
     max_error: f64,
     after_solve: bool,
     window: (f64, f64),
-) -> Result<(f64, f64, usize), CliError> {
+) -> Result<Seepage, CliError> {
     let mut config = configuration(r, dt, max_error);
     config["PIISPH"]["drag"] = json!(mu);
     config["gravityAfterSolve"] = json!(after_solve);
@@ -123,19 +143,26 @@ fn seep(
         },
     );
     advance(&mut sim, window.0, |_| {})?;
-    let (mut speed, mut stationary, mut samples) = (0.0, 0.0, 0usize);
+    let (mut speed, mut stationary, mut lag, mut samples) = (0.0, 0.0, 0.0, 0usize);
     let mut count = 0;
     while sim.time < window.1 - 1e-3 * dt {
         let next = sim.time + dt;
         advance(&mut sim, next, |_| {})?;
         let which = seeping(&sim);
         count = which.len();
-        let (v, v_d) = speeds(&mut sim, &which, dt);
+        let (v, v_d, l) = speeds(&mut sim, &which, dt);
         speed += v;
         stationary += v_d;
+        lag += l;
         samples += 1;
     }
-    Ok((speed / samples as f64, stationary / samples as f64, count))
+    let n = samples as f64;
+    Ok(Seepage {
+        speed: speed / n,
+        darcy: stationary / n,
+        lag: lag / n,
+        particles: count,
+    })
 }
 
 pub fn run(ctx: &CaseContext) -> Result<CaseOutcome, CliError> {
@@ -148,27 +175,43 @@ pub fn run(ctx: &CaseContext) -> Result<CaseOutcome, CliError> {
     for mu in [2.0, 6.0] {
         for dt in [1e-3, 5e-4] {
             let dt = ctx.dt(dt);
-            let (v, v_d, n) = seep(r, mu, dt, ctx.max_error(0.05), false, window)?;
+            let run = seep(r, mu, dt, ctx.max_error(0.05), false, window)?;
+            let (v, v_d, n) = (run.speed, run.darcy, run.particles);
             outcome.checks.push(Check::new(
                 format!("seepage speed, drag {mu} Pa s, Δt {} ms", dt * 1e3),
                 v,
                 v_d,
-                // The aim is 3 %; at the coarse resolution the drag-6 run
-                // at Δt 1 ms reaches 4.9 % (docs/validation.md).
+                // The aim is 3 %. The speed includes the splitting's
+                // first-order lag, the larger part of the excess at high
+                // drag; the next check takes it out (docs/validation.md).
                 Tolerance::Relative(ctx.resolution.pick(0.05, 0.03)),
                 "m/s",
+            ));
+            outcome.checks.push(Check::new(
+                format!(
+                    "seepage speed / (Darcy + splitting lag -Δt a^p), drag {mu} Pa s, Δt {} ms",
+                    dt * 1e3
+                ),
+                v / (v_d + run.lag),
+                1.0,
+                Tolerance::Relative(0.02),
+                "",
             ));
             points.push((dt * 1e3, v / v_d));
             exact.push((dt * 1e3, 1.0));
             outcome.notes.push(format!(
-                "drag {mu} Pa s, Δt {} ms: {n} seeping particles, v = {v:.5} m/s, v_D = {v_d:.5} m/s",
-                dt * 1e3
+                "drag {mu} Pa s, Δt {} ms: {n} seeping particles, v = {v:.5} m/s, v_D = {v_d:.5} m/s, \
+                 -Δt a^p = {:.5} m/s (v - v_D = {:.5} m/s)",
+                dt * 1e3,
+                run.lag,
+                v - v_d
             ));
         }
     }
     // The reference implementation's order, for comparison.
     let dt = ctx.dt(1e-3);
-    let (v, v_d, _) = seep(r, 6.0, dt, ctx.max_error(0.05), true, window)?;
+    let run = seep(r, 6.0, dt, ctx.max_error(0.05), true, window)?;
+    let (v, v_d) = (run.speed, run.darcy);
     outcome.checks.push(Check::new(
         format!(
             "gravityAfterSolve: excess over Darcy / (g Δt), drag 6 Pa s, Δt {} ms",
