@@ -324,6 +324,11 @@ impl ElasticSolids {
         self.rotation = rotations;
     }
 
+    /// The rotations to overwrite in place (one per solid particle).
+    pub fn rotations_mut(&mut self) -> &mut Vec<UnitQuaternion<f64>> {
+        &mut self.rotation
+    }
+
     /// `F_s = Σ_j (x_j - x_s) ⊗ c_sj` from the current positions.
     pub fn deformation_gradient(&self, particles: &ParticleSystem, s: usize) -> Matrix3<f64> {
         let x = &particles.dynamic.position[particles.n_fluid..];

@@ -10,6 +10,7 @@
 pub mod assemble;
 pub mod cg;
 pub mod checkpoint;
+pub mod fields;
 pub mod operator;
 pub mod precond;
 

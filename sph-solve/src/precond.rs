@@ -57,6 +57,15 @@ impl SymmetricBlock {
         ])
     }
 
+    /// The stored triangle: `xx, xy, xz, yy, yz, zz`.
+    pub fn entries(&self) -> [f32; 6] {
+        self.0
+    }
+
+    pub fn from_entries(entries: [f32; 6]) -> Self {
+        Self(entries)
+    }
+
     /// The full matrix (exactly symmetric).
     pub fn to_matrix(&self) -> Matrix3<f64> {
         let e = self.0.map(f64::from);
@@ -139,23 +148,6 @@ pub struct ForceDiagonal {
 }
 
 impl ForceDiagonal {
-    /// From blocks (empty: none yet; stored as [`SymmetricBlock`]s, which
-    /// the blocks of [`Self::parts`] are exactly) and their use count.
-    pub fn from_parts(blocks: Vec<Matrix3<f64>>, uses: usize) -> Self {
-        Self {
-            blocks: blocks.iter().map(SymmetricBlock::from_matrix).collect(),
-            uses,
-        }
-    }
-
-    /// The stored blocks as matrices and their use count (for checkpoints).
-    pub fn parts(&self) -> (Vec<Matrix3<f64>>, usize) {
-        (
-            self.blocks.iter().map(SymmetricBlock::to_matrix).collect(),
-            self.uses,
-        )
-    }
-
     /// The blocks for a solve with `op`: computed afresh when there are
     /// none for its slots or they have served `refresh_every` solves.
     pub fn for_solve(&mut self, op: &SystemOperator, refresh_every: usize) -> &[SymmetricBlock] {
@@ -173,11 +165,22 @@ impl ForceDiagonal {
         &self.blocks
     }
 
-    /// Follow a reordering of the slots (`new[k] = old[order[k]]`).
-    pub fn permute(&mut self, order: &[u32]) {
-        if !self.blocks.is_empty() {
-            self.blocks = sph_core::particles::gather(&self.blocks, order);
-        }
+    /// The stored blocks, one per slot (empty: none yet).
+    pub fn blocks(&self) -> &[SymmetricBlock] {
+        &self.blocks
+    }
+
+    pub(crate) fn blocks_mut(&mut self) -> &mut Vec<SymmetricBlock> {
+        &mut self.blocks
+    }
+
+    /// Solves that used the stored blocks so far.
+    pub fn uses(&self) -> usize {
+        self.uses
+    }
+
+    pub(crate) fn set_uses(&mut self, uses: usize) {
+        self.uses = uses;
     }
 }
 

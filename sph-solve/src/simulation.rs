@@ -2,6 +2,7 @@
 //! of docs/model.md §5 (Algorithm 2; Algorithm 1 behind [`SolveMode::Split`]).
 
 use crate::cg::{solve_change_with, CgFailure, CgReport, CgSettings};
+use crate::fields::FIELDS;
 use crate::operator::SystemOperator;
 use crate::precond::ForceDiagonal;
 use crate::stats::{RunStats, StepReport};
@@ -15,7 +16,7 @@ use sph_core::kernel::CubicKernel;
 use sph_core::material::{Aabb, Materials};
 use sph_core::neighborhoods::Neighborhoods;
 use sph_core::neighbors::{morton_order, NeighborSearch, SearchKind, SkinnedSearch};
-use sph_core::particles::{gather, ParticleSystem};
+use sph_core::particles::ParticleSystem;
 use sph_core::reduce::sum_indexed;
 use sph_core::world::{Settings, SolveMode, TimeStepControl, World};
 use sph_core::{Matrix3, Vector3};
@@ -816,20 +817,18 @@ impl Simulation {
     }
 
     /// Sort fluid particles along a Morton curve (solids keep their order:
-    /// their rest neighbourhoods refer to it).
-    fn reorder_fluid(&mut self) {
+    /// their rest neighbourhoods refer to it), with every field the
+    /// registry marks as permuted.
+    pub(crate) fn reorder_fluid(&mut self) {
         let nf = self.particles.n_fluid;
         if nf < 2 {
             return;
         }
         let mut order = morton_order(&self.particles.dynamic.position[..nf], self.kernel.h());
         order.extend(nf as u32..self.particles.n_dynamic() as u32);
-        self.particles.dynamic.permute(&order);
-        self.changes.permute(&order);
-        for diagonal in &mut self.diagonals {
-            diagonal.permute(&order);
+        for field in FIELDS.iter().filter(|f| f.permuted) {
+            field.permute(self, &order);
         }
-        self.density_hat = gather(&self.density_hat, &order);
     }
 
     fn first_non_finite(&self) -> Option<usize> {
@@ -902,13 +901,10 @@ impl Simulation {
         self.elastic.as_ref().map_or(&[], |e| e.rotations())
     }
 
-    pub(crate) fn set_rotations(
+    pub(crate) fn rotations_mut(
         &mut self,
-        rotations: Vec<sph_core::nalgebra::UnitQuaternion<f64>>,
-    ) {
-        if let Some(e) = self.elastic.as_mut() {
-            e.set_rotations(rotations);
-        }
+    ) -> Option<&mut Vec<sph_core::nalgebra::UnitQuaternion<f64>>> {
+        self.elastic.as_mut().map(|e| e.rotations_mut())
     }
 
     /// Saturation `S_s` per dynamic particle (0 for fluid) of the last step;

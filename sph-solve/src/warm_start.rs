@@ -8,7 +8,6 @@
 //! 6.16 → 5.96 CG iterations per step against the last change alone.
 
 use rayon::prelude::*;
-use sph_core::particles::gather;
 use sph_core::Vector3;
 
 /// `2 δ_n - δ_(n-1)`.
@@ -40,14 +39,22 @@ pub struct ChangeHistory {
 }
 
 impl ChangeHistory {
-    /// From stored changes (each empty or one per slot).
-    pub fn from_parts(last: Vec<Vector3<f64>>, before_last: Vec<Vector3<f64>>) -> Self {
-        Self { last, before_last }
+    /// The last change (empty until solved).
+    pub fn last(&self) -> &[Vector3<f64>] {
+        &self.last
     }
 
-    /// The last change and the one before (for checkpoints).
-    pub fn parts(&self) -> (&[Vector3<f64>], &[Vector3<f64>]) {
-        (&self.last, &self.before_last)
+    /// The change before the last (empty until solved twice).
+    pub fn before_last(&self) -> &[Vector3<f64>] {
+        &self.before_last
+    }
+
+    pub(crate) fn last_mut(&mut self) -> &mut Vec<Vector3<f64>> {
+        &mut self.last
+    }
+
+    pub(crate) fn before_last_mut(&mut self) -> &mut Vec<Vector3<f64>> {
+        &mut self.before_last
     }
 
     /// The predicted change of slot `k`.
@@ -91,15 +98,6 @@ impl ChangeHistory {
     /// Record the change of the solve just done.
     pub fn record(&mut self, change: Vec<Vector3<f64>>) {
         self.before_last = std::mem::replace(&mut self.last, change);
-    }
-
-    /// Follow a reordering of the slots (`new[k] = old[order[k]]`).
-    pub fn permute(&mut self, order: &[u32]) {
-        for changes in [&mut self.last, &mut self.before_last] {
-            if !changes.is_empty() {
-                *changes = gather(changes, order);
-            }
-        }
     }
 }
 
@@ -169,19 +167,8 @@ mod tests {
             assert!(close(&guess), "{guess:?}");
             // The solution goes back in: the history shifts as with a fresh vector.
             recycled.record(guess.clone());
-            assert_eq!(recycled.parts().0, &guess[..]);
-            assert_eq!(recycled.parts().1, &second[..]);
+            assert_eq!(recycled.last(), &guess[..]);
+            assert_eq!(recycled.before_last(), &second[..]);
         }
-    }
-
-    #[test]
-    fn permutation_moves_both_changes() {
-        let a = Vector3::new(1.0, 0.0, 0.0);
-        let b = Vector3::new(0.0, 1.0, 0.0);
-        let mut history = ChangeHistory::from_parts(vec![a, b], vec![b, a]);
-        history.permute(&[1, 0]);
-        assert_eq!(history.parts().0, &[b, a]);
-        assert_eq!(history.parts().1, &[a, b]);
-        assert_eq!(history.predict(0), b * 2.0 - a);
     }
 }
