@@ -144,7 +144,10 @@ pub struct RunArgs {
     pub mode: Option<ModeArg>,
 
     /// Continue the run whose output directory (or its `checkpoint/`) is
-    /// DIR from its last checkpoint, with the options it was started with.
+    /// DIR from its last checkpoint, with the options it was started with,
+    /// writing into DIR. `--steps` or `--until` set a new end; `--summary`,
+    /// `--threads`, `--neighbor-skin` and `-q` apply; other options that
+    /// differ from the run's are refused.
     #[arg(
         long,
         value_name = "DIR",
@@ -176,9 +179,9 @@ pub struct RunArgs {
     #[arg(long, value_name = "DIR", help_heading = "Output")]
     pub out: Option<PathBuf>,
 
-    /// Frame file format.
-    #[arg(long, value_enum, default_value_t = Format::Vtk, help_heading = "Output")]
-    pub format: Format,
+    /// Frame file format [default: vtk].
+    #[arg(long, value_enum, help_heading = "Output")]
+    pub format: Option<Format>,
 
     /// Write a frame every K steps [default: frames at t = 0 and every 1/25 s].
     #[arg(long, value_name = "K", value_parser = clap::value_parser!(u64).range(1..), allow_negative_numbers = true, help_heading = "Output")]
@@ -218,7 +221,7 @@ impl RunArgs {
             steps: None,
             until: None,
             out: None,
-            format: Format::Vtk,
+            format: None,
             every: None,
             png_every: None,
             summary: None,

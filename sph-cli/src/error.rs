@@ -1,5 +1,7 @@
 //! Errors of the command line and their exit codes: 2 for bad input (scene,
-//! flags, paths that cannot be written), 1 for a simulation that failed.
+//! flags, checkpoints, output paths found unwritable before the run), 1 for
+//! a run that failed (the simulation, or writing its output, e.g. a full
+//! disk), 128 + the signal's number for a run stopped by a signal.
 
 use std::fmt;
 use std::path::Path;
@@ -11,8 +13,11 @@ pub enum CliError {
     Input(String),
     /// The simulation failed (non-finite state, failed solve).
     Simulation(String),
-    /// Stopped by Ctrl-C after saving frame, checkpoint and summary.
-    Interrupted(String),
+    /// Output could not be written while running (a full disk).
+    Output(String),
+    /// Stopped by a signal (Ctrl-C, SIGTERM, SIGHUP) after saving frame,
+    /// checkpoint and summary.
+    Interrupted { message: String, signal: i32 },
 }
 
 impl CliError {
@@ -25,11 +30,16 @@ impl CliError {
         CliError::Input(format!("{what} {}: {err}", path.display()))
     }
 
+    /// A write to `path` that failed while running.
+    pub fn write(what: &str, path: &Path, err: &std::io::Error) -> Self {
+        CliError::Output(format!("{what} {}: {err}", path.display()))
+    }
+
     pub fn exit_code(&self) -> u8 {
         match self {
             CliError::Input(_) => 2,
-            CliError::Simulation(_) => 1,
-            CliError::Interrupted(_) => 130,
+            CliError::Simulation(_) | CliError::Output(_) => 1,
+            CliError::Interrupted { signal, .. } => (128 + signal).clamp(129, 255) as u8,
         }
     }
 }
@@ -37,7 +47,10 @@ impl CliError {
 impl fmt::Display for CliError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         let msg = match self {
-            CliError::Input(m) | CliError::Simulation(m) | CliError::Interrupted(m) => m,
+            CliError::Input(m)
+            | CliError::Simulation(m)
+            | CliError::Output(m)
+            | CliError::Interrupted { message: m, .. } => m,
         };
         // Keep it to one line whatever the source said.
         let mut first = true;

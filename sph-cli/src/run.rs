@@ -4,17 +4,17 @@
 use crate::cli::{Format, RunArgs};
 use crate::error::CliError;
 use crate::output::summary::{RunInfo, Summary};
-use crate::output::FrameWriter;
+use crate::output::{check_writable, FrameWriter};
 use crate::progress::{End, Progress};
 use crate::render::live::PngFrames;
-use crate::resume::{self, Interrupt, RunRecord};
+use crate::resume::{self, Interrupt, OutputState, RunRecord};
 use crate::scenes;
 use sph_core::scene::{LoadedScene, SceneOverrides};
 use sph_core::world::{SolveMode, TimeStepControl};
 use sph_solve::{PhaseKind, Simulation, SimulationOptions, StepError};
 use std::fmt::Write as _;
 use std::io::Write as _;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 /// Simulated end time when neither the flags nor the scene give one.
@@ -128,17 +128,18 @@ pub fn run(args: &RunArgs) -> Result<(), CliError> {
         .map(resume::read_record)
         .transpose()?;
     let args = &match &resumed {
-        Some((_, record)) => args_from_record(args, record)?,
+        Some(found) => args_for_resume(args, found)?,
         None => args.clone(),
     };
+    let format = args.format.unwrap_or(Format::Vtk);
     let threads = setup_threads(args.threads)?;
     let scene_arg = args
         .scene
         .as_deref()
         .ok_or_else(|| CliError::input("no scene given"))?;
     let mut scene = scenes::resolve(scene_arg)?;
-    if let Some((_, record)) = &resumed {
-        scene.name = record.scene_name.clone();
+    if let Some(found) = &resumed {
+        scene.name = found.record.scene_name.clone();
     }
     let overrides = SceneOverrides {
         particle_radius: args.radius,
@@ -162,31 +163,67 @@ pub fn run(args: &RunArgs) -> Result<(), CliError> {
                 .unwrap_or(DEFAULT_END_TIME),
         ),
     };
-    let out_dir = args
-        .out
-        .clone()
-        .unwrap_or_else(|| Path::new("out").join(&scene.name));
-    if let Some(summary) = &args.summary {
-        ensure_parent(summary)?;
-    }
-    let mut writer = match &resumed {
-        Some((_, record)) => {
-            FrameWriter::resume(&out_dir, args.format, record.frames, record.series.clone())?
-        }
-        None => FrameWriter::create(&out_dir, args.format)?,
+    let out_dir = match &resumed {
+        Some(found) => found.out.clone(),
+        None => absolute(
+            &args
+                .out
+                .clone()
+                .unwrap_or_else(|| Path::new("out").join(&scene.name)),
+        )?,
     };
-    let mut pngs = PngFrames::create(&out_dir, args.png_every)?;
-    // After every check of the input, so that bad input is one error line.
-    print_warnings(&warnings);
+    let summary_path = args.summary.as_deref().map(absolute).transpose()?;
+    if let Some(summary) = &summary_path {
+        check_writable(summary, "summary")?;
+    }
+    let scene_file = absolute(&scene.path)?;
+    let scene_checksum = resume::file_checksum(&scene_file);
 
     let options = SimulationOptions {
         neighbor_skin: args.neighbor_skin,
         ..Default::default()
     };
     let mut sim = Simulation::new(world, options);
-    if let Some((base, record)) = &resumed {
-        resume::restore_state(&mut sim, base, record)?;
-    }
+    let output = match &resumed {
+        Some(found) => {
+            let output = resume::restore_state(&mut sim, found)?;
+            if output.scene_checksum != scene_checksum {
+                return Err(CliError::input(format!(
+                    "{}: the scene file changed since the checkpoint in {} was written",
+                    scene_file.display(),
+                    found.base.display()
+                )));
+            }
+            Some(output)
+        }
+        None => None,
+    };
+    let mut writer = match &output {
+        Some(o) => {
+            let series = o
+                .series
+                .iter()
+                .map(|(t, name)| (f64::from_bits(*t), name.clone()))
+                .collect();
+            let writer = FrameWriter::resume(&out_dir, format, o.frames, series)?;
+            if o.interrupt_frame {
+                writer.discard_frame(o.frames)?;
+            }
+            writer
+        }
+        None => {
+            let writer = FrameWriter::create(&out_dir, format)?;
+            resume::remove_stale_checkpoint(&out_dir)?;
+            writer
+        }
+    };
+    let mut pngs = match &output {
+        Some(o) => PngFrames::resume(&out_dir, args.png_every, o.png_frames, o.png_last_step),
+        None => PngFrames::create(&out_dir, args.png_every)?,
+    };
+    // After every check of the input, so that bad input is one error line.
+    print_warnings(&warnings);
+
     let mut info = RunInfo {
         scene_file: scene.path.display().to_string(),
         description,
@@ -201,32 +238,33 @@ pub fn run(args: &RunArgs) -> Result<(), CliError> {
 
     let mut progress = Progress::new(end, args.quiet);
     let mut schedule = FrameSchedule::new(args.every);
-    if let (FrameSchedule::EveryTime { next, .. }, Some((_, record))) = (&mut schedule, &resumed) {
-        if let Some(t) = record.next_frame_time {
-            *next = t;
+    if let (FrameSchedule::EveryTime { next, .. }, Some(o)) = (&mut schedule, &output) {
+        if let Some(t) = o.next_frame_time {
+            *next = f64::from_bits(t);
         }
     }
     let long_run = LongRun {
         record: RunRecord {
-            scene_file: scene.path.clone(),
+            version: resume::RECORD_VERSION,
+            scene_file,
             scene_name: scene.name.clone(),
             radius: args.radius,
             mode: args.mode.map(|m| SolveMode::from(m).name().to_string()),
             end_steps: args.steps,
             end_time: args.until,
-            format: resume::format_name(args.format).to_string(),
+            format: resume::format_name(format).to_string(),
             every: args.every,
             png_every: args.png_every,
             checkpoint_every: args.checkpoint_every,
-            summary: args.summary.clone(),
+            summary: summary_path.clone(),
             out: out_dir.clone(),
-            frames: 0,
-            series: Vec::new(),
-            next_frame_time: None,
-            steps: 0,
+            state_checksum: 0,
         },
+        scene_checksum,
+        out: out_dir.clone(),
         interrupt: Interrupt::install(),
-        resumed: resumed.is_some(),
+        last_frame_step: output.as_ref().map(|o| o.last_frame_step),
+        checkpoints: Default::default(),
     };
     let outcome = on_pool(|| {
         step_loop(
@@ -258,25 +296,29 @@ pub fn run(args: &RunArgs) -> Result<(), CliError> {
             info.error = Some(e.to_string());
             Some(e)
         }
-        Err(LoopError::Interrupted) => {
-            info.error = Some("interrupted by Ctrl-C".into());
-            Some(CliError::Interrupted(format!(
-                "interrupted at t = {:.6} s after step {}; resume with `sph run --resume {}`",
-                sim.time,
-                sim.stats.steps,
-                out_dir.display()
-            )))
+        Err(LoopError::Interrupted(signal)) => {
+            let name = resume::signal_name(signal);
+            info.error = Some(format!("interrupted by {name}"));
+            Some(CliError::Interrupted {
+                message: format!(
+                    "interrupted by {name} at t = {:.6} s after step {}; resume with `sph run --resume {}`",
+                    sim.time,
+                    sim.stats.steps,
+                    out_dir.display()
+                ),
+                signal,
+            })
         }
     };
 
     if !args.quiet {
         let stdout = std::io::stdout();
-        let frames_dir = (args.format != Format::None).then_some(writer.dir());
+        let frames_dir = (format != Format::None).then_some(writer.dir());
         let _ = stdout
             .lock()
             .write_all(report(&sim, &info, frames_dir).as_bytes());
     }
-    if let Some(path) = &args.summary {
+    if let Some(path) = &summary_path {
         let summary = Summary::collect(&sim, &info);
         if let Err(e) = summary.write(path) {
             // The run's own failure is the more important message.
@@ -295,10 +337,16 @@ pub fn run(args: &RunArgs) -> Result<(), CliError> {
     }
 }
 
+/// `path` made absolute against the working directory.
+fn absolute(path: &Path) -> Result<PathBuf, CliError> {
+    std::path::absolute(path).map_err(|e| CliError::io("cannot resolve", path, &e))
+}
+
 enum LoopError {
     Step(StepError),
     Output(CliError),
-    Interrupted,
+    /// Stopped by this signal.
+    Interrupted(i32),
 }
 
 /// Warns while running when a solver stops at its iteration cap or
@@ -348,13 +396,18 @@ impl Watch {
     }
 }
 
-/// Checkpointing and Ctrl-C for the step loop.
+/// Checkpointing and signals for the step loop.
 struct LongRun {
-    /// The run's options; frame and step state are filled in when saved.
+    /// The run's options.
     record: RunRecord,
+    scene_checksum: u32,
+    out: PathBuf,
     interrupt: Interrupt,
-    /// Resumed from a checkpoint: its frame at this state is already written.
-    resumed: bool,
+    /// Resumed from a checkpoint: the step of its last regular frame (the
+    /// frame at the checkpoint's state may not be one).
+    last_frame_step: Option<usize>,
+    /// Checkpoints written so far by this process.
+    checkpoints: std::sync::atomic::AtomicUsize,
 }
 
 impl LongRun {
@@ -363,29 +416,49 @@ impl LongRun {
         sim: &Simulation,
         writer: &FrameWriter,
         schedule: &FrameSchedule,
+        pngs: &PngFrames,
+        last_frame_step: usize,
+        interrupt_frame: bool,
     ) -> Result<(), CliError> {
-        let mut record = self.record.clone();
-        record.frames = writer.frames();
-        record.series = writer.series().to_vec();
-        record.next_frame_time = match schedule {
-            FrameSchedule::EveryTime { next, .. } => Some(*next),
-            FrameSchedule::EverySteps(_) => None,
+        let (png_frames, png_last_step) = pngs.written();
+        let output = OutputState {
+            version: resume::RECORD_VERSION,
+            steps: sim.stats.steps,
+            frames: writer.frames(),
+            series: writer
+                .series()
+                .iter()
+                .map(|(t, name)| (t.to_bits(), name.clone()))
+                .collect(),
+            next_frame_time: match schedule {
+                FrameSchedule::EveryTime { next, .. } => Some(next.to_bits()),
+                FrameSchedule::EverySteps(_) => None,
+            },
+            last_frame_step,
+            interrupt_frame,
+            png_frames,
+            png_last_step,
+            scene_checksum: self.scene_checksum,
         };
-        record.steps = sim.stats.steps;
-        resume::write_checkpoint(sim, &record)
+        let number = 1 + self
+            .checkpoints
+            .fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+        resume::write_checkpoint(sim, &self.record, &output, &self.out, number)
     }
 
     fn checkpoint_due(&self, sim: &Simulation) -> bool {
         self.record
             .checkpoint_every
-            .is_some_and(|k| sim.stats.steps as u64 % k == 0)
+            .is_some_and(|k| (sim.stats.steps as u64).is_multiple_of(k))
     }
 }
 
-/// The options of a resumed run: those it was started with, plus this
-/// command's threads, quietness and neighbour skin (performance choices
-/// that do not change the results).
-fn args_from_record(args: &RunArgs, record: &resume::RunRecord) -> Result<RunArgs, CliError> {
+/// The options of a resumed run: those it was started with; this command's
+/// end (`--steps`, `--until`), summary, threads, quietness and neighbour
+/// skin (choices that do not change the results); any other option given
+/// must be what the run was started with.
+fn args_for_resume(args: &RunArgs, found: &resume::Found) -> Result<RunArgs, CliError> {
+    let record = &found.record;
     let mode = match record.mode.as_deref() {
         None => None,
         Some("coupled") => Some(crate::cli::ModeArg::Coupled),
@@ -396,19 +469,90 @@ fn args_from_record(args: &RunArgs, record: &resume::RunRecord) -> Result<RunArg
             )))
         }
     };
+    let format = record.format()?;
+    let refuse = |flag: &str, given: String, was: String| {
+        Err(CliError::input(format!(
+            "--{flag} {given}: the run in {} was started with {was}, and a resumed run keeps it \
+             (start a new run to change it)",
+            found.out.display()
+        )))
+    };
+    let show = |v: Option<String>| v.unwrap_or_else(|| "its default".into());
+    if args.radius.is_some() && args.radius != record.radius {
+        return refuse(
+            "radius",
+            show(args.radius.map(|r| r.to_string())),
+            show(record.radius.map(|r| format!("--radius {r}"))),
+        );
+    }
+    if args.mode.is_some() && args.mode != mode {
+        let name =
+            |m: Option<crate::cli::ModeArg>| m.map(|m| SolveMode::from(m).name().to_string());
+        return refuse(
+            "mode",
+            show(name(args.mode)),
+            show(name(mode).map(|m| format!("--mode {m}"))),
+        );
+    }
+    if args.format.is_some_and(|f| f != format) {
+        let f = resume::format_name(args.format.unwrap());
+        return refuse("format", f.into(), format!("--format {}", record.format));
+    }
+    for (flag, given, was) in [
+        ("every", args.every, record.every),
+        ("png-every", args.png_every, record.png_every),
+        (
+            "checkpoint-every",
+            args.checkpoint_every,
+            record.checkpoint_every,
+        ),
+    ] {
+        if given.is_some() && given != was {
+            return refuse(
+                flag,
+                show(given.map(|k| k.to_string())),
+                show(was.map(|k| format!("--{flag} {k}"))),
+            );
+        }
+    }
+    if let Some(out) = &args.out {
+        if absolute(out)? != found.out {
+            return refuse(
+                "out",
+                out.display().to_string(),
+                format!("its output in {}", found.out.display()),
+            );
+        }
+    }
+    // A new end replaces the old one; a summary inside the output
+    // directory moves with it (a copied directory writes its own).
+    let (steps, until) = match (args.steps, args.until) {
+        (None, None) => (record.end_steps, record.end_time),
+        given => given,
+    };
+    let summary = match &args.summary {
+        Some(s) => Some(s.clone()),
+        None => record
+            .summary
+            .as_ref()
+            .map(|s| match s.strip_prefix(&record.out) {
+                Ok(inside) => found.out.join(inside),
+                Err(_) => s.clone(),
+            }),
+    };
     Ok(RunArgs {
         scene: Some(record.scene_file.display().to_string()),
         resume: None,
         checkpoint_every: record.checkpoint_every,
         radius: record.radius,
         mode,
-        steps: record.end_steps,
-        until: record.end_time,
-        out: Some(record.out.clone()),
-        format: record.format()?,
+        steps,
+        until,
+        out: Some(found.out.clone()),
+        format: Some(format),
         every: record.every,
         png_every: record.png_every,
-        summary: record.summary.clone(),
+        summary,
         quiet: args.quiet,
         threads: args.threads,
         neighbor_skin: args.neighbor_skin,
@@ -424,11 +568,14 @@ fn step_loop(
     pngs: &mut PngFrames,
     long_run: &LongRun,
 ) -> Result<(), LoopError> {
-    if !long_run.resumed {
-        writer.write(sim).map_err(LoopError::Output)?;
-        pngs.step(sim).map_err(LoopError::Output)?;
-    }
-    let mut last_written = sim.stats.steps;
+    let mut last_written = match long_run.last_frame_step {
+        Some(step) => step,
+        None => {
+            writer.write(sim).map_err(LoopError::Output)?;
+            pngs.step(sim).map_err(LoopError::Output)?;
+            sim.stats.steps
+        }
+    };
     let mut watch = Watch::default();
     while !end.reached(sim) {
         if let Err(e) = sim.step() {
@@ -441,19 +588,21 @@ fn step_loop(
         pngs.step(sim).map_err(LoopError::Output)?;
         progress.update(sim);
         watch.check(sim, progress);
-        if long_run.interrupt.requested() {
-            // Finish cleanly: the frame of this state, a checkpoint, then the summary.
-            if last_written != sim.stats.steps {
+        if let Some(signal) = long_run.interrupt.requested() {
+            // Finish cleanly: a checkpoint, the frame of this state (outside
+            // the schedule: a resumed run removes it), then the summary.
+            let extra = last_written != sim.stats.steps;
+            long_run
+                .save(sim, writer, schedule, pngs, last_written, extra)
+                .map_err(LoopError::Output)?;
+            if extra {
                 writer.write(sim).map_err(LoopError::Output)?;
             }
-            long_run
-                .save(sim, writer, schedule)
-                .map_err(LoopError::Output)?;
-            return Err(LoopError::Interrupted);
+            return Err(LoopError::Interrupted(signal));
         }
         if long_run.checkpoint_due(sim) {
             long_run
-                .save(sim, writer, schedule)
+                .save(sim, writer, schedule, pngs, last_written, false)
                 .map_err(LoopError::Output)?;
         }
     }
@@ -463,22 +612,6 @@ fn step_loop(
     }
     pngs.finish(sim).map_err(LoopError::Output)?;
     Ok(())
-}
-
-/// Create the directory that will hold `file`.
-fn ensure_parent(file: &Path) -> Result<(), CliError> {
-    if file.is_dir() {
-        return Err(CliError::input(format!(
-            "summary path {} is a directory",
-            file.display()
-        )));
-    }
-    match file.parent() {
-        Some(p) if !p.as_os_str().is_empty() => {
-            std::fs::create_dir_all(p).map_err(|e| CliError::io("cannot create directory", p, &e))
-        }
-        _ => Ok(()),
-    }
 }
 
 /// The end-of-run report: counts, timing table by phase, iterations.

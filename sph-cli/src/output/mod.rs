@@ -1,6 +1,7 @@
 //! Output of `sph run`: frames (VTK or CSV), the ParaView series file and the
-//! JSON summary. Every file is written to a temporary name in its directory
-//! and renamed into place, so no reader ever sees a half-written file.
+//! JSON summary. Every regular file is written to a temporary name in its
+//! directory and renamed into place, so no reader ever sees a half-written
+//! file; special files (devices, FIFOs) are written through, never replaced.
 
 pub mod csv;
 pub mod summary;
@@ -99,6 +100,25 @@ impl FrameWriter {
         })
     }
 
+    /// Remove the files of frame `index` (if there are any).
+    pub fn discard_frame(&self, index: usize) -> Result<(), CliError> {
+        let names = [
+            format!("frame_{index:05}.vtk"),
+            format!("frame_{index:05}.csv"),
+            vtk::moving_boundary_file(index),
+        ];
+        for name in names {
+            let path = self.dir.join(name);
+            match fs::remove_file(&path) {
+                Err(e) if e.kind() != std::io::ErrorKind::NotFound => {
+                    return Err(CliError::io("cannot remove", &path, &e))
+                }
+                _ => {}
+            }
+        }
+        Ok(())
+    }
+
     /// `(time, file)` of the VTK frames written so far.
     pub fn series(&self) -> &[(f64, String)] {
         &self.series
@@ -194,9 +214,39 @@ fn remove_stale_frames(dir: &Path) -> Result<(), CliError> {
     Ok(())
 }
 
-/// Write `bytes` to `path` through a temporary file in the same directory
-/// and a rename, so `path` is either absent, the old file, or complete.
+/// Write `bytes` to `path`. A regular file (or a new path) is written
+/// through a temporary file in the same directory and a rename, so `path`
+/// is either absent, the old file, or complete. Anything else is written
+/// through, never replaced: a device (`/dev/null`, `/dev/full`), a FIFO,
+/// or a symlink, whose target is written as the path itself would be. A
+/// failed write (`/dev/full`: no space left) is an output error (exit 1).
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), CliError> {
+    match fs::symlink_metadata(path) {
+        Ok(meta) if meta.file_type().is_symlink() => {
+            let target = fs::canonicalize(path)
+                .map_err(|e| CliError::write("cannot follow the symlink", path, &e))?;
+            write_atomic(&target, bytes)
+        }
+        Ok(meta) if meta.is_dir() => Err(CliError::input(format!(
+            "cannot write {}: it is a directory",
+            path.display()
+        ))),
+        Ok(meta) if !meta.is_file() => write_through(path, bytes),
+        _ => write_renamed(path, bytes),
+    }
+}
+
+/// Write into the existing special file `path` (no truncation, no rename).
+fn write_through(path: &Path, bytes: &[u8]) -> Result<(), CliError> {
+    let result = (|| -> std::io::Result<()> {
+        let mut f = fs::OpenOptions::new().write(true).open(path)?;
+        f.write_all(bytes)?;
+        f.flush()
+    })();
+    result.map_err(|e| CliError::write("cannot write", path, &e))
+}
+
+fn temp_beside(path: &Path) -> PathBuf {
     let dir = match path.parent() {
         Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
         _ => PathBuf::from("."),
@@ -205,7 +255,11 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), CliError> {
         .file_name()
         .map(|n| n.to_string_lossy().into_owned())
         .unwrap_or_else(|| "output".into());
-    let tmp = dir.join(format!(".{file_name}.tmp-{}", std::process::id()));
+    dir.join(format!(".{file_name}.tmp-{}", std::process::id()))
+}
+
+fn write_renamed(path: &Path, bytes: &[u8]) -> Result<(), CliError> {
+    let tmp = temp_beside(path);
     let result = (|| -> std::io::Result<()> {
         let mut f = fs::File::create(&tmp)?;
         f.write_all(bytes)?;
@@ -215,8 +269,52 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), CliError> {
     })();
     result.map_err(|e| {
         let _ = fs::remove_file(&tmp);
-        CliError::io("cannot write", path, &e)
+        CliError::write("cannot write", path, &e)
     })
+}
+
+/// Check before the run that `path` can be written as [`write_atomic`]
+/// will write it, creating its directory: a bad path is bad input (exit 2)
+/// found up front, not after the run.
+pub fn check_writable(path: &Path, what: &str) -> Result<(), CliError> {
+    let bad = |why: String| CliError::input(format!("{what} {}: {why}", path.display()));
+    match fs::symlink_metadata(path) {
+        Ok(meta) if meta.file_type().is_symlink() => {
+            let target = fs::canonicalize(path)
+                .map_err(|e| bad(format!("cannot follow the symlink: {e}")))?;
+            check_writable(&target, what)
+        }
+        Ok(meta) if meta.is_dir() => Err(bad("is a directory".into())),
+        Ok(meta) if !meta.is_file() => {
+            // A device or FIFO: opened when written (a FIFO would block
+            // here until read), so only its permission is checked.
+            let c = std::ffi::CString::new(path.as_os_str().as_encoded_bytes())
+                .map_err(|_| bad("a path with a NUL byte".into()))?;
+            // SAFETY: `c` is a valid NUL-terminated string for the call.
+            if unsafe { libc::access(c.as_ptr(), libc::W_OK) } == 0 {
+                Ok(())
+            } else {
+                Err(bad(std::io::Error::last_os_error().to_string()))
+            }
+        }
+        _ => {
+            if let Some(p) = path.parent().filter(|p| !p.as_os_str().is_empty()) {
+                fs::create_dir_all(p)
+                    .map_err(|e| bad(format!("cannot create its directory: {e}")))?;
+            }
+            if path.exists() {
+                fs::OpenOptions::new()
+                    .append(true)
+                    .open(path)
+                    .map_err(|e| bad(e.to_string()))?;
+            }
+            // The rename needs a temporary file beside it.
+            let tmp = temp_beside(path);
+            fs::File::create(&tmp).map_err(|e| bad(e.to_string()))?;
+            let _ = fs::remove_file(&tmp);
+            Ok(())
+        }
+    }
 }
 
 #[cfg(test)]

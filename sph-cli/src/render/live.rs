@@ -77,6 +77,28 @@ impl PngFrames {
         })
     }
 
+    /// Go on with the pictures of a resumed run: `frames` exist, the last
+    /// of them at `last_step`; nothing is removed.
+    pub fn resume(
+        out_dir: &Path,
+        every: Option<u64>,
+        frames: usize,
+        last_step: Option<usize>,
+    ) -> Self {
+        Self {
+            dir: out_dir.join(PNG_DIR),
+            every: every.map(|k| k.max(1)),
+            options: RenderOptions::default(),
+            frames,
+            last_step,
+        }
+    }
+
+    /// Pictures written so far and the step of the last one.
+    pub fn written(&self) -> (usize, Option<usize>) {
+        (self.frames, self.last_step)
+    }
+
     /// Write a picture if one is due at the current step (step 0 and every K).
     pub fn step(&mut self, sim: &Simulation) -> Result<(), CliError> {
         match self.every {
