@@ -14,38 +14,6 @@ use std::fs;
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
-/// Per-particle fields that the solver computes each step but does not (yet)
-/// expose. Each slice is indexed by dynamic particle (`0..n_fluid` fluid,
-/// then solid) and holds values for its phase only: saturation `S_s` for
-/// solid particles, porosity `φ_i` for fluid particles (docs/model.md §2).
-/// `None` means not available: CSV leaves the column empty, VTK leaves the
-/// array out.
-#[derive(Clone, Copy, Debug, Default)]
-pub struct ParticleFields<'a> {
-    pub saturation: Option<&'a [f64]>,
-    pub porosity: Option<&'a [f64]>,
-}
-
-impl<'a> ParticleFields<'a> {
-    /// What `sim` offers: both `None` for scenes without porous coupling.
-    pub fn of(sim: &'a Simulation) -> Self {
-        let n = sim.particles.n_dynamic();
-        let fields = ParticleFields {
-            saturation: sim.saturation(),
-            porosity: sim.porosity(),
-        };
-        fields.checked(n)
-    }
-
-    /// Drop slices whose length does not match the particle count.
-    fn checked(self, n: usize) -> Self {
-        Self {
-            saturation: self.saturation.filter(|s| s.len() == n),
-            porosity: self.porosity.filter(|s| s.len() == n),
-        }
-    }
-}
-
 /// Writes the frames of one run into one directory.
 pub struct FrameWriter {
     dir: PathBuf,
@@ -135,7 +103,6 @@ impl FrameWriter {
 
     /// Write the current state of `sim` as the next frame.
     pub fn write(&mut self, sim: &Simulation) -> Result<(), CliError> {
-        let fields = ParticleFields::of(sim);
         let index = self.frames;
         match self.format {
             Format::None => return Ok(()),
@@ -154,7 +121,7 @@ impl FrameWriter {
                     write_atomic(&self.dir.join(&name), &bytes)?;
                 }
                 let name = format!("frame_{index:05}.vtk");
-                let bytes = vtk::encode(vtk::frame_dataset(sim, &fields))
+                let bytes = vtk::encode(vtk::frame_dataset(sim))
                     .map_err(|e| CliError::input(format!("cannot encode {name}: {e}")))?;
                 write_atomic(&self.dir.join(&name), &bytes)?;
                 self.series.push((sim.time, name));
@@ -166,7 +133,7 @@ impl FrameWriter {
             Format::Csv => {
                 let name = format!("frame_{index:05}.csv");
                 let boundary = index == 0 || sim.has_kinematic_boundary();
-                let text = csv::frame_csv(sim, &fields, boundary);
+                let text = csv::frame_csv(sim, boundary);
                 write_atomic(&self.dir.join(&name), text.as_bytes())?;
             }
         }

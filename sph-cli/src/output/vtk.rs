@@ -2,15 +2,16 @@
 //! vertex cell per particle, and the ParaView collection `series.pvd`.
 //!
 //! A frame holds the dynamic particles (fluid, then solid) with point data
-//! `velocity` (m/s), `density` (kg/m³), `pressure` (Pa), `phase`
-//! (0 fluid, 1 solid), `id`, and `saturation` / `porosity` when the solver
-//! provides them. The boundary particles are written once, to
+//! the frame fields of the registry (`sph_solve::fields`): `id`,
+//! `velocity` (m/s), `density` (kg/m³), `pressure` (Pa), and `saturation`
+//! (0 for fluid) / `porosity` (1 for solids) where the scene has porous
+//! coupling; then `phase` (0 fluid, 1 solid). The boundary particles are written once, to
 //! `boundary.vtk` (`velocity`, `phase` = 2, `id`, `volume` in m³); where
 //! the scene has kinematic bodies, also with every frame, to
 //! `boundary_NNNNN.vtk` (the frame's number; ParaView opens them as a series).
 
-use super::ParticleFields;
 use sph_core::particles::Phase;
+use sph_solve::fields::{frame_fields, FrameValue};
 use sph_solve::Simulation;
 use std::fmt::Write as _;
 use vtkio::model::{
@@ -36,52 +37,52 @@ pub fn phase_id(phase: Phase) -> i32 {
     }
 }
 
-/// The dynamic particles of `sim` as one PolyData data set.
-pub fn frame_dataset(sim: &Simulation, fields: &ParticleFields) -> Vtk {
+/// The dynamic particles of `sim` as one PolyData data set: the registry's
+/// frame fields (`sph_solve::fields`) as point data, then `phase`.
+pub fn frame_dataset(sim: &Simulation) -> Vtk {
     let ps = &sim.particles;
     let set = &ps.dynamic;
     let n = set.len();
-    let velocity: Vec<f32> = set
-        .velocity
-        .iter()
-        .flat_map(|v| [v.x as f32, v.y as f32, v.z as f32])
-        .collect();
-    let density: Vec<f32> = (0..n).map(|k| sim.density(k) as f32).collect();
-    let pressure: Vec<f32> = (0..n).map(|k| sim.pressure_pa(k) as f32).collect();
+    let mut point = Vec::new();
+    for (field, c) in frame_fields() {
+        if c.optional && field.is_empty(sim) {
+            continue;
+        }
+        // A value of another phase's field is `fill`.
+        let own = |k: usize| c.phase.is_none_or(|p| p == ps.phase(k));
+        match c.value {
+            FrameValue::Points => {}
+            FrameValue::Vector(v) => {
+                let data: Vec<f32> = (0..n)
+                    .flat_map(|k| {
+                        let x = v(sim, k);
+                        [x.x as f32, x.y as f32, x.z as f32]
+                    })
+                    .collect();
+                point.push(Attribute::vectors(c.name).with_data(data));
+            }
+            FrameValue::Int(v) => {
+                let data: Vec<i32> = (0..n)
+                    .map(|k| {
+                        if own(k) {
+                            v(sim, k) as i32
+                        } else {
+                            c.fill as i32
+                        }
+                    })
+                    .collect();
+                point.push(Attribute::scalars(c.name, 1).with_data(data));
+            }
+            FrameValue::Scalar(v) => {
+                let data: Vec<f32> = (0..n)
+                    .map(|k| if own(k) { v(sim, k) } else { c.fill } as f32)
+                    .collect();
+                point.push(Attribute::scalars(c.name, 1).with_data(data));
+            }
+        }
+    }
     let phase: Vec<i32> = (0..n).map(|k| phase_id(ps.phase(k))).collect();
-    let id: Vec<i32> = set.id.iter().map(|&i| i as i32).collect();
-    let mut point = vec![
-        Attribute::vectors("velocity").with_data(velocity),
-        Attribute::scalars("density", 1).with_data(density),
-        Attribute::scalars("pressure", 1).with_data(pressure),
-        Attribute::scalars("phase", 1).with_data(phase),
-        Attribute::scalars("id", 1).with_data(id),
-    ];
-    // Saturation of solids (0 for others), porosity of fluids (1 for others).
-    if let Some(s) = fields.saturation {
-        let data: Vec<f32> = (0..n)
-            .map(|k| {
-                if ps.phase(k) == Phase::Solid {
-                    s[k] as f32
-                } else {
-                    0.0
-                }
-            })
-            .collect();
-        point.push(Attribute::scalars("saturation", 1).with_data(data));
-    }
-    if let Some(p) = fields.porosity {
-        let data: Vec<f32> = (0..n)
-            .map(|k| {
-                if ps.phase(k) == Phase::Fluid {
-                    p[k] as f32
-                } else {
-                    1.0
-                }
-            })
-            .collect();
-        point.push(Attribute::scalars("porosity", 1).with_data(data));
-    }
+    point.push(Attribute::scalars("phase", 1).with_data(phase));
     poly_data(
         format!("{} t = {:.6} s", sim.name, sim.time),
         &set.position,
