@@ -73,6 +73,30 @@ fn resolve_in(arg: &str, dir: &Path) -> Result<ResolvedScene, CliError> {
             return Ok(ResolvedScene { name, path });
         }
     }
+    // Something is there, but not a scene file: say what.
+    let bad = |why: String| Err(CliError::input(format!("scene `{arg}`: {why}")));
+    match std::fs::metadata(given) {
+        Ok(m) if m.is_dir() => return bad("a directory without a default.json".into()),
+        Ok(m) => {
+            use std::os::unix::fs::FileTypeExt;
+            let t = m.file_type();
+            let kind = if t.is_fifo() {
+                "a FIFO"
+            } else if t.is_socket() {
+                "a socket"
+            } else {
+                "a device"
+            };
+            return bad(format!("not a regular file ({kind})"));
+        }
+        Err(e) if std::fs::symlink_metadata(given).is_ok() => {
+            return bad(format!("cannot follow the symlink: {e}"))
+        }
+        Err(e) if e.kind() != std::io::ErrorKind::NotFound => {
+            return bad(format!("cannot read it: {e}"))
+        }
+        Err(_) => {}
+    }
     Err(CliError::input(format!(
         "scene `{arg}` not found: no such file, and no built-in scene of that name in {} (see `sph scenes`)",
         dir.display()

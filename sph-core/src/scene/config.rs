@@ -46,6 +46,24 @@ pub(crate) const MIN_RADIUS: f64 = 1e-9;
 pub(crate) const MAX_RADIUS: f64 = 1e6;
 
 /// The error message for a radius outside the range, or None.
+/// Physically meaningful ranges, checked when a scene loads (the README's
+/// key table states them). Outside them a run cannot be right: a step
+/// longer than a second moves particles through many supports, and the
+/// solves lose every digit of the smaller terms.
+pub mod limits {
+    /// Largest time step (fixed, or the CFL bounds) in s.
+    pub const MAX_TIME_STEP: f64 = 1.0;
+    /// Largest gravity in m/s² (100 g).
+    pub const MAX_GRAVITY: f64 = 1000.0;
+    /// Rest densities in kg/m³.
+    pub const MIN_DENSITY: f64 = 1e-3;
+    pub const MAX_DENSITY: f64 = 1e6;
+    /// Largest kinematic viscosity in m²/s (a dynamic one is divided by ρ⁰).
+    pub const MAX_VISCOSITY: f64 = 1e6;
+    /// Largest Young's modulus in Pa.
+    pub const MAX_YOUNGS_MODULUS: f64 = 1e13;
+}
+
 pub(crate) fn radius_problem(r: f64) -> Option<&'static str> {
     if r.is_nan() || r <= 0.0 {
         Some("must be positive")
@@ -82,6 +100,9 @@ pub(crate) fn parse_configuration(root: &Obj, notes: &mut Notes) -> Result<Confi
 
     let dt = c.num_or("timeStepSize", DEFAULT_TIME_STEP)?;
     c.ensure(dt > 0.0, "timeStepSize", dt, "must be positive")?;
+    let max_dt = limits::MAX_TIME_STEP;
+    let too_long = format!("must be at most {max_dt} s");
+    c.ensure(dt <= max_dt, "timeStepSize", dt, &too_long)?;
     let time_step = match c.int_or("cflMethod", DEFAULT_CFL_METHOD)? {
         0 => TimeStepControl::Fixed(dt),
         1 => {
@@ -89,6 +110,7 @@ pub(crate) fn parse_configuration(root: &Obj, notes: &mut Notes) -> Result<Confi
             c.ensure(factor > 0.0, "cflFactor", factor, "must be positive")?;
             let min = c.num_or("cflMinTimeStepSize", 1e-4)?;
             c.ensure(min > 0.0, "cflMinTimeStepSize", min, "must be positive")?;
+            c.ensure(min <= max_dt, "cflMinTimeStepSize", min, &too_long)?;
             let max = c.num_or("cflMaxTimeStepSize", 5e-3)?;
             c.ensure(
                 max >= min,
@@ -96,6 +118,7 @@ pub(crate) fn parse_configuration(root: &Obj, notes: &mut Notes) -> Result<Confi
                 max,
                 "must not be below cflMinTimeStepSize",
             )?;
+            c.ensure(max <= max_dt, "cflMaxTimeStepSize", max, &too_long)?;
             TimeStepControl::Cfl {
                 factor,
                 min,
@@ -113,18 +136,23 @@ pub(crate) fn parse_configuration(root: &Obj, notes: &mut Notes) -> Result<Confi
     };
 
     let gravity = c.vec3_or("gravitation", Vector3::new(0.0, -9.81, 0.0))?;
+    c.ensure(
+        gravity.norm() <= limits::MAX_GRAVITY,
+        "gravitation",
+        gravity.norm(),
+        &format!("must be at most {} m/s² in magnitude", limits::MAX_GRAVITY),
+    )?;
     let gravity_after_solve = c.boolean_or("gravityAfterSolve", false)?;
 
-    // SPlisHSPlasH writes stopAt = -1 for "never".
+    // SPlisHSPlasH writes stopAt = -1 for "never"; a run here needs an end.
     let stop_at = match c.num("stopAt")? {
         None => None,
-        Some(t) if t < 0.0 => None,
         Some(t) => {
             c.ensure(
                 t > 0.0,
                 "stopAt",
                 t,
-                "must be positive (or negative: no end)",
+                "must be a positive end time in s (for a run without one, give --steps or --until)",
             )?;
             Some(t)
         }

@@ -143,8 +143,15 @@ impl<'a> Obj<'a> {
         };
         let path = self.key_path(key);
         let x = number(v, &path)?;
-        if x.fract() != 0.0 || x.abs() > 9.0e15 {
+        if x.fract() != 0.0 {
             return Err(SceneError::invalid(&path, v, "must be a whole number"));
+        }
+        if x.abs() > 9.0e15 {
+            return Err(SceneError::invalid(
+                &path,
+                v,
+                "is out of range: a whole number of magnitude at most 9e15",
+            ));
         }
         Ok(Some(x as i64))
     }
@@ -306,5 +313,107 @@ mod tests {
             a.req_vec3("missing").unwrap_err().kind,
             SceneErrorKind::Missing
         );
+    }
+}
+
+/// Parse JSON text as [`serde_json::from_str`] does, noting the path of
+/// every key that an object gives twice (`Configuration.timeStepSize`).
+pub(crate) fn parse_noting_duplicates(
+    text: &str,
+) -> std::result::Result<(Value, Vec<String>), serde_json::Error> {
+    use serde::de::DeserializeSeed;
+    let duplicates = std::cell::RefCell::new(Vec::new());
+    let mut de = serde_json::Deserializer::from_str(text);
+    let value = Noting {
+        path: String::new(),
+        duplicates: &duplicates,
+    }
+    .deserialize(&mut de)?;
+    de.end()?;
+    Ok((value, duplicates.into_inner()))
+}
+
+/// Builds a [`Value`] like serde_json's own visitor, with the path of the
+/// value it builds.
+struct Noting<'a> {
+    path: String,
+    duplicates: &'a std::cell::RefCell<Vec<String>>,
+}
+
+impl<'de> serde::de::DeserializeSeed<'de> for Noting<'_> {
+    type Value = Value;
+    fn deserialize<D: serde::Deserializer<'de>>(
+        self,
+        d: D,
+    ) -> std::result::Result<Value, D::Error> {
+        d.deserialize_any(self)
+    }
+}
+
+impl<'de> serde::de::Visitor<'de> for Noting<'_> {
+    type Value = Value;
+
+    fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+        f.write_str("any JSON value")
+    }
+    fn visit_bool<E>(self, v: bool) -> std::result::Result<Value, E> {
+        Ok(Value::Bool(v))
+    }
+    fn visit_i64<E>(self, v: i64) -> std::result::Result<Value, E> {
+        Ok(Value::Number(v.into()))
+    }
+    fn visit_u64<E>(self, v: u64) -> std::result::Result<Value, E> {
+        Ok(Value::Number(v.into()))
+    }
+    fn visit_f64<E>(self, v: f64) -> std::result::Result<Value, E> {
+        Ok(serde_json::Number::from_f64(v).map_or(Value::Null, Value::Number))
+    }
+    fn visit_str<E>(self, v: &str) -> std::result::Result<Value, E> {
+        Ok(Value::String(v.to_owned()))
+    }
+    fn visit_string<E>(self, v: String) -> std::result::Result<Value, E> {
+        Ok(Value::String(v))
+    }
+    fn visit_unit<E>(self) -> std::result::Result<Value, E> {
+        Ok(Value::Null)
+    }
+    fn visit_seq<A: serde::de::SeqAccess<'de>>(
+        self,
+        mut seq: A,
+    ) -> std::result::Result<Value, A::Error> {
+        let mut items = Vec::new();
+        loop {
+            let path = format!("{}[{}]", self.path, items.len());
+            let seed = Noting {
+                path,
+                duplicates: self.duplicates,
+            };
+            match seq.next_element_seed(seed)? {
+                Some(v) => items.push(v),
+                None => return Ok(Value::Array(items)),
+            }
+        }
+    }
+    fn visit_map<A: serde::de::MapAccess<'de>>(
+        self,
+        mut map: A,
+    ) -> std::result::Result<Value, A::Error> {
+        let mut object = Map::new();
+        while let Some(key) = map.next_key::<String>()? {
+            let path = if self.path.is_empty() {
+                key.clone()
+            } else {
+                format!("{}.{key}", self.path)
+            };
+            let seed = Noting {
+                path: path.clone(),
+                duplicates: self.duplicates,
+            };
+            let value = map.next_value_seed(seed)?;
+            if object.insert(key, value).is_some() {
+                self.duplicates.borrow_mut().push(path);
+            }
+        }
+        Ok(Value::Object(object))
     }
 }

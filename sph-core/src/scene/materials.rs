@@ -2,6 +2,7 @@
 //! §3) and porous elastic solids (porosity, Young's modulus, Poisson's ratio,
 //! saturation effects, fixed boxes, explicit `Standard viscosity`; §3, §6).
 
+use super::config::limits;
 use super::error::{quoted, SceneError, SceneErrorKind};
 use super::json::{Notes, Obj};
 use crate::material::{
@@ -79,6 +80,16 @@ fn parse_material(m: &Obj, notes: &mut Notes) -> Result<Material> {
     }
     let density0 = m.num_or("density0", DEFAULT_DENSITY)?;
     m.ensure(density0 > 0.0, "density0", density0, "must be positive")?;
+    m.ensure(
+        (limits::MIN_DENSITY..=limits::MAX_DENSITY).contains(&density0),
+        "density0",
+        density0,
+        &format!(
+            "must be in [{}, {}] kg/m³",
+            limits::MIN_DENSITY,
+            limits::MAX_DENSITY
+        ),
+    )?;
     let viscosity_method = m.int_or("viscosityMethod", 0)?;
     if !(0..=1).contains(&viscosity_method) {
         return Err(SceneError::unsupported(
@@ -161,7 +172,24 @@ fn fluid_params(p: &Obj, density0: f64, notes: &mut Notes) -> Result<FluidParams
         }
         (None, None) => 0.0,
     };
+    let key = if dynamic.is_some() {
+        "dynamicViscosity"
+    } else {
+        "viscosity"
+    };
+    let too_viscous = format!(
+        "must be at most {} m²/s as kinematic viscosity (ν = μ/ρ⁰)",
+        limits::MAX_VISCOSITY
+    );
+    let raw = dynamic.or(kinematic).unwrap_or(0.0);
+    p.ensure(viscosity <= limits::MAX_VISCOSITY, key, raw, &too_viscous)?;
     let boundary_viscosity = p.num_or("boundaryViscosity", 0.0)?;
+    p.ensure(
+        boundary_viscosity <= limits::MAX_VISCOSITY,
+        "boundaryViscosity",
+        boundary_viscosity,
+        &too_viscous,
+    )?;
     p.ensure(
         boundary_viscosity >= 0.0,
         "boundaryViscosity",
@@ -191,6 +219,12 @@ fn solid_params(p: &Obj, notes: &mut Notes) -> Result<SolidParams> {
         "youngsModulus",
         youngs_modulus,
         "must be positive (Pa)",
+    )?;
+    p.ensure(
+        youngs_modulus <= limits::MAX_YOUNGS_MODULUS,
+        "youngsModulus",
+        youngs_modulus,
+        &format!("must be at most {} Pa", limits::MAX_YOUNGS_MODULUS),
     )?;
     let poissons_ratio = p.num_or("poissonsRatio", d.poissons_ratio)?;
     p.ensure(

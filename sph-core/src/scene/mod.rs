@@ -145,8 +145,20 @@ pub fn load_scene_str(
     load(text, origin, overrides).map_err(|e| e.in_origin(origin))
 }
 
-fn parse_json(text: &str) -> Result<Value, SceneError> {
-    serde_json::from_str(text).map_err(|e| {
+/// A hash of the positions of a block, bit for bit.
+fn sites_hash(positions: &[Vector3<f64>]) -> u64 {
+    use std::hash::{Hash, Hasher};
+    let mut h = std::collections::hash_map::DefaultHasher::new();
+    for p in positions {
+        p.iter().for_each(|c| c.to_bits().hash(&mut h));
+    }
+    h.finish()
+}
+
+/// The scene's JSON, and the paths of keys given twice in one object (of
+/// which the last is used).
+fn parse_json(text: &str) -> Result<(Value, Vec<String>), SceneError> {
+    json::parse_noting_duplicates(text).map_err(|e| {
         let full = e.to_string();
         let suffix = format!(" at line {} column {}", e.line(), e.column());
         let msg = full.strip_suffix(&suffix).unwrap_or(&full);
@@ -163,9 +175,15 @@ fn parse_json(text: &str) -> Result<Value, SceneError> {
 }
 
 fn load(text: &str, origin: &str, overrides: &SceneOverrides) -> Result<LoadedScene, SceneError> {
-    let value = parse_json(text)?;
+    let (value, duplicates) = parse_json(text)?;
     let root = Obj::new(&value, String::new())?;
     let mut notes = Notes::default();
+    if !duplicates.is_empty() {
+        notes.warnings.push(format!(
+            "keys given twice in one object (the last value is used): {}",
+            duplicates.join(", ")
+        ));
+    }
     notes
         .unused
         .note(&root, &[ROOT_KEYS, UNSUPPORTED_BLOCKS].concat());
@@ -226,6 +244,8 @@ fn load(text: &str, origin: &str, overrides: &SceneOverrides) -> Result<LoadedSc
     let mut fluid = ParticleSet::default();
     let mut solid = ParticleSet::default();
     let mut objects = 0u32;
+    // The sites of each block so far, to find blocks that repeat one.
+    let mut sampled: Vec<(u64, &str)> = Vec::new();
     for b in &blocks {
         if sample::shape_is_clipped(b, r) {
             let shape = b.shape.as_ref().map_or("", |s| s.path.as_str());
@@ -250,6 +270,16 @@ fn load(text: &str, origin: &str, overrides: &SceneOverrides) -> Result<LoadedSc
             });
             continue;
         }
+        let sites = sites_hash(&positions);
+        if let Some((_, first)) = sampled.iter().find(|(h, _)| *h == sites) {
+            notes.warnings.push(format!(
+                "{} puts its {} particles on the same sites as {first}: two particles \
+                 on every site (twice the mass there)",
+                b.path,
+                positions.len()
+            ));
+        }
+        sampled.push((sites, &b.path));
         placement::check_placement(b, &positions, &bodies, r)?;
         let material = materials.get(b.material);
         let mass = material.density0 * v0;

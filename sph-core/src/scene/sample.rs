@@ -163,16 +163,22 @@ pub(crate) fn check_memory(
     if bytes.is_finite() && bytes <= limit {
         return Ok(());
     }
-    let e = SceneError::new(
-        SceneErrorKind::TooLarge,
-        path,
+    let message = if count.is_finite() && bytes.is_finite() {
         format!(
             "{what} would need ~{count:.3e} particles at particle radius {particle_radius} m, \
              ~{:.3e} GB at ~1 KB per particle (limit {:.1} GB); use a larger particle radius",
             bytes / 1e9,
             limit / 1e9
-        ),
-    );
+        )
+    } else {
+        // Sizes near the largest float overflow the estimate itself.
+        format!(
+            "{what} would need more particles than can be counted at particle radius \
+             {particle_radius} m (its size overflows; limit {:.1} GB); use a smaller size",
+            limit / 1e9
+        )
+    };
+    let e = SceneError::new(SceneErrorKind::TooLarge, path, message);
     Err(match value {
         Some(v) => e.with_value(v),
         None => e,
