@@ -212,6 +212,32 @@ fn unreadable_scenes_exit_2_naming_the_path() {
             &["dangling.json"],
         );
     }
+    // A FIFO and a symbolic link loop: named as such, not as missing.
+    #[cfg(unix)]
+    {
+        let fifo = dir.join("fifo.json");
+        assert!(Command::new("mkfifo")
+            .arg(&fifo)
+            .status()
+            .unwrap()
+            .success());
+        let line = assert_input_error(
+            &sph(&["run", s(&fifo), "--format", "none"]),
+            &["fifo.json", "FIFO"],
+        );
+        assert!(!line.contains("not found"), "{line}");
+        let a = dir.join("loop-a.json");
+        let b = dir.join("loop-b.json");
+        std::os::unix::fs::symlink(&b, &a).unwrap();
+        std::os::unix::fs::symlink(&a, &b).unwrap();
+        let line = assert_input_error(
+            &sph(&["run", s(&a), "--format", "none"]),
+            &["loop-a.json", "symlink"],
+        );
+        assert!(!line.contains("not found"), "{line}");
+        let line = assert_input_error(&sph(&["run", s(&sub), "--format", "none"]), &["directory"]);
+        assert!(!line.contains("not found"), "{line}");
+    }
     // Binary junk that is not UTF-8.
     let junk = dir.join("junk.json");
     std::fs::write(&junk, [0x7f, b'E', b'L', b'F', 0xff, 0xfe, 0x00, 0x01]).unwrap();

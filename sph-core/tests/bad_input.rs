@@ -32,6 +32,40 @@ fn the_valid_scene_loads() {
 }
 
 #[test]
+fn repeated_keys_and_repeated_blocks_are_warned_about() {
+    let mut scene: serde_json::Value = serde_json::from_str(VALID_SCENE).unwrap();
+    // The water block twice: two particles on every site.
+    let water = scene["FluidBlocks"][0].clone();
+    scene["FluidBlocks"].as_array_mut().unwrap().push(water);
+    let s = load_scene_str(&scene.to_string(), "twice.json", &no_overrides()).unwrap();
+    assert_eq!(s.world.fluid.len(), 2 * 7 * 3 * 7);
+    assert!(
+        s.warnings
+            .iter()
+            .any(|w| w.contains("FluidBlocks[2]") && w.contains("same sites as FluidBlocks[0]")),
+        "{:?}",
+        s.warnings
+    );
+    // A key given twice in one object: the last wins, with a warning naming it.
+    let text = VALID_SCENE.replace(
+        "\"timeStepSize\": 0.001,",
+        "\"timeStepSize\": 0.001, \"timeStepSize\": 0.002,",
+    );
+    let s = load_scene_str(&text, "repeated.json", &no_overrides()).unwrap();
+    assert!(
+        s.warnings
+            .iter()
+            .any(|w| w.contains("given twice") && w.contains("Configuration.timeStepSize")),
+        "{:?}",
+        s.warnings
+    );
+    assert!(matches!(
+        s.world.settings.time_step,
+        sph_core::world::TimeStepControl::Fixed(dt) if dt == 0.002
+    ));
+}
+
+#[test]
 fn every_malformed_scene_is_a_one_line_error() {
     let cases = cases();
     assert!(cases.len() >= 40, "{} cases", cases.len());

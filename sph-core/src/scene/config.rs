@@ -45,7 +45,6 @@ const DEFAULT_TIME_STEP: f64 = 0.001;
 pub(crate) const MIN_RADIUS: f64 = 1e-9;
 pub(crate) const MAX_RADIUS: f64 = 1e6;
 
-/// The error message for a radius outside the range, or None.
 /// Physically meaningful ranges, checked when a scene loads (the README's
 /// key table states them). Outside them a run cannot be right: a step
 /// longer than a second moves particles through many supports, and the
@@ -64,6 +63,7 @@ pub mod limits {
     pub const MAX_YOUNGS_MODULUS: f64 = 1e13;
 }
 
+/// The error message for a radius outside the range, or None.
 pub(crate) fn radius_problem(r: f64) -> Option<&'static str> {
     if r.is_nan() || r <= 0.0 {
         Some("must be positive")

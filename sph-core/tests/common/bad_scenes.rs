@@ -459,6 +459,63 @@ pub fn cases() -> Vec<Case> {
             "= 0:",
         ),
         mutate(
+            "stop_at_minus_one",
+            |v| v["Configuration"]["stopAt"] = json!(-1),
+            "Configuration.stopAt",
+            "= -1:",
+        ),
+        mutate(
+            "time_step_ten_seconds",
+            |v| v["Configuration"]["timeStepSize"] = json!(10),
+            "Configuration.timeStepSize",
+            "at most 1 s",
+        ),
+        mutate(
+            "cfl_max_a_million_seconds",
+            |v| {
+                v["Configuration"]["cflMethod"] = json!(1);
+                v["Configuration"]["cflMaxTimeStepSize"] = json!(1e6);
+            },
+            "Configuration.cflMaxTimeStepSize",
+            "at most 1 s",
+        ),
+        mutate(
+            "gravity_a_million",
+            |v| v["Configuration"]["gravitation"] = json!([0, -1e6, 0]),
+            "Configuration.gravitation",
+            "at most 1000 m/s²",
+        ),
+        mutate(
+            "viscosity_1e100",
+            |v| v["Materials"][0]["PIISPH"]["viscosity"] = json!(1e100),
+            "Materials[0].PIISPH.viscosity",
+            "1e100",
+        ),
+        mutate(
+            "density_1e300",
+            |v| v["Materials"][0]["density0"] = json!(1e300),
+            "Materials[0].density0",
+            "1e300",
+        ),
+        mutate(
+            "youngs_modulus_1e20",
+            |v| v["Materials"][1]["PIISPH"]["youngsModulus"] = json!(1e20),
+            "Materials[1].PIISPH.youngsModulus",
+            "1e20",
+        ),
+        mutate(
+            "max_iterations_2_pow_64",
+            |v| v["Configuration"]["PIISPH"]["maxIterations"] = json!(18446744073709551616.0),
+            "Configuration.PIISPH.maxIterations",
+            "out of range",
+        ),
+        mutate(
+            "wall_scale_1e308",
+            |v| v["RigidBodies"][0]["scale"] = json!([1e308, 1, 1]),
+            "RigidBodies[0]",
+            "overflows",
+        ),
+        mutate(
             "stop_at_nan_string",
             |v| v["Configuration"]["stopAt"] = json!("NaN"),
             "Configuration.stopAt",
