@@ -292,6 +292,13 @@ pub fn run(args: &RunArgs) -> Result<(), CliError> {
                 sim.time
             )))
         }
+        Err(LoopError::Failed(why)) => {
+            info.error = Some(why.clone());
+            Some(CliError::Simulation(format!(
+                "step {} at t = {:.6} s: {why}",
+                sim.stats.steps, sim.time
+            )))
+        }
         Err(LoopError::Output(e)) => {
             info.error = Some(e.to_string());
             Some(e)
@@ -344,6 +351,8 @@ fn absolute(path: &Path) -> Result<PathBuf, CliError> {
 
 enum LoopError {
     Step(StepError),
+    /// The run cannot be right (most particles lost, a solver that could not act).
+    Failed(String),
     Output(CliError),
     /// Stopped by this signal.
     Interrupted(i32),
@@ -394,6 +403,38 @@ impl Watch {
             }
         }
     }
+}
+
+/// Why the state after a step cannot be a result: most particles ejected
+/// (faster than the scene's energy allows) or, checked every
+/// `WARN_EVERY / 5` steps and at the end, outside the domain; or a
+/// non-pressure solve that stopped at its cap without one iteration.
+fn cannot_be_right(sim: &Simulation, last: bool) -> Option<String> {
+    let n = sim.particles.n_dynamic();
+    let ejected = sim.ejected_particles();
+    if 2 * ejected > n {
+        return Some(format!(
+            "{ejected} of {n} particles were ejected (faster than the scene's energy allows): \
+             the time step or the forces are out of proportion"
+        ));
+    }
+    if last || sim.stats.steps.is_multiple_of(WARN_EVERY / 5) {
+        let outside = sim.particles_outside_domain();
+        if 2 * outside > n {
+            return Some(format!("{outside} of {n} particles have left the domain"));
+        }
+    }
+    if let Some((system, _)) = sim
+        .last
+        .cg
+        .iter()
+        .find(|(_, r)| r.hit_limit && r.iterations == 0)
+    {
+        return Some(format!(
+            "the {system} non-pressure solve could not act (stopped at its cap after 0 iterations)"
+        ));
+    }
+    None
 }
 
 /// Checkpointing and signals for the step loop.
@@ -588,6 +629,9 @@ fn step_loop(
         pngs.step(sim).map_err(LoopError::Output)?;
         progress.update(sim);
         watch.check(sim, progress);
+        if let Some(why) = cannot_be_right(sim, end.reached(sim)) {
+            return Err(LoopError::Failed(why));
+        }
         if let Some(signal) = long_run.interrupt.requested() {
             // Finish cleanly: a checkpoint, the frame of this state (outside
             // the schedule: a resumed run removes it), then the summary.
@@ -692,4 +736,73 @@ pub fn report(sim: &Simulation, info: &RunInfo, out_dir: Option<&Path>) -> Strin
         let _ = writeln!(s, "{outside} particles outside the domain");
     }
     s
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use sph_solve::CgReport;
+
+    /// Water in a box, one step taken.
+    fn stepped() -> Simulation {
+        let scene = r#"{
+            "Configuration": { "particleRadius": 0.05, "timeStepSize": 0.001, "cflMethod": 0 },
+            "Materials": [ { "id": "water", "density0": 1000, "PIISPH": { "viscosity": 0.01 } } ],
+            "RigidBodies": [ { "geometryFile": "UnitBox.obj", "translation": [0, 0.5, 0],
+                "scale": [1, 1, 1], "isWall": true, "mapInvert": true } ],
+            "FluidBlocks": [ { "id": "water", "start": [-0.3, 0.0, -0.3], "end": [0.3, 0.4, 0.3] } ]
+        }"#;
+        let loaded =
+            sph_core::scene::load_scene_str(scene, "water.json", &Default::default()).unwrap();
+        let mut sim = Simulation::new(loaded.world, SimulationOptions::default());
+        sim.step().unwrap();
+        sim
+    }
+
+    #[test]
+    fn a_sound_step_can_be_right() {
+        let sim = stepped();
+        assert_eq!(cannot_be_right(&sim, true), None);
+    }
+
+    #[test]
+    fn a_solve_that_could_not_take_one_iteration_fails_the_run() {
+        let mut sim = stepped();
+        // What a residual that is not a number leaves: the cap reported
+        // without one iteration.
+        sim.last.cg = vec![(
+            "fluid",
+            CgReport {
+                iterations: 0,
+                force_residual: f64::NAN,
+                momentum_residual: f64::NAN,
+                hit_limit: true,
+            },
+        )];
+        let why = cannot_be_right(&sim, false).expect("a failure");
+        assert!(
+            why.contains("fluid non-pressure solve could not act"),
+            "{why}"
+        );
+        // At its cap after some iterations it only warns.
+        sim.last.cg[0].1.iterations = 100;
+        assert_eq!(cannot_be_right(&sim, false), None);
+    }
+
+    #[test]
+    fn most_particles_out_of_the_domain_fail_the_run() {
+        let mut sim = stepped();
+        let n = sim.particles.n_dynamic();
+        for p in sim.particles.dynamic.position.iter_mut().take(n / 2 + 1) {
+            p.y = -50.0;
+        }
+        let why = cannot_be_right(&sim, true).expect("a failure");
+        assert!(why.contains("have left the domain"), "{why}");
+        // Half of them is not yet most.
+        let mut sim = stepped();
+        for p in sim.particles.dynamic.position.iter_mut().take(n / 2) {
+            p.y = -50.0;
+        }
+        assert_eq!(cannot_be_right(&sim, true), None);
+    }
 }

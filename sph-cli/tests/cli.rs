@@ -642,13 +642,15 @@ fn sweep_writes_csv_and_plot() {
 }
 
 #[test]
-fn non_finite_run_exits_1_with_summary() {
-    // Absurd gravity and Δt: the second step overflows to infinity.
-    let dir = temp_dir("nonfinite");
-    let scene = dir.join("blow.json");
+fn a_run_that_ejects_most_particles_exits_1_and_the_summary_says_why() {
+    // The longest step and the strongest gravity a scene may ask for, each
+    // in range, together: the first step throws the water through the
+    // floor, faster than the scene's energy allows. Not a result.
+    let dir = temp_dir("ejected");
+    let scene = dir.join("thrown.json");
     let text = TINY_SCENE.replace(
         "\"timeStepSize\": 0.001",
-        "\"timeStepSize\": 1.0, \"gravitation\": [0, -1e308, 0]",
+        "\"timeStepSize\": 1.0, \"gravitation\": [0, -1000, 0]",
     );
     assert_ne!(text, TINY_SCENE);
     std::fs::write(&scene, text).unwrap();
@@ -666,15 +668,20 @@ fn non_finite_run_exits_1_with_summary() {
     ]);
     assert_eq!(o.status.code(), Some(1), "stderr:\n{}", stderr(&o));
     let err = stderr(&o);
-    assert_eq!(
-        err.lines().filter(|l| l.starts_with("error: ")).count(),
-        1,
+    let errors: Vec<&str> = err.lines().filter(|l| l.starts_with("error: ")).collect();
+    assert_eq!(errors.len(), 1, "{err}");
+    assert!(
+        errors[0].contains("step 1") && errors[0].contains("particles were ejected"),
         "{err}"
     );
-    assert!(err.contains("non-finite"), "{err}");
     let v: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(&summary).unwrap()).unwrap();
-    assert_eq!(v["finite"], serde_json::Value::Bool(false));
-    assert!(v["steps"].as_u64().unwrap() < 5);
+    assert!(
+        v["error"]
+            .as_str()
+            .is_some_and(|e| e.contains("particles were ejected")),
+        "{v}"
+    );
+    assert_eq!(v["steps"], 1, "{v}");
     let _ = std::fs::remove_dir_all(&dir);
 }
