@@ -156,7 +156,8 @@ pub struct RunArgs {
     )]
     pub resume: Option<PathBuf>,
 
-    /// Write a checkpoint (`OUT/checkpoint/`) every K steps; Ctrl-C always writes one.
+    /// Write a checkpoint (`OUT/checkpoint/`) every K steps; Ctrl-C, SIGTERM
+    /// and SIGHUP always write one.
     #[arg(long, value_name = "K", value_parser = clap::value_parser!(u64).range(1..), allow_negative_numbers = true, help_heading = "Duration")]
     pub checkpoint_every: Option<u64>,
 

@@ -4,7 +4,7 @@
 use crate::cli::{Format, RunArgs};
 use crate::error::CliError;
 use crate::output::summary::{RunInfo, Summary};
-use crate::output::{check_writable, FrameWriter};
+use crate::output::{check_dir_writable, check_writable, FrameWriter};
 use crate::progress::{End, Progress};
 use crate::render::live::PngFrames;
 use crate::resume::{self, Interrupt, OutputState, RunRecord};
@@ -217,8 +217,12 @@ pub fn run(args: &RunArgs) -> Result<(), CliError> {
             writer
         }
     };
+    if args.checkpoint_every.is_some() {
+        // Checkpoints go into the output directory whatever the format.
+        check_dir_writable(&out_dir, "output directory")?;
+    }
     let mut pngs = match &output {
-        Some(o) => PngFrames::resume(&out_dir, args.png_every, o.png_frames, o.png_last_step),
+        Some(o) => PngFrames::resume(&out_dir, args.png_every, o.png_frames, o.png_last_step)?,
         None => PngFrames::create(&out_dir, args.png_every)?,
     };
     // After every check of the input, so that bad input is one error line.

@@ -286,6 +286,38 @@ fn unwritable_outputs_exit_2_before_the_run() {
     ]);
     assert_input_error(&o, &["is a directory"]);
     assert_eq!(std::fs::read_to_string(&file).unwrap(), "not a directory");
+    // A directory that exists but takes no new files (/proc): the frames,
+    // the checkpoints of a run without frames, and every report file of
+    // `sph bench` are checked before anything runs (nothing on stdout).
+    let o = sph(&["run", s(&scene), "--steps", "1", "--out", "/proc", "-q"]);
+    assert_input_error(&o, &["/proc", "cannot create files"]);
+    let o = sph(&[
+        "run",
+        s(&scene),
+        "--steps",
+        "1",
+        "--format",
+        "none",
+        "--checkpoint-every",
+        "1",
+        "--out",
+        "/proc",
+        "-q",
+    ]);
+    assert_input_error(&o, &["/proc", "cannot create files"]);
+    for flag in ["--out", "--csv"] {
+        let o = sph(&[
+            "bench",
+            "--scenes",
+            s(&scene),
+            "--steps",
+            "1",
+            flag,
+            "/proc/sph-bench-report",
+        ]);
+        assert_input_error(&o, &[flag, "/proc/sph-bench-report"]);
+        assert!(o.stdout.is_empty(), "the bench ran first");
+    }
     // A scene with warnings (ignored keys, volume maps): still one line, the
     // warnings wait until the input has passed every check.
     let reference = concat!(

@@ -565,3 +565,48 @@ fn special_output_files_are_written_through_never_replaced() {
     );
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn a_full_disk_while_running_is_a_failed_run_not_bad_input() {
+    // The second frame's name leads to /dev/full: the run starts (its
+    // paths are writable), writes frame 0, then cannot write frame 1.
+    let dir = temp_dir("full");
+    let scene = write_scene(&dir);
+    let out = dir.join("out");
+    std::fs::create_dir_all(&out).unwrap();
+    std::os::unix::fs::symlink("/dev/full", out.join("frame_00001.csv")).unwrap();
+    let summary = dir.join("summary.json");
+    let (s, o, sm) = (
+        scene.to_str().unwrap(),
+        out.to_str().unwrap(),
+        summary.to_str().unwrap(),
+    );
+    let run = sph_in(
+        &dir,
+        &run_args(s, o, &["--steps", "6", "--summary", sm]),
+        None,
+    );
+    let err = stderr(&run);
+    assert_eq!(run.status.code(), Some(1), "{err}");
+    let lines: Vec<&str> = err.lines().collect();
+    assert_eq!(lines.len(), 1, "{err}");
+    assert!(
+        lines[0].starts_with("error: cannot write /dev/full") && lines[0].contains("No space"),
+        "{err}"
+    );
+    assert!(out.join("frame_00000.csv").is_file());
+    // The summary says why, and the device is still the device.
+    let v: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&summary).unwrap()).unwrap();
+    assert!(
+        v["error"].as_str().is_some_and(|e| e.contains("No space")),
+        "{v}"
+    );
+    assert_eq!(v["steps"], 3, "{v}");
+    use std::os::unix::fs::FileTypeExt;
+    assert!(std::fs::metadata("/dev/full")
+        .unwrap()
+        .file_type()
+        .is_char_device());
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -11,7 +11,7 @@ mod report;
 use crate::cli::BenchArgs;
 use crate::error::CliError;
 use crate::measure::{measure, Measured, Stretch};
-use crate::output::write_atomic;
+use crate::output::{check_writable, write_atomic};
 use crate::run::{check_time_step, setup_threads};
 use crate::scenes::{self, ResolvedScene};
 use anchors::Anchor;
@@ -20,7 +20,6 @@ use sph_core::world::SolveMode;
 use sph_solve::{Simulation, SimulationOptions};
 use std::collections::HashSet;
 use std::io::Write as _;
-use std::path::Path;
 
 /// One scene at one radius in one mode.
 #[derive(Clone, Debug)]
@@ -54,8 +53,10 @@ pub fn bench(args: &BenchArgs) -> Result<(), CliError> {
         args.mode.iter().map(|&m| Some(m.into())).collect()
     };
     // Check every output location before the first (long) run.
-    for path in [&args.out, &args.csv].into_iter().flatten() {
-        prepare_parent(path)?;
+    for (path, flag) in [(&args.out, "--out"), (&args.csv, "--csv")] {
+        if let Some(path) = path {
+            check_writable(path, flag)?;
+        }
     }
     let mut seen_warnings = HashSet::new();
     let mut rows = Vec::new();
@@ -140,13 +141,4 @@ pub fn bench(args: &BenchArgs) -> Result<(), CliError> {
             failed.join(", ")
         )))
     }
-}
-
-/// Create the directory an output file goes to.
-pub fn prepare_parent(path: &Path) -> Result<(), CliError> {
-    if let Some(parent) = path.parent().filter(|p| !p.as_os_str().is_empty()) {
-        std::fs::create_dir_all(parent)
-            .map_err(|e| CliError::io("cannot create directory", parent, &e))?;
-    }
-    Ok(())
 }

@@ -28,14 +28,7 @@ impl FrameWriter {
     /// previous run left there, so that the directory holds one series.
     pub fn create(dir: &Path, format: Format) -> Result<Self, CliError> {
         if format != Format::None {
-            fs::create_dir_all(dir)
-                .map_err(|e| CliError::io("cannot create output directory", dir, &e))?;
-            if !dir.is_dir() {
-                return Err(CliError::input(format!(
-                    "output path {} is not a directory",
-                    dir.display()
-                )));
-            }
+            check_dir_writable(dir, "output directory")?;
             remove_stale_frames(dir)?;
         }
         Ok(Self {
@@ -54,11 +47,14 @@ impl FrameWriter {
         frames: usize,
         series: Vec<(f64, String)>,
     ) -> Result<Self, CliError> {
-        if format != Format::None && !dir.is_dir() {
-            return Err(CliError::input(format!(
-                "output directory {} of the resumed run is missing",
-                dir.display()
-            )));
+        if format != Format::None {
+            if !dir.is_dir() {
+                return Err(CliError::input(format!(
+                    "output directory {} of the resumed run is missing",
+                    dir.display()
+                )));
+            }
+            check_dir_writable(dir, "output directory")?;
         }
         Ok(Self {
             dir: dir.to_path_buf(),
@@ -109,7 +105,7 @@ impl FrameWriter {
             Format::Vtk => {
                 if index == 0 && !sim.particles.boundary.is_empty() {
                     let bytes = vtk::encode(vtk::boundary_dataset(sim)).map_err(|e| {
-                        CliError::input(format!("cannot encode {}: {e}", vtk::BOUNDARY_FILE))
+                        CliError::Output(format!("cannot encode {}: {e}", vtk::BOUNDARY_FILE))
                     })?;
                     write_atomic(&self.dir.join(vtk::BOUNDARY_FILE), &bytes)?;
                 }
@@ -117,12 +113,12 @@ impl FrameWriter {
                 if sim.has_kinematic_boundary() {
                     let name = vtk::moving_boundary_file(index);
                     let bytes = vtk::encode(vtk::boundary_dataset(sim))
-                        .map_err(|e| CliError::input(format!("cannot encode {name}: {e}")))?;
+                        .map_err(|e| CliError::Output(format!("cannot encode {name}: {e}")))?;
                     write_atomic(&self.dir.join(&name), &bytes)?;
                 }
                 let name = format!("frame_{index:05}.vtk");
                 let bytes = vtk::encode(vtk::frame_dataset(sim))
-                    .map_err(|e| CliError::input(format!("cannot encode {name}: {e}")))?;
+                    .map_err(|e| CliError::Output(format!("cannot encode {name}: {e}")))?;
                 write_atomic(&self.dir.join(&name), &bytes)?;
                 self.series.push((sim.time, name));
                 write_atomic(
@@ -194,7 +190,7 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), CliError> {
                 .map_err(|e| CliError::write("cannot follow the symlink", path, &e))?;
             write_atomic(&target, bytes)
         }
-        Ok(meta) if meta.is_dir() => Err(CliError::input(format!(
+        Ok(meta) if meta.is_dir() => Err(CliError::Output(format!(
             "cannot write {}: it is a directory",
             path.display()
         ))),
@@ -240,6 +236,31 @@ fn write_renamed(path: &Path, bytes: &[u8]) -> Result<(), CliError> {
     })
 }
 
+/// Check before the run that new files can be made in `dir`, creating it
+/// (`what` names it in the message): a directory on a read-only file
+/// system, or one that takes no new files such as `/proc`, is bad input
+/// (exit 2) found up front, not a run that fails at its first frame.
+pub fn check_dir_writable(dir: &Path, what: &str) -> Result<(), CliError> {
+    fs::create_dir_all(dir).map_err(|e| CliError::io(&format!("cannot create {what}"), dir, &e))?;
+    if !dir.is_dir() {
+        return Err(CliError::input(format!(
+            "{what} {} is not a directory",
+            dir.display()
+        )));
+    }
+    let probe = dir.join(format!(".sph-probe-{}", std::process::id()));
+    match fs::File::create(&probe) {
+        Ok(_) => {
+            let _ = fs::remove_file(&probe);
+            Ok(())
+        }
+        Err(e) => Err(CliError::input(format!(
+            "{what} {}: cannot create files in it: {e}",
+            dir.display()
+        ))),
+    }
+}
+
 /// Check before the run that `path` can be written as [`write_atomic`]
 /// will write it, creating its directory: a bad path is bad input (exit 2)
 /// found up front, not after the run.
@@ -277,7 +298,8 @@ pub fn check_writable(path: &Path, what: &str) -> Result<(), CliError> {
             }
             // The rename needs a temporary file beside it.
             let tmp = temp_beside(path);
-            fs::File::create(&tmp).map_err(|e| bad(e.to_string()))?;
+            fs::File::create(&tmp)
+                .map_err(|e| bad(format!("cannot create files in its directory: {e}")))?;
             let _ = fs::remove_file(&tmp);
             Ok(())
         }

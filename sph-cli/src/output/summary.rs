@@ -147,7 +147,7 @@ impl Summary {
     /// Write as pretty JSON, atomically.
     pub fn write(&self, path: &Path) -> Result<(), CliError> {
         let mut text = serde_json::to_string_pretty(self).map_err(|e| {
-            CliError::input(format!("cannot encode summary {}: {e}", path.display()))
+            CliError::Output(format!("cannot encode summary {}: {e}", path.display()))
         })?;
         text.push('\n');
         write_atomic(path, text.as_bytes())

@@ -3,7 +3,7 @@
 use super::frames::{expand, is_frame_name, read_frame};
 use super::{encode_png, estimate_spacing, render, Axis, Bounds, RenderOptions, RenderParticle};
 use crate::error::CliError;
-use crate::output::write_atomic;
+use crate::output::{check_dir_writable, write_atomic};
 use clap::Args;
 use sph_core::particles::Phase;
 use std::collections::{HashMap, HashSet};
@@ -155,6 +155,16 @@ pub fn render_frames(args: &RenderArgs) -> Result<(), CliError> {
                 target.display(),
                 frame.display()
             )));
+        }
+    }
+    // Every picture directory is checked before the first frame is drawn.
+    let mut checked = HashSet::new();
+    for dir in targets
+        .iter()
+        .filter_map(|t| t.parent().filter(|d| !d.as_os_str().is_empty()))
+    {
+        if checked.insert(dir) {
+            check_dir_writable(dir, "output directory")?;
         }
     }
     let opts = args.options();

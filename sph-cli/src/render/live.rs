@@ -4,7 +4,7 @@
 
 use super::{encode_png, render, RenderOptions, RenderParticle};
 use crate::error::CliError;
-use crate::output::write_atomic;
+use crate::output::{check_dir_writable, write_atomic};
 use sph_core::particles::Phase;
 use sph_solve::Simulation;
 use std::path::{Path, PathBuf};
@@ -53,8 +53,7 @@ impl PngFrames {
     pub fn create(out_dir: &Path, every: Option<u64>) -> Result<Self, CliError> {
         let dir = out_dir.join(PNG_DIR);
         if every.is_some() {
-            std::fs::create_dir_all(&dir)
-                .map_err(|e| CliError::io("cannot create output directory", &dir, &e))?;
+            check_dir_writable(&dir, "picture directory")?;
             let entries = std::fs::read_dir(&dir)
                 .map_err(|e| CliError::io("cannot read output directory", &dir, &e))?;
             for entry in entries.flatten() {
@@ -84,14 +83,18 @@ impl PngFrames {
         every: Option<u64>,
         frames: usize,
         last_step: Option<usize>,
-    ) -> Self {
-        Self {
-            dir: out_dir.join(PNG_DIR),
+    ) -> Result<Self, CliError> {
+        let dir = out_dir.join(PNG_DIR);
+        if every.is_some() {
+            check_dir_writable(&dir, "picture directory")?;
+        }
+        Ok(Self {
+            dir,
             every: every.map(|k| k.max(1)),
             options: RenderOptions::default(),
             frames,
             last_step,
-        }
+        })
     }
 
     /// Pictures written so far and the step of the last one.

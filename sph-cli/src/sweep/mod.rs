@@ -10,11 +10,10 @@
 
 mod plot;
 
-use crate::bench::prepare_parent;
 use crate::cli::SweepArgs;
 use crate::error::CliError;
 use crate::measure::{measure, Measured, Stretch};
-use crate::output::write_atomic;
+use crate::output::{check_writable, write_atomic};
 use crate::run::{check_time_step, setup_threads};
 use crate::scenes::{self, ResolvedScene};
 use sph_core::nalgebra::Vector3;
@@ -190,7 +189,8 @@ pub fn sweep(args: &SweepArgs) -> Result<(), CliError> {
         .unwrap_or_else(|| Path::new("out").join("sweep").join(&scene.name));
     let csv_path = out_dir.join("sweep.csv");
     let png_path = out_dir.join("sweep.png");
-    prepare_parent(&csv_path)?;
+    check_writable(&csv_path, "sweep table")?;
+    check_writable(&png_path, "sweep plot")?;
     let runner = Runner {
         scene: &scene,
         radius: args.radius,

@@ -15,7 +15,7 @@ pub use plot::{Plot, Series};
 
 use crate::cli::ValidateArgs;
 use crate::error::CliError;
-use crate::output::write_atomic;
+use crate::output::{check_dir_writable, write_atomic};
 use crate::run::setup_threads;
 use std::fmt::Write as _;
 use std::time::Instant;
@@ -180,8 +180,7 @@ pub fn validate(args: &ValidateArgs) -> Result<(), CliError> {
             .collect::<Result<_, _>>()?
     };
     let out = &args.out;
-    std::fs::create_dir_all(out)
-        .map_err(|e| CliError::io("cannot create the output directory", out, &e))?;
+    check_dir_writable(out, "output directory")?;
     if args.sweep {
         return sweep::sweep(&selected, args.resolution, out);
     }
