@@ -148,6 +148,11 @@ pub struct ForceDiagonal {
 }
 
 impl ForceDiagonal {
+    /// Stored `blocks` (empty: none yet) that have served `uses` solves.
+    pub fn from_blocks(blocks: Vec<SymmetricBlock>, uses: usize) -> Self {
+        Self { blocks, uses }
+    }
+
     /// The blocks for a solve with `op`: computed afresh when there are
     /// none for its slots or they have served `refresh_every` solves.
     pub fn for_solve(&mut self, op: &SystemOperator, refresh_every: usize) -> &[SymmetricBlock] {

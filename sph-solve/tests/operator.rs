@@ -16,7 +16,7 @@ use sph_core::{Matrix3, Vector3};
 use sph_fluid::{densities, viscosity_blocks, viscous_forces, DensityParams};
 use sph_solve::assemble::{assemble, asymmetry, direct_solve, multiply};
 use sph_solve::cg::{norm, solve_change, solve_change_with, CgEngine, CgSettings};
-use sph_solve::precond::ForceDiagonal;
+use sph_solve::precond::{ForceDiagonal, SymmetricBlock};
 use sph_solve::{PreconditionerKind, SystemOperator};
 
 const R: f64 = 0.02;
@@ -355,14 +355,16 @@ fn preconditioner_blocks_from_another_operator_still_reach_the_direct_solution()
         ..Default::default()
     };
     // As stored: the symmetric single-precision blocks.
-    let stored = |blocks: &[Matrix3<f64>]| ForceDiagonal::from_parts(blocks.to_vec(), 0).parts().0;
+    let stored = |blocks: &[Matrix3<f64>]| -> Vec<SymmetricBlock> {
+        blocks.iter().map(SymmetricBlock::from_matrix).collect()
+    };
     let (stale, fresh) = (stored(&stale), stored(&fresh));
     assert!(stale
         .iter()
         .zip(&old_op.force_diagonal())
-        .all(|(s, a)| (s - a).norm() <= 1e-6 * a.norm()));
+        .all(|(s, a)| (s.to_matrix() - a).norm() <= 1e-6 * a.norm()));
     // Blocks of the old operator, used once so far, refreshed after 3 uses.
-    let mut diagonal = ForceDiagonal::from_parts(stale.clone(), 1);
+    let mut diagonal = ForceDiagonal::from_blocks(stale.clone(), 1);
     for solve in 2..=4 {
         let mut x = vec![Vector3::zeros(); rhs.len()];
         let report = solve_change_with(&op, rhs.clone(), &mut x, 1.0, &settings, &mut diagonal, 3)
@@ -374,18 +376,17 @@ fn preconditioner_blocks_from_another_operator_still_reach_the_direct_solution()
             "solve {solve}: |x - x*| = {err}"
         );
         // Solves 2 and 3 use the old blocks, the 4th recomputes them.
-        let (blocks, uses) = diagonal.parts();
         let expected = if solve <= 3 { &stale } else { &fresh };
-        assert_eq!(&blocks, expected, "solve {solve}");
-        assert_eq!(uses, if solve <= 3 { solve } else { 1 });
+        assert_eq!(diagonal.blocks(), &expected[..], "solve {solve}");
+        assert_eq!(diagonal.uses(), if solve <= 3 { solve } else { 1 });
     }
     // Blocks for another slot count are never used.
     let small = fixture(5, 4, 0.1);
-    let mut diagonal = ForceDiagonal::from_parts(fresh.clone(), 1);
+    let mut diagonal = ForceDiagonal::from_blocks(fresh.clone(), 1);
     let small_blocks = small.blocks();
     let small_op = SystemOperator::new(&small_blocks, &small.particles.dynamic.mass, dt, None);
     let mut x = vec![Vector3::zeros(); small_op.slots()];
     let rhs = random_vectors(7, small_op.slots());
     solve_change_with(&small_op, rhs, &mut x, 1.0, &settings, &mut diagonal, 8).expect("SPD");
-    assert_eq!(diagonal.parts().0, stored(&small_op.force_diagonal()));
+    assert_eq!(diagonal.blocks(), &stored(&small_op.force_diagonal())[..]);
 }
