@@ -361,6 +361,15 @@ fn bad_input_is_one_line_naming_file_and_line() {
     assert_input_error(&sph(&["render", s(&empty)]), s(&empty));
     // Nothing was written for the bad frames.
     assert!(!dir.join("png").exists());
+    // A picture directory that takes no files is found before drawing.
+    let good = dir.join("frame_00000.csv");
+    std::fs::write(
+        &good,
+        format!("{HEADER}\n{}", row("fluid", 0, [0.0, 0.0, 0.0], None)),
+    )
+    .unwrap();
+    let o = sph(&["render", s(&good), "--out", "/proc"]);
+    assert_input_error(&o, "/proc: cannot create files");
     let _ = std::fs::remove_dir_all(&dir);
     let _ = std::fs::remove_dir_all(&empty);
 }

@@ -261,6 +261,28 @@ pub fn check_dir_writable(dir: &Path, what: &str) -> Result<(), CliError> {
     }
 }
 
+/// [`check_dir_writable`] that leaves the file system as it found it: the
+/// directories it had to create are removed again, so that a command which
+/// checks its output locations before reading its input leaves nothing
+/// behind when the input is bad.
+pub fn check_dir_writable_leaving_nothing(dir: &Path, what: &str) -> Result<(), CliError> {
+    // The missing directories, deepest first.
+    let mut missing = Vec::new();
+    let mut next = Some(dir);
+    while let Some(d) = next.filter(|d| !d.as_os_str().is_empty()) {
+        if fs::symlink_metadata(d).is_ok() {
+            break;
+        }
+        missing.push(d.to_path_buf());
+        next = d.parent();
+    }
+    let result = check_dir_writable(dir, what);
+    for d in &missing {
+        let _ = fs::remove_dir(d);
+    }
+    result
+}
+
 /// Check before the run that `path` can be written as [`write_atomic`]
 /// will write it, creating its directory: a bad path is bad input (exit 2)
 /// found up front, not after the run.

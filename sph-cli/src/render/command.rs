@@ -3,7 +3,7 @@
 use super::frames::{expand, is_frame_name, read_frame};
 use super::{encode_png, estimate_spacing, render, Axis, Bounds, RenderOptions, RenderParticle};
 use crate::error::CliError;
-use crate::output::{check_dir_writable, write_atomic};
+use crate::output::{check_dir_writable_leaving_nothing, write_atomic};
 use clap::Args;
 use sph_core::particles::Phase;
 use std::collections::{HashMap, HashSet};
@@ -164,7 +164,7 @@ pub fn render_frames(args: &RenderArgs) -> Result<(), CliError> {
         .filter_map(|t| t.parent().filter(|d| !d.as_os_str().is_empty()))
     {
         if checked.insert(dir) {
-            check_dir_writable(dir, "output directory")?;
+            check_dir_writable_leaving_nothing(dir, "output directory")?;
         }
     }
     let opts = args.options();
