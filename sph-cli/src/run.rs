@@ -794,6 +794,22 @@ mod tests {
     }
 
     #[test]
+    fn a_non_finite_state_stops_the_run_as_a_failed_step() {
+        // The accepted ranges keep scenes from reaching one easily, so it
+        // is set by hand: a value that is not a number ends the run
+        // (exit 1), it does not go on.
+        let mut sim = stepped();
+        sim.particles.dynamic.velocity[3].y = f64::NAN;
+        let e = sim.step().expect_err("a non-finite state");
+        assert!(matches!(e, StepError::NotFinite { .. }), "{e}");
+        assert_eq!(
+            CliError::Simulation(e.to_string()).exit_code(),
+            1,
+            "a failed run"
+        );
+    }
+
+    #[test]
     fn most_particles_out_of_the_domain_fail_the_run() {
         let mut sim = stepped();
         let n = sim.particles.n_dynamic();
