@@ -212,6 +212,32 @@ fn unreadable_scenes_exit_2_naming_the_path() {
             &["dangling.json"],
         );
     }
+    // A FIFO and a symbolic link loop: named as such, not as missing.
+    #[cfg(unix)]
+    {
+        let fifo = dir.join("fifo.json");
+        assert!(Command::new("mkfifo")
+            .arg(&fifo)
+            .status()
+            .unwrap()
+            .success());
+        let line = assert_input_error(
+            &sph(&["run", s(&fifo), "--format", "none"]),
+            &["fifo.json", "FIFO"],
+        );
+        assert!(!line.contains("not found"), "{line}");
+        let a = dir.join("loop-a.json");
+        let b = dir.join("loop-b.json");
+        std::os::unix::fs::symlink(&b, &a).unwrap();
+        std::os::unix::fs::symlink(&a, &b).unwrap();
+        let line = assert_input_error(
+            &sph(&["run", s(&a), "--format", "none"]),
+            &["loop-a.json", "symlink"],
+        );
+        assert!(!line.contains("not found"), "{line}");
+        let line = assert_input_error(&sph(&["run", s(&sub), "--format", "none"]), &["directory"]);
+        assert!(!line.contains("not found"), "{line}");
+    }
     // Binary junk that is not UTF-8.
     let junk = dir.join("junk.json");
     std::fs::write(&junk, [0x7f, b'E', b'L', b'F', 0xff, 0xfe, 0x00, 0x01]).unwrap();
@@ -260,6 +286,38 @@ fn unwritable_outputs_exit_2_before_the_run() {
     ]);
     assert_input_error(&o, &["is a directory"]);
     assert_eq!(std::fs::read_to_string(&file).unwrap(), "not a directory");
+    // A directory that exists but takes no new files (/proc): the frames,
+    // the checkpoints of a run without frames, and every report file of
+    // `sph bench` are checked before anything runs (nothing on stdout).
+    let o = sph(&["run", s(&scene), "--steps", "1", "--out", "/proc", "-q"]);
+    assert_input_error(&o, &["/proc", "cannot create files"]);
+    let o = sph(&[
+        "run",
+        s(&scene),
+        "--steps",
+        "1",
+        "--format",
+        "none",
+        "--checkpoint-every",
+        "1",
+        "--out",
+        "/proc",
+        "-q",
+    ]);
+    assert_input_error(&o, &["/proc", "cannot create files"]);
+    for flag in ["--out", "--csv"] {
+        let o = sph(&[
+            "bench",
+            "--scenes",
+            s(&scene),
+            "--steps",
+            "1",
+            flag,
+            "/proc/sph-bench-report",
+        ]);
+        assert_input_error(&o, &[flag, "/proc/sph-bench-report"]);
+        assert!(o.stdout.is_empty(), "the bench ran first");
+    }
     // A scene with warnings (ignored keys, volume maps): still one line, the
     // warnings wait until the input has passed every check.
     let reference = concat!(

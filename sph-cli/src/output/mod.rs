@@ -1,6 +1,7 @@
 //! Output of `sph run`: frames (VTK or CSV), the ParaView series file and the
-//! JSON summary. Every file is written to a temporary name in its directory
-//! and renamed into place, so no reader ever sees a half-written file.
+//! JSON summary. Every regular file is written to a temporary name in its
+//! directory and renamed into place, so no reader ever sees a half-written
+//! file; special files (devices, FIFOs) are written through, never replaced.
 
 pub mod csv;
 pub mod summary;
@@ -12,38 +13,6 @@ use sph_solve::Simulation;
 use std::fs;
 use std::io::Write;
 use std::path::{Path, PathBuf};
-
-/// Per-particle fields that the solver computes each step but does not (yet)
-/// expose. Each slice is indexed by dynamic particle (`0..n_fluid` fluid,
-/// then solid) and holds values for its phase only: saturation `S_s` for
-/// solid particles, porosity `φ_i` for fluid particles (docs/model.md §2).
-/// `None` means not available: CSV leaves the column empty, VTK leaves the
-/// array out.
-#[derive(Clone, Copy, Debug, Default)]
-pub struct ParticleFields<'a> {
-    pub saturation: Option<&'a [f64]>,
-    pub porosity: Option<&'a [f64]>,
-}
-
-impl<'a> ParticleFields<'a> {
-    /// What `sim` offers: both `None` for scenes without porous coupling.
-    pub fn of(sim: &'a Simulation) -> Self {
-        let n = sim.particles.n_dynamic();
-        let fields = ParticleFields {
-            saturation: sim.saturation(),
-            porosity: sim.porosity(),
-        };
-        fields.checked(n)
-    }
-
-    /// Drop slices whose length does not match the particle count.
-    fn checked(self, n: usize) -> Self {
-        Self {
-            saturation: self.saturation.filter(|s| s.len() == n),
-            porosity: self.porosity.filter(|s| s.len() == n),
-        }
-    }
-}
 
 /// Writes the frames of one run into one directory.
 pub struct FrameWriter {
@@ -59,14 +28,7 @@ impl FrameWriter {
     /// previous run left there, so that the directory holds one series.
     pub fn create(dir: &Path, format: Format) -> Result<Self, CliError> {
         if format != Format::None {
-            fs::create_dir_all(dir)
-                .map_err(|e| CliError::io("cannot create output directory", dir, &e))?;
-            if !dir.is_dir() {
-                return Err(CliError::input(format!(
-                    "output path {} is not a directory",
-                    dir.display()
-                )));
-            }
+            check_dir_writable(dir, "output directory")?;
             remove_stale_frames(dir)?;
         }
         Ok(Self {
@@ -85,11 +47,14 @@ impl FrameWriter {
         frames: usize,
         series: Vec<(f64, String)>,
     ) -> Result<Self, CliError> {
-        if format != Format::None && !dir.is_dir() {
-            return Err(CliError::input(format!(
-                "output directory {} of the resumed run is missing",
-                dir.display()
-            )));
+        if format != Format::None {
+            if !dir.is_dir() {
+                return Err(CliError::input(format!(
+                    "output directory {} of the resumed run is missing",
+                    dir.display()
+                )));
+            }
+            check_dir_writable(dir, "output directory")?;
         }
         Ok(Self {
             dir: dir.to_path_buf(),
@@ -97,6 +62,25 @@ impl FrameWriter {
             frames,
             series,
         })
+    }
+
+    /// Remove the files of frame `index` (if there are any).
+    pub fn discard_frame(&self, index: usize) -> Result<(), CliError> {
+        let names = [
+            format!("frame_{index:05}.vtk"),
+            format!("frame_{index:05}.csv"),
+            vtk::moving_boundary_file(index),
+        ];
+        for name in names {
+            let path = self.dir.join(name);
+            match fs::remove_file(&path) {
+                Err(e) if e.kind() != std::io::ErrorKind::NotFound => {
+                    return Err(CliError::io("cannot remove", &path, &e))
+                }
+                _ => {}
+            }
+        }
+        Ok(())
     }
 
     /// `(time, file)` of the VTK frames written so far.
@@ -115,14 +99,13 @@ impl FrameWriter {
 
     /// Write the current state of `sim` as the next frame.
     pub fn write(&mut self, sim: &Simulation) -> Result<(), CliError> {
-        let fields = ParticleFields::of(sim);
         let index = self.frames;
         match self.format {
             Format::None => return Ok(()),
             Format::Vtk => {
                 if index == 0 && !sim.particles.boundary.is_empty() {
                     let bytes = vtk::encode(vtk::boundary_dataset(sim)).map_err(|e| {
-                        CliError::input(format!("cannot encode {}: {e}", vtk::BOUNDARY_FILE))
+                        CliError::Output(format!("cannot encode {}: {e}", vtk::BOUNDARY_FILE))
                     })?;
                     write_atomic(&self.dir.join(vtk::BOUNDARY_FILE), &bytes)?;
                 }
@@ -130,12 +113,12 @@ impl FrameWriter {
                 if sim.has_kinematic_boundary() {
                     let name = vtk::moving_boundary_file(index);
                     let bytes = vtk::encode(vtk::boundary_dataset(sim))
-                        .map_err(|e| CliError::input(format!("cannot encode {name}: {e}")))?;
+                        .map_err(|e| CliError::Output(format!("cannot encode {name}: {e}")))?;
                     write_atomic(&self.dir.join(&name), &bytes)?;
                 }
                 let name = format!("frame_{index:05}.vtk");
-                let bytes = vtk::encode(vtk::frame_dataset(sim, &fields))
-                    .map_err(|e| CliError::input(format!("cannot encode {name}: {e}")))?;
+                let bytes = vtk::encode(vtk::frame_dataset(sim))
+                    .map_err(|e| CliError::Output(format!("cannot encode {name}: {e}")))?;
                 write_atomic(&self.dir.join(&name), &bytes)?;
                 self.series.push((sim.time, name));
                 write_atomic(
@@ -146,7 +129,7 @@ impl FrameWriter {
             Format::Csv => {
                 let name = format!("frame_{index:05}.csv");
                 let boundary = index == 0 || sim.has_kinematic_boundary();
-                let text = csv::frame_csv(sim, &fields, boundary);
+                let text = csv::frame_csv(sim, boundary);
                 write_atomic(&self.dir.join(&name), text.as_bytes())?;
             }
         }
@@ -194,9 +177,39 @@ fn remove_stale_frames(dir: &Path) -> Result<(), CliError> {
     Ok(())
 }
 
-/// Write `bytes` to `path` through a temporary file in the same directory
-/// and a rename, so `path` is either absent, the old file, or complete.
+/// Write `bytes` to `path`. A regular file (or a new path) is written
+/// through a temporary file in the same directory and a rename, so `path`
+/// is either absent, the old file, or complete. Anything else is written
+/// through, never replaced: a device (`/dev/null`, `/dev/full`), a FIFO,
+/// or a symlink, whose target is written as the path itself would be. A
+/// failed write (`/dev/full`: no space left) is an output error (exit 1).
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), CliError> {
+    match fs::symlink_metadata(path) {
+        Ok(meta) if meta.file_type().is_symlink() => {
+            let target = fs::canonicalize(path)
+                .map_err(|e| CliError::write("cannot follow the symlink", path, &e))?;
+            write_atomic(&target, bytes)
+        }
+        Ok(meta) if meta.is_dir() => Err(CliError::Output(format!(
+            "cannot write {}: it is a directory",
+            path.display()
+        ))),
+        Ok(meta) if !meta.is_file() => write_through(path, bytes),
+        _ => write_renamed(path, bytes),
+    }
+}
+
+/// Write into the existing special file `path` (no truncation, no rename).
+fn write_through(path: &Path, bytes: &[u8]) -> Result<(), CliError> {
+    let result = (|| -> std::io::Result<()> {
+        let mut f = fs::OpenOptions::new().write(true).open(path)?;
+        f.write_all(bytes)?;
+        f.flush()
+    })();
+    result.map_err(|e| CliError::write("cannot write", path, &e))
+}
+
+fn temp_beside(path: &Path) -> PathBuf {
     let dir = match path.parent() {
         Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
         _ => PathBuf::from("."),
@@ -205,7 +218,11 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), CliError> {
         .file_name()
         .map(|n| n.to_string_lossy().into_owned())
         .unwrap_or_else(|| "output".into());
-    let tmp = dir.join(format!(".{file_name}.tmp-{}", std::process::id()));
+    dir.join(format!(".{file_name}.tmp-{}", std::process::id()))
+}
+
+fn write_renamed(path: &Path, bytes: &[u8]) -> Result<(), CliError> {
+    let tmp = temp_beside(path);
     let result = (|| -> std::io::Result<()> {
         let mut f = fs::File::create(&tmp)?;
         f.write_all(bytes)?;
@@ -215,8 +232,100 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), CliError> {
     })();
     result.map_err(|e| {
         let _ = fs::remove_file(&tmp);
-        CliError::io("cannot write", path, &e)
+        CliError::write("cannot write", path, &e)
     })
+}
+
+/// Check before the run that new files can be made in `dir`, creating it
+/// (`what` names it in the message): a directory on a read-only file
+/// system, or one that takes no new files such as `/proc`, is bad input
+/// (exit 2) found up front, not a run that fails at its first frame.
+pub fn check_dir_writable(dir: &Path, what: &str) -> Result<(), CliError> {
+    fs::create_dir_all(dir).map_err(|e| CliError::io(&format!("cannot create {what}"), dir, &e))?;
+    if !dir.is_dir() {
+        return Err(CliError::input(format!(
+            "{what} {} is not a directory",
+            dir.display()
+        )));
+    }
+    let probe = dir.join(format!(".sph-probe-{}", std::process::id()));
+    match fs::File::create(&probe) {
+        Ok(_) => {
+            let _ = fs::remove_file(&probe);
+            Ok(())
+        }
+        Err(e) => Err(CliError::input(format!(
+            "{what} {}: cannot create files in it: {e}",
+            dir.display()
+        ))),
+    }
+}
+
+/// [`check_dir_writable`] that leaves the file system as it found it: the
+/// directories it had to create are removed again, so that a command which
+/// checks its output locations before reading its input leaves nothing
+/// behind when the input is bad.
+pub fn check_dir_writable_leaving_nothing(dir: &Path, what: &str) -> Result<(), CliError> {
+    // The missing directories, deepest first.
+    let mut missing = Vec::new();
+    let mut next = Some(dir);
+    while let Some(d) = next.filter(|d| !d.as_os_str().is_empty()) {
+        if fs::symlink_metadata(d).is_ok() {
+            break;
+        }
+        missing.push(d.to_path_buf());
+        next = d.parent();
+    }
+    let result = check_dir_writable(dir, what);
+    for d in &missing {
+        let _ = fs::remove_dir(d);
+    }
+    result
+}
+
+/// Check before the run that `path` can be written as [`write_atomic`]
+/// will write it, creating its directory: a bad path is bad input (exit 2)
+/// found up front, not after the run.
+pub fn check_writable(path: &Path, what: &str) -> Result<(), CliError> {
+    let bad = |why: String| CliError::input(format!("{what} {}: {why}", path.display()));
+    match fs::symlink_metadata(path) {
+        Ok(meta) if meta.file_type().is_symlink() => {
+            let target = fs::canonicalize(path)
+                .map_err(|e| bad(format!("cannot follow the symlink: {e}")))?;
+            check_writable(&target, what)
+        }
+        Ok(meta) if meta.is_dir() => Err(bad("is a directory".into())),
+        Ok(meta) if !meta.is_file() => {
+            // A device or FIFO: opened when written (a FIFO would block
+            // here until read), so only its permission is checked.
+            let c = std::ffi::CString::new(path.as_os_str().as_encoded_bytes())
+                .map_err(|_| bad("a path with a NUL byte".into()))?;
+            // SAFETY: `c` is a valid NUL-terminated string for the call.
+            if unsafe { libc::access(c.as_ptr(), libc::W_OK) } == 0 {
+                Ok(())
+            } else {
+                Err(bad(std::io::Error::last_os_error().to_string()))
+            }
+        }
+        _ => {
+            if let Some(p) = path.parent().filter(|p| !p.as_os_str().is_empty()) {
+                fs::create_dir_all(p)
+                    .map_err(|e| bad(format!("cannot create its directory: {e}")))?;
+            }
+            if path.exists() {
+                fs::OpenOptions::new()
+                    .append(true)
+                    .open(path)
+                    .map_err(|e| bad(e.to_string()))?;
+            }
+            // The rename needs a temporary file beside it.
+            let tmp = temp_beside(path);
+            fs::File::create(&tmp)
+                .map_err(|e| bad(format!("cannot create files in its directory: {e}")))?;
+            let _ = fs::remove_file(&tmp);
+            Ok(())
+        }
+    }
 }
 
 #[cfg(test)]
