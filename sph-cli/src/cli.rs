@@ -21,15 +21,6 @@ pub const DEFAULT_SCENE: &str = "dam_break";
 pub struct Cli {
     #[command(subcommand)]
     pub command: Option<Command>,
-
-    /// Give every freed block of 32 KiB or more back to the system at once:
-    /// a lower RSS between the peaks of a step, for more page faults and
-    /// time. Default: keep freed pages for the next blocks, within the
-    /// peak of live memory (at 1M particles no higher a peak RSS than
-    /// this, and faster: docs/benchmarks.md, "Memory"). Results are the
-    /// same either way.
-    #[arg(long, global = true)]
-    pub lean_memory: bool,
 }
 
 impl CommandFactory for Cli {

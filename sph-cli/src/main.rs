@@ -3,11 +3,9 @@
 //! and an exit code (2 bad input, 1 simulation failure, 130 Ctrl-C).
 
 mod bench;
-mod block_cache;
 mod cli;
 mod error;
 mod font;
-mod heap;
 mod measure;
 mod output;
 mod progress;
@@ -22,21 +20,8 @@ use clap::Parser;
 use cli::{Cli, Command, RunArgs, DEFAULT_SCENE};
 use std::process::ExitCode;
 
-/// Big blocks as mappings of their own, kept for reuse within the peak of
-/// live memory (`block_cache.rs`); small ones from glibc (`heap.rs`).
-#[global_allocator]
-static ALLOCATOR: block_cache::BlockCache = block_cache::BlockCache::new();
-
 fn main() -> ExitCode {
     let cli = Cli::parse();
-    heap::configure(
-        if cli.lean_memory {
-            heap::Policy::ReturnFreedMemory
-        } else {
-            heap::Policy::KeepFreedMemory
-        },
-        &ALLOCATOR,
-    );
     let result = match cli.command {
         Some(Command::Run(args)) => run::run(&args),
         None => run::run(&RunArgs::defaults_for(DEFAULT_SCENE)),

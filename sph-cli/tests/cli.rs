@@ -486,39 +486,6 @@ fn builtin_names_and_listing_use_scenes_dir() {
 }
 
 #[test]
-fn lean_memory_changes_no_result() {
-    // The allocator's policy decides where freed memory goes, never what is
-    // computed: the same run with and without `--lean-memory` ends in the
-    // same state, bit for bit.
-    let (dir, scene) = tiny_scene("lean");
-    let run = |lean: bool, name: &str| {
-        let summary = dir.join(name);
-        let mut args = vec!["run", s(&scene), "--steps", "5", "--format", "none", "-q"];
-        args.extend(["--summary", s(&summary), "--threads", "2"]);
-        if lean {
-            args.insert(0, "--lean-memory");
-        }
-        assert_ok(&sph(&args));
-        let v: serde_json::Value =
-            serde_json::from_str(&std::fs::read_to_string(&summary).unwrap()).unwrap();
-        v
-    };
-    let (kept, returned) = (run(false, "keep.json"), run(true, "lean.json"));
-    for key in [
-        "kinetic_energy",
-        "max_speed",
-        "density_error_avg_percent",
-        "density_error_max_percent",
-        "nonpressure_iterations",
-        "pressure_iterations",
-        "nonpressure_residual_max",
-    ] {
-        assert_eq!(kept[key], returned[key], "{key}");
-    }
-    let _ = std::fs::remove_dir_all(&dir);
-}
-
-#[test]
 fn bench_writes_markdown_table() {
     let (dir, scene) = tiny_scene("bench");
     let md = dir.join("bench.md");

@@ -67,21 +67,34 @@ impl DensityParams {
 }
 
 /// `ρ̂_i` per dynamic particle (docs/model.md §2), in parallel over rows, without
-/// pair data (see [`crate::PressurePairs::with_densities`] for the walk that
+/// pair data (see [`crate::PairData::fill`] for the walk that
 /// stores them too).
 pub fn densities(
     particles: &ParticleSystem,
     neighborhoods: &Neighborhoods,
     params: &DensityParams,
 ) -> Vec<f64> {
-    (0..particles.n_dynamic())
-        .into_par_iter()
+    let mut density_hat = vec![0.0; particles.n_dynamic()];
+    densities_into(particles, neighborhoods, params, &mut density_hat);
+    density_hat
+}
+
+/// [`densities`] written into `density_hat` (one per dynamic particle).
+pub fn densities_into(
+    particles: &ParticleSystem,
+    neighborhoods: &Neighborhoods,
+    params: &DensityParams,
+    density_hat: &mut [f64],
+) {
+    assert_eq!(density_hat.len(), particles.n_dynamic());
+    density_hat
+        .par_iter_mut()
         .with_min_len(ROWS_PER_TASK)
-        .map(|i| {
+        .enumerate()
+        .for_each(|(i, out)| {
             let pairs = row_pairs(particles, neighborhoods, params, i, |_, _, _, _| {});
-            row_boundary(particles, neighborhoods, params, i, pairs).0
-        })
-        .collect()
+            *out = row_boundary(particles, neighborhoods, params, i, pairs).0;
+        });
 }
 
 /// `c_i V⁰ W_0 + Σ_j f(i,j) V⁰ W_ij` over row `i`'s seen pairs, handing

@@ -11,10 +11,10 @@ pub mod pressure;
 pub mod pressure_pairs;
 pub mod viscosity;
 
-pub use density::{densities, DensityParams};
+pub use density::{densities, densities_into, DensityParams};
 pub use explicit_viscosity::ExplicitViscosity;
-pub use pressure::{PressureReport, PressureSettings, PressureSolver};
-pub use pressure_pairs::PressurePairs;
+pub use pressure::{PressureReport, PressureScratch, PressureSettings};
+pub use pressure_pairs::{PairData, PressurePairs};
 pub use viscosity::{
     viscosity_blocks, viscous_blocks, viscous_forces, BoundaryViscosityBlock, ViscosityBlock,
 };

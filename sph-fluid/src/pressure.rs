@@ -59,46 +59,32 @@ pub struct PressureReport {
     pub hit_limit: bool,
 }
 
-/// Scratch and results of the pressure solve. The step gives them back
-/// after integrating ([`PressureSolver::release`]): the step's memory peaks
-/// in the non-pressure solve, which needs none of them, and the allocator
-/// keeps freed memory for the next use (the `sph` binary's heap settings),
-/// so the next solve's allocation costs no page faults.
-#[derive(Clone, Debug, Default)]
-pub struct PressureSolver {
+/// The per-particle arrays one pressure solve works in, borrowed from the
+/// caller (a simulation's step workspace keeps them between steps, in
+/// memory the non-pressure solve uses at another time of the step). Every
+/// array is written before it is read: none carries anything from a last
+/// solve.
+pub struct PressureScratch<'a> {
     /// `s_i = 1 - ρ̂_adv,i`.
-    source: Vec<f64>,
+    pub source: &'a mut [f64],
     /// `α_i` (already divided by Δt²).
-    alpha: Vec<f64>,
+    pub alpha: &'a mut [f64],
+    /// `(A p)_i` of the current iterate.
+    pub ap: &'a mut [f64],
     /// `Σ_j f V⁰ ∇W_ij + Σ_b V_b ∇W_ib` per particle: both passes of an
     /// iteration take the `i` part of their pair terms out of the pair loop
     /// with it.
-    gradient_sum: Vec<Vector3<f64>>,
-    /// Pressure acceleration `a_i` of the current iterate.
-    pub acceleration: Vec<Vector3<f64>>,
-    /// `(A p)_i` of the current iterate.
-    ap: Vec<f64>,
+    pub gradient_sum: &'a mut [Vector3<f64>],
+    /// Pressure acceleration `a_i` of the current iterate; after
+    /// [`PressureScratch::solve`], of the final one.
+    pub acceleration: &'a mut [Vector3<f64>],
 }
 
-impl PressureSolver {
-    /// Free the scratch and the acceleration (the next solve allocates them again).
-    pub fn release(&mut self) {
-        *self = Self::default();
-    }
-
-    /// Free the scratch but keep the last solve's acceleration.
-    pub fn release_scratch(&mut self) {
-        let acceleration = std::mem::take(&mut self.acceleration);
-        *self = Self {
-            acceleration,
-            ..Self::default()
-        };
-    }
-
+impl PressureScratch<'_> {
     /// Solve for `p̃` (warm-started from `particles.dynamic.pressure`) given
     /// the step's pair data and densities `density_hat` (of its positions) and the
     /// velocities after the non-pressure forces and gravity, and leave the
-    /// final pressure acceleration in [`PressureSolver::acceleration`]
+    /// final pressure acceleration in [`PressureScratch::acceleration`]
     /// (zero for fixed particles). `material_count` sizes the per-material
     /// error average.
     pub fn solve(
@@ -111,11 +97,11 @@ impl PressureSolver {
         material_count: usize,
     ) -> PressureReport {
         let n = particles.n_dynamic();
-        self.source.resize(n, 0.0);
-        self.alpha.resize(n, 0.0);
-        self.gradient_sum.resize(n, Vector3::zeros());
-        self.ap.resize(n, 0.0);
-        self.acceleration.resize(n, Vector3::zeros());
+        for len in [self.source.len(), self.alpha.len(), self.ap.len()] {
+            assert_eq!(len, n);
+        }
+        assert_eq!(self.gradient_sum.len(), n);
+        assert_eq!(self.acceleration.len(), n);
         if n == 0 {
             return PressureReport::default();
         }
@@ -126,7 +112,6 @@ impl PressureSolver {
         let dt2 = dt * dt;
 
         // Advected density and diagonal (docs/model.md §4).
-        let boundary_rows = &pairs.boundary_grad;
         self.source
             .par_iter_mut()
             .zip(self.alpha.par_iter_mut())
@@ -136,7 +121,8 @@ impl PressureSolver {
                 let vi = velocity[i];
                 let mut div = 0.0;
                 let mut sum_sq = 0.0;
-                let mut sum = boundary_rows[i];
+                let boundary_grad = pairs.boundary_grad(i);
+                let mut sum = boundary_grad;
                 for (j, x, s, _) in pairs.terms(i, position) {
                     let g = x * s;
                     div += g.dot(&(vi - velocity[j]));
@@ -144,7 +130,7 @@ impl PressureSolver {
                     sum += g;
                 }
                 // Σ_b V_b (v_i - v_b)·∇W_ib = v_i·Σ_b V_b ∇W_ib - Σ_b V_b v_b·∇W_ib
-                let boundary_div = vi.dot(&boundary_rows[i]) - pairs.boundary_flux[i];
+                let boundary_div = vi.dot(&boundary_grad) - pairs.boundary_flux(i);
                 *s = 1.0 + allowance[i] - (density_hat[i] + dt * (div + boundary_div));
                 let denom = dt2 * (sum_sq + sum.norm_squared());
                 *alpha = if denom > 0.0 { 1.0 / denom } else { 0.0 };
@@ -168,12 +154,12 @@ impl PressureSolver {
                 pressure,
                 position,
                 pairs,
-                &self.gradient_sum,
+                self.gradient_sum,
                 fixed,
-                &mut self.acceleration,
+                self.acceleration,
             );
-            let acc = &self.acceleration;
-            let (source, gradient_sum) = (&self.source, &self.gradient_sum);
+            let acc = &*self.acceleration;
+            let (source, gradient_sum) = (&*self.source, &*self.gradient_sum);
             // `(A p)_i` and, in the same pass, the compression error and the
             // over-pressure of the current iterate per material and the
             // largest compression, summed per fixed chunk and the chunks in
@@ -237,7 +223,7 @@ impl PressureSolver {
                 report.hit_limit = true;
                 break;
             }
-            let (source, alpha, ap) = (&self.source, &self.alpha, &self.ap);
+            let (source, alpha, ap) = (&*self.source, &*self.alpha, &*self.ap);
             pressure.par_iter_mut().enumerate().for_each(|(i, p)| {
                 *p = (*p - 0.5 * (source[i] - ap[i]) * alpha[i]).max(0.0);
             });
@@ -275,6 +261,7 @@ fn pressure_acceleration(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::pressure_pairs::PairData;
     use sph_core::neighbors::NeighborList;
     use sph_core::particles::{BoundarySet, ParticleSet};
 
@@ -294,13 +281,26 @@ mod tests {
         let scale = -300.0f32;
         let g = (particles.dynamic.position[0] - particles.dynamic.position[1]) * f64::from(scale);
         let neighbors = NeighborList::from_rows(&[vec![1], vec![0]]);
-        let pairs = PressurePairs {
-            neighbors: &neighbors,
+        let data = PairData {
             offsets: vec![0, 1, 2],
             scale: vec![scale, scale],
             back: vec![1.0, 1.0],
             boundary_grad: vec![Vector3::zeros(); 2],
             boundary_flux: vec![0.0; 2],
+        };
+        let pairs = PressurePairs {
+            neighbors: &neighbors,
+            data: &data,
+        };
+        let (mut s, mut alpha, mut ap) = (vec![0.0; 2], vec![0.0; 2], vec![0.0; 2]);
+        let (mut gradient_sum, mut acceleration) =
+            (vec![Vector3::zeros(); 2], vec![Vector3::zeros(); 2]);
+        let mut scratch = PressureScratch {
+            source: &mut s,
+            alpha: &mut alpha,
+            ap: &mut ap,
+            gradient_sum: &mut gradient_sum,
+            acceleration: &mut acceleration,
         };
         let density_hat = [1.0, 1.0];
         let (dt, start) = (1e-3, 40.0);
@@ -311,8 +311,7 @@ mod tests {
             max_error_percent: 0.05,
             warm_start: 1.0,
         };
-        let report =
-            PressureSolver::default().solve(&mut particles, &pairs, &density_hat, dt, &settings, 1);
+        let report = scratch.solve(&mut particles, &pairs, &density_hat, dt, &settings, 1);
         let expected = 100.0 * start * dt * dt * g.norm_squared();
         assert_eq!(report.density_error_avg_percent, 0.0);
         assert!(
@@ -323,8 +322,7 @@ mod tests {
         // Pressure on both: each pushes the pair apart, `(A p)_i = -4 p̃ Δt²
         // |g|²` for both, and both have p > 0: four times the above.
         particles.dynamic.pressure = vec![start, start];
-        let report =
-            PressureSolver::default().solve(&mut particles, &pairs, &density_hat, dt, &settings, 1);
+        let report = scratch.solve(&mut particles, &pairs, &density_hat, dt, &settings, 1);
         assert!((report.over_pressure_avg_percent - 4.0 * expected).abs() <= 1e-12 * expected);
     }
 }

@@ -9,12 +9,10 @@
 //! pair instead of 16, the direction taken from the positions, which the
 //! passes read for neighbours whose data they read anyway.
 //!
-//! Built in one of two walks: with the densities at the start of the step
-//! ([`PressurePairs::with_densities`], one kernel evaluation per pair for
-//! both, the arrays then held through the non-pressure solve), or on their
-//! own after it ([`PressurePairs::compute`], a second evaluation per pair,
-//! but the arrays, the largest per-pair data of a step, are then never held
-//! at the same time as the CG's blocks and vectors, the step's memory peak).
+//! Built by [`PairData::fill`] into arrays kept from the last step (cleared
+//! and refilled, grown only when a step has more pairs), either with the
+//! densities in one walk (one kernel evaluation per pair for both) or by a
+//! walk of its own.
 
 use crate::density::{row_boundary, row_pairs, seen_neighbors, DensityParams};
 use rayon::prelude::*;
@@ -24,13 +22,11 @@ use sph_core::particles::ParticleSystem;
 use sph_core::Vector3;
 use std::mem::MaybeUninit;
 
-/// Per-pair data of one pressure solve. A pair with `f(i,j) = 0` (a fully
-/// porous material) keeps a zero gradient and back factor, which add
-/// nothing to any sum.
-#[derive(Clone, Debug)]
-pub struct PressurePairs<'n> {
-    /// The step's neighbour list among dynamic particles.
-    pub(crate) neighbors: &'n NeighborList,
+/// The arrays of the pressure pair data, owned, without the neighbour list
+/// they index. A pair with `f(i,j) = 0` (a fully porous material) keeps a
+/// zero gradient and back factor, which add nothing to any sum.
+#[derive(Clone, Debug, Default)]
+pub struct PairData {
     /// Start of row `i`'s pairs in `scale` and `back` (`n + 1` entries).
     pub(crate) offsets: Vec<u32>,
     /// `s_ij = f(i,j) V⁰ W'(r_ij)/r_ij` per pair, in single precision: the
@@ -46,14 +42,44 @@ pub struct PressurePairs<'n> {
     pub(crate) boundary_flux: Vec<f64>,
 }
 
+/// Per-pair data of one pressure solve: [`PairData`] with the step's
+/// neighbour list among dynamic particles, whose rows' suffixes its pairs are.
+#[derive(Clone, Copy, Debug)]
+pub struct PressurePairs<'n> {
+    pub(crate) neighbors: &'n NeighborList,
+    pub(crate) data: &'n PairData,
+}
+
 impl<'n> PressurePairs<'n> {
+    /// `data` as filled from `neighborhoods` ([`PairData::fill`]).
+    pub fn new(neighborhoods: &'n Neighborhoods, data: &'n PairData) -> Self {
+        assert_eq!(data.offsets.len(), neighborhoods.dynamic.rows() + 1);
+        Self {
+            neighbors: &neighborhoods.dynamic,
+            data,
+        }
+    }
+
     /// Row `i`'s neighbours with their gradient scales `s_ij` and back factors.
     #[inline]
-    pub fn row(&self, i: usize) -> (&[u32], &[f32], &[f32]) {
-        let pairs = self.offsets[i] as usize..self.offsets[i + 1] as usize;
+    pub fn row(&self, i: usize) -> (&'n [u32], &'n [f32], &'n [f32]) {
+        let data = self.data;
+        let pairs = data.offsets[i] as usize..data.offsets[i + 1] as usize;
         let row = self.neighbors.row(i);
         let neighbors = &row[row.len() - pairs.len()..];
-        (neighbors, &self.scale[pairs.clone()], &self.back[pairs])
+        (neighbors, &data.scale[pairs.clone()], &data.back[pairs])
+    }
+
+    /// `Σ_b V_b ∇W_ib` of row `i`.
+    #[inline]
+    pub fn boundary_grad(&self, i: usize) -> Vector3<f64> {
+        self.data.boundary_grad[i]
+    }
+
+    /// `Σ_b V_b v_b·∇W_ib` of row `i`.
+    #[inline]
+    pub fn boundary_flux(&self, i: usize) -> f64 {
+        self.data.boundary_flux[i]
     }
 
     /// Row `i`'s pairs as `(j, x_i - x_j, s_ij, f(j,i) ρ⁰_j/ρ⁰_i)` at
@@ -79,60 +105,51 @@ impl<'n> PressurePairs<'n> {
     }
 
     /// Bytes of pair data `neighborhoods` would give at most (every list
-    /// pair seen): what holding them through the non-pressure solve costs.
+    /// pair seen).
     pub fn bytes_at_most(neighborhoods: &Neighborhoods) -> usize {
         let rows = neighborhoods.dynamic.rows();
         neighborhoods.dynamic.pairs() * 2 * std::mem::size_of::<f32>()
             + rows * (std::mem::size_of::<Vector3<f64>>() + std::mem::size_of::<f64>())
     }
+}
 
-    /// The pair data alone, from one walk at the current positions.
-    pub fn compute(
+impl PairData {
+    /// The pair data of `neighborhoods` at the current positions, and the
+    /// densities (as [`crate::density::densities`]) into `density_hat` if
+    /// given, from one walk over the rows in parallel over chunks, every
+    /// row's pairs written straight into their place (no chunk buffers, no
+    /// copy, no zero fill), in the arrays kept from the last call.
+    pub fn fill(
+        &mut self,
         particles: &ParticleSystem,
-        neighborhoods: &'n Neighborhoods,
-        params: &DensityParams,
-    ) -> Self {
-        Self::walk(particles, neighborhoods, params, None)
-    }
-
-    /// The densities (as [`crate::density::densities`]) and the pair
-    /// data, from one walk.
-    pub fn with_densities(
-        particles: &ParticleSystem,
-        neighborhoods: &'n Neighborhoods,
-        params: &DensityParams,
-    ) -> (Vec<f64>, Self) {
-        let mut density_hat = vec![0.0; particles.n_dynamic()];
-        let pairs = Self::walk(particles, neighborhoods, params, Some(&mut density_hat));
-        (density_hat, pairs)
-    }
-
-    /// One walk over `neighborhoods` in parallel over chunks of rows,
-    /// writing every row's pairs (and densities, if asked) straight into
-    /// their place in the final arrays (no chunk buffers, no copy).
-    fn walk(
-        particles: &ParticleSystem,
-        neighborhoods: &'n Neighborhoods,
+        neighborhoods: &Neighborhoods,
         params: &DensityParams,
         density_hat: Option<&mut [f64]>,
-    ) -> Self {
+    ) {
         let n = particles.n_dynamic();
-        let offsets =
-            offsets_of((0..n).map(|i| seen_neighbors(particles, neighborhoods, i).len() as u32));
+        self.offsets.clear();
+        self.offsets.extend(offsets_of(
+            (0..n).map(|i| seen_neighbors(particles, neighborhoods, i).len() as u32),
+        ));
+        let offsets = &self.offsets;
         let pairs = offsets[n] as usize;
-        // Filled below, every pair exactly once (no zeroing pass).
-        let mut scale = Vec::with_capacity(pairs);
-        let mut back = Vec::with_capacity(pairs);
-        let mut boundary_grad = vec![Vector3::zeros(); n];
-        let mut boundary_flux = vec![0.0; n];
+        let (scale, back) = (&mut self.scale, &mut self.back);
+        scale.clear();
+        back.clear();
+        scale.reserve(pairs);
+        back.reserve(pairs);
+        self.boundary_grad.clear();
+        self.boundary_grad.resize(n, Vector3::zeros());
+        self.boundary_flux.clear();
+        self.boundary_flux.resize(n, 0.0);
         {
             let mut tasks = Vec::with_capacity(n.div_ceil(ROWS_PER_CHUNK));
             let mut rest = RowsOut {
                 rows: 0..n,
                 first_pair: 0,
                 density: density_hat,
-                boundary_grad: &mut boundary_grad,
-                boundary_flux: &mut boundary_flux,
+                boundary_grad: &mut self.boundary_grad,
+                boundary_flux: &mut self.boundary_flux,
                 scale: &mut scale.spare_capacity_mut()[..pairs],
                 back: &mut back.spare_capacity_mut()[..pairs],
             };
@@ -172,14 +189,6 @@ impl<'n> PressurePairs<'n> {
         unsafe {
             scale.set_len(pairs);
             back.set_len(pairs);
-        }
-        PressurePairs {
-            neighbors: &neighborhoods.dynamic,
-            offsets,
-            scale,
-            back,
-            boundary_grad,
-            boundary_flux,
         }
     }
 }
@@ -252,19 +261,25 @@ mod tests {
     fn pairs_are_the_seen_neighbours_with_their_factors_in_both_walks() {
         let (particles, neighborhoods, params) = overlapping_phases();
         let kernel = params.kernel;
-        let pairs = PressurePairs::compute(&particles, &neighborhoods, &params);
-        let (density_hat, held) =
-            PressurePairs::with_densities(&particles, &neighborhoods, &params);
+        let mut alone = PairData::default();
+        alone.fill(&particles, &neighborhoods, &params, None);
+        let pairs = PressurePairs::new(&neighborhoods, &alone);
+        // Refilled arrays (from data of another size) are those of a first fill.
+        let mut held = PairData::default();
+        held.fill(&particles, &neighborhoods, &params, None);
+        held.scale.truncate(3);
+        let mut density_hat = vec![0.0; particles.n_dynamic()];
+        held.fill(&particles, &neighborhoods, &params, Some(&mut density_hat));
         assert_eq!(density_hat, densities(&particles, &neighborhoods, &params));
         assert_eq!(
-            (&pairs.offsets, &pairs.scale, &pairs.back),
+            (&alone.offsets, &alone.scale, &alone.back),
             (&held.offsets, &held.scale, &held.back)
         );
         assert_eq!(
-            (&pairs.boundary_grad, &pairs.boundary_flux),
+            (&alone.boundary_grad, &alone.boundary_flux),
             (&held.boundary_grad, &held.boundary_flux)
         );
-        assert!(pairs.scale.len() * 8 <= PressurePairs::bytes_at_most(&neighborhoods));
+        assert!(alone.scale.len() * 8 <= PressurePairs::bytes_at_most(&neighborhoods));
         let set = &particles.dynamic;
         let boundary = &particles.boundary;
         let nf = particles.n_fluid;
@@ -321,11 +336,11 @@ mod tests {
             }
             let scale = grad_sum.norm() + 1.0;
             assert!(
-                (pairs.boundary_grad[i] - grad_sum).norm() <= 1e-12 * scale,
+                (pairs.boundary_grad(i) - grad_sum).norm() <= 1e-12 * scale,
                 "row {i}"
             );
             assert!(
-                (pairs.boundary_flux[i] - flux).abs() <= 1e-12 * scale,
+                (pairs.boundary_flux(i) - flux).abs() <= 1e-12 * scale,
                 "row {i}"
             );
             moving_boundary_rows += usize::from(flux != 0.0);

@@ -10,7 +10,7 @@
 
 use crate::operator::{as_scalars, as_scalars_mut, SystemOperator};
 use crate::precond::{ForceDiagonal, Preconditioner, PreconditionerKind};
-use faer::dyn_stack::{MemBuffer, MemStack};
+use faer::dyn_stack::{MemBuffer, MemStack, StackReq};
 use faer::matrix_free::conjugate_gradient::{
     conjugate_gradient, conjugate_gradient_scratch, CgError, CgParams,
 };
@@ -100,35 +100,46 @@ pub fn solve_change(
     settings: &CgSettings,
 ) -> Result<CgReport, CgFailure> {
     let mut fresh = ForceDiagonal::default();
+    let mut residual = rhs.to_vec();
+    let mut buffer = MemBuffer::new(solve_scratch(op.slots()));
     solve_change_with(
         op,
-        rhs.to_vec(),
+        &mut residual,
         delta,
         momentum_rhs_norm,
         settings,
         &mut fresh,
         1,
+        MemStack::new(&mut buffer),
     )
 }
 
+/// The scratch [`solve_change_with`] takes from its stack for a system of
+/// `slots` slots: two slot vectors (the product and the search direction).
+pub fn solve_scratch(slots: usize) -> StackReq {
+    StackReq::new::<Vector3<f64>>(slots).array(2)
+}
+
 /// [`solve_change`] with the preconditioner built from `diagonal`, whose
-/// blocks are refreshed after `refresh_every` solves (1: every solve). The
-/// right-hand side is consumed: the CG's residual starts in its place (one
-/// vector fewer held while it runs, the step's memory peak).
+/// blocks are refreshed after `refresh_every` solves (1: every solve), and
+/// its vectors from `stack` ([`solve_scratch`]). The right-hand side is
+/// overwritten: the CG's residual starts in its place.
+#[allow(clippy::too_many_arguments)]
 pub fn solve_change_with(
     op: &SystemOperator,
-    rhs: Vec<Vector3<f64>>,
+    rhs: &mut [Vector3<f64>],
     delta: &mut [Vector3<f64>],
     momentum_rhs_norm: f64,
     settings: &CgSettings,
     diagonal: &mut ForceDiagonal,
     refresh_every: usize,
+    stack: &mut MemStack,
 ) -> Result<CgReport, CgFailure> {
     let n = 3 * op.slots();
     if n == 0 {
         return Ok(CgReport::default());
     }
-    let rhs_norm = norm(&rhs);
+    let rhs_norm = norm(rhs);
     let mass_norm = sum_by(op.mass, |m| 3.0 * m * m).sqrt();
     let floor = settings.velocity_floor * mass_norm;
     if rhs_norm <= floor {
@@ -148,8 +159,16 @@ pub fn solve_change_with(
     );
     let stop = floor.max(settings.tolerance * rhs_norm);
     let outcome = match settings.engine {
-        CgEngine::Fused => fused_pcg(op, &precond, rhs, delta, stop, settings.max_iterations),
-        CgEngine::Faer => faer_pcg(op, &precond, &rhs, delta, settings, floor),
+        CgEngine::Fused => fused_pcg(
+            op,
+            &precond,
+            rhs,
+            delta,
+            stop,
+            settings.max_iterations,
+            stack,
+        ),
+        CgEngine::Faer => faer_pcg(op, &precond, rhs, delta, settings, floor),
     }
     .ok_or(CgFailure::NotPositiveDefinite {
         iterations_allowed: settings.max_iterations,
@@ -179,16 +198,17 @@ struct CgOutcome {
 fn fused_pcg(
     op: &SystemOperator,
     precond: &Preconditioner,
-    rhs: Vec<Vector3<f64>>,
+    rhs: &mut [Vector3<f64>],
     delta: &mut [Vector3<f64>],
     stop: f64,
     max_iterations: usize,
+    stack: &mut MemStack,
 ) -> Option<CgOutcome> {
     let slots = rhs.len();
     let inverse = precond.inverse();
-    let mut product = vec![Vector3::zeros(); slots];
+    let (mut product, stack) = stack.make_with(slots, |_| Vector3::zeros());
     // r = rhs - op δ (no product for a zero start), in the right-hand side's place.
-    let mut residual = rhs;
+    let residual = rhs;
     if delta.par_iter().any(|d| *d != Vector3::zeros()) {
         op.apply_slots(delta, &mut product);
         residual
@@ -199,7 +219,7 @@ fn fused_pcg(
     // z = P⁻¹ r is not stored: the passes that need it apply P⁻¹ to r
     // again (one slot's block read instead of a vector's, and one vector
     // less held while the CG runs, the step's memory peak).
-    let mut direction = vec![Vector3::zeros(); slots];
+    let (mut direction, _) = stack.make_with(slots, |_| Vector3::zeros());
     let partials: Vec<[f64; 2]> = direction
         .par_chunks_mut(CHUNK)
         .zip(residual.par_chunks(CHUNK))

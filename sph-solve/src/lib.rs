@@ -20,6 +20,7 @@ pub mod simulation;
 pub mod stats;
 pub mod timers;
 pub mod warm_start;
+pub mod workspace;
 
 pub use simulation::{
     Simulation, SimulationOptions, StepError, DEFAULT_NEIGHBOR_SKIN,

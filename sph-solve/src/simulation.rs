@@ -1,12 +1,14 @@
 //! A running simulation: the particles, the solvers' state and the time step
 //! of docs/model.md §5 (Algorithm 2; Algorithm 1 behind [`SolveMode::Split`]).
 
-use crate::cg::{solve_change_with, CgFailure, CgReport, CgSettings};
+use crate::cg::{solve_change_with, solve_scratch, CgFailure, CgReport, CgSettings};
 use crate::operator::SystemOperator;
 use crate::precond::ForceDiagonal;
 use crate::stats::{RunStats, StepReport};
 use crate::timers::{PhaseClock, PhaseKind};
 use crate::warm_start::ChangeHistory;
+use crate::workspace::StepWorkspace;
+use faer::dyn_stack::{MemStack, StackReq};
 use rayon::prelude::*;
 use sph_core::block::Block;
 use sph_core::boundary::{boundary_volumes_indexed, update_boundary_volumes, KinematicBoundary};
@@ -15,14 +17,14 @@ use sph_core::kernel::CubicKernel;
 use sph_core::material::{Aabb, Materials};
 use sph_core::neighborhoods::Neighborhoods;
 use sph_core::neighbors::{morton_order, NeighborSearch, SearchKind, SkinnedSearch};
-use sph_core::particles::{gather, ParticleSystem};
+use sph_core::particles::{gather, ParticleSet, ParticleSystem};
 use sph_core::reduce::sum_indexed;
 use sph_core::world::{Settings, SolveMode, TimeStepControl, World};
 use sph_core::{Matrix3, Vector3};
 use sph_elastic::ElasticSolids;
 use sph_fluid::{
-    densities, viscosity_blocks, DensityParams, ExplicitViscosity, PressurePairs, PressureSettings,
-    PressureSolver,
+    densities, viscosity_blocks, DensityParams, ExplicitViscosity, PressureScratch,
+    PressureSettings,
 };
 use sph_porous::{buoyancy_block, coupling_blocks, needs_porous_fields, porous_fields_for};
 
@@ -154,7 +156,11 @@ pub struct Simulation {
     /// How often the boundary index and volumes were rebuilt because
     /// kinematic bodies moved (by this object: a resumed run counts its own).
     boundary_rebuilds: usize,
-    pressure: PressureSolver,
+    /// The memory the steps work in, kept from step to step.
+    workspace: StepWorkspace,
+    /// The last step's pressure acceleration, if
+    /// [`SimulationOptions::keep_pressure_acceleration`].
+    pressure_acceleration: Vec<Vector3<f64>>,
     /// Rest state and rotations of the porous solids (None without solids).
     elastic: Option<ElasticSolids>,
     /// Porosity and saturation of the last step (None without porous coupling).
@@ -218,7 +224,8 @@ impl Simulation {
             kernel,
             density_params,
             explicit_viscosity,
-            pressure: PressureSolver::default(),
+            workspace: StepWorkspace::default(),
+            pressure_acceleration: Vec::new(),
             elastic: None,
             porous: None,
             changes: ChangeHistory::default(),
@@ -373,21 +380,12 @@ impl Simulation {
         let fresh_neighbor_search = self.dynamic_lists.searches() > searches;
         clock.lap(PhaseKind::Neighbors);
 
-        // The pressure pairs with the densities (one walk) if they are
-        // small enough to hold through the non-pressure solve.
-        let held =
-            PressurePairs::bytes_at_most(&neighborhoods) <= self.options.pressure_pairs_held_bytes;
-        let (density_hat, held_pairs) = if held {
-            let (density_hat, pairs) = PressurePairs::with_densities(
-                &self.particles,
-                &neighborhoods,
-                &self.density_params,
-            );
-            (density_hat, Some(pairs))
-        } else {
-            let density_hat = densities(&self.particles, &neighborhoods, &self.density_params);
-            (density_hat, None)
-        };
+        let density_hat = self.workspace.densities(
+            &self.particles,
+            &neighborhoods,
+            &self.density_params,
+            self.options.pressure_pairs_held_bytes,
+        );
         clock.lap(PhaseKind::Density);
 
         // Porosity, saturation and rotations only where the scene has solids.
@@ -395,14 +393,13 @@ impl Simulation {
         let ctx = self.context(&neighborhoods, &density_hat, porous.as_ref(), dt);
         clock.lap(PhaseKind::Porous);
 
-        let elastic = self.elastic.as_ref().map(|e| (e, &deformation[..]));
+        // The deformation gradients go into the elastic block's construction.
+        let elastic = self.elastic.as_ref().map(|e| (e, deformation));
         let plan = SolvePlan::build(&ctx, elastic);
-        // The blocks keep what they need of it: not held during the CG.
-        drop(deformation);
         let cg = self.solve_nonpressure(plan, dt, !self.settings.gravity_after_solve)?;
         if let Some(explicit) = &self.explicit_viscosity {
             // Streamed from the neighbourhoods after the solve, at the solved
-            // velocities: nothing of it is held while the CG runs.
+            // velocities.
             let ctx = self.context(&neighborhoods, &density_hat, porous.as_ref(), dt);
             let change = explicit.velocity_change(&ctx);
             let solids = self.particles.solid_range();
@@ -414,39 +411,15 @@ impl Simulation {
         }
         clock.lap(PhaseKind::NonPressure);
         self.porous = porous;
-        let pairs = held_pairs.unwrap_or_else(|| {
-            PressurePairs::compute(&self.particles, &neighborhoods, &self.density_params)
-        });
-        clock.lap(PhaseKind::Density);
 
         if self.settings.gravity_after_solve {
             self.apply_gravity(dt);
         }
-        let pressure_settings = PressureSettings {
-            min_iterations: self.settings.pressure_min_iterations,
-            max_iterations: self.settings.pressure_max_iterations,
-            max_error_percent: self.settings.pressure_max_error_percent,
-            ..Default::default()
-        };
-        let pressure = self.pressure.solve(
-            &mut self.particles,
-            &pairs,
-            &density_hat,
-            dt,
-            &pressure_settings,
-            self.materials.len(),
-        );
-        clock.lap(PhaseKind::Pressure);
-
-        self.integrate(dt);
-        if self.options.keep_pressure_acceleration {
-            self.pressure.release_scratch();
-        } else {
-            self.pressure.release();
-        }
+        let pressure =
+            self.solve_pressure_and_integrate(&neighborhoods, &density_hat, dt, &mut clock);
         self.relax_compression_allowance(dt);
         self.record_ejected(dt);
-        self.density_hat = density_hat;
+        self.keep_densities(density_hat);
         if let Some(particle) = self.first_non_finite() {
             return Err(StepError::NotFinite {
                 phase: "integration",
@@ -470,6 +443,64 @@ impl Simulation {
         };
         self.stats.record(&self.last);
         Ok(&self.last)
+    }
+
+    /// The pressure solve of the step (docs/model.md §4) from the
+    /// velocities after the non-pressure forces, then `v ← v + Δt a_p`,
+    /// `x ← x + Δt v`.
+    fn solve_pressure_and_integrate(
+        &mut self,
+        neighborhoods: &Neighborhoods,
+        density_hat: &[f64],
+        dt: f64,
+        clock: &mut PhaseClock,
+    ) -> sph_fluid::PressureReport {
+        let settings = PressureSettings {
+            min_iterations: self.settings.pressure_min_iterations,
+            max_iterations: self.settings.pressure_max_iterations,
+            max_error_percent: self.settings.pressure_max_error_percent,
+            ..Default::default()
+        };
+        let n = self.particles.n_dynamic();
+        let materials = self.materials.len();
+        let (particles, kept) = (&mut self.particles, &mut self.pressure_acceleration);
+        let keep = self.options.keep_pressure_acceleration;
+        self.workspace.with_pressure_pairs(
+            particles,
+            neighborhoods,
+            &self.density_params,
+            pressure_scratch(n),
+            |pairs, particles, stack| {
+                clock.lap(PhaseKind::Density);
+                let (mut source, stack) = stack.make_with(n, |_| 0.0);
+                let (mut alpha, stack) = stack.make_with(n, |_| 0.0);
+                let (mut ap, stack) = stack.make_with(n, |_| 0.0);
+                let (mut gradient_sum, stack) = stack.make_with(n, |_| Vector3::zeros());
+                let (mut acceleration, _) = stack.make_with(n, |_| Vector3::zeros());
+                let mut scratch = PressureScratch {
+                    source: &mut source,
+                    alpha: &mut alpha,
+                    ap: &mut ap,
+                    gradient_sum: &mut gradient_sum,
+                    acceleration: &mut acceleration,
+                };
+                let report = scratch.solve(particles, pairs, density_hat, dt, &settings, materials);
+                clock.lap(PhaseKind::Pressure);
+                integrate(&mut particles.dynamic, &acceleration, dt);
+                if keep {
+                    kept.clear();
+                    kept.extend_from_slice(&acceleration);
+                }
+                report
+            },
+        )
+    }
+
+    /// Make `density_hat` the last step's, its buffer's predecessor the
+    /// workspace's spare.
+    fn keep_densities(&mut self, density_hat: Vec<f64>) {
+        let last = std::mem::replace(&mut self.density_hat, density_hat);
+        self.workspace.recycle_densities(last);
     }
 
     fn find_neighborhoods(&mut self) -> Neighborhoods {
@@ -528,7 +559,7 @@ impl Simulation {
         let (porous, deformation) = self.porous_fields(&neighborhoods, &density_hat, dt);
         let ctx = self.context(&neighborhoods, &density_hat, porous.as_ref(), dt);
         let mut blocks = viscosity_blocks(&ctx);
-        let elastic = self.elastic.as_ref().map(|e| (e, &deformation[..]));
+        let elastic = self.elastic.as_ref().map(|e| (e, deformation));
         blocks.extend(solid_blocks(&ctx, elastic));
         blocks.extend(coupling_blocks(&ctx));
         blocks
@@ -647,41 +678,10 @@ impl Simulation {
         let set = &self.particles.dynamic;
         let op = SystemOperator::new(blocks, &set.mass, dt, Some(excluded));
         let v0 = &set.velocity;
-        // A v with the excluded velocities included (they are known and move
-        // to the right-hand side, docs/model.md §3), and b.
-        let mut product = vec![Vector3::zeros(); v0.len()];
-        let mut known = vec![Vector3::zeros(); v0.len()];
-        for block in blocks {
-            block.add_product(v0, &mut product);
-            block.add_rhs(&mut known);
-        }
-        if let Some(extra) = extra_force {
-            known
-                .par_iter_mut()
-                .zip(extra.par_iter())
-                .for_each(|(b, e)| *b += e);
-        }
-        let rhs: Vec<Vector3<f64>> = (0..v0.len())
-            .into_par_iter()
-            .map(|k| {
-                if excluded[k] {
-                    Vector3::zeros()
-                } else {
-                    (product[k] + known[k]) * dt
-                }
-            })
-            .collect();
-        // ‖M v + Δt b‖ over the unknowns: the reference's measure, for the report.
-        let momentum = sum_indexed(v0.len(), |k| {
-            if excluded[k] {
-                0.0
-            } else {
-                (v0[k] * set.mass[k] + known[k] * dt).norm_squared()
-            }
-        })
-        .sqrt();
-        // Not needed by the CG: given back before it runs (the step's peak).
-        drop((product, known));
+        let n = v0.len();
+        let stack = self.workspace.stack(nonpressure_scratch(n));
+        let (mut rhs, stack) = stack.make_with(n, |_| Vector3::zeros());
+        let momentum = right_hand_side(blocks, extra_force, excluded, set, dt, &mut rhs, stack);
         let settings = CgSettings {
             tolerance: self.settings.cg_tolerance,
             max_iterations: self.settings.cg_max_iterations,
@@ -689,12 +689,13 @@ impl Simulation {
         };
         let report = solve_change_with(
             &op,
-            rhs,
+            &mut rhs,
             delta,
             momentum,
             &settings,
             &mut self.diagonals[system],
             self.options.preconditioner_refresh,
+            stack,
         )
         .map_err(|failure| StepError::NonPressure {
             block_names: blocks.iter().map(|b| b.name()).collect(),
@@ -798,23 +799,6 @@ impl Simulation {
             });
     }
 
-    /// `v ← v + Δt a_p`, `x ← x + Δt v` (docs/model.md §4).
-    fn integrate(&mut self, dt: f64) {
-        let acc = &self.pressure.acceleration;
-        let set = &mut self.particles.dynamic;
-        set.velocity
-            .par_iter_mut()
-            .zip(set.position.par_iter_mut())
-            .zip(set.fixed.par_iter())
-            .zip(acc.par_iter())
-            .for_each(|(((v, x), &fixed), a)| {
-                if !fixed {
-                    *v += a * dt;
-                    *x += *v * dt;
-                }
-            });
-    }
-
     /// Sort fluid particles along a Morton curve (solids keep their order:
     /// their rest neighbourhoods refer to it).
     fn reorder_fluid(&mut self) {
@@ -843,7 +827,7 @@ impl Simulation {
     /// The last step's pressure acceleration `a_i` per dynamic particle
     /// (docs/model.md §4), if [`SimulationOptions::keep_pressure_acceleration`].
     pub fn pressure_acceleration(&self) -> Option<&[Vector3<f64>]> {
-        let a = &self.pressure.acceleration;
+        let a = &self.pressure_acceleration;
         (self.options.keep_pressure_acceleration && a.len() == self.particles.n_dynamic())
             .then_some(&a[..])
     }
@@ -979,11 +963,11 @@ impl Simulation {
 
 /// Elasticity and buoyancy (a right-hand side on the solid rows in both modes).
 /// The elastic solids with this step's deformation gradients.
-type ElasticState<'a> = (&'a ElasticSolids, &'a [Matrix3<f64>]);
+type ElasticState<'a> = (&'a ElasticSolids, Vec<Matrix3<f64>>);
 
 fn solid_blocks(ctx: &StepContext, elastic: Option<ElasticState>) -> Vec<Box<dyn Block>> {
     let mut solid: Vec<Box<dyn Block>> = Vec::new();
-    if let Some(block) = elastic.and_then(|(e, deformation)| e.block(ctx, deformation)) {
+    if let Some(block) = elastic.and_then(|(e, deformation)| e.block(ctx, &deformation)) {
         solid.push(Box::new(block));
     }
     solid.extend(buoyancy_block(ctx));
@@ -1021,4 +1005,81 @@ impl SolvePlan {
             },
         }
     }
+}
+
+/// `v ← v + Δt a_p`, `x ← x + Δt v` (docs/model.md §4), fixed particles left.
+fn integrate(set: &mut ParticleSet, acceleration: &[Vector3<f64>], dt: f64) {
+    set.velocity
+        .par_iter_mut()
+        .zip(set.position.par_iter_mut())
+        .zip(set.fixed.par_iter())
+        .zip(acceleration.par_iter())
+        .for_each(|(((v, x), &fixed), a)| {
+            if !fixed {
+                *v += a * dt;
+                *x += *v * dt;
+            }
+        });
+}
+
+/// The scratch of a pressure solve over `n` particles: three scalars and
+/// two vectors per particle ([`PressureScratch`]).
+fn pressure_scratch(n: usize) -> StackReq {
+    StackReq::all_of(&[
+        StackReq::new::<f64>(n).array(3),
+        StackReq::new::<Vector3<f64>>(n).array(2),
+    ])
+}
+
+/// The scratch of a non-pressure solve over `slots` slots: the right-hand
+/// side, then the product and the known forces it is made from, or the CG's
+/// vectors ([`solve_scratch`]).
+fn nonpressure_scratch(slots: usize) -> StackReq {
+    StackReq::new::<Vector3<f64>>(slots).and(StackReq::any_of(&[
+        StackReq::new::<Vector3<f64>>(slots).array(2),
+        solve_scratch(slots),
+    ]))
+}
+
+/// `rhs = Δt (A v + b + extra)` at the slots not `excluded` (zero at
+/// those), with `A v` including the excluded velocities (they are known and
+/// move to the right-hand side, docs/model.md §3); returns `‖M v + Δt b‖`
+/// over the unknowns, the reference's measure, for the report.
+fn right_hand_side(
+    blocks: &[Box<dyn Block>],
+    extra_force: Option<&[Vector3<f64>]>,
+    excluded: &[bool],
+    set: &ParticleSet,
+    dt: f64,
+    rhs: &mut [Vector3<f64>],
+    stack: &mut MemStack,
+) -> f64 {
+    let v0 = &set.velocity;
+    let (mut product, stack) = stack.make_with(v0.len(), |_| Vector3::zeros());
+    let (mut known, _) = stack.make_with(v0.len(), |_| Vector3::zeros());
+    for block in blocks {
+        block.add_product(v0, &mut product);
+        block.add_rhs(&mut known);
+    }
+    if let Some(extra) = extra_force {
+        known
+            .par_iter_mut()
+            .zip(extra.par_iter())
+            .for_each(|(b, e)| *b += e);
+    }
+    rhs.par_iter_mut().enumerate().for_each(|(k, r)| {
+        *r = if excluded[k] {
+            Vector3::zeros()
+        } else {
+            (product[k] + known[k]) * dt
+        }
+    });
+    sum_indexed(v0.len(), |k| {
+        if excluded[k] {
+            0.0
+        } else {
+            (v0[k] * set.mass[k] + known[k] * dt).norm_squared()
+        }
+    })
+    .sqrt()
 }
