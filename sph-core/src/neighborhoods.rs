@@ -45,16 +45,31 @@ impl Neighborhoods {
         dynamic_lists: &mut SkinnedSearch,
         boundary_lists: &mut SkinnedSearch,
     ) -> Self {
+        let mut neighborhoods = Self::default();
+        neighborhoods.refill(particles, h, dynamic_lists, boundary_lists);
+        neighborhoods
+    }
+
+    /// [`Neighborhoods::find_reusing`] written over these lists, whose
+    /// arrays are reused (the dynamic list's unless a block still shares it).
+    pub fn refill(
+        &mut self,
+        particles: &ParticleSystem,
+        h: f64,
+        dynamic_lists: &mut SkinnedSearch,
+        boundary_lists: &mut SkinnedSearch,
+    ) {
         let positions = &particles.dynamic.position;
-        let dynamic = dynamic_lists.find(positions, None, h);
-        let boundary = if particles.boundary.is_empty() {
-            NeighborList::empty(positions.len())
+        if Arc::get_mut(&mut self.dynamic).is_none() {
+            self.dynamic = Arc::default();
+        }
+        let dynamic = Arc::get_mut(&mut self.dynamic).expect("not shared");
+        dynamic_lists.find_into(positions, None, h, dynamic);
+        if particles.boundary.is_empty() {
+            self.boundary = NeighborList::empty(positions.len());
         } else {
-            boundary_lists.find(positions, Some(&particles.boundary.position), h)
-        };
-        Self {
-            dynamic: Arc::new(dynamic),
-            boundary,
+            let boundary = Some(&particles.boundary.position[..]);
+            boundary_lists.find_into(positions, boundary, h, &mut self.boundary);
         }
     }
 

@@ -257,7 +257,7 @@ impl Simulation {
         let neighborhoods = self.find_neighborhoods();
         let density_hat = densities(&self.particles, &neighborhoods, &self.density_params);
         self.porous = self.porous_fields(&neighborhoods, &density_hat, 0.0).0;
-        self.density_hat = density_hat;
+        self.keep_step_arrays(neighborhoods, density_hat);
     }
 
     /// Δt for the next step (docs/model.md §5). The CFL speed is the largest of
@@ -419,7 +419,7 @@ impl Simulation {
             self.solve_pressure_and_integrate(&neighborhoods, &density_hat, dt, &mut clock);
         self.relax_compression_allowance(dt);
         self.record_ejected(dt);
-        self.keep_densities(density_hat);
+        self.keep_step_arrays(neighborhoods, density_hat);
         if let Some(particle) = self.first_non_finite() {
             return Err(StepError::NotFinite {
                 phase: "integration",
@@ -496,20 +496,25 @@ impl Simulation {
         )
     }
 
-    /// Make `density_hat` the last step's, its buffer's predecessor the
-    /// workspace's spare.
-    fn keep_densities(&mut self, density_hat: Vec<f64>) {
+    /// Make `density_hat` the last step's, and give the workspace back the
+    /// arrays of the step's neighbour lists and the densities before.
+    fn keep_step_arrays(&mut self, neighborhoods: Neighborhoods, density_hat: Vec<f64>) {
         let last = std::mem::replace(&mut self.density_hat, density_hat);
         self.workspace.recycle_densities(last);
+        self.workspace.neighborhoods = neighborhoods;
     }
 
+    /// The neighbour lists of the current positions, in the arrays of the
+    /// last ones (the workspace's).
     fn find_neighborhoods(&mut self) -> Neighborhoods {
-        Neighborhoods::find_reusing(
+        let mut neighborhoods = std::mem::take(&mut self.workspace.neighborhoods);
+        neighborhoods.refill(
             &self.particles,
             self.kernel.h(),
             &mut self.dynamic_lists,
             &mut self.boundary_lists,
-        )
+        );
+        neighborhoods
     }
 
     /// Porosity and saturation (when the scene has fluid and solids), and

@@ -8,6 +8,7 @@
 //!   largest [`StackReq`]: the non-pressure solve's right-hand side and CG
 //!   vectors, then the pressure solve's per-particle arrays. Neither phase
 //!   holds the other's, so the buffer costs the larger of the two, not the sum.
+//! - **Neighbour lists**: refilled in place by the step's search.
 //! - **Densities**: the step's `ρ̂` is computed into the buffer of the step
 //!   before last ([`StepWorkspace::densities`], [`StepWorkspace::recycle_densities`]).
 //! - **Pressure pair data** ([`StepWorkspace::with_pressure_pairs`]): filled
@@ -27,6 +28,8 @@ use sph_fluid::{densities_into, DensityParams, PairData, PressurePairs};
 /// See the module documentation.
 #[derive(Default)]
 pub struct StepWorkspace {
+    /// The last step's neighbour lists, refilled by the next.
+    pub(crate) neighborhoods: Neighborhoods,
     scratch: Option<MemBuffer>,
     /// The spare `ρ̂` buffer (the step before last's).
     density_hat: Vec<f64>,

@@ -19,7 +19,7 @@
 //! The module also holds [`gather_rows`], the parallel compressed-row
 //! assembly shared with the k-d tree search.
 
-use super::{concat, NeighborList, NeighborSearch};
+use super::{NeighborList, NeighborSearch};
 use nalgebra::Vector3;
 use rayon::prelude::*;
 
@@ -322,13 +322,24 @@ impl NeighborSearch for UniformGrid {
     }
 
     fn find(&self, queries: &[Vector3<f64>], same_set: bool) -> NeighborList {
+        let mut out = NeighborList::default();
+        self.find_into(queries, same_set, &mut out);
+        out
+    }
+
+    fn find_into(&self, queries: &[Vector3<f64>], same_set: bool, out: &mut NeighborList) {
         if matches!(self.table, CellTable::Empty) {
-            return NeighborList::empty(queries.len());
+            *out = NeighborList::empty(queries.len());
+            return;
         }
-        gather_rows(queries.len(), |i, out| {
-            let skip = same_set.then_some(i as u32);
-            self.query_into(&queries[i], skip, out);
-        })
+        gather_rows(
+            queries.len(),
+            |i, out| {
+                let skip = same_set.then_some(i as u32);
+                self.query_into(&queries[i], skip, out);
+            },
+            out,
+        );
     }
 
     fn release(&mut self) {
@@ -346,7 +357,8 @@ impl NeighborSearch for UniformGrid {
 /// # Panics
 ///
 /// If there are more than `u32::MAX` pairs in all (the list's offsets are `u32`).
-pub(super) fn gather_rows<F>(rows: usize, row: F) -> NeighborList
+/// The list is written over `out`, whose arrays are reused.
+pub(super) fn gather_rows<F>(rows: usize, row: F, out: &mut NeighborList)
 where
     F: Fn(usize, &mut Vec<u32>) + Sync,
 {
@@ -365,22 +377,5 @@ where
             (lengths, indices)
         })
         .collect();
-
-    let total: usize = blocks.iter().map(|(_, idx)| idx.len()).sum();
-    assert!(
-        total <= u32::MAX as usize,
-        "neighbour list holds at most u32::MAX pairs"
-    );
-    let mut offsets = Vec::with_capacity(rows + 1);
-    offsets.push(0u32);
-    let mut end = 0u32;
-    for (lengths, _) in &blocks {
-        for &len in lengths {
-            end += len;
-            offsets.push(end);
-        }
-    }
-
-    let indices = concat(&blocks.iter().map(|(_, idx)| &idx[..]).collect::<Vec<_>>());
-    NeighborList::from_parts(offsets, indices)
+    out.assign_chunks(&blocks, true);
 }

@@ -60,24 +60,35 @@ impl NeighborSearch for KdTreeSearch {
     }
 
     fn find(&self, queries: &[Vector3<f64>], same_set: bool) -> NeighborList {
+        let mut out = NeighborList::default();
+        self.find_into(queries, same_set, &mut out);
+        out
+    }
+
+    fn find_into(&self, queries: &[Vector3<f64>], same_set: bool, list: &mut NeighborList) {
         let Some(tree) = &self.tree else {
-            return NeighborList::empty(queries.len());
+            *list = NeighborList::empty(queries.len());
+            return;
         };
         let r2 = self.radius * self.radius;
         let search_r2 = r2 * (1.0 + RADIUS_SLACK);
-        gather_rows(queries.len(), |i, out| {
-            let q = &queries[i];
-            let skip = same_set.then_some(i as u32);
-            tree.query(&[q.x, q.y, q.z])
-                .within::<SquaredEuclidean<f64>>(search_r2)
-                .unsorted()
-                .visit(|hit| {
-                    let j = hit.item;
-                    if Some(j) != skip && (q - self.points[j as usize]).norm_squared() < r2 {
-                        out.push(j);
-                    }
-                });
-        })
+        gather_rows(
+            queries.len(),
+            |i, out| {
+                let q = &queries[i];
+                let skip = same_set.then_some(i as u32);
+                tree.query(&[q.x, q.y, q.z])
+                    .within::<SquaredEuclidean<f64>>(search_r2)
+                    .unsorted()
+                    .visit(|hit| {
+                        let j = hit.item;
+                        if Some(j) != skip && (q - self.points[j as usize]).norm_squared() < r2 {
+                            out.push(j);
+                        }
+                    });
+            },
+            list,
+        );
     }
 
     fn release(&mut self) {

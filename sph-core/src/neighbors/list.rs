@@ -238,12 +238,56 @@ impl NeighborList {
     /// only for a kept one), which pays where kept and dropped pairs follow
     /// no pattern, as in a filter by distance.
     pub fn retain(&self, keep: impl Fn(usize, usize) -> bool + Sync) -> NeighborList {
+        let mut out = NeighborList::default();
+        self.retain_into(keep, &mut out);
+        out
+    }
+
+    /// [`NeighborList::retain`] written over `out` (its arrays reused).
+    pub fn retain_into(&self, keep: impl Fn(usize, usize) -> bool + Sync, out: &mut NeighborList) {
         retain_rows(
             self.rows(),
             |rows| self.row_start(rows.end) - self.row_start(rows.start),
             |i| self.row(i).iter().copied(),
             keep,
+            out,
         )
+    }
+
+    /// This list made that of rows whose pair counts and indices are the
+    /// chunks' (each: row lengths or row ends relative to the chunk, as
+    /// `ends_are_lengths` says, and its indices), in order, its arrays reused.
+    pub(crate) fn assign_chunks(
+        &mut self,
+        chunks: &[(Vec<u32>, Vec<u32>)],
+        ends_are_lengths: bool,
+    ) {
+        let rows: usize = chunks.iter().map(|c| c.0.len()).sum();
+        let total: usize = chunks.iter().map(|c| c.1.len()).sum();
+        assert!(
+            total <= u32::MAX as usize,
+            "neighbour list holds at most u32::MAX pairs"
+        );
+        self.offsets.clear();
+        self.offsets.reserve(rows + 1);
+        self.offsets.push(0u32);
+        let mut base = 0u32;
+        for (ends, indices) in chunks {
+            if ends_are_lengths {
+                let mut end = base;
+                self.offsets.extend(ends.iter().map(|len| {
+                    end += len;
+                    end
+                }));
+            } else {
+                self.offsets.extend(ends.iter().map(|e| base + e));
+            }
+            base += indices.len() as u32;
+        }
+        concat_into(
+            &chunks.iter().map(|c| &c.1[..]).collect::<Vec<_>>(),
+            &mut self.indices,
+        );
     }
 
     /// Bytes held.
@@ -261,8 +305,9 @@ pub(crate) fn retain_rows<R: Iterator<Item = u32>>(
     bound: impl Fn(Range<usize>) -> usize + Sync,
     row: impl Fn(usize) -> R + Sync,
     keep: impl Fn(usize, usize) -> bool + Sync,
-) -> NeighborList {
-    let chunks: Vec<(Vec<u32>, Vec<u32>, Vec<()>)> = (0..rows.div_ceil(ROWS_PER_TASK))
+    out: &mut NeighborList,
+) {
+    let chunks: Vec<(Vec<u32>, Vec<u32>)> = (0..rows.div_ceil(ROWS_PER_TASK))
         .into_par_iter()
         .map(|c| {
             let chunk = c * ROWS_PER_TASK..((c + 1) * ROWS_PER_TASK).min(rows);
@@ -281,28 +326,10 @@ pub(crate) fn retain_rows<R: Iterator<Item = u32>>(
             // SAFETY: every slot below `kept` was written when `kept`
             // passed it (no zeroing pass over the candidates).
             unsafe { indices.set_len(kept) };
-            (ends, indices, Vec::new())
+            (ends, indices)
         })
         .collect();
-    join_chunks(chunks).0
-}
-
-/// Chunks of consecutive rows (each: row ends relative to the chunk, its
-/// indices, its values) joined into one list and one value array.
-fn join_chunks<T: Copy + Send + Sync>(
-    chunks: Vec<(Vec<u32>, Vec<u32>, Vec<T>)>,
-) -> (NeighborList, Vec<T>) {
-    let rows: usize = chunks.iter().map(|c| c.0.len()).sum();
-    let mut offsets = Vec::with_capacity(rows + 1);
-    offsets.push(0u32);
-    let mut base = 0u32;
-    for (ends, indices, _) in &chunks {
-        offsets.extend(ends.iter().map(|e| base + e));
-        base += indices.len() as u32;
-    }
-    let indices = concat(&chunks.iter().map(|c| &c.1[..]).collect::<Vec<_>>());
-    let values = concat(&chunks.iter().map(|c| &c.2[..]).collect::<Vec<_>>());
-    (NeighborList { offsets, indices }, values)
+    out.assign_chunks(&chunks, false);
 }
 
 /// Row offsets (`rows + 1` of them, from 0) of rows with `counts` pairs:
@@ -320,8 +347,16 @@ pub fn offsets_of(counts: impl ExactSizeIterator<Item = u32>) -> Vec<u32> {
 
 /// The concatenation of `parts`, copied in parallel.
 pub fn concat<T: Copy + Send + Sync>(parts: &[&[T]]) -> Vec<T> {
+    let mut out = Vec::new();
+    concat_into(parts, &mut out);
+    out
+}
+
+/// [`concat`] written over `out` (its capacity reused).
+pub fn concat_into<T: Copy + Send + Sync>(parts: &[&[T]], out: &mut Vec<T>) {
     let total = parts.iter().map(|p| p.len()).sum();
-    let mut out = Vec::with_capacity(total);
+    out.clear();
+    out.reserve(total);
     let mut rest = &mut out.spare_capacity_mut()[..total];
     let mut targets = Vec::with_capacity(parts.len());
     for p in parts {
@@ -339,7 +374,6 @@ pub fn concat<T: Copy + Send + Sync>(parts: &[&[T]]) -> Vec<T> {
         });
     // SAFETY: the targets cover the first `total` slots, each written above.
     unsafe { out.set_len(total) };
-    out
 }
 
 #[cfg(test)]

@@ -32,6 +32,10 @@ pub trait NeighborSearch: Send + Sync {
     fn name(&self) -> &'static str;
     fn build(&mut self, points: &[Vector3<f64>], radius: f64);
     fn find(&self, queries: &[Vector3<f64>], same_set: bool) -> NeighborList;
+    /// [`NeighborSearch::find`] written over `out` (a search may reuse its arrays).
+    fn find_into(&self, queries: &[Vector3<f64>], same_set: bool, out: &mut NeighborList) {
+        *out = self.find(queries, same_set);
+    }
     /// Give back the index's memory: as if nothing were indexed, until the
     /// next `build`. For an index that a search over moving points rebuilds
     /// anyway (at 1M particles the grid holds 28 bytes per point).

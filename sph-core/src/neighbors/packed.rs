@@ -75,12 +75,20 @@ impl PackedList {
     /// [`NeighborList::retain`], every pair is written and the row grows
     /// only for a kept one).
     pub fn retain(&self, keep: impl Fn(usize, usize) -> bool + Sync) -> NeighborList {
+        let mut out = NeighborList::default();
+        self.retain_into(keep, &mut out);
+        out
+    }
+
+    /// [`PackedList::retain`] written over `out` (its arrays reused).
+    pub fn retain_into(&self, keep: impl Fn(usize, usize) -> bool + Sync, out: &mut NeighborList) {
         // At most one pair per unit.
         retain_rows(
             self.rows(),
             |rows| (self.offsets[rows.end] - self.offsets[rows.start]) as usize,
             |i| self.row(i),
             keep,
+            out,
         )
     }
 

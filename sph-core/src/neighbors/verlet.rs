@@ -128,6 +128,19 @@ impl SkinnedSearch {
         points: Option<&[Vector3<f64>]>,
         radius: f64,
     ) -> NeighborList {
+        let mut out = NeighborList::default();
+        self.find_into(queries, points, radius, &mut out);
+        out
+    }
+
+    /// [`SkinnedSearch::find`] written over `out` (its arrays reused).
+    pub fn find_into(
+        &mut self,
+        queries: &[Vector3<f64>],
+        points: Option<&[Vector3<f64>]>,
+        radius: f64,
+        out: &mut NeighborList,
+    ) {
         self.calls += 1;
         let started = std::time::Instant::now();
         let allowed = SKIN_USABLE * self.skin_ratio * radius;
@@ -140,9 +153,9 @@ impl SkinnedSearch {
         if let (Some(last), Some(moved)) = (&self.last, moved) {
             if let Some(candidates) = &last.candidates {
                 if moved <= allowed {
-                    let list = candidates.retain(closer_than(queries, points, radius));
+                    candidates.retain_into(closer_than(queries, points, radius), out);
                     self.record(REUSE, started);
-                    return list;
+                    return;
                 }
             }
         }
@@ -167,23 +180,20 @@ impl SkinnedSearch {
             radius
         };
         self.index(points.unwrap_or(queries), points.is_some(), search_radius);
-        let found = self.search.find(queries, points.is_none());
-        if points.is_none() {
-            // The queries' own index: rebuilt by the next search, so not
-            // held until then ([`SkinnedSearch::index`]).
-            self.search.release();
-        }
         self.searches += 1;
-        let (list, candidates) = if skinned {
+        let candidates = if skinned {
             self.skinned_searches += 1;
-            let list = found.retain(closer_than(queries, points, radius));
+            let found = self.search.find(queries, points.is_none());
+            self.release_own_index(points.is_none());
+            found.retain_into(closer_than(queries, points, radius), out);
             let packed = PackedList::pack(&found);
-            drop(found);
             self.record(SKINNED, started);
-            (list, Some(packed))
+            Some(packed)
         } else {
+            self.search.find_into(queries, points.is_none(), out);
+            self.release_own_index(points.is_none());
             self.record(PLAIN, started);
-            (found, None)
+            None
         };
         // Anchors are kept even without candidates: the next search
         // estimates the particles' speed from them.
@@ -194,7 +204,15 @@ impl SkinnedSearch {
             calls_since: 0,
             candidates,
         });
-        list
+    }
+
+    /// The queries' own index (`same_set`) given back after a search: the
+    /// next search rebuilds it, so it is not held until then
+    /// ([`SkinnedSearch::index`]).
+    fn release_own_index(&mut self, same_set: bool) {
+        if same_set {
+            self.search.release();
+        }
     }
 
     /// Whether a skinned search and `lifetime - 1` reuses cost less per
