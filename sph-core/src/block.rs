@@ -8,6 +8,7 @@
 //! its entries (to assemble the same operator as a sparse matrix in tests).
 
 use crate::neighbors::{NeighborList, SelectedPairs};
+pub use dyn_stack::{MemBuffer, MemStack, StackReq};
 use nalgebra::{Matrix3, Vector3};
 use rayon::prelude::*;
 use std::sync::Arc;
@@ -59,8 +60,23 @@ pub trait Block: Send + Sync {
     /// Short name for timing tables and errors.
     fn name(&self) -> &'static str;
 
-    /// `out += A_block · v` (both indexed by [`DofLayout`] slot).
-    fn add_product(&self, v: &[Vector3<f64>], out: &mut [Vector3<f64>]);
+    /// The scratch [`Block::add_product_in`] takes from its stack (none by
+    /// default).
+    fn product_scratch(&self) -> StackReq {
+        StackReq::EMPTY
+    }
+
+    /// `out += A_block · v` (both indexed by [`DofLayout`] slot), with
+    /// scratch from `stack` (at least [`Block::product_scratch`]): the
+    /// solver hands every product the same kept memory.
+    fn add_product_in(&self, v: &[Vector3<f64>], out: &mut [Vector3<f64>], stack: &mut MemStack);
+
+    /// [`Block::add_product_in`] with scratch of its own (for a product
+    /// outside a solver loop).
+    fn add_product(&self, v: &[Vector3<f64>], out: &mut [Vector3<f64>]) {
+        let mut buffer = MemBuffer::new(self.product_scratch());
+        self.add_product_in(v, out, MemStack::new(&mut buffer));
+    }
 
     /// `out += b_block`: forces from known state (zero for viscosity).
     fn add_rhs(&self, _out: &mut [Vector3<f64>]) {}

@@ -30,10 +30,10 @@
 use crate::rest::{ElasticSolids, RestTopology};
 use nalgebra::{Matrix3, SMatrix, Vector3};
 use rayon::prelude::*;
-use sph_core::block::{Block, BlockEntry, SymmetricSum};
+use sph_core::block::{Block, BlockEntry, MemStack, StackReq, SymmetricSum};
 use sph_core::context::StepContext;
 use sph_core::material::SolidParams;
-use std::sync::{Arc, Mutex};
+use std::sync::Arc;
 
 /// Softened moduli never drop below this fraction of the dry ones.
 pub const MIN_SOFTENING_FACTOR: f64 = 1e-3;
@@ -88,18 +88,6 @@ pub struct ElasticityBlock {
     lambda: Vec<f64>,
     /// Forces of the present deformation per solid.
     rhs: Vec<Vector3<f64>>,
-    /// Scratch of the last product, kept so that the CG's products do not
-    /// allocate it every iteration.
-    scratch: Mutex<ProductScratch>,
-}
-
-/// The per-solid intermediates of a product.
-#[derive(Default)]
-struct ProductScratch {
-    /// `V̄_j v_j`.
-    weighted_velocity: Vec<Vector3<f64>>,
-    /// `Z_i`.
-    stress: Vec<Matrix3<f64>>,
 }
 
 impl ElasticSolids {
@@ -153,10 +141,6 @@ impl ElasticSolids {
             mu: law.iter().map(|l| l.0).collect(),
             lambda: law.iter().map(|l| l.1).collect(),
             rhs: Vec::new(),
-            scratch: Mutex::new(ProductScratch {
-                weighted_velocity: vec![Vector3::zeros(); n],
-                stress: vec![Matrix3::zeros(); n],
-            }),
         };
 
         // Right-hand side: stresses of the present (corotated) deformation,
@@ -265,16 +249,18 @@ impl Block for ElasticityBlock {
         "elasticity"
     }
 
-    fn add_product(&self, v: &[Vector3<f64>], out: &mut [Vector3<f64>]) {
+    /// `V̄_j v_j` and the stress `Z_i` per solid.
+    fn product_scratch(&self) -> StackReq {
+        StackReq::new::<Vector3<f64>>(self.len()).and(StackReq::new::<Matrix3<f64>>(self.len()))
+    }
+
+    fn add_product_in(&self, v: &[Vector3<f64>], out: &mut [Vector3<f64>], stack: &mut MemStack) {
         let n = self.len();
         let t = &self.topology;
         let vs = &v[self.offset..self.offset + n];
         let dt = self.dt;
-        let mut scratch = self.scratch.lock().unwrap_or_else(|e| e.into_inner());
-        let ProductScratch {
-            weighted_velocity,
-            stress,
-        } = &mut *scratch;
+        let (mut weighted_velocity, stack) = stack.make_with(n, |_| Vector3::zeros());
+        let (mut stress, _) = stack.make_with(n, |_| Matrix3::zeros());
         weighted_velocity
             .par_iter_mut()
             .zip(vs.par_iter().zip(t.volume.par_iter()))
@@ -291,7 +277,7 @@ impl Block for ElasticityBlock {
         out[self.offset..self.offset + n]
             .par_iter_mut()
             .enumerate()
-            .for_each(|(i, o)| *o += self.force(stress, i));
+            .for_each(|(i, o)| *o += self.force(&stress, i));
     }
 
     fn add_rhs(&self, out: &mut [Vector3<f64>]) {

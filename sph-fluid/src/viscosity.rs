@@ -15,7 +15,7 @@
 
 use rayon::prelude::*;
 use sph_core::block::{
-    add_streamed_product, AnisoScale, Block, BlockEntry, PairCoefficient, PairRows,
+    add_streamed_product, AnisoScale, Block, BlockEntry, MemStack, PairCoefficient, PairRows,
 };
 use sph_core::context::StepContext;
 use sph_core::{Matrix3, Vector3};
@@ -104,7 +104,7 @@ impl Block for ViscosityBlock {
         "viscosity"
     }
 
-    fn add_product(&self, v: &[Vector3<f64>], out: &mut [Vector3<f64>]) {
+    fn add_product_in(&self, v: &[Vector3<f64>], out: &mut [Vector3<f64>], _: &mut MemStack) {
         self.rows.add_product(v, out);
     }
 
@@ -212,7 +212,7 @@ impl Block for BoundaryViscosityBlock {
         "boundary viscosity"
     }
 
-    fn add_product(&self, v: &[Vector3<f64>], out: &mut [Vector3<f64>]) {
+    fn add_product_in(&self, v: &[Vector3<f64>], out: &mut [Vector3<f64>], _: &mut MemStack) {
         let first = self.first;
         out[first..first + self.diagonal.len()]
             .par_iter_mut()

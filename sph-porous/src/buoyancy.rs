@@ -10,7 +10,7 @@
 //! and entries are zero.
 
 use rayon::prelude::*;
-use sph_core::block::{Block, BlockEntry};
+use sph_core::block::{Block, BlockEntry, MemStack};
 use sph_core::context::StepContext;
 use sph_core::{Matrix3, Vector3};
 
@@ -67,7 +67,7 @@ impl Block for BuoyancyBlock {
         "buoyancy"
     }
 
-    fn add_product(&self, _v: &[Vector3<f64>], _out: &mut [Vector3<f64>]) {}
+    fn add_product_in(&self, _: &[Vector3<f64>], _: &mut [Vector3<f64>], _: &mut MemStack) {}
 
     fn add_rhs(&self, out: &mut [Vector3<f64>]) {
         out[self.offset..self.offset + self.rhs.len()]

@@ -16,13 +16,10 @@
 //! `η > 1`), in `A` and in `b` alike, so that a saturated solid never repels
 //! fluid and the operator stays semi-definite.
 
-use crate::coupling::CouplingRows;
-use crate::pairs::FluidSolidPairs;
-use sph_core::block::{Block, BlockEntry, PairRows};
 use sph_core::context::{PorousFields, StepContext};
 use sph_core::kernel::CubicKernel;
 use sph_core::particles::ParticleSet;
-use sph_core::{Matrix3, Vector3};
+use sph_core::Vector3;
 
 /// What the capillary strength `c_is` of one pair reads.
 pub(crate) struct CapillaryTerm<'a> {
@@ -60,53 +57,5 @@ impl<'a> CapillaryTerm<'a> {
         let denominator = rho_i * self.porosity[i] + self.rho0[set.material[s] as usize];
         self.coefficient * falloff * (set.mass[i] + set.mass[s]) / denominator
             * self.kernel.w_vec(x)
-    }
-}
-
-/// The capillary block: operator part on both rows and its right-hand side.
-pub struct CapillaryBlock {
-    rows: CouplingRows,
-}
-
-impl CapillaryBlock {
-    /// Capillary action with the scene's `C` (`ctx.settings.adhesion`) and
-    /// `η` (`ctx.settings.adhesion_falloff`) at this step's `Δt`, over `pairs`.
-    pub fn new(ctx: &StepContext, fields: &PorousFields, pairs: &FluidSolidPairs) -> Self {
-        let capillary = CapillaryTerm::new(ctx, fields);
-        Self {
-            rows: CouplingRows::build(ctx, pairs, None, Some(&capillary)),
-        }
-    }
-
-    /// The fluid rows (slots `0..n_fluid`) and the solid rows of `A`.
-    pub fn rows(&self) -> (&PairRows, &PairRows) {
-        (&self.rows.fluid, &self.rows.solid)
-    }
-
-    /// Bytes held.
-    pub fn memory_bytes(&self) -> usize {
-        self.rows.memory_bytes()
-    }
-}
-
-impl Block for CapillaryBlock {
-    fn name(&self) -> &'static str {
-        "capillary"
-    }
-
-    fn add_product(&self, v: &[Vector3<f64>], out: &mut [Vector3<f64>]) {
-        self.rows.add_product(v, out);
-    }
-
-    fn add_rhs(&self, out: &mut [Vector3<f64>]) {
-        self.rows.add_rhs(out);
-    }
-
-    fn add_diagonal(&self, out: &mut [Matrix3<f64>]) {
-        self.rows.add_diagonal(out);
-    }
-
-    fn add_entries(&self, out: &mut Vec<BlockEntry>) {
-        self.rows.add_entries(out);
     }
 }

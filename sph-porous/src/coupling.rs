@@ -7,15 +7,15 @@
 //! (capillary `c_is`, drag `a_is`; either may be absent), computed once in
 //! fluid-row order and gathered for the solid rows (see [`FluidSolidPairs`]).
 //! The capillary right-hand side `∓ c_is x_is` is summed from the same
-//! numbers. The fused [`PorousCouplingBlock`] is exactly the sum of
-//! [`crate::DragBlock`] and [`crate::CapillaryBlock`], with half their
+//! numbers. One [`CouplingBlock`] holds drag, capillary action or both;
+//! the fused one is exactly the sum of the other two, with half their
 //! storage and one pass over the pairs per product instead of two.
 
 use crate::capillary::CapillaryTerm;
 use crate::drag::DragTerm;
 use crate::pairs::FluidSolidPairs;
 use rayon::prelude::*;
-use sph_core::block::{Block, BlockEntry, PairCoefficient, PairRows, PairScale};
+use sph_core::block::{Block, BlockEntry, MemStack, PairCoefficient, PairRows, PairScale};
 use sph_core::context::{PorousFields, StepContext};
 use sph_core::{Matrix3, Vector3};
 
@@ -104,21 +104,46 @@ impl CouplingRows {
     }
 }
 
-/// Drag and capillary action in one block (named `"drag+capillary"`):
-/// `K_is = Δt c_is I + a_is x_is x_isᵀ` per pair and the capillary
-/// right-hand side. Equal to [`crate::DragBlock`] plus [`crate::CapillaryBlock`].
-pub struct PorousCouplingBlock {
+/// A fluid-solid pair coupling block: drag (`"drag"`), capillary action
+/// (`"capillary"`), or both in one (`"drag+capillary"`, `K_is = Δt c_is I +
+/// a_is x_is x_isᵀ` per pair and the capillary right-hand side, exactly the
+/// sum of the other two).
+pub struct CouplingBlock {
+    name: &'static str,
     rows: CouplingRows,
 }
 
-impl PorousCouplingBlock {
-    /// Drag (`ctx.settings.drag`) and capillary action (`adhesion`,
-    /// `adhesion_falloff`) over `pairs`.
-    pub fn new(ctx: &StepContext, fields: &PorousFields, pairs: &FluidSolidPairs) -> Self {
+impl CouplingBlock {
+    /// Drag with the scene's `μ_por` (`ctx.settings.drag`) over `pairs`.
+    pub fn drag(ctx: &StepContext, fields: &PorousFields, pairs: &FluidSolidPairs) -> Self {
+        let drag = DragTerm::new(ctx, fields);
+        Self::build("drag", ctx, pairs, Some(&drag), None)
+    }
+
+    /// Capillary action with the scene's `C` (`ctx.settings.adhesion`) and
+    /// `η` (`ctx.settings.adhesion_falloff`) at this step's `Δt`, over `pairs`.
+    pub fn capillary(ctx: &StepContext, fields: &PorousFields, pairs: &FluidSolidPairs) -> Self {
+        let capillary = CapillaryTerm::new(ctx, fields);
+        Self::build("capillary", ctx, pairs, None, Some(&capillary))
+    }
+
+    /// Drag and capillary action in one block over `pairs`.
+    pub fn fused(ctx: &StepContext, fields: &PorousFields, pairs: &FluidSolidPairs) -> Self {
         let drag = DragTerm::new(ctx, fields);
         let capillary = CapillaryTerm::new(ctx, fields);
+        Self::build("drag+capillary", ctx, pairs, Some(&drag), Some(&capillary))
+    }
+
+    fn build(
+        name: &'static str,
+        ctx: &StepContext,
+        pairs: &FluidSolidPairs,
+        drag: Option<&DragTerm>,
+        capillary: Option<&CapillaryTerm>,
+    ) -> Self {
         Self {
-            rows: CouplingRows::build(ctx, pairs, Some(&drag), Some(&capillary)),
+            name,
+            rows: CouplingRows::build(ctx, pairs, drag, capillary),
         }
     }
 
@@ -133,12 +158,12 @@ impl PorousCouplingBlock {
     }
 }
 
-impl Block for PorousCouplingBlock {
+impl Block for CouplingBlock {
     fn name(&self) -> &'static str {
-        "drag+capillary"
+        self.name
     }
 
-    fn add_product(&self, v: &[Vector3<f64>], out: &mut [Vector3<f64>]) {
+    fn add_product_in(&self, v: &[Vector3<f64>], out: &mut [Vector3<f64>], _: &mut MemStack) {
         self.rows.add_product(v, out);
     }
 

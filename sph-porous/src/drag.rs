@@ -11,13 +11,10 @@
 //! number (`f_s = K_is (v_i - v_s)`): the block is symmetric, negative
 //! semi-definite and conserves linear and angular momentum.
 
-use crate::coupling::CouplingRows;
-use crate::pairs::FluidSolidPairs;
-use sph_core::block::{Block, BlockEntry, PairRows};
 use sph_core::context::{PorousFields, StepContext};
 use sph_core::kernel::CubicKernel;
 use sph_core::particles::ParticleSet;
-use sph_core::{Matrix3, Vector3};
+use sph_core::Vector3;
 
 /// `d` of the Weiler et al. 2018 kernel form in 3D (as for viscosity).
 pub const DRAG_DIMENSION_FACTOR: f64 = 10.0;
@@ -54,48 +51,5 @@ impl<'a> DragTerm<'a> {
         let rho0_s = self.rho0[set.material[s] as usize];
         self.scale * set.mass[i] * set.mass[s] / (rho0_s * rho_i * self.porosity[i])
             * self.kernel.viscous_weight(x)
-    }
-}
-
-/// The drag block: fluid rows and solid rows of the same pair coefficients.
-pub struct DragBlock {
-    rows: CouplingRows,
-}
-
-impl DragBlock {
-    /// Drag with the scene's `μ_por` (`ctx.settings.drag`) over `pairs`.
-    pub fn new(ctx: &StepContext, fields: &PorousFields, pairs: &FluidSolidPairs) -> Self {
-        let drag = DragTerm::new(ctx, fields);
-        Self {
-            rows: CouplingRows::build(ctx, pairs, Some(&drag), None),
-        }
-    }
-
-    /// The fluid rows (slots `0..n_fluid`) and the solid rows.
-    pub fn rows(&self) -> (&PairRows, &PairRows) {
-        (&self.rows.fluid, &self.rows.solid)
-    }
-
-    /// Bytes held.
-    pub fn memory_bytes(&self) -> usize {
-        self.rows.memory_bytes()
-    }
-}
-
-impl Block for DragBlock {
-    fn name(&self) -> &'static str {
-        "drag"
-    }
-
-    fn add_product(&self, v: &[Vector3<f64>], out: &mut [Vector3<f64>]) {
-        self.rows.add_product(v, out);
-    }
-
-    fn add_diagonal(&self, out: &mut [Matrix3<f64>]) {
-        self.rows.add_diagonal(out);
-    }
-
-    fn add_entries(&self, out: &mut Vec<BlockEntry>) {
-        self.rows.add_entries(out);
     }
 }

@@ -11,9 +11,9 @@
 //! [`porous_blocks`] gives every porous block the scene needs (coupled mode),
 //! or [`coupling_blocks`] (drag and capillary, for the split mode's explicit
 //! evaluation) and [`buoyancy_block`] separately. Drag and capillary share
-//! one [`FluidSolidPairs`] per call; a scene with both gets them fused in one
-//! [`PorousCouplingBlock`] (the same operator and right-hand side, one pass
-//! over the pairs per product instead of two).
+//! one [`FluidSolidPairs`] per call and are one [`CouplingBlock`] type; a
+//! scene with both gets them fused in one block (the same operator and
+//! right-hand side, one pass over the pairs per product instead of two).
 
 pub mod buoyancy;
 pub mod capillary;
@@ -23,9 +23,8 @@ pub mod fields;
 pub mod pairs;
 
 pub use buoyancy::BuoyancyBlock;
-pub use capillary::CapillaryBlock;
-pub use coupling::PorousCouplingBlock;
-pub use drag::{DragBlock, DRAG_DIMENSION_FACTOR};
+pub use coupling::CouplingBlock;
+pub use drag::DRAG_DIMENSION_FACTOR;
 pub use fields::{needs_porous_fields, porous_fields, porous_fields_for, POROSITY_FLOOR};
 pub use pairs::FluidSolidPairs;
 pub use sph_core::context::PorousFields;
@@ -50,9 +49,8 @@ pub fn porous_blocks(ctx: &StepContext) -> Vec<Box<dyn Block>> {
 
 /// The drag and capillary blocks this step needs (those with an operator
 /// part), built over one shared [`FluidSolidPairs`]: one fused
-/// [`PorousCouplingBlock`] (`"drag+capillary"`) when both `μ_por > 0` and
-/// `C > 0`, else the one of [`DragBlock`] / [`CapillaryBlock`] that is
-/// needed. Empty without fluid, without solids, without `ctx.porous`, or when
+/// [`CouplingBlock`] (`"drag+capillary"`) when both `μ_por > 0` and
+/// `C > 0`, else the drag or the capillary one that is needed. Empty without fluid, without solids, without `ctx.porous`, or when
 /// `μ_por = 0` and `C = 0`.
 pub fn coupling_blocks(ctx: &StepContext) -> Vec<Box<dyn Block>> {
     let Some(fields) = ctx.porous else {
@@ -66,9 +64,9 @@ pub fn coupling_blocks(ctx: &StepContext) -> Vec<Box<dyn Block>> {
         (drag, capillary) => {
             let pairs = FluidSolidPairs::from_context(ctx);
             match (drag, capillary) {
-                (true, true) => Box::new(PorousCouplingBlock::new(ctx, fields, &pairs)),
-                (true, false) => Box::new(DragBlock::new(ctx, fields, &pairs)),
-                _ => Box::new(CapillaryBlock::new(ctx, fields, &pairs)),
+                (true, true) => Box::new(CouplingBlock::fused(ctx, fields, &pairs)),
+                (true, false) => Box::new(CouplingBlock::drag(ctx, fields, &pairs)),
+                _ => Box::new(CouplingBlock::capillary(ctx, fields, &pairs)),
             }
         }
     };
@@ -88,10 +86,10 @@ pub fn separate_coupling_blocks(ctx: &StepContext) -> Vec<Box<dyn Block>> {
     }
     let pairs = FluidSolidPairs::from_context(ctx);
     if drag {
-        blocks.push(Box::new(DragBlock::new(ctx, fields, &pairs)));
+        blocks.push(Box::new(CouplingBlock::drag(ctx, fields, &pairs)));
     }
     if capillary {
-        blocks.push(Box::new(CapillaryBlock::new(ctx, fields, &pairs)));
+        blocks.push(Box::new(CouplingBlock::capillary(ctx, fields, &pairs)));
     }
     blocks
 }
@@ -101,7 +99,7 @@ pub fn separate_coupling_blocks(ctx: &StepContext) -> Vec<Box<dyn Block>> {
 pub fn drag_block(ctx: &StepContext) -> Option<Box<dyn Block>> {
     let fields = ctx.porous?;
     (has_both_phases(ctx) && needs_drag(ctx)).then(|| {
-        Box::new(DragBlock::new(
+        Box::new(CouplingBlock::drag(
             ctx,
             fields,
             &FluidSolidPairs::from_context(ctx),
@@ -114,7 +112,7 @@ pub fn drag_block(ctx: &StepContext) -> Option<Box<dyn Block>> {
 pub fn capillary_block(ctx: &StepContext) -> Option<Box<dyn Block>> {
     let fields = ctx.porous?;
     (has_both_phases(ctx) && needs_capillary(ctx)).then(|| {
-        Box::new(CapillaryBlock::new(
+        Box::new(CouplingBlock::capillary(
             ctx,
             fields,
             &FluidSolidPairs::from_context(ctx),

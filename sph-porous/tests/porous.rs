@@ -204,16 +204,16 @@ impl Fixture {
         self.particles.n_dynamic()
     }
 
-    fn drag(&self) -> DragBlock {
-        DragBlock::new(
+    fn drag(&self) -> CouplingBlock {
+        CouplingBlock::drag(
             &self.ctx(),
             &self.fields,
             &FluidSolidPairs::from_context(&self.ctx()),
         )
     }
 
-    fn capillary(&self) -> CapillaryBlock {
-        CapillaryBlock::new(
+    fn capillary(&self) -> CouplingBlock {
+        CouplingBlock::capillary(
             &self.ctx(),
             &self.fields,
             &FluidSolidPairs::from_context(&self.ctx()),
@@ -411,7 +411,7 @@ fn solid_rows_are_the_transpose_of_the_fluid_rows() {
     let ns = f.particles.n_solid();
     let drag = f.drag();
     let capillary = f.capillary();
-    let fused = PorousCouplingBlock::new(
+    let fused = CouplingBlock::fused(
         &f.ctx(),
         &f.fields,
         &FluidSolidPairs::from_context(&f.ctx()),
@@ -520,7 +520,8 @@ fn capillary_falls_off_with_saturation() {
             adhesion_falloff: falloff,
             ..f.settings.clone()
         };
-        let block = CapillaryBlock::new(&f.ctx_with(&settings, Some(&fields)), &fields, &pairs);
+        let block =
+            CouplingBlock::capillary(&f.ctx_with(&settings, Some(&fields)), &fields, &pairs);
         (
             rhs(&block, f.n()),
             product(&block, &f.particles.dynamic.velocity),
@@ -950,15 +951,15 @@ fn timing_at_scale() {
         particles.n_solid(),
         pairs.len()
     );
-    time("DragBlock::new", &mut || {
-        drop(DragBlock::new(&ctx, &fields, &pairs))
+    time("CouplingBlock::drag", &mut || {
+        drop(CouplingBlock::drag(&ctx, &fields, &pairs))
     });
-    time("CapillaryBlock::new", &mut || {
-        drop(CapillaryBlock::new(&ctx, &fields, &pairs))
+    time("CouplingBlock::capillary", &mut || {
+        drop(CouplingBlock::capillary(&ctx, &fields, &pairs))
     });
     time("BuoyancyBlock::new", &mut || drop(BuoyancyBlock::new(&ctx)));
-    time("PorousCouplingBlock::new", &mut || {
-        drop(PorousCouplingBlock::new(&ctx, &fields, &pairs))
+    time("CouplingBlock::fused", &mut || {
+        drop(CouplingBlock::fused(&ctx, &fields, &pairs))
     });
     time("porous_blocks (fused + buoyancy)", &mut || {
         drop(porous_blocks(&ctx))

@@ -8,14 +8,9 @@
 //! measure `‖r‖ / ‖Δt (A v + b)‖` of docs/model.md §3. The measure of the
 //! reference implementation, `‖r‖ / ‖M v + Δt b‖`, is reported beside it.
 
-use crate::operator::{as_scalars, as_scalars_mut, SystemOperator};
+use crate::operator::SystemOperator;
 use crate::precond::{ForceDiagonal, Preconditioner, PreconditionerKind};
 use faer::dyn_stack::{MemBuffer, MemStack, StackReq};
-use faer::matrix_free::conjugate_gradient::{
-    conjugate_gradient, conjugate_gradient_scratch, CgError, CgParams,
-};
-use faer::matrix_free::InitialGuessStatus;
-use faer::{ColRef, MatMut, Par};
 use rayon::prelude::*;
 use sph_core::reduce::{add_partials, sum_by, CHUNK};
 use sph_core::Vector3;
@@ -87,6 +82,7 @@ pub enum CgEngine {
     Fused,
     /// faer's `matrix_free::conjugate_gradient` through `LinOp`: kept as the
     /// independent implementation the fused one is checked against.
+    #[cfg(feature = "cross-check")]
     Faer,
 }
 
@@ -101,7 +97,7 @@ pub fn solve_change(
 ) -> Result<CgReport, CgFailure> {
     let mut fresh = ForceDiagonal::default();
     let mut residual = rhs.to_vec();
-    let mut buffer = MemBuffer::new(solve_scratch(op.slots()));
+    let mut buffer = MemBuffer::new(solve_scratch(op));
     solve_change_with(
         op,
         &mut residual,
@@ -114,10 +110,13 @@ pub fn solve_change(
     )
 }
 
-/// The scratch [`solve_change_with`] takes from its stack for a system of
-/// `slots` slots: two slot vectors (the product and the search direction).
-pub fn solve_scratch(slots: usize) -> StackReq {
-    StackReq::new::<Vector3<f64>>(slots).array(2)
+/// The scratch [`solve_change_with`] takes from its stack for `op`: two
+/// slot vectors (the product and the search direction), then the product's
+/// own ([`SystemOperator::product_scratch`]).
+pub fn solve_scratch(op: &SystemOperator) -> StackReq {
+    StackReq::new::<Vector3<f64>>(op.slots())
+        .array(2)
+        .and(op.product_scratch())
 }
 
 /// [`solve_change`] with the preconditioner built from `diagonal`, whose
@@ -168,6 +167,7 @@ pub fn solve_change_with(
             settings.max_iterations,
             stack,
         ),
+        #[cfg(feature = "cross-check")]
         CgEngine::Faer => faer_pcg(op, &precond, rhs, delta, settings, floor),
     }
     .ok_or(CgFailure::NotPositiveDefinite {
@@ -210,7 +210,7 @@ fn fused_pcg(
     // r = rhs - op δ (no product for a zero start), in the right-hand side's place.
     let residual = rhs;
     if delta.par_iter().any(|d| *d != Vector3::zeros()) {
-        op.apply_slots(delta, &mut product);
+        op.apply_slots_dot(delta, &mut product, stack);
         residual
             .par_iter_mut()
             .zip(product.par_iter())
@@ -219,7 +219,7 @@ fn fused_pcg(
     // z = P⁻¹ r is not stored: the passes that need it apply P⁻¹ to r
     // again (one slot's block read instead of a vector's, and one vector
     // less held while the CG runs, the step's memory peak).
-    let (mut direction, _) = stack.make_with(slots, |_| Vector3::zeros());
+    let (mut direction, stack) = stack.make_with(slots, |_| Vector3::zeros());
     let partials: Vec<[f64; 2]> = direction
         .par_chunks_mut(CHUNK)
         .zip(residual.par_chunks(CHUNK))
@@ -237,7 +237,7 @@ fn fused_pcg(
     let [mut rr, mut rz] = add_partials(&partials);
     let mut iterations = 0;
     while rr.sqrt() > stop && iterations < max_iterations {
-        let curvature = op.apply_slots_dot(&direction, &mut product);
+        let curvature = op.apply_slots_dot(&direction, &mut product, stack);
         if !(curvature > 0.0 && curvature.is_finite()) {
             return None;
         }
@@ -281,6 +281,7 @@ fn fused_pcg(
 
 /// The same solve by faer's CG (relative tolerance on `‖rhs‖`, absolute
 /// `floor`).
+#[cfg(feature = "cross-check")]
 fn faer_pcg(
     op: &SystemOperator,
     precond: &Preconditioner,
@@ -289,6 +290,12 @@ fn faer_pcg(
     settings: &CgSettings,
     floor: f64,
 ) -> Option<CgOutcome> {
+    use crate::operator::{as_scalars, as_scalars_mut};
+    use faer::matrix_free::conjugate_gradient::{
+        conjugate_gradient, conjugate_gradient_scratch, CgError, CgParams,
+    };
+    use faer::matrix_free::InitialGuessStatus;
+    use faer::{ColRef, MatMut, Par};
     let n = 3 * op.slots();
     let params = CgParams {
         // Always `MaybeNonZero`: faer 0.24's CG leaves its residual

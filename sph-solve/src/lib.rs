@@ -5,8 +5,11 @@
 //! pressure solve of `sph-fluid` (§4, §5).
 //!
 //! Depends on `sph-core` and the physics crates; nothing depends on it but
-//! the command line and the tests.
+//! the command line and the tests. The `cross-check` feature (the tests
+//! crate's) adds what only tests use: the operator assembled as a sparse
+//! matrix (`assemble`) and faer's CG beside the fused one.
 
+#[cfg(feature = "cross-check")]
 pub mod assemble;
 pub mod cg;
 pub mod checkpoint;

@@ -5,7 +5,7 @@
 //! of the input are ignored) and their rows reduce to `m_k x_k`, so the
 //! operator stays symmetric and the solver leaves their change at zero.
 
-use faer::dyn_stack::{MemStack, StackReq};
+use faer::dyn_stack::{MemBuffer, MemStack, StackReq};
 use faer::matrix_free::LinOp;
 use faer::reborrow::{Reborrow, ReborrowMut};
 use faer::{MatMut, MatRef, Par};
@@ -13,7 +13,6 @@ use rayon::prelude::*;
 use sph_core::block::Block;
 use sph_core::reduce::{add_partials, CHUNK};
 use sph_core::{Matrix3, Vector3};
-use std::sync::Mutex;
 
 /// `M - Δt Σ_blocks A_block` over all dynamic particle slots.
 pub struct SystemOperator<'a> {
@@ -23,8 +22,6 @@ pub struct SystemOperator<'a> {
     pub dt: f64,
     /// Fixed slots, if any (None also when none of the given slots is fixed).
     pub fixed: Option<&'a [bool]>,
-    /// Scratch for the input with the fixed slots zeroed (only with fixed slots).
-    masked: Mutex<Vec<Vector3<f64>>>,
 }
 
 impl std::fmt::Debug for SystemOperator<'_> {
@@ -49,16 +46,23 @@ impl<'a> SystemOperator<'a> {
     ) -> Self {
         // Without a fixed slot the product needs no masked copy of its input.
         let fixed = fixed.filter(|f| f.par_iter().any(|&x| x));
-        let masked = match fixed {
-            Some(_) => vec![Vector3::zeros(); mass.len()],
-            None => Vec::new(),
-        };
         Self {
             blocks,
             mass,
             dt,
             fixed,
-            masked: Mutex::new(masked),
+        }
+    }
+
+    /// The scratch a product takes from its stack: the largest of the
+    /// blocks', after a copy of the input with the fixed slots zeroed
+    /// (where there are fixed slots).
+    pub fn product_scratch(&self) -> StackReq {
+        let blocks: Vec<StackReq> = self.blocks.iter().map(|b| b.product_scratch()).collect();
+        let blocks = StackReq::any_of(&blocks);
+        match self.fixed {
+            Some(_) => StackReq::new::<Vector3<f64>>(self.slots()).and(blocks),
+            None => blocks,
         }
     }
 
@@ -71,36 +75,50 @@ impl<'a> SystemOperator<'a> {
         self.fixed.is_some_and(|f| f[k])
     }
 
-    /// `out = A x` summed over blocks, with fixed columns removed.
-    pub fn force_product(&self, x: &[Vector3<f64>], out: &mut [Vector3<f64>]) {
+    /// `out = A x` summed over blocks, with fixed columns removed, with
+    /// scratch from `stack` ([`SystemOperator::product_scratch`]).
+    pub fn force_product(
+        &self,
+        x: &[Vector3<f64>],
+        out: &mut [Vector3<f64>],
+        stack: &mut MemStack,
+    ) {
         out.par_iter_mut().for_each(|o| *o = Vector3::zeros());
         match self.fixed {
             Some(fixed) => {
-                let mut masked = self.masked.lock().unwrap_or_else(|e| e.into_inner());
+                let (mut masked, stack) = stack.make_with(x.len(), |_| Vector3::zeros());
                 masked.par_iter_mut().enumerate().for_each(|(k, m)| {
                     *m = if fixed[k] { Vector3::zeros() } else { x[k] };
                 });
                 for b in self.blocks {
-                    b.add_product(&masked, out);
+                    b.add_product_in(&masked, out, stack);
                 }
             }
             None => {
                 for b in self.blocks {
-                    b.add_product(x, out);
+                    b.add_product_in(x, out, stack);
                 }
             }
         }
     }
 
-    /// `out = (M - Δt A) x`.
+    /// `out = (M - Δt A) x`, with scratch of its own (for a product outside
+    /// a solver loop).
     pub fn apply_slots(&self, x: &[Vector3<f64>], out: &mut [Vector3<f64>]) {
-        self.apply_slots_dot(x, out);
+        let mut buffer = MemBuffer::new(self.product_scratch());
+        self.apply_slots_dot(x, out, MemStack::new(&mut buffer));
     }
 
     /// `out = (M - Δt A) x`, and `x · out` summed chunk by chunk in a fixed
-    /// order, in the same pass (a CG iteration's product and curvature).
-    pub fn apply_slots_dot(&self, x: &[Vector3<f64>], out: &mut [Vector3<f64>]) -> f64 {
-        self.force_product(x, out);
+    /// order, in the same pass (a CG iteration's product and curvature),
+    /// with scratch from `stack` ([`SystemOperator::product_scratch`]).
+    pub fn apply_slots_dot(
+        &self,
+        x: &[Vector3<f64>],
+        out: &mut [Vector3<f64>],
+        stack: &mut MemStack,
+    ) -> f64 {
+        self.force_product(x, out, stack);
         let dt = self.dt;
         let partials: Vec<[f64; 1]> = out
             .par_chunks_mut(CHUNK)
@@ -208,7 +226,7 @@ pub(crate) fn for_each_column(
 
 impl LinOp<f64> for SystemOperator<'_> {
     fn apply_scratch(&self, _rhs_ncols: usize, _par: Par) -> StackReq {
-        StackReq::EMPTY
+        self.product_scratch()
     }
 
     fn nrows(&self) -> usize {
@@ -219,8 +237,10 @@ impl LinOp<f64> for SystemOperator<'_> {
         3 * self.slots()
     }
 
-    fn apply(&self, out: MatMut<'_, f64>, rhs: MatRef<'_, f64>, _par: Par, _stack: &mut MemStack) {
-        for_each_column(out, rhs, |x, y| self.apply_slots(x, y));
+    fn apply(&self, out: MatMut<'_, f64>, rhs: MatRef<'_, f64>, _par: Par, stack: &mut MemStack) {
+        for_each_column(out, rhs, |x, y| {
+            self.apply_slots_dot(x, y, stack);
+        });
     }
 
     fn conj_apply(

@@ -684,7 +684,7 @@ impl Simulation {
         let op = SystemOperator::new(blocks, &set.mass, dt, Some(excluded));
         let v0 = &set.velocity;
         let n = v0.len();
-        let stack = self.workspace.stack(nonpressure_scratch(n));
+        let stack = self.workspace.stack(nonpressure_scratch(&op));
         let (mut rhs, stack) = stack.make_with(n, |_| Vector3::zeros());
         let momentum = right_hand_side(blocks, extra_force, excluded, set, dt, &mut rhs, stack);
         let settings = CgSettings {
@@ -1036,13 +1036,16 @@ fn pressure_scratch(n: usize) -> StackReq {
     ])
 }
 
-/// The scratch of a non-pressure solve over `slots` slots: the right-hand
-/// side, then the product and the known forces it is made from, or the CG's
-/// vectors ([`solve_scratch`]).
-fn nonpressure_scratch(slots: usize) -> StackReq {
+/// The scratch of a non-pressure solve of `op`: the right-hand side, then
+/// the product and the known forces it is made from (with the product's
+/// own scratch), or the CG's vectors ([`solve_scratch`]).
+fn nonpressure_scratch(op: &SystemOperator) -> StackReq {
+    let slots = op.slots();
     StackReq::new::<Vector3<f64>>(slots).and(StackReq::any_of(&[
-        StackReq::new::<Vector3<f64>>(slots).array(2),
-        solve_scratch(slots),
+        StackReq::new::<Vector3<f64>>(slots)
+            .array(2)
+            .and(op.product_scratch()),
+        solve_scratch(op),
     ]))
 }
 
@@ -1061,9 +1064,9 @@ fn right_hand_side(
 ) -> f64 {
     let v0 = &set.velocity;
     let (mut product, stack) = stack.make_with(v0.len(), |_| Vector3::zeros());
-    let (mut known, _) = stack.make_with(v0.len(), |_| Vector3::zeros());
+    let (mut known, stack) = stack.make_with(v0.len(), |_| Vector3::zeros());
     for block in blocks {
-        block.add_product(v0, &mut product);
+        block.add_product_in(v0, &mut product, stack);
         block.add_rhs(&mut known);
     }
     if let Some(extra) = extra_force {

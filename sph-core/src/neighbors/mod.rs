@@ -1,9 +1,11 @@
 //! Neighbourhood search: neighbour lists in compressed rows, one interface,
-//! a uniform cell grid, a k-d tree (kiddo), brute force for tests, and
+//! a uniform cell grid, a k-d tree (kiddo; the `kdtree` feature, for tests
+//! and benches), brute force for tests, and
 //! lists reused across steps within a skin (kept packed by index gaps).
 
 mod brute;
 mod grid;
+#[cfg(any(test, feature = "kdtree"))]
 mod kdtree;
 mod list;
 mod morton;
@@ -14,6 +16,7 @@ mod verlet;
 
 pub use brute::BruteForce;
 pub use grid::UniformGrid;
+#[cfg(any(test, feature = "kdtree"))]
 pub use kdtree::KdTreeSearch;
 pub use list::{concat, offsets_of, NeighborList, SelectedPairs};
 pub use morton::morton_order;
@@ -47,6 +50,8 @@ pub trait NeighborSearch: Send + Sync {
 pub enum SearchKind {
     #[default]
     Grid,
+    /// kiddo's k-d tree (the `kdtree` feature: an independent check of the grid).
+    #[cfg(any(test, feature = "kdtree"))]
     KdTree,
     BruteForce,
 }
@@ -55,6 +60,7 @@ impl SearchKind {
     pub fn create(self) -> Box<dyn NeighborSearch> {
         match self {
             SearchKind::Grid => Box::new(UniformGrid::default()),
+            #[cfg(any(test, feature = "kdtree"))]
             SearchKind::KdTree => Box::new(KdTreeSearch::default()),
             SearchKind::BruteForce => Box::new(BruteForce::default()),
         }
