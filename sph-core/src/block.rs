@@ -6,6 +6,8 @@
 //! and columns in the global unknown vector ([`DofLayout`]) and provides its
 //! product, its right-hand side, its 3×3 diagonal (for preconditioning) and
 //! its entries (to assemble the same operator as a sparse matrix in tests).
+//! A force without an operator part is a [`KnownForce`]; [`Terms`] holds a
+//! system's blocks and known forces together.
 
 use crate::neighbors::{NeighborList, SelectedPairs};
 pub use dyn_stack::{MemBuffer, MemStack, StackReq};
@@ -86,6 +88,94 @@ pub trait Block: Send + Sync {
 
     /// Append every non-zero 3×3 entry of `A_block`.
     fn add_entries(&self, out: &mut Vec<BlockEntry>);
+}
+
+/// A force from known state alone, `f = b` with no operator part (buoyancy
+/// from the last step's pressure): it enters the right-hand side of the
+/// non-pressure system and neither its product nor its diagonal.
+pub trait KnownForce: Send + Sync {
+    /// Short name for timing tables and errors.
+    fn name(&self) -> &'static str;
+
+    /// `out += b` (indexed by [`DofLayout`] slot).
+    fn add_rhs(&self, out: &mut [Vector3<f64>]);
+}
+
+/// One of the [`Terms`], in the order their right-hand sides are summed.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum TermIndex {
+    Block(usize),
+    Force(usize),
+}
+
+/// The terms of one non-pressure system: the blocks, which the operator
+/// sums, and the known forces, which only the right-hand side sees. Both
+/// right-hand sides are summed in the order the terms were pushed, so that
+/// a force placed between two blocks is added between them.
+#[derive(Default)]
+pub struct Terms {
+    blocks: Vec<Box<dyn Block>>,
+    forces: Vec<Box<dyn KnownForce>>,
+    order: Vec<TermIndex>,
+}
+
+impl Terms {
+    pub fn push_block(&mut self, block: Box<dyn Block>) {
+        self.order.push(TermIndex::Block(self.blocks.len()));
+        self.blocks.push(block);
+    }
+
+    pub fn push_force(&mut self, force: Box<dyn KnownForce>) {
+        self.order.push(TermIndex::Force(self.forces.len()));
+        self.forces.push(force);
+    }
+
+    /// Append the terms of `other` after these.
+    pub fn append(&mut self, other: Terms) {
+        let (blocks, forces) = (self.blocks.len(), self.forces.len());
+        self.order.extend(other.order.into_iter().map(|t| match t {
+            TermIndex::Block(i) => TermIndex::Block(blocks + i),
+            TermIndex::Force(i) => TermIndex::Force(forces + i),
+        }));
+        self.blocks.extend(other.blocks);
+        self.forces.extend(other.forces);
+    }
+
+    /// The blocks, in the order they were pushed.
+    pub fn blocks(&self) -> &[Box<dyn Block>] {
+        &self.blocks
+    }
+
+    /// The known forces, in the order they were pushed.
+    pub fn forces(&self) -> &[Box<dyn KnownForce>] {
+        &self.forces
+    }
+
+    /// No block and no force.
+    pub fn is_empty(&self) -> bool {
+        self.order.is_empty()
+    }
+
+    /// Every term's name, in order.
+    pub fn names(&self) -> Vec<&'static str> {
+        self.order
+            .iter()
+            .map(|&t| match t {
+                TermIndex::Block(i) => self.blocks[i].name(),
+                TermIndex::Force(i) => self.forces[i].name(),
+            })
+            .collect()
+    }
+
+    /// `out += Σ b` over every block and force, in order.
+    pub fn add_rhs(&self, out: &mut [Vector3<f64>]) {
+        for &t in &self.order {
+            match t {
+                TermIndex::Block(i) => self.blocks[i].add_rhs(out),
+                TermIndex::Force(i) => self.forces[i].add_rhs(out),
+            }
+        }
+    }
 }
 
 /// The coefficient of one pair: `K = iso·I + aniso·x xᵀ`, symmetric positive
@@ -631,6 +721,51 @@ mod tests {
         assert_eq!(a, b);
         // The shared rows hold no index of their own.
         assert!(shared.memory_bytes() + 4 * own.pairs() <= own.memory_bytes());
+    }
+
+    /// A block whose only part is a right-hand side of one value per slot.
+    struct Constant(&'static str, f64);
+
+    impl Block for Constant {
+        fn name(&self) -> &'static str {
+            self.0
+        }
+        fn add_product_in(&self, _: &[Vector3<f64>], _: &mut [Vector3<f64>], _: &mut MemStack) {}
+        fn add_rhs(&self, out: &mut [Vector3<f64>]) {
+            out.iter_mut().for_each(|o| o.x += self.1);
+        }
+        fn add_diagonal(&self, _: &mut [Matrix3<f64>]) {}
+        fn add_entries(&self, _: &mut Vec<BlockEntry>) {}
+    }
+
+    impl KnownForce for Constant {
+        fn name(&self) -> &'static str {
+            self.0
+        }
+        fn add_rhs(&self, out: &mut [Vector3<f64>]) {
+            out.iter_mut().for_each(|o| o.x += self.1);
+        }
+    }
+
+    #[test]
+    fn terms_sum_their_right_hand_sides_in_the_order_they_were_pushed() {
+        // 1 + 2⁵³ rounds to 2⁵³: summed in the order pushed the 1 is lost,
+        // summed blocks first (1 - 2⁵³ is exact) it is not.
+        let mut terms = Terms::default();
+        terms.push_block(Box::new(Constant("a", 1.0)));
+        terms.push_force(Box::new(Constant("f", 9007199254740992.0)));
+        let mut tail = Terms::default();
+        tail.push_block(Box::new(Constant("b", -9007199254740992.0)));
+        tail.push_force(Box::new(Constant("g", 3.0)));
+        terms.append(tail);
+        assert_eq!(terms.names(), ["a", "f", "b", "g"]);
+        let blocks: Vec<_> = terms.blocks().iter().map(|b| b.name()).collect();
+        let forces: Vec<_> = terms.forces().iter().map(|f| f.name()).collect();
+        assert_eq!((blocks, forces), (vec!["a", "b"], vec!["f", "g"]));
+        let mut out = vec![Vector3::zeros(); 2];
+        terms.add_rhs(&mut out);
+        assert_eq!(out, vec![Vector3::new(3.0, 0.0, 0.0); 2]);
+        assert!(!terms.is_empty() && Terms::default().is_empty());
     }
 
     #[test]

@@ -16,5 +16,6 @@ pub use explicit_viscosity::ExplicitViscosity;
 pub use pressure::{PressureReport, PressureScratch, PressureSettings};
 pub use pressure_pairs::{PairData, PressurePairs};
 pub use viscosity::{
-    viscosity_blocks, viscous_blocks, viscous_forces, BoundaryViscosityBlock, ViscosityBlock,
+    needs_viscosity, viscosity_blocks, viscous_blocks, viscous_forces, BoundaryViscosityBlock,
+    ViscosityBlock,
 };

@@ -245,6 +245,18 @@ impl Block for BoundaryViscosityBlock {
     }
 }
 
+/// Whether the scene may need a viscosity block: fluid particles and a
+/// fluid material with a viscosity among them or against boundaries (the
+/// blocks are built only for the materials the particles use).
+pub fn needs_viscosity(ctx: &StepContext) -> bool {
+    let boundary = !ctx.particles.boundary.is_empty();
+    ctx.particles.n_fluid > 0
+        && ctx.materials.iter().any(|m| {
+            m.fluid_params()
+                .is_some_and(|f| f.viscosity > 0.0 || (boundary && f.boundary_viscosity > 0.0))
+        })
+}
+
 /// The viscosity blocks the fluid needs: none when no fluid material is viscous.
 pub fn viscosity_blocks(ctx: &StepContext) -> Vec<Box<dyn Block>> {
     let StepContext {

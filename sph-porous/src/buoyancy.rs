@@ -6,23 +6,23 @@
 //! (`particles.dynamic.pressure`). In the pressure solve a fluid particle `j`
 //! next to a solid `s` feels `-m_j p̃_j (1-φ⁰_s) V⁰ ∇W_js` (since `f(s,j) = 0`,
 //! fluid pressure only pushes fluid); this block is its exact reaction on the
-//! solid, applied one step late. It has no operator part: product, diagonal
-//! and entries are zero.
+//! solid, applied one step late. It has no operator part: a
+//! [`KnownForce`], seen by the right-hand side alone.
 
 use rayon::prelude::*;
-use sph_core::block::{Block, BlockEntry, MemStack};
+use sph_core::block::KnownForce;
 use sph_core::context::StepContext;
-use sph_core::{Matrix3, Vector3};
+use sph_core::Vector3;
 
 /// The buoyancy right-hand side on the solid rows.
-pub struct BuoyancyBlock {
+pub struct BuoyancyForce {
     /// Slot of the first solid particle.
     offset: usize,
     /// `b_s` per solid particle.
     rhs: Vec<Vector3<f64>>,
 }
 
-impl BuoyancyBlock {
+impl BuoyancyForce {
     /// Buoyancy from the fluid pressures stored in `ctx.particles`.
     pub fn new(ctx: &StepContext) -> Self {
         let StepContext {
@@ -62,12 +62,10 @@ impl BuoyancyBlock {
     }
 }
 
-impl Block for BuoyancyBlock {
+impl KnownForce for BuoyancyForce {
     fn name(&self) -> &'static str {
         "buoyancy"
     }
-
-    fn add_product_in(&self, _: &[Vector3<f64>], _: &mut [Vector3<f64>], _: &mut MemStack) {}
 
     fn add_rhs(&self, out: &mut [Vector3<f64>]) {
         out[self.offset..self.offset + self.rhs.len()]
@@ -75,8 +73,4 @@ impl Block for BuoyancyBlock {
             .zip(self.rhs.par_iter())
             .for_each(|(o, b)| *o += b);
     }
-
-    fn add_diagonal(&self, _out: &mut [Matrix3<f64>]) {}
-
-    fn add_entries(&self, _out: &mut Vec<BlockEntry>) {}
 }

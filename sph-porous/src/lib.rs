@@ -8,9 +8,9 @@
 //!
 //! Per step: [`porous_fields`] (after the densities) gives the
 //! [`PorousFields`] that go into `StepContext::porous`; then
-//! [`porous_blocks`] gives every porous block the scene needs (coupled mode),
+//! [`porous_terms`] gives every porous term the scene needs (coupled mode),
 //! or [`coupling_blocks`] (drag and capillary, for the split mode's explicit
-//! evaluation) and [`buoyancy_block`] separately. Drag and capillary share
+//! evaluation) and [`buoyancy_force`] (a right-hand side only) separately. Drag and capillary share
 //! one [`FluidSolidPairs`] per call and are one [`CouplingBlock`] type; a
 //! scene with both gets them fused in one block (the same operator and
 //! right-hand side, one pass over the pairs per product instead of two).
@@ -22,14 +22,14 @@ pub mod drag;
 pub mod fields;
 pub mod pairs;
 
-pub use buoyancy::BuoyancyBlock;
+pub use buoyancy::BuoyancyForce;
 pub use coupling::CouplingBlock;
 pub use drag::DRAG_DIMENSION_FACTOR;
 pub use fields::{needs_porous_fields, porous_fields, porous_fields_for, POROSITY_FLOOR};
 pub use pairs::FluidSolidPairs;
 pub use sph_core::context::PorousFields;
 
-use sph_core::block::Block;
+use sph_core::block::{Block, KnownForce, Terms};
 use sph_core::context::StepContext;
 
 /// Whether the scene has both phases that porous coupling joins.
@@ -37,14 +37,30 @@ fn has_both_phases(ctx: &StepContext) -> bool {
     ctx.particles.n_fluid > 0 && ctx.particles.n_solid() > 0
 }
 
-/// Every porous block this step needs (docs/model.md §3): drag (`μ_por > 0`) and
-/// capillary (`C > 0`) as in [`coupling_blocks`], then buoyancy; none
+/// Every porous term this step needs (docs/model.md §3): drag (`μ_por > 0`)
+/// and capillary (`C > 0`) as in [`coupling_blocks`], then buoyancy; none
 /// without fluid or without solids. Drag and capillary need `ctx.porous` and
 /// are left out without it.
-pub fn porous_blocks(ctx: &StepContext) -> Vec<Box<dyn Block>> {
-    let mut blocks = coupling_blocks(ctx);
-    blocks.extend(buoyancy_block(ctx));
-    blocks
+pub fn porous_terms(ctx: &StepContext) -> Terms {
+    let mut terms = Terms::default();
+    for block in coupling_blocks(ctx) {
+        terms.push_block(block);
+    }
+    if let Some(force) = buoyancy_force(ctx) {
+        terms.push_force(force);
+    }
+    terms
+}
+
+/// Whether the scene needs the drag or the capillary block: both phases,
+/// and `μ_por > 0` or `C > 0` (they also need `ctx.porous` to be built).
+pub fn needs_coupling(ctx: &StepContext) -> bool {
+    has_both_phases(ctx) && (needs_drag(ctx) || needs_capillary(ctx))
+}
+
+/// Whether the scene needs buoyancy: fluid and solids.
+pub fn needs_buoyancy(ctx: &StepContext) -> bool {
+    has_both_phases(ctx)
 }
 
 /// The drag and capillary blocks this step needs (those with an operator
@@ -120,10 +136,10 @@ pub fn capillary_block(ctx: &StepContext) -> Option<Box<dyn Block>> {
     })
 }
 
-/// The buoyancy block (right-hand side only) when the scene has fluid and
+/// The buoyancy force (right-hand side only) when the scene has fluid and
 /// solids. It reads the previous step's fluid pressures, not `ctx.porous`.
-pub fn buoyancy_block(ctx: &StepContext) -> Option<Box<dyn Block>> {
-    has_both_phases(ctx).then(|| Box::new(BuoyancyBlock::new(ctx)) as Box<dyn Block>)
+pub fn buoyancy_force(ctx: &StepContext) -> Option<Box<dyn KnownForce>> {
+    needs_buoyancy(ctx).then(|| Box::new(BuoyancyForce::new(ctx)) as Box<dyn KnownForce>)
 }
 
 fn needs_drag(ctx: &StepContext) -> bool {

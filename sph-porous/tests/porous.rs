@@ -7,7 +7,7 @@
 use nalgebra::DMatrix;
 use rand::rngs::StdRng;
 use rand::{Rng, SeedableRng};
-use sph_core::block::{Block, BlockEntry};
+use sph_core::block::{Block, BlockEntry, KnownForce};
 use sph_core::context::{PorousFields, StepContext};
 use sph_core::kernel::CubicKernel;
 use sph_core::material::{Material, MaterialKind, Materials, SolidParams};
@@ -237,6 +237,13 @@ fn product(block: &dyn Block, v: &[Vector3<f64>]) -> Vec<Vector3<f64>> {
 fn rhs(block: &dyn Block, n: usize) -> Vec<Vector3<f64>> {
     let mut out = vec![Vector3::zeros(); n];
     block.add_rhs(&mut out);
+    out
+}
+
+/// A known force's right-hand side over `n` slots.
+fn force(force: &dyn KnownForce, n: usize) -> Vec<Vector3<f64>> {
+    let mut out = vec![Vector3::zeros(); n];
+    force.add_rhs(&mut out);
     out
 }
 
@@ -668,12 +675,15 @@ fn buoyancy_of_an_immersed_solid_points_up() {
     let g = 9.81;
     // Hydrostatic: p = ρ⁰ g depth, p̃ = p/(ρ⁰ ρ̂²) = g depth at ρ̂ = 1.
     let f = immersed(|depth| g * depth);
-    let blocks = porous_blocks(&f.ctx());
-    let block = blocks
+    let terms = porous_terms(&f.ctx());
+    // A known force: no block of the terms is buoyancy.
+    assert!(terms.blocks().iter().all(|b| b.name() != "buoyancy"));
+    let buoyancy = terms
+        .forces()
         .iter()
         .find(|b| b.name() == "buoyancy")
-        .expect("buoyancy block");
-    let b = rhs(block.as_ref(), f.n());
+        .expect("buoyancy force");
+    let b = force(buoyancy.as_ref(), f.n());
     let nf = f.particles.n_fluid;
     assert!(
         b[..nf].iter().all(|x| *x == Vector3::zeros()),
@@ -700,25 +710,16 @@ fn buoyancy_of_an_immersed_solid_points_up() {
     for (s, bs) in b.iter().enumerate().skip(nf) {
         assert!(bs.y > 0.0, "solid {s}: {bs}");
     }
-    // No operator part.
-    let v = random_vectors(1, f.n());
-    assert_eq!(magnitude(&product(block.as_ref(), &v)), 0.0);
-    let mut entries = Vec::new();
-    block.add_entries(&mut entries);
-    assert!(entries.is_empty());
-    let mut diagonal = vec![Matrix3::zeros(); f.n()];
-    block.add_diagonal(&mut diagonal);
-    assert!(diagonal.iter().all(|d| *d == Matrix3::zeros()));
 }
 
 #[test]
 fn buoyancy_is_zero_without_pressure() {
     let f = immersed(|_| 0.0);
-    let block = buoyancy_block(&f.ctx()).expect("fluid and solid");
-    assert_eq!(magnitude(&rhs(block.as_ref(), f.n())), 0.0);
+    let buoyancy = buoyancy_force(&f.ctx()).expect("fluid and solid");
+    assert_eq!(magnitude(&force(buoyancy.as_ref(), f.n())), 0.0);
     // A uniform pressure in the filled pores gives no force (no gradient).
     let g = immersed(|_| 5.0);
-    let b = rhs(buoyancy_block(&g.ctx()).unwrap().as_ref(), g.n());
+    let b = force(buoyancy_force(&g.ctx()).unwrap().as_ref(), g.n());
     let hydrostatic = (1.0 - PHI0) * g.particles.n_solid() as f64 * v0() * RHO_F * 5.0 / D;
     assert!(
         magnitude(&b) < 1e-9 * hydrostatic,
@@ -731,10 +732,7 @@ fn buoyancy_is_zero_without_pressure() {
 fn blocks_a_scene_does_not_need_are_not_built() {
     let f = Fixture::overlap(11, 3, 5, false);
     let names = |settings: &Settings, porous: Option<&PorousFields>| -> Vec<&'static str> {
-        porous_blocks(&f.ctx_with(settings, porous))
-            .iter()
-            .map(|b| b.name())
-            .collect()
+        porous_terms(&f.ctx_with(settings, porous)).names()
     };
     let all = f.settings.clone();
     let no_drag = Settings {
@@ -788,7 +786,8 @@ fn blocks_a_scene_does_not_need_are_not_built() {
         12,
         false,
     );
-    assert!(porous_blocks(&fluid_only.ctx()).is_empty());
+    assert!(porous_terms(&fluid_only.ctx()).is_empty());
+    assert!(!needs_coupling(&fluid_only.ctx()) && !needs_buoyancy(&fluid_only.ctx()));
     assert!(!needs_porous_fields(&fluid_only.particles));
     assert!(fluid_only.fields.saturation.iter().all(|&s| s == 0.0));
     let solid_only = Fixture::new(
@@ -799,8 +798,10 @@ fn blocks_a_scene_does_not_need_are_not_built() {
         12,
         false,
     );
-    assert!(porous_blocks(&solid_only.ctx()).is_empty());
-    assert!(buoyancy_block(&solid_only.ctx()).is_none());
+    assert!(porous_terms(&solid_only.ctx()).is_empty());
+    assert!(buoyancy_force(&solid_only.ctx()).is_none());
+    assert!(!needs_coupling(&solid_only.ctx()) && !needs_buoyancy(&solid_only.ctx()));
+    assert!(needs_coupling(&f.ctx()) && needs_buoyancy(&f.ctx()));
     assert!(needs_porous_fields(&f.particles));
 }
 
@@ -957,15 +958,15 @@ fn timing_at_scale() {
     time("CouplingBlock::capillary", &mut || {
         drop(CouplingBlock::capillary(&ctx, &fields, &pairs))
     });
-    time("BuoyancyBlock::new", &mut || drop(BuoyancyBlock::new(&ctx)));
+    time("BuoyancyForce::new", &mut || drop(BuoyancyForce::new(&ctx)));
     time("CouplingBlock::fused", &mut || {
         drop(CouplingBlock::fused(&ctx, &fields, &pairs))
     });
-    time("porous_blocks (fused + buoyancy)", &mut || {
-        drop(porous_blocks(&ctx))
+    time("porous_terms (fused + buoyancy)", &mut || {
+        drop(porous_terms(&ctx))
     });
     let mut blocks = separate_coupling_blocks(&ctx);
-    blocks.extend(porous_blocks(&ctx));
+    blocks.extend(coupling_blocks(&ctx));
     let v = particles.dynamic.velocity.clone();
     let mut out = vec![Vector3::zeros(); v.len()];
     for b in &blocks {

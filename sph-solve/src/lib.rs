@@ -1,5 +1,7 @@
 //! The solver: sums whatever blocks a scene needs into one operator
-//! (docs/model.md §3, Eq. 5), solves it with a matrix-free block-Jacobi PCG
+//! (docs/model.md §3, Eq. 5), from one list of the system's terms
+//! (`terms`: which system each belongs to, whether a scene needs it, how
+//! it is built), solves it with a matrix-free block-Jacobi PCG
 //! (`cg`: ours, fused and parallel; faer's CG as the cross-check), and runs the
 //! coupled (Algorithm 2) and split (Algorithm 1) time steps with the
 //! pressure solve of `sph-fluid` (§4, §5).
@@ -21,6 +23,7 @@ pub use operator::SystemOperator;
 pub use precond::PreconditionerKind;
 pub mod simulation;
 pub mod stats;
+pub mod terms;
 pub mod timers;
 pub mod warm_start;
 pub mod workspace;

@@ -5,12 +5,13 @@ use crate::cg::{solve_change_with, solve_scratch, CgFailure, CgReport, CgSetting
 use crate::operator::SystemOperator;
 use crate::precond::ForceDiagonal;
 use crate::stats::{RunStats, StepReport};
+use crate::terms::{step_terms, System, TermInputs};
 use crate::timers::{PhaseClock, PhaseKind};
 use crate::warm_start::ChangeHistory;
 use crate::workspace::StepWorkspace;
 use faer::dyn_stack::{MemStack, StackReq};
 use rayon::prelude::*;
-use sph_core::block::Block;
+use sph_core::block::Terms;
 use sph_core::boundary::{boundary_volumes_indexed, update_boundary_volumes, KinematicBoundary};
 use sph_core::context::{PorousFields, StepContext};
 use sph_core::kernel::CubicKernel;
@@ -22,11 +23,8 @@ use sph_core::reduce::sum_indexed;
 use sph_core::world::{Settings, SolveMode, TimeStepControl, World};
 use sph_core::{Matrix3, Vector3};
 use sph_elastic::ElasticSolids;
-use sph_fluid::{
-    densities, viscosity_blocks, DensityParams, ExplicitViscosity, PressureScratch,
-    PressureSettings,
-};
-use sph_porous::{buoyancy_block, coupling_blocks, needs_porous_fields, porous_fields_for};
+use sph_fluid::{densities, DensityParams, ExplicitViscosity, PressureScratch, PressureSettings};
+use sph_porous::{needs_porous_fields, porous_fields_for};
 
 /// Time constant in s of the soft start that removes initial compression.
 pub const SOFT_START_TIME: f64 = 0.05;
@@ -394,8 +392,11 @@ impl Simulation {
         clock.lap(PhaseKind::Porous);
 
         // The deformation gradients go into the elastic block's construction.
-        let elastic = self.elastic.as_ref().map(|e| (e, deformation));
-        let plan = SolvePlan::build(&ctx, elastic);
+        let inputs = TermInputs {
+            step: &ctx,
+            elastic: self.elastic.as_ref().map(|e| (e, &deformation[..])),
+        };
+        let plan = SolvePlan::build(&inputs);
         let cg = self.solve_nonpressure(plan, dt, !self.settings.gravity_after_solve)?;
         if let Some(explicit) = &self.explicit_viscosity {
             // Streamed from the neighbourhoods after the solve, at the solved
@@ -555,19 +556,19 @@ impl Simulation {
         }
     }
 
-    /// Every block of the coupled non-pressure system (Eq. 5) for the
-    /// current state and the given Δt, with the slot masses: for tests and
-    /// diagnostics of the operator a step would solve.
-    pub fn coupled_blocks(&mut self, dt: f64) -> Vec<Box<dyn Block>> {
+    /// Every term of the coupled non-pressure system (Eq. 5) for the
+    /// current state and the given Δt: for tests and diagnostics of the
+    /// operator a step would solve.
+    pub fn coupled_terms(&mut self, dt: f64) -> Terms {
         let neighborhoods = self.find_neighborhoods();
         let density_hat = densities(&self.particles, &neighborhoods, &self.density_params);
         let (porous, deformation) = self.porous_fields(&neighborhoods, &density_hat, dt);
         let ctx = self.context(&neighborhoods, &density_hat, porous.as_ref(), dt);
-        let mut blocks = viscosity_blocks(&ctx);
-        let elastic = self.elastic.as_ref().map(|e| (e, deformation));
-        blocks.extend(solid_blocks(&ctx, elastic));
-        blocks.extend(coupling_blocks(&ctx));
-        blocks
+        let inputs = TermInputs {
+            step: &ctx,
+            elastic: self.elastic.as_ref().map(|e| (e, &deformation[..])),
+        };
+        step_terms(&inputs, None)
     }
 
     /// The non-pressure solves of a step: one system of all blocks
@@ -593,12 +594,12 @@ impl Simulation {
             self.apply_gravity(dt);
         }
         let change = match plan {
-            SolvePlan::Coupled(blocks) if blocks.is_empty() => vec![Vector3::zeros(); n],
-            SolvePlan::Coupled(blocks) => {
+            SolvePlan::Coupled(terms) if terms.is_empty() => vec![Vector3::zeros(); n],
+            SolvePlan::Coupled(terms) => {
                 let excluded = self.particles.dynamic.fixed.clone();
                 // Solved in place of the guess, which reuses the change before last.
                 let mut change = self.changes.take_guess(n, &excluded, warm);
-                let report = self.solve_system(0, &blocks, None, &excluded, dt, &mut change)?;
+                let report = self.solve_system(0, &terms, None, &excluded, dt, &mut change)?;
                 reports.push(("coupled", report));
                 change
             }
@@ -611,9 +612,12 @@ impl Simulation {
                 // velocities, plus their right-hand sides (Algorithm 1).
                 let v0 = &self.particles.dynamic.velocity;
                 let mut coupling = vec![Vector3::zeros(); n];
-                for block in &explicit {
+                for block in explicit.blocks() {
                     block.add_product(v0, &mut coupling);
                     block.add_rhs(&mut coupling);
+                }
+                for force in explicit.forces() {
+                    force.add_rhs(&mut coupling);
                 }
                 if gravity_in_solve {
                     self.apply_gravity(dt);
@@ -622,14 +626,14 @@ impl Simulation {
                 let nf = self.particles.n_fluid;
                 let fixed = self.particles.dynamic.fixed.clone();
                 let systems = [("fluid", &fluid, 0..nf), ("solid", &solid, nf..n)];
-                for (system, (name, blocks, range)) in systems.into_iter().enumerate() {
+                for (system, (name, terms, range)) in systems.into_iter().enumerate() {
                     if range.is_empty() {
                         continue;
                     }
                     // The other phase and fixed particles are not unknowns of this system.
                     let excluded: Vec<bool> =
                         (0..n).map(|k| fixed[k] || !range.contains(&k)).collect();
-                    if blocks.is_empty() {
+                    if terms.is_empty() {
                         for k in range.clone() {
                             if !excluded[k] {
                                 change[k] = coupling[k] * (dt / self.particles.dynamic.mass[k]);
@@ -643,7 +647,7 @@ impl Simulation {
                     let mut delta = self.changes.guess(n, &excluded, warm);
                     let report = self.solve_system(
                         system,
-                        blocks,
+                        terms,
                         Some(&coupling),
                         &excluded,
                         dt,
@@ -674,19 +678,19 @@ impl Simulation {
     fn solve_system(
         &mut self,
         system: usize,
-        blocks: &[Box<dyn Block>],
+        terms: &Terms,
         extra_force: Option<&[Vector3<f64>]>,
         excluded: &[bool],
         dt: f64,
         delta: &mut [Vector3<f64>],
     ) -> Result<CgReport, StepError> {
         let set = &self.particles.dynamic;
-        let op = SystemOperator::new(blocks, &set.mass, dt, Some(excluded));
+        let op = SystemOperator::new(terms.blocks(), &set.mass, dt, Some(excluded));
         let v0 = &set.velocity;
         let n = v0.len();
         let stack = self.workspace.stack(nonpressure_scratch(&op));
         let (mut rhs, stack) = stack.make_with(n, |_| Vector3::zeros());
-        let momentum = right_hand_side(blocks, extra_force, excluded, set, dt, &mut rhs, stack);
+        let momentum = right_hand_side(terms, extra_force, excluded, set, dt, &mut rhs, stack);
         let settings = CgSettings {
             tolerance: self.settings.cg_tolerance,
             max_iterations: self.settings.cg_max_iterations,
@@ -703,7 +707,7 @@ impl Simulation {
             stack,
         )
         .map_err(|failure| StepError::NonPressure {
-            block_names: blocks.iter().map(|b| b.name()).collect(),
+            block_names: terms.names(),
             failure,
         })?;
         Ok(report)
@@ -966,47 +970,26 @@ impl Simulation {
     }
 }
 
-/// Elasticity and buoyancy (a right-hand side on the solid rows in both modes).
-/// The elastic solids with this step's deformation gradients.
-type ElasticState<'a> = (&'a ElasticSolids, Vec<Matrix3<f64>>);
-
-fn solid_blocks(ctx: &StepContext, elastic: Option<ElasticState>) -> Vec<Box<dyn Block>> {
-    let mut solid: Vec<Box<dyn Block>> = Vec::new();
-    if let Some(block) = elastic.and_then(|(e, deformation)| e.block(ctx, &deformation)) {
-        solid.push(Box::new(block));
-    }
-    solid.extend(buoyancy_block(ctx));
-    solid
-}
-
-/// The blocks of a step's non-pressure solve, grouped as the mode solves
+/// The terms of a step's non-pressure solve, grouped as the mode solves
 /// them; only the terms the scene uses are built (docs/model.md §3).
 enum SolvePlan {
-    Coupled(Vec<Box<dyn Block>>),
+    Coupled(Terms),
     Split {
-        fluid: Vec<Box<dyn Block>>,
-        solid: Vec<Box<dyn Block>>,
+        fluid: Terms,
+        solid: Terms,
         /// Drag and capillary: evaluated at the start-of-step velocities.
-        explicit: Vec<Box<dyn Block>>,
+        explicit: Terms,
     },
 }
 
 impl SolvePlan {
-    fn build(ctx: &StepContext, elastic: Option<ElasticState>) -> Self {
-        let fluid = viscosity_blocks(ctx);
-        let solid = solid_blocks(ctx, elastic);
-        let coupling = coupling_blocks(ctx);
-        match ctx.settings.mode {
-            SolveMode::Coupled => {
-                let mut all = fluid;
-                all.extend(solid);
-                all.extend(coupling);
-                SolvePlan::Coupled(all)
-            }
+    fn build(inputs: &TermInputs) -> Self {
+        match inputs.step.settings.mode {
+            SolveMode::Coupled => SolvePlan::Coupled(step_terms(inputs, None)),
             SolveMode::Split => SolvePlan::Split {
-                fluid,
-                solid,
-                explicit: coupling,
+                fluid: step_terms(inputs, Some(System::Fluid)),
+                solid: step_terms(inputs, Some(System::Solid)),
+                explicit: step_terms(inputs, Some(System::Coupling)),
             },
         }
     }
@@ -1054,7 +1037,7 @@ fn nonpressure_scratch(op: &SystemOperator) -> StackReq {
 /// move to the right-hand side, docs/model.md §3); returns `‖M v + Δt b‖`
 /// over the unknowns, the reference's measure, for the report.
 fn right_hand_side(
-    blocks: &[Box<dyn Block>],
+    terms: &Terms,
     extra_force: Option<&[Vector3<f64>]>,
     excluded: &[bool],
     set: &ParticleSet,
@@ -1065,10 +1048,10 @@ fn right_hand_side(
     let v0 = &set.velocity;
     let (mut product, stack) = stack.make_with(v0.len(), |_| Vector3::zeros());
     let (mut known, stack) = stack.make_with(v0.len(), |_| Vector3::zeros());
-    for block in blocks {
+    for block in terms.blocks() {
         block.add_product_in(v0, &mut product, stack);
-        block.add_rhs(&mut known);
     }
+    terms.add_rhs(&mut known);
     if let Some(extra) = extra_force {
         known
             .par_iter_mut()

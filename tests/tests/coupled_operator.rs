@@ -49,7 +49,8 @@ fn random_vectors(seed: u64, n: usize) -> Vec<Vector3<f64>> {
 fn coupled_operator_is_symmetric_positive_definite_and_matches_its_matrix() {
     let mut sim = porous_state();
     let dt = 1e-3;
-    let blocks = sim.coupled_blocks(dt);
+    let terms = sim.coupled_terms(dt);
+    let blocks = terms.blocks();
     let names: Vec<&str> = blocks.iter().map(|b| b.name()).collect();
     assert!(
         names.contains(&"viscosity") && names.contains(&"elasticity"),
@@ -62,7 +63,7 @@ fn coupled_operator_is_symmetric_positive_definite_and_matches_its_matrix() {
     let mass = sim.particles.dynamic.mass.clone();
     let n = mass.len();
     for step_size in [dt, 0.05] {
-        let op = SystemOperator::new(&blocks, &mass, step_size, None);
+        let op = SystemOperator::new(blocks, &mass, step_size, None);
         let matrix = assemble(&op);
         assert!(
             asymmetry(&matrix) < 1e-12,
@@ -107,17 +108,18 @@ fn coupled_operator_is_symmetric_positive_definite_and_matches_its_matrix() {
 #[test]
 fn coupled_forces_conserve_momentum() {
     let mut sim = porous_state();
-    let blocks = sim.coupled_blocks(1e-3);
+    let terms = sim.coupled_terms(1e-3);
+    // Buoyancy, the one known force, is the one-step-late reaction of the
+    // fluid pressure: its partner is the pressure solve, so it alone does
+    // not sum to zero.
+    let forces: Vec<&str> = terms.forces().iter().map(|f| f.name()).collect();
+    assert_eq!(forces, ["buoyancy"]);
     let v = sim.particles.dynamic.velocity.clone();
     let mut scale = 0.0;
-    for block in &blocks {
+    for block in terms.blocks() {
         let mut f = vec![Vector3::zeros(); v.len()];
         block.add_product(&v, &mut f);
-        // Buoyancy is the one-step-late reaction of the fluid pressure: its
-        // partner is the pressure solve, so it alone does not sum to zero.
-        if block.name() != "buoyancy" {
-            block.add_rhs(&mut f);
-        }
+        block.add_rhs(&mut f);
         let total: Vector3<f64> = f.iter().sum();
         let magnitude: f64 = f.iter().map(|x| x.norm()).sum();
         scale += magnitude;
@@ -128,4 +130,49 @@ fn coupled_forces_conserve_momentum() {
         );
     }
     assert!(scale > 0.0);
+}
+
+#[test]
+fn the_term_list_builds_what_each_scene_needs_in_its_order() {
+    use sph_solve::terms::{System, TERM_BUILDERS};
+    // Every system's terms, in the list's order: the fluid's, the solids',
+    // then the coupling's.
+    let systems: Vec<System> = TERM_BUILDERS.iter().map(|b| b.system).collect();
+    let mut sorted = systems.clone();
+    sorted.sort_by_key(|s| match s {
+        System::Fluid => 0,
+        System::Solid => 1,
+        System::Coupling => 2,
+    });
+    assert_eq!(systems, sorted);
+
+    let mut porous = porous_state();
+    let terms = porous.coupled_terms(1e-3);
+    assert_eq!(
+        terms.names(),
+        ["viscosity", "elasticity", "buoyancy", "drag+capillary"]
+    );
+    assert_eq!(terms.blocks().len(), 3);
+
+    // Without adhesion the coupling is drag alone; without fluid, the
+    // solids' elasticity alone.
+    let mut scene = scene_json(&scene_path("capillary"));
+    scene["Configuration"]["PIISPH"]["adhesion"] = json!(0.0);
+    let coarse = SceneOverrides {
+        particle_radius: Some(0.08),
+        ..Default::default()
+    };
+    let mut no_adhesion = simulation_from_json("capillary", &scene, coarse.clone());
+    assert_eq!(
+        no_adhesion.coupled_terms(1e-3).names(),
+        ["viscosity", "elasticity", "buoyancy", "drag"]
+    );
+    scene["FluidBlocks"]
+        .as_array_mut()
+        .expect("blocks")
+        .retain(|b| b["id"] != "fluid");
+    let mut dry = simulation_from_json("capillary", &scene, coarse);
+    assert_eq!(dry.particles.n_fluid, 0);
+    assert!(dry.particles.n_solid() > 0);
+    assert_eq!(dry.coupled_terms(1e-3).names(), ["elasticity"]);
 }

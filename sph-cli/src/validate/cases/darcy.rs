@@ -50,9 +50,9 @@ fn speeds(sim: &mut Simulation, which: &[usize], dt: f64) -> (f64, f64) {
         .pressure_acceleration()
         .map(<[_]>::to_vec)
         .unwrap_or_default();
-    let blocks = sim.coupled_blocks(dt);
+    let terms = sim.coupled_terms(dt);
     let mut diagonal = vec![Matrix3::zeros(); sim.particles.n_dynamic()];
-    for b in blocks.iter().filter(|b| b.name() == "drag") {
+    for b in terms.blocks().iter().filter(|b| b.name() == "drag") {
         b.add_diagonal(&mut diagonal);
     }
     let set = &sim.particles.dynamic;
