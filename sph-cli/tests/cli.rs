@@ -645,3 +645,105 @@ fn non_finite_run_exits_1_with_summary() {
     assert!(v["steps"].as_u64().unwrap() < 5);
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// The state after `steps` steps of the capillary scene at 4 cm (fluid,
+/// porous elastic solid, drag, adhesion and buoyancy), run through the
+/// library on `threads` threads with the options `sph run` uses: one CSV
+/// row per dynamic particle, as `sph run --format csv` writes it.
+fn library_rows(steps: usize, threads: usize) -> Vec<String> {
+    use sph_core::scene::{load_scene_file, SceneOverrides};
+    use sph_solve::{Simulation, SimulationOptions};
+    let overrides = SceneOverrides {
+        particle_radius: Some(0.04),
+        ..Default::default()
+    };
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../scenes/capillary.json");
+    let world = load_scene_file(&path, &overrides)
+        .expect("scene loads")
+        .world;
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .expect("thread pool");
+    let sim = pool.install(|| {
+        let mut sim = Simulation::new(world, SimulationOptions::default());
+        for _ in 0..steps {
+            sim.step().expect("step");
+        }
+        sim
+    });
+    let set = &sim.particles.dynamic;
+    let (saturation, porosity) = (sim.saturation(), sim.porosity());
+    let n_fluid = sim.particles.n_fluid;
+    let opt = |v: Option<f64>| v.map(|v| v.to_string()).unwrap_or_default();
+    (0..set.len())
+        .map(|k| {
+            let (x, v) = (set.position[k], set.velocity[k]);
+            let (phase, sat, por) = if k < n_fluid {
+                ("fluid", None, porosity.map(|p| p[k]))
+            } else {
+                ("solid", saturation.map(|s| s[k]), None)
+            };
+            format!(
+                "{phase},{},{},{},{},{},{},{},{},{},{},{},{}",
+                set.id[k],
+                x.x,
+                x.y,
+                x.z,
+                v.x,
+                v.y,
+                v.z,
+                sim.density(k),
+                sim.pressure_pa(k),
+                opt(sat),
+                opt(por),
+                sim.time
+            )
+        })
+        .collect()
+}
+
+#[test]
+fn the_library_gives_the_numbers_of_the_binary() {
+    // Every block of the coupled system is in this scene; 30 steps take in
+    // a Morton reorder (every 25) and searches that refill kept lists.
+    let steps = 30;
+    let dir = temp_dir("library");
+    let out = dir.join("frames");
+    let scene = Path::new(env!("CARGO_MANIFEST_DIR")).join("../scenes/capillary.json");
+    let steps_arg = steps.to_string();
+    let o = sph(&[
+        "run",
+        s(&scene),
+        "--radius",
+        "0.04",
+        "--steps",
+        &steps_arg,
+        "--every",
+        &steps_arg,
+        "--format",
+        "csv",
+        "--threads",
+        "2",
+        "--out",
+        s(&out),
+        "-q",
+    ]);
+    assert_ok(&o);
+    let text = std::fs::read_to_string(out.join("frame_00001.csv")).expect("last frame");
+    let binary: Vec<&str> = text
+        .lines()
+        .skip(1)
+        .filter(|l| !l.starts_with("boundary"))
+        .collect();
+    let library = library_rows(steps, 2);
+    assert!(library.iter().any(|r| r.starts_with("solid")));
+    assert_eq!(binary.len(), library.len());
+    for (b, l) in binary.iter().zip(&library) {
+        assert_eq!(b, l, "binary (left) and library (right) differ");
+    }
+    // The state moved: the comparison is not one of two initial states.
+    let first = std::fs::read_to_string(out.join("frame_00000.csv")).expect("first frame");
+    assert!(first.lines().nth(1) != binary.first().copied());
+    let _ = std::fs::remove_dir_all(&dir);
+}
