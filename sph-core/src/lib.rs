@@ -1,8 +1,9 @@
 //! Core of the porous SPH simulator: particle sets by phase (structure of
 //! arrays), materials and their volume factors (docs/model.md §2), the cubic
 //! spline kernel (§1), neighbourhood search, boundary sampling (Akinci 2012),
-//! scene files (SPlisHSPlasH JSON) and the [`block::Block`] trait that every
-//! physics crate implements.
+//! scene files (SPlisHSPlasH JSON), and the [`block::Block`] and
+//! [`block::KnownForce`] traits that the physics crates implement for the
+//! terms of the non-pressure system.
 //!
 //! Depends on no other crate of the workspace; physics crates and the solver
 //! depend on it.
