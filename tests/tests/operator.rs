@@ -4,7 +4,7 @@
 
 use rand::rngs::StdRng;
 use rand::{Rng, SeedableRng};
-use sph_core::block::Block;
+use sph_core::block::{Block, MemBuffer, MemStack};
 use sph_core::context::StepContext;
 use sph_core::kernel::CubicKernel;
 use sph_core::material::{Material, Materials};
@@ -15,7 +15,7 @@ use sph_core::world::Settings;
 use sph_core::{Matrix3, Vector3};
 use sph_fluid::{densities, viscosity_blocks, viscous_forces, DensityParams};
 use sph_solve::assemble::{assemble, asymmetry, direct_solve, multiply};
-use sph_solve::cg::{norm, solve_change, solve_change_with, CgEngine, CgSettings};
+use sph_solve::cg::{norm, solve_change, solve_change_with, solve_scratch, CgEngine, CgSettings};
 use sph_solve::precond::ForceDiagonal;
 use sph_solve::{PreconditionerKind, SystemOperator};
 
@@ -365,8 +365,18 @@ fn preconditioner_blocks_from_another_operator_still_reach_the_direct_solution()
     let mut diagonal = ForceDiagonal::from_parts(stale.clone(), 1);
     for solve in 2..=4 {
         let mut x = vec![Vector3::zeros(); rhs.len()];
-        let report = solve_change_with(&op, rhs.clone(), &mut x, 1.0, &settings, &mut diagonal, 3)
-            .expect("SPD");
+        let mut buffer = MemBuffer::new(solve_scratch(&op));
+        let report = solve_change_with(
+            &op,
+            &mut rhs.clone(),
+            &mut x,
+            1.0,
+            &settings,
+            &mut diagonal,
+            3,
+            MemStack::new(&mut buffer),
+        )
+        .expect("SPD");
         assert!(!report.hit_limit && report.force_residual <= 1e-10);
         let err: f64 = distance(&x, &exact);
         assert!(
@@ -385,7 +395,18 @@ fn preconditioner_blocks_from_another_operator_still_reach_the_direct_solution()
     let small_blocks = small.blocks();
     let small_op = SystemOperator::new(&small_blocks, &small.particles.dynamic.mass, dt, None);
     let mut x = vec![Vector3::zeros(); small_op.slots()];
-    let rhs = random_vectors(7, small_op.slots());
-    solve_change_with(&small_op, rhs, &mut x, 1.0, &settings, &mut diagonal, 8).expect("SPD");
+    let mut rhs = random_vectors(7, small_op.slots());
+    let mut buffer = MemBuffer::new(solve_scratch(&small_op));
+    solve_change_with(
+        &small_op,
+        &mut rhs,
+        &mut x,
+        1.0,
+        &settings,
+        &mut diagonal,
+        8,
+        MemStack::new(&mut buffer),
+    )
+    .expect("SPD");
     assert_eq!(diagonal.parts().0, stored(&small_op.force_diagonal()));
 }
