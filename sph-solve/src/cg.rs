@@ -8,14 +8,9 @@
 //! measure `‖r‖ / ‖Δt (A v + b)‖` of docs/model.md §3. The measure of the
 //! reference implementation, `‖r‖ / ‖M v + Δt b‖`, is reported beside it.
 
-use crate::operator::{as_scalars, as_scalars_mut, SystemOperator};
+use crate::operator::SystemOperator;
 use crate::precond::{ForceDiagonal, Preconditioner, PreconditionerKind};
-use faer::dyn_stack::{MemBuffer, MemStack};
-use faer::matrix_free::conjugate_gradient::{
-    conjugate_gradient, conjugate_gradient_scratch, CgError, CgParams,
-};
-use faer::matrix_free::InitialGuessStatus;
-use faer::{ColRef, MatMut, Par};
+use faer::dyn_stack::{MemBuffer, MemStack, StackReq};
 use rayon::prelude::*;
 use sph_core::reduce::{add_partials, sum_by, CHUNK};
 use sph_core::Vector3;
@@ -87,6 +82,7 @@ pub enum CgEngine {
     Fused,
     /// faer's `matrix_free::conjugate_gradient` through `LinOp`: kept as the
     /// independent implementation the fused one is checked against.
+    #[cfg(feature = "cross-check")]
     Faer,
 }
 
@@ -100,35 +96,49 @@ pub fn solve_change(
     settings: &CgSettings,
 ) -> Result<CgReport, CgFailure> {
     let mut fresh = ForceDiagonal::default();
+    let mut residual = rhs.to_vec();
+    let mut buffer = MemBuffer::new(solve_scratch(op));
     solve_change_with(
         op,
-        rhs.to_vec(),
+        &mut residual,
         delta,
         momentum_rhs_norm,
         settings,
         &mut fresh,
         1,
+        MemStack::new(&mut buffer),
     )
 }
 
+/// The scratch [`solve_change_with`] takes from its stack for `op`: two
+/// slot vectors (the product and the search direction), then the product's
+/// own ([`SystemOperator::product_scratch`]).
+pub fn solve_scratch(op: &SystemOperator) -> StackReq {
+    StackReq::new::<Vector3<f64>>(op.slots())
+        .array(2)
+        .and(op.product_scratch())
+}
+
 /// [`solve_change`] with the preconditioner built from `diagonal`, whose
-/// blocks are refreshed after `refresh_every` solves (1: every solve). The
-/// right-hand side is consumed: the CG's residual starts in its place (one
-/// vector fewer held while it runs, the step's memory peak).
+/// blocks are refreshed after `refresh_every` solves (1: every solve), and
+/// its vectors from `stack` ([`solve_scratch`]). The right-hand side is
+/// overwritten: the CG's residual starts in its place.
+#[allow(clippy::too_many_arguments)]
 pub fn solve_change_with(
     op: &SystemOperator,
-    rhs: Vec<Vector3<f64>>,
+    rhs: &mut [Vector3<f64>],
     delta: &mut [Vector3<f64>],
     momentum_rhs_norm: f64,
     settings: &CgSettings,
     diagonal: &mut ForceDiagonal,
     refresh_every: usize,
+    stack: &mut MemStack,
 ) -> Result<CgReport, CgFailure> {
     let n = 3 * op.slots();
     if n == 0 {
         return Ok(CgReport::default());
     }
-    let rhs_norm = norm(&rhs);
+    let rhs_norm = norm(rhs);
     let mass_norm = sum_by(op.mass, |m| 3.0 * m * m).sqrt();
     let floor = settings.velocity_floor * mass_norm;
     if rhs_norm <= floor {
@@ -148,8 +158,17 @@ pub fn solve_change_with(
     );
     let stop = floor.max(settings.tolerance * rhs_norm);
     let outcome = match settings.engine {
-        CgEngine::Fused => fused_pcg(op, &precond, rhs, delta, stop, settings.max_iterations),
-        CgEngine::Faer => faer_pcg(op, &precond, &rhs, delta, settings, floor),
+        CgEngine::Fused => fused_pcg(
+            op,
+            &precond,
+            rhs,
+            delta,
+            stop,
+            settings.max_iterations,
+            stack,
+        ),
+        #[cfg(feature = "cross-check")]
+        CgEngine::Faer => faer_pcg(op, &precond, rhs, delta, settings, floor),
     }
     .ok_or(CgFailure::NotPositiveDefinite {
         iterations_allowed: settings.max_iterations,
@@ -179,18 +198,19 @@ struct CgOutcome {
 fn fused_pcg(
     op: &SystemOperator,
     precond: &Preconditioner,
-    rhs: Vec<Vector3<f64>>,
+    rhs: &mut [Vector3<f64>],
     delta: &mut [Vector3<f64>],
     stop: f64,
     max_iterations: usize,
+    stack: &mut MemStack,
 ) -> Option<CgOutcome> {
     let slots = rhs.len();
     let inverse = precond.inverse();
-    let mut product = vec![Vector3::zeros(); slots];
+    let (mut product, stack) = stack.make_with(slots, |_| Vector3::zeros());
     // r = rhs - op δ (no product for a zero start), in the right-hand side's place.
-    let mut residual = rhs;
+    let residual = rhs;
     if delta.par_iter().any(|d| *d != Vector3::zeros()) {
-        op.apply_slots(delta, &mut product);
+        op.apply_slots_dot(delta, &mut product, stack);
         residual
             .par_iter_mut()
             .zip(product.par_iter())
@@ -199,7 +219,7 @@ fn fused_pcg(
     // z = P⁻¹ r is not stored: the passes that need it apply P⁻¹ to r
     // again (one slot's block read instead of a vector's, and one vector
     // less held while the CG runs, the step's memory peak).
-    let mut direction = vec![Vector3::zeros(); slots];
+    let (mut direction, stack) = stack.make_with(slots, |_| Vector3::zeros());
     let partials: Vec<[f64; 2]> = direction
         .par_chunks_mut(CHUNK)
         .zip(residual.par_chunks(CHUNK))
@@ -217,7 +237,7 @@ fn fused_pcg(
     let [mut rr, mut rz] = add_partials(&partials);
     let mut iterations = 0;
     while rr.sqrt() > stop && iterations < max_iterations {
-        let curvature = op.apply_slots_dot(&direction, &mut product);
+        let curvature = op.apply_slots_dot(&direction, &mut product, stack);
         if !(curvature > 0.0 && curvature.is_finite()) {
             return None;
         }
@@ -261,6 +281,7 @@ fn fused_pcg(
 
 /// The same solve by faer's CG (relative tolerance on `‖rhs‖`, absolute
 /// `floor`).
+#[cfg(feature = "cross-check")]
 fn faer_pcg(
     op: &SystemOperator,
     precond: &Preconditioner,
@@ -269,6 +290,12 @@ fn faer_pcg(
     settings: &CgSettings,
     floor: f64,
 ) -> Option<CgOutcome> {
+    use crate::operator::{as_scalars, as_scalars_mut};
+    use faer::matrix_free::conjugate_gradient::{
+        conjugate_gradient, conjugate_gradient_scratch, CgError, CgParams,
+    };
+    use faer::matrix_free::InitialGuessStatus;
+    use faer::{ColRef, MatMut, Par};
     let n = 3 * op.slots();
     let params = CgParams {
         // Always `MaybeNonZero`: faer 0.24's CG leaves its residual

@@ -1,31 +1,31 @@
 //! A running simulation: the particles, the solvers' state and the time step
 //! of docs/model.md §5 (Algorithm 2; Algorithm 1 behind [`SolveMode::Split`]).
 
-use crate::cg::{solve_change_with, CgFailure, CgReport, CgSettings};
+use crate::cg::{solve_change_with, solve_scratch, CgFailure, CgReport, CgSettings};
 use crate::fields::FIELDS;
 use crate::operator::SystemOperator;
 use crate::precond::ForceDiagonal;
 use crate::stats::{RunStats, StepReport};
+use crate::terms::{step_terms, System, TermInputs};
 use crate::timers::{PhaseClock, PhaseKind};
 use crate::warm_start::ChangeHistory;
+use crate::workspace::StepWorkspace;
+use faer::dyn_stack::{MemStack, StackReq};
 use rayon::prelude::*;
-use sph_core::block::Block;
+use sph_core::block::Terms;
 use sph_core::boundary::{boundary_volumes_indexed, update_boundary_volumes, KinematicBoundary};
 use sph_core::context::{PorousFields, StepContext};
 use sph_core::kernel::CubicKernel;
 use sph_core::material::{Aabb, Materials};
 use sph_core::neighborhoods::Neighborhoods;
 use sph_core::neighbors::{morton_order, NeighborSearch, SearchKind, SkinnedSearch};
-use sph_core::particles::ParticleSystem;
+use sph_core::particles::{ParticleSet, ParticleSystem};
 use sph_core::reduce::sum_indexed;
 use sph_core::world::{Settings, SolveMode, TimeStepControl, World};
 use sph_core::{Matrix3, Vector3};
 use sph_elastic::ElasticSolids;
-use sph_fluid::{
-    densities, viscosity_blocks, DensityParams, ExplicitViscosity, PressurePairs, PressureSettings,
-    PressureSolver,
-};
-use sph_porous::{buoyancy_block, coupling_blocks, needs_porous_fields, porous_fields_for};
+use sph_fluid::{densities, DensityParams, ExplicitViscosity, PressureScratch, PressureSettings};
+use sph_porous::{needs_porous_fields, porous_fields_for};
 
 /// Time constant in s of the soft start that removes initial compression.
 pub const SOFT_START_TIME: f64 = 0.05;
@@ -155,7 +155,11 @@ pub struct Simulation {
     /// How often the boundary index and volumes were rebuilt because
     /// kinematic bodies moved (by this object: a resumed run counts its own).
     boundary_rebuilds: usize,
-    pressure: PressureSolver,
+    /// The memory the steps work in, kept from step to step.
+    workspace: StepWorkspace,
+    /// The last step's pressure acceleration, if
+    /// [`SimulationOptions::keep_pressure_acceleration`].
+    pressure_acceleration: Vec<Vector3<f64>>,
     /// Rest state and rotations of the porous solids (None without solids).
     elastic: Option<ElasticSolids>,
     /// Porosity and saturation of the last step (None without porous coupling).
@@ -219,7 +223,8 @@ impl Simulation {
             kernel,
             density_params,
             explicit_viscosity,
-            pressure: PressureSolver::default(),
+            workspace: StepWorkspace::default(),
+            pressure_acceleration: Vec::new(),
             elastic: None,
             porous: None,
             changes: ChangeHistory::default(),
@@ -251,7 +256,7 @@ impl Simulation {
         let neighborhoods = self.find_neighborhoods();
         let density_hat = densities(&self.particles, &neighborhoods, &self.density_params);
         self.porous = self.porous_fields(&neighborhoods, &density_hat, 0.0).0;
-        self.density_hat = density_hat;
+        self.keep_step_arrays(neighborhoods, density_hat);
     }
 
     /// Δt for the next step (docs/model.md §5). The CFL speed is the largest of
@@ -374,21 +379,12 @@ impl Simulation {
         let fresh_neighbor_search = self.dynamic_lists.searches() > searches;
         clock.lap(PhaseKind::Neighbors);
 
-        // The pressure pairs with the densities (one walk) if they are
-        // small enough to hold through the non-pressure solve.
-        let held =
-            PressurePairs::bytes_at_most(&neighborhoods) <= self.options.pressure_pairs_held_bytes;
-        let (density_hat, held_pairs) = if held {
-            let (density_hat, pairs) = PressurePairs::with_densities(
-                &self.particles,
-                &neighborhoods,
-                &self.density_params,
-            );
-            (density_hat, Some(pairs))
-        } else {
-            let density_hat = densities(&self.particles, &neighborhoods, &self.density_params);
-            (density_hat, None)
-        };
+        let density_hat = self.workspace.densities(
+            &self.particles,
+            &neighborhoods,
+            &self.density_params,
+            self.options.pressure_pairs_held_bytes,
+        );
         clock.lap(PhaseKind::Density);
 
         // Porosity, saturation and rotations only where the scene has solids.
@@ -396,14 +392,16 @@ impl Simulation {
         let ctx = self.context(&neighborhoods, &density_hat, porous.as_ref(), dt);
         clock.lap(PhaseKind::Porous);
 
-        let elastic = self.elastic.as_ref().map(|e| (e, &deformation[..]));
-        let plan = SolvePlan::build(&ctx, elastic);
-        // The blocks keep what they need of it: not held during the CG.
-        drop(deformation);
+        // The deformation gradients go into the elastic block's construction.
+        let inputs = TermInputs {
+            step: &ctx,
+            elastic: self.elastic.as_ref().map(|e| (e, &deformation[..])),
+        };
+        let plan = SolvePlan::build(&inputs);
         let cg = self.solve_nonpressure(plan, dt, !self.settings.gravity_after_solve)?;
         if let Some(explicit) = &self.explicit_viscosity {
             // Streamed from the neighbourhoods after the solve, at the solved
-            // velocities: nothing of it is held while the CG runs.
+            // velocities.
             let ctx = self.context(&neighborhoods, &density_hat, porous.as_ref(), dt);
             let change = explicit.velocity_change(&ctx);
             let solids = self.particles.solid_range();
@@ -415,39 +413,15 @@ impl Simulation {
         }
         clock.lap(PhaseKind::NonPressure);
         self.porous = porous;
-        let pairs = held_pairs.unwrap_or_else(|| {
-            PressurePairs::compute(&self.particles, &neighborhoods, &self.density_params)
-        });
-        clock.lap(PhaseKind::Density);
 
         if self.settings.gravity_after_solve {
             self.apply_gravity(dt);
         }
-        let pressure_settings = PressureSettings {
-            min_iterations: self.settings.pressure_min_iterations,
-            max_iterations: self.settings.pressure_max_iterations,
-            max_error_percent: self.settings.pressure_max_error_percent,
-            ..Default::default()
-        };
-        let pressure = self.pressure.solve(
-            &mut self.particles,
-            &pairs,
-            &density_hat,
-            dt,
-            &pressure_settings,
-            self.materials.len(),
-        );
-        clock.lap(PhaseKind::Pressure);
-
-        self.integrate(dt);
-        if self.options.keep_pressure_acceleration {
-            self.pressure.release_scratch();
-        } else {
-            self.pressure.release();
-        }
+        let pressure =
+            self.solve_pressure_and_integrate(&neighborhoods, &density_hat, dt, &mut clock);
         self.relax_compression_allowance(dt);
         self.record_ejected(dt);
-        self.density_hat = density_hat;
+        self.keep_step_arrays(neighborhoods, density_hat);
         if let Some(particle) = self.first_non_finite() {
             return Err(StepError::NotFinite {
                 phase: "integration",
@@ -473,13 +447,76 @@ impl Simulation {
         Ok(&self.last)
     }
 
+    /// The pressure solve of the step (docs/model.md §4) from the
+    /// velocities after the non-pressure forces, then `v ← v + Δt a_p`,
+    /// `x ← x + Δt v`.
+    fn solve_pressure_and_integrate(
+        &mut self,
+        neighborhoods: &Neighborhoods,
+        density_hat: &[f64],
+        dt: f64,
+        clock: &mut PhaseClock,
+    ) -> sph_fluid::PressureReport {
+        let settings = PressureSettings {
+            min_iterations: self.settings.pressure_min_iterations,
+            max_iterations: self.settings.pressure_max_iterations,
+            max_error_percent: self.settings.pressure_max_error_percent,
+            ..Default::default()
+        };
+        let n = self.particles.n_dynamic();
+        let materials = self.materials.len();
+        let (particles, kept) = (&mut self.particles, &mut self.pressure_acceleration);
+        let keep = self.options.keep_pressure_acceleration;
+        self.workspace.with_pressure_pairs(
+            particles,
+            neighborhoods,
+            &self.density_params,
+            pressure_scratch(n),
+            |pairs, particles, stack| {
+                clock.lap(PhaseKind::Density);
+                let (mut source, stack) = stack.make_with(n, |_| 0.0);
+                let (mut alpha, stack) = stack.make_with(n, |_| 0.0);
+                let (mut ap, stack) = stack.make_with(n, |_| 0.0);
+                let (mut gradient_sum, stack) = stack.make_with(n, |_| Vector3::zeros());
+                let (mut acceleration, _) = stack.make_with(n, |_| Vector3::zeros());
+                let mut scratch = PressureScratch {
+                    source: &mut source,
+                    alpha: &mut alpha,
+                    ap: &mut ap,
+                    gradient_sum: &mut gradient_sum,
+                    acceleration: &mut acceleration,
+                };
+                let report = scratch.solve(particles, pairs, density_hat, dt, &settings, materials);
+                clock.lap(PhaseKind::Pressure);
+                integrate(&mut particles.dynamic, &acceleration, dt);
+                if keep {
+                    kept.clear();
+                    kept.extend_from_slice(&acceleration);
+                }
+                report
+            },
+        )
+    }
+
+    /// Make `density_hat` the last step's, and give the workspace back the
+    /// arrays of the step's neighbour lists and the densities before.
+    fn keep_step_arrays(&mut self, neighborhoods: Neighborhoods, density_hat: Vec<f64>) {
+        let last = std::mem::replace(&mut self.density_hat, density_hat);
+        self.workspace.recycle_densities(last);
+        self.workspace.neighborhoods = neighborhoods;
+    }
+
+    /// The neighbour lists of the current positions, in the arrays of the
+    /// last ones (the workspace's).
     fn find_neighborhoods(&mut self) -> Neighborhoods {
-        Neighborhoods::find_reusing(
+        let mut neighborhoods = std::mem::take(&mut self.workspace.neighborhoods);
+        neighborhoods.refill(
             &self.particles,
             self.kernel.h(),
             &mut self.dynamic_lists,
             &mut self.boundary_lists,
-        )
+        );
+        neighborhoods
     }
 
     /// Porosity and saturation (when the scene has fluid and solids), and
@@ -520,19 +557,19 @@ impl Simulation {
         }
     }
 
-    /// Every block of the coupled non-pressure system (Eq. 5) for the
-    /// current state and the given Δt, with the slot masses: for tests and
-    /// diagnostics of the operator a step would solve.
-    pub fn coupled_blocks(&mut self, dt: f64) -> Vec<Box<dyn Block>> {
+    /// Every term of the coupled non-pressure system (Eq. 5) for the
+    /// current state and the given Δt: for tests and diagnostics of the
+    /// operator a step would solve.
+    pub fn coupled_terms(&mut self, dt: f64) -> Terms {
         let neighborhoods = self.find_neighborhoods();
         let density_hat = densities(&self.particles, &neighborhoods, &self.density_params);
         let (porous, deformation) = self.porous_fields(&neighborhoods, &density_hat, dt);
         let ctx = self.context(&neighborhoods, &density_hat, porous.as_ref(), dt);
-        let mut blocks = viscosity_blocks(&ctx);
-        let elastic = self.elastic.as_ref().map(|e| (e, &deformation[..]));
-        blocks.extend(solid_blocks(&ctx, elastic));
-        blocks.extend(coupling_blocks(&ctx));
-        blocks
+        let inputs = TermInputs {
+            step: &ctx,
+            elastic: self.elastic.as_ref().map(|e| (e, &deformation[..])),
+        };
+        step_terms(&inputs, None)
     }
 
     /// The non-pressure solves of a step: one system of all blocks
@@ -558,12 +595,12 @@ impl Simulation {
             self.apply_gravity(dt);
         }
         let change = match plan {
-            SolvePlan::Coupled(blocks) if blocks.is_empty() => vec![Vector3::zeros(); n],
-            SolvePlan::Coupled(blocks) => {
+            SolvePlan::Coupled(terms) if terms.is_empty() => vec![Vector3::zeros(); n],
+            SolvePlan::Coupled(terms) => {
                 let excluded = self.particles.dynamic.fixed.clone();
                 // Solved in place of the guess, which reuses the change before last.
                 let mut change = self.changes.take_guess(n, &excluded, warm);
-                let report = self.solve_system(0, &blocks, None, &excluded, dt, &mut change)?;
+                let report = self.solve_system(0, &terms, None, &excluded, dt, &mut change)?;
                 reports.push(("coupled", report));
                 change
             }
@@ -576,9 +613,12 @@ impl Simulation {
                 // velocities, plus their right-hand sides (Algorithm 1).
                 let v0 = &self.particles.dynamic.velocity;
                 let mut coupling = vec![Vector3::zeros(); n];
-                for block in &explicit {
+                for block in explicit.blocks() {
                     block.add_product(v0, &mut coupling);
                     block.add_rhs(&mut coupling);
+                }
+                for force in explicit.forces() {
+                    force.add_rhs(&mut coupling);
                 }
                 if gravity_in_solve {
                     self.apply_gravity(dt);
@@ -587,14 +627,14 @@ impl Simulation {
                 let nf = self.particles.n_fluid;
                 let fixed = self.particles.dynamic.fixed.clone();
                 let systems = [("fluid", &fluid, 0..nf), ("solid", &solid, nf..n)];
-                for (system, (name, blocks, range)) in systems.into_iter().enumerate() {
+                for (system, (name, terms, range)) in systems.into_iter().enumerate() {
                     if range.is_empty() {
                         continue;
                     }
                     // The other phase and fixed particles are not unknowns of this system.
                     let excluded: Vec<bool> =
                         (0..n).map(|k| fixed[k] || !range.contains(&k)).collect();
-                    if blocks.is_empty() {
+                    if terms.is_empty() {
                         for k in range.clone() {
                             if !excluded[k] {
                                 change[k] = coupling[k] * (dt / self.particles.dynamic.mass[k]);
@@ -608,7 +648,7 @@ impl Simulation {
                     let mut delta = self.changes.guess(n, &excluded, warm);
                     let report = self.solve_system(
                         system,
-                        blocks,
+                        terms,
                         Some(&coupling),
                         &excluded,
                         dt,
@@ -639,50 +679,19 @@ impl Simulation {
     fn solve_system(
         &mut self,
         system: usize,
-        blocks: &[Box<dyn Block>],
+        terms: &Terms,
         extra_force: Option<&[Vector3<f64>]>,
         excluded: &[bool],
         dt: f64,
         delta: &mut [Vector3<f64>],
     ) -> Result<CgReport, StepError> {
         let set = &self.particles.dynamic;
-        let op = SystemOperator::new(blocks, &set.mass, dt, Some(excluded));
+        let op = SystemOperator::new(terms.blocks(), &set.mass, dt, Some(excluded));
         let v0 = &set.velocity;
-        // A v with the excluded velocities included (they are known and move
-        // to the right-hand side, docs/model.md §3), and b.
-        let mut product = vec![Vector3::zeros(); v0.len()];
-        let mut known = vec![Vector3::zeros(); v0.len()];
-        for block in blocks {
-            block.add_product(v0, &mut product);
-            block.add_rhs(&mut known);
-        }
-        if let Some(extra) = extra_force {
-            known
-                .par_iter_mut()
-                .zip(extra.par_iter())
-                .for_each(|(b, e)| *b += e);
-        }
-        let rhs: Vec<Vector3<f64>> = (0..v0.len())
-            .into_par_iter()
-            .map(|k| {
-                if excluded[k] {
-                    Vector3::zeros()
-                } else {
-                    (product[k] + known[k]) * dt
-                }
-            })
-            .collect();
-        // ‖M v + Δt b‖ over the unknowns: the reference's measure, for the report.
-        let momentum = sum_indexed(v0.len(), |k| {
-            if excluded[k] {
-                0.0
-            } else {
-                (v0[k] * set.mass[k] + known[k] * dt).norm_squared()
-            }
-        })
-        .sqrt();
-        // Not needed by the CG: given back before it runs (the step's peak).
-        drop((product, known));
+        let n = v0.len();
+        let stack = self.workspace.stack(nonpressure_scratch(&op));
+        let (mut rhs, stack) = stack.make_with(n, |_| Vector3::zeros());
+        let momentum = right_hand_side(terms, extra_force, excluded, set, dt, &mut rhs, stack);
         let settings = CgSettings {
             tolerance: self.settings.cg_tolerance,
             max_iterations: self.settings.cg_max_iterations,
@@ -690,15 +699,16 @@ impl Simulation {
         };
         let report = solve_change_with(
             &op,
-            rhs,
+            &mut rhs,
             delta,
             momentum,
             &settings,
             &mut self.diagonals[system],
             self.options.preconditioner_refresh,
+            stack,
         )
         .map_err(|failure| StepError::NonPressure {
-            block_names: blocks.iter().map(|b| b.name()).collect(),
+            block_names: terms.names(),
             failure,
         })?;
         Ok(report)
@@ -799,23 +809,6 @@ impl Simulation {
             });
     }
 
-    /// `v ← v + Δt a_p`, `x ← x + Δt v` (docs/model.md §4).
-    fn integrate(&mut self, dt: f64) {
-        let acc = &self.pressure.acceleration;
-        let set = &mut self.particles.dynamic;
-        set.velocity
-            .par_iter_mut()
-            .zip(set.position.par_iter_mut())
-            .zip(set.fixed.par_iter())
-            .zip(acc.par_iter())
-            .for_each(|(((v, x), &fixed), a)| {
-                if !fixed {
-                    *v += a * dt;
-                    *x += *v * dt;
-                }
-            });
-    }
-
     /// Sort fluid particles along a Morton curve (solids keep their order:
     /// their rest neighbourhoods refer to it), with every field the
     /// registry marks as permuted.
@@ -842,7 +835,7 @@ impl Simulation {
     /// The last step's pressure acceleration `a_i` per dynamic particle
     /// (docs/model.md §4), if [`SimulationOptions::keep_pressure_acceleration`].
     pub fn pressure_acceleration(&self) -> Option<&[Vector3<f64>]> {
-        let a = &self.pressure.acceleration;
+        let a = &self.pressure_acceleration;
         (self.options.keep_pressure_acceleration && a.len() == self.particles.n_dynamic())
             .then_some(&a[..])
     }
@@ -973,48 +966,107 @@ impl Simulation {
     }
 }
 
-/// Elasticity and buoyancy (a right-hand side on the solid rows in both modes).
-/// The elastic solids with this step's deformation gradients.
-type ElasticState<'a> = (&'a ElasticSolids, &'a [Matrix3<f64>]);
-
-fn solid_blocks(ctx: &StepContext, elastic: Option<ElasticState>) -> Vec<Box<dyn Block>> {
-    let mut solid: Vec<Box<dyn Block>> = Vec::new();
-    if let Some(block) = elastic.and_then(|(e, deformation)| e.block(ctx, deformation)) {
-        solid.push(Box::new(block));
-    }
-    solid.extend(buoyancy_block(ctx));
-    solid
-}
-
-/// The blocks of a step's non-pressure solve, grouped as the mode solves
+/// The terms of a step's non-pressure solve, grouped as the mode solves
 /// them; only the terms the scene uses are built (docs/model.md §3).
 enum SolvePlan {
-    Coupled(Vec<Box<dyn Block>>),
+    Coupled(Terms),
     Split {
-        fluid: Vec<Box<dyn Block>>,
-        solid: Vec<Box<dyn Block>>,
+        fluid: Terms,
+        solid: Terms,
         /// Drag and capillary: evaluated at the start-of-step velocities.
-        explicit: Vec<Box<dyn Block>>,
+        explicit: Terms,
     },
 }
 
 impl SolvePlan {
-    fn build(ctx: &StepContext, elastic: Option<ElasticState>) -> Self {
-        let fluid = viscosity_blocks(ctx);
-        let solid = solid_blocks(ctx, elastic);
-        let coupling = coupling_blocks(ctx);
-        match ctx.settings.mode {
-            SolveMode::Coupled => {
-                let mut all = fluid;
-                all.extend(solid);
-                all.extend(coupling);
-                SolvePlan::Coupled(all)
-            }
+    fn build(inputs: &TermInputs) -> Self {
+        match inputs.step.settings.mode {
+            SolveMode::Coupled => SolvePlan::Coupled(step_terms(inputs, None)),
             SolveMode::Split => SolvePlan::Split {
-                fluid,
-                solid,
-                explicit: coupling,
+                fluid: step_terms(inputs, Some(System::Fluid)),
+                solid: step_terms(inputs, Some(System::Solid)),
+                explicit: step_terms(inputs, Some(System::Coupling)),
             },
         }
     }
+}
+
+/// `v ← v + Δt a_p`, `x ← x + Δt v` (docs/model.md §4), fixed particles left.
+fn integrate(set: &mut ParticleSet, acceleration: &[Vector3<f64>], dt: f64) {
+    set.velocity
+        .par_iter_mut()
+        .zip(set.position.par_iter_mut())
+        .zip(set.fixed.par_iter())
+        .zip(acceleration.par_iter())
+        .for_each(|(((v, x), &fixed), a)| {
+            if !fixed {
+                *v += a * dt;
+                *x += *v * dt;
+            }
+        });
+}
+
+/// The scratch of a pressure solve over `n` particles: three scalars and
+/// two vectors per particle ([`PressureScratch`]).
+fn pressure_scratch(n: usize) -> StackReq {
+    StackReq::all_of(&[
+        StackReq::new::<f64>(n).array(3),
+        StackReq::new::<Vector3<f64>>(n).array(2),
+    ])
+}
+
+/// The scratch of a non-pressure solve of `op`: the right-hand side, then
+/// the product and the known forces it is made from (with the product's
+/// own scratch), or the CG's vectors ([`solve_scratch`]).
+fn nonpressure_scratch(op: &SystemOperator) -> StackReq {
+    let slots = op.slots();
+    StackReq::new::<Vector3<f64>>(slots).and(StackReq::any_of(&[
+        StackReq::new::<Vector3<f64>>(slots)
+            .array(2)
+            .and(op.product_scratch()),
+        solve_scratch(op),
+    ]))
+}
+
+/// `rhs = Δt (A v + b + extra)` at the slots not `excluded` (zero at
+/// those), with `A v` including the excluded velocities (they are known and
+/// move to the right-hand side, docs/model.md §3); returns `‖M v + Δt b‖`
+/// over the unknowns, the reference's measure, for the report.
+fn right_hand_side(
+    terms: &Terms,
+    extra_force: Option<&[Vector3<f64>]>,
+    excluded: &[bool],
+    set: &ParticleSet,
+    dt: f64,
+    rhs: &mut [Vector3<f64>],
+    stack: &mut MemStack,
+) -> f64 {
+    let v0 = &set.velocity;
+    let (mut product, stack) = stack.make_with(v0.len(), |_| Vector3::zeros());
+    let (mut known, stack) = stack.make_with(v0.len(), |_| Vector3::zeros());
+    for block in terms.blocks() {
+        block.add_product_in(v0, &mut product, stack);
+    }
+    terms.add_rhs(&mut known);
+    if let Some(extra) = extra_force {
+        known
+            .par_iter_mut()
+            .zip(extra.par_iter())
+            .for_each(|(b, e)| *b += e);
+    }
+    rhs.par_iter_mut().enumerate().for_each(|(k, r)| {
+        *r = if excluded[k] {
+            Vector3::zeros()
+        } else {
+            (product[k] + known[k]) * dt
+        }
+    });
+    sum_indexed(v0.len(), |k| {
+        if excluded[k] {
+            0.0
+        } else {
+            (v0[k] * set.mass[k] + known[k] * dt).norm_squared()
+        }
+    })
+    .sqrt()
 }
