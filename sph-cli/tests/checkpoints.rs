@@ -9,32 +9,8 @@ use std::os::unix::process::ExitStatusExt;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
-fn temp_dir(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("sph-ckpt-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).expect("temp dir");
-    dir
-}
-
-/// A small porous scene: fluid beside a porous block in a box.
-fn write_scene(dir: &Path) -> PathBuf {
-    let path = dir.join("soak.json");
-    let scene = r#"{
-        "Configuration": { "particleRadius": 0.05, "timeStepSize": 0.002, "cflMethod": 0,
-            "PIISPH": { "drag": 1.0, "adhesion": 500.0, "adhesionFalloff": 0.5 } },
-        "Materials": [
-            { "id": "water", "density0": 1000, "PIISPH": { "viscosity": 0.02 } },
-            { "id": "sponge", "density0": 400, "PIISPH": { "isFluid": false, "porosity": 0.6,
-                "youngsModulus": 250000.0, "poissonsRatio": 0.33 } } ],
-        "RigidBodies": [ { "geometryFile": "UnitBox.obj", "translation": [0, 0.5, 0], "scale": [1.2, 1, 0.6],
-            "isWall": true, "mapInvert": true } ],
-        "FluidBlocks": [
-            { "id": "water", "start": [-0.55, 0.05, -0.25], "end": [-0.15, 0.45, 0.25] },
-            { "id": "sponge", "start": [0.0, 0.05, -0.25], "end": [0.4, 0.45, 0.25] } ]
-    }"#;
-    std::fs::write(&path, scene).expect("scene");
-    path
-}
+mod common;
+use common::{temp_dir, without_timings, write_scene};
 
 fn sph_in(cwd: &Path, args: &[&str], env: Option<(&str, &str)>) -> Output {
     let mut cmd = Command::new(env!("CARGO_BIN_EXE_sph"));
@@ -50,15 +26,6 @@ fn stderr(out: &Output) -> String {
 }
 
 /// The summary without what differs between equal runs (timings, paths).
-fn without_timings(summary: &Path) -> serde_json::Value {
-    let text =
-        std::fs::read_to_string(summary).unwrap_or_else(|e| panic!("{}: {e}", summary.display()));
-    let mut v: serde_json::Value = serde_json::from_str(&text).expect("json");
-    let obj = v.as_object_mut().expect("object");
-    obj.retain(|k, _| !(k.ends_with("_ms") || k == "wall_s" || k == "scene_file"));
-    v
-}
-
 /// Name and bytes of every frame file and of `series.pvd` in `dir`.
 fn frames(dir: &Path) -> Vec<(String, Vec<u8>)> {
     let mut files: Vec<(String, Vec<u8>)> = std::fs::read_dir(dir)
@@ -102,7 +69,7 @@ fn run_args<'a>(scene: &'a str, out: &'a str, extra: &[&'a str]) -> Vec<&'a str>
 
 #[test]
 fn killed_at_every_point_of_a_checkpoint_write_resumes_bit_for_bit() {
-    let dir = temp_dir("kill");
+    let dir = temp_dir("ckpt", "kill");
     let scene = write_scene(&dir);
     let s = scene.to_str().unwrap();
     let full = dir.join("full");
@@ -185,7 +152,7 @@ fn killed_at_every_point_of_a_checkpoint_write_resumes_bit_for_bit() {
 
 #[test]
 fn damaged_checkpoints_are_refused_naming_the_file() {
-    let dir = temp_dir("damaged");
+    let dir = temp_dir("ckpt", "damaged");
     let scene = write_scene(&dir);
     let s = scene.to_str().unwrap();
     let run = dir.join("run");
@@ -299,7 +266,7 @@ fn stopped_by(dir: &Path, scene: &str, out: &Path, summary: &Path, signal: &str)
 
 #[test]
 fn sigterm_and_sighup_stop_like_ctrl_c_and_resume_as_if_never_stopped() {
-    let dir = temp_dir("signals");
+    let dir = temp_dir("ckpt", "signals");
     let scene = write_scene(&dir);
     let s = scene.to_str().unwrap();
     let full = dir.join("full");
@@ -370,7 +337,7 @@ fn sigterm_and_sighup_stop_like_ctrl_c_and_resume_as_if_never_stopped() {
 
 #[test]
 fn resumes_find_their_paths_keep_their_summary_and_refuse_other_options() {
-    let dir = temp_dir("honest");
+    let dir = temp_dir("ckpt", "honest");
     let scene = write_scene(&dir);
     let here = dir.join("here");
     let elsewhere = dir.join("elsewhere");
@@ -489,7 +456,7 @@ fn resumes_find_their_paths_keep_their_summary_and_refuse_other_options() {
 #[test]
 fn special_output_files_are_written_through_never_replaced() {
     use std::os::unix::fs::FileTypeExt;
-    let dir = temp_dir("special");
+    let dir = temp_dir("ckpt", "special");
     let scene = write_scene(&dir);
     let s = scene.to_str().unwrap();
     let summary_run = |summary: &str| {
@@ -570,7 +537,7 @@ fn special_output_files_are_written_through_never_replaced() {
 fn a_full_disk_while_running_is_a_failed_run_not_bad_input() {
     // The second frame's name leads to /dev/full: the run starts (its
     // paths are writable), writes frame 0, then cannot write frame 1.
-    let dir = temp_dir("full");
+    let dir = temp_dir("ckpt", "full");
     let scene = write_scene(&dir);
     let out = dir.join("out");
     std::fs::create_dir_all(&out).unwrap();

@@ -5,32 +5,8 @@
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
-fn temp_dir(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("sph-long-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).expect("temp dir");
-    dir
-}
-
-/// A small porous scene: fluid beside a porous block in a box.
-fn write_scene(dir: &Path) -> PathBuf {
-    let path = dir.join("soak.json");
-    let scene = r#"{
-        "Configuration": { "particleRadius": 0.05, "timeStepSize": 0.002, "cflMethod": 0,
-            "PIISPH": { "drag": 1.0, "adhesion": 500.0, "adhesionFalloff": 0.5 } },
-        "Materials": [
-            { "id": "water", "density0": 1000, "PIISPH": { "viscosity": 0.02 } },
-            { "id": "sponge", "density0": 400, "PIISPH": { "isFluid": false, "porosity": 0.6,
-                "youngsModulus": 250000.0, "poissonsRatio": 0.33 } } ],
-        "RigidBodies": [ { "geometryFile": "UnitBox.obj", "translation": [0, 0.5, 0], "scale": [1.2, 1, 0.6],
-            "isWall": true, "mapInvert": true } ],
-        "FluidBlocks": [
-            { "id": "water", "start": [-0.55, 0.05, -0.25], "end": [-0.15, 0.45, 0.25] },
-            { "id": "sponge", "start": [0.0, 0.05, -0.25], "end": [0.4, 0.45, 0.25] } ]
-    }"#;
-    std::fs::write(&path, scene).expect("scene");
-    path
-}
+mod common;
+use common::{temp_dir, without_timings, write_scene};
 
 fn sph(args: &[&str]) -> std::process::Output {
     Command::new(env!("CARGO_BIN_EXE_sph"))
@@ -39,17 +15,9 @@ fn sph(args: &[&str]) -> std::process::Output {
         .expect("run sph")
 }
 
-fn without_timings(summary: &Path) -> serde_json::Value {
-    let mut v: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(summary).expect("summary")).expect("json");
-    let obj = v.as_object_mut().expect("object");
-    obj.retain(|k, _| !(k.ends_with("_ms") || k == "wall_s" || k == "scene_file"));
-    v
-}
-
 #[test]
 fn resumed_run_ends_like_an_uninterrupted_one() {
-    let dir = temp_dir("resume");
+    let dir = temp_dir("long", "resume");
     let scene = write_scene(&dir);
     let full = dir.join("full");
     let s = scene.to_str().unwrap();
@@ -135,7 +103,7 @@ fn resumed_run_ends_like_an_uninterrupted_one() {
 
 #[test]
 fn ctrl_c_finishes_the_step_and_saves_everything() {
-    let dir = temp_dir("interrupt");
+    let dir = temp_dir("long", "interrupt");
     let scene = write_scene(&dir);
     let out_dir = dir.join("out");
     let summary = dir.join("summary.json");
@@ -182,7 +150,7 @@ fn ctrl_c_finishes_the_step_and_saves_everything() {
 
 #[test]
 fn iteration_caps_are_warned_about_while_running_and_counted() {
-    let dir = temp_dir("caps");
+    let dir = temp_dir("long", "caps");
     let scene = write_scene(&dir);
     // Two pressure iterations cannot reach 1e-6 % once the water has landed.
     let text = std::fs::read_to_string(&scene).unwrap().replace(
