@@ -298,6 +298,25 @@ const fn porous_value(phase: Phase) -> fn(&Simulation, usize) -> f64 {
     }
 }
 
+/// A column of the dynamic particle set that checkpoints save and the
+/// reorder permutes, but frames do not show; the field is named after it.
+macro_rules! dynamic_state {
+    ($member:ident: $ty:ty) => {
+        Field {
+            name: stringify!($member),
+            rows: Rows::Dynamic,
+            saved: true,
+            permuted: true,
+            optional: false,
+            frame: None,
+            access: &Typed::<$ty> {
+                get: |s| &s.particles.dynamic.$member,
+                get_mut: |s| Some(&mut s.particles.dynamic.$member),
+            },
+        }
+    };
+}
+
 /// Every per-particle field; frames show those with a `frame` column in
 /// this order.
 pub static FIELDS: &[Field] = &[
@@ -406,66 +425,11 @@ pub static FIELDS: &[Field] = &[
             get_mut: |s| Some(&mut s.porous.get_or_insert_with(Default::default).porosity),
         },
     },
-    Field {
-        name: "material",
-        rows: Rows::Dynamic,
-        saved: true,
-        permuted: true,
-        optional: false,
-        frame: None,
-        access: &Typed::<u16> {
-            get: |s| &s.particles.dynamic.material,
-            get_mut: |s| Some(&mut s.particles.dynamic.material),
-        },
-    },
-    Field {
-        name: "object",
-        rows: Rows::Dynamic,
-        saved: true,
-        permuted: true,
-        optional: false,
-        frame: None,
-        access: &Typed::<u32> {
-            get: |s| &s.particles.dynamic.object,
-            get_mut: |s| Some(&mut s.particles.dynamic.object),
-        },
-    },
-    Field {
-        name: "fixed",
-        rows: Rows::Dynamic,
-        saved: true,
-        permuted: true,
-        optional: false,
-        frame: None,
-        access: &Typed::<bool> {
-            get: |s| &s.particles.dynamic.fixed,
-            get_mut: |s| Some(&mut s.particles.dynamic.fixed),
-        },
-    },
-    Field {
-        name: "mass",
-        rows: Rows::Dynamic,
-        saved: true,
-        permuted: true,
-        optional: false,
-        frame: None,
-        access: &Typed::<f64> {
-            get: |s| &s.particles.dynamic.mass,
-            get_mut: |s| Some(&mut s.particles.dynamic.mass),
-        },
-    },
-    Field {
-        name: "compression_allowance",
-        rows: Rows::Dynamic,
-        saved: true,
-        permuted: true,
-        optional: false,
-        frame: None,
-        access: &Typed::<f64> {
-            get: |s| &s.particles.dynamic.compression_allowance,
-            get_mut: |s| Some(&mut s.particles.dynamic.compression_allowance),
-        },
-    },
+    dynamic_state!(material: u16),
+    dynamic_state!(object: u32),
+    dynamic_state!(fixed: bool),
+    dynamic_state!(mass: f64),
+    dynamic_state!(compression_allowance: f64),
     // The CG's warm start: `v* - v` of the last two non-pressure solves.
     Field {
         name: "cg_change_last",
