@@ -351,8 +351,9 @@ impl NeighborSearch for UniformGrid {
 /// the neighbours of query `i` to `out` in any order; each row is sorted here.
 ///
 /// Queries are processed in blocks, each with one growing buffer, so there is
-/// one pass over the queries and no allocation per row; the blocks are then
-/// copied, in parallel, into the final compressed rows.
+/// one pass over the queries and no allocation per row; the blocks are
+/// appended to the compressed rows wave by wave
+/// ([`NeighborList::fill_by_chunks`]).
 ///
 /// # Panics
 ///
@@ -362,20 +363,15 @@ pub(super) fn gather_rows<F>(rows: usize, row: F, out: &mut NeighborList)
 where
     F: Fn(usize, &mut Vec<u32>) + Sync,
 {
-    let blocks: Vec<(Vec<u32>, Vec<u32>)> = (0..rows.div_ceil(QUERY_BLOCK))
-        .into_par_iter()
-        .map(|b| {
-            let range = b * QUERY_BLOCK..((b + 1) * QUERY_BLOCK).min(rows);
-            let mut lengths = Vec::with_capacity(range.len());
-            let mut indices = Vec::new();
-            for i in range {
-                let start = indices.len();
-                row(i, &mut indices);
-                indices[start..].sort_unstable();
-                lengths.push((indices.len() - start) as u32);
-            }
-            (lengths, indices)
-        })
-        .collect();
-    out.assign_chunks(&blocks, true);
+    out.fill_by_chunks(rows, QUERY_BLOCK, true, |range| {
+        let mut lengths = Vec::with_capacity(range.len());
+        let mut indices = Vec::new();
+        for i in range {
+            let start = indices.len();
+            row(i, &mut indices);
+            indices[start..].sort_unstable();
+            lengths.push((indices.len() - start) as u32);
+        }
+        (lengths, indices)
+    });
 }

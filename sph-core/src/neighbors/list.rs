@@ -7,6 +7,12 @@ use std::ops::Range;
 /// `packed.rs`.
 pub(crate) const ROWS_PER_TASK: usize = 512;
 
+/// Chunks of rows one parallel wave of [`NeighborList::fill_by_chunks`]
+/// builds before appending them: enough tasks to keep many threads busy,
+/// few pairs besides the list (64 × 512 rows of a dense neighbourhood are
+/// about 10 MB).
+pub(crate) const CHUNKS_PER_WAVE: usize = 64;
+
 /// Neighbours of each query point in compressed rows: row `i` is
 /// `indices[offsets[i]..offsets[i+1]]`.
 #[derive(Clone, Debug, Default, PartialEq, Eq)]
@@ -254,40 +260,53 @@ impl NeighborList {
         )
     }
 
-    /// This list made that of rows whose pair counts and indices are the
-    /// chunks' (each: row lengths or row ends relative to the chunk, as
-    /// `ends_are_lengths` says, and its indices), in order, its arrays reused.
-    pub(crate) fn assign_chunks(
+    /// This list made that of `rows` rows built chunk by chunk, its arrays
+    /// reused: `chunk(range)` gives the rows of `range` (at most
+    /// `chunk_rows` of them) as their pair counts, or their row ends
+    /// relative to the chunk, as `ends_are_lengths` says, and their indices.
+    /// The chunks are built in parallel waves of [`CHUNKS_PER_WAVE`], each
+    /// appended before the next is built, so that besides the list the
+    /// chunks' buffers hold one wave's pairs, not a second copy of the list
+    /// (at a million particles the search's memory peak).
+    ///
+    /// # Panics
+    ///
+    /// If there are more than `u32::MAX` pairs in all (the offsets are `u32`).
+    pub(crate) fn fill_by_chunks(
         &mut self,
-        chunks: &[(Vec<u32>, Vec<u32>)],
+        rows: usize,
+        chunk_rows: usize,
         ends_are_lengths: bool,
+        chunk: impl Fn(Range<usize>) -> (Vec<u32>, Vec<u32>) + Sync,
     ) {
-        let rows: usize = chunks.iter().map(|c| c.0.len()).sum();
-        let total: usize = chunks.iter().map(|c| c.1.len()).sum();
-        assert!(
-            total <= u32::MAX as usize,
-            "neighbour list holds at most u32::MAX pairs"
-        );
         self.offsets.clear();
         self.offsets.reserve(rows + 1);
         self.offsets.push(0u32);
-        let mut base = 0u32;
-        for (ends, indices) in chunks {
-            if ends_are_lengths {
-                let mut end = base;
-                self.offsets.extend(ends.iter().map(|len| {
-                    end += len;
-                    end
-                }));
-            } else {
-                self.offsets.extend(ends.iter().map(|e| base + e));
+        self.indices.clear();
+        let chunks = rows.div_ceil(chunk_rows);
+        for first in (0..chunks).step_by(CHUNKS_PER_WAVE) {
+            let wave: Vec<(Vec<u32>, Vec<u32>)> = (first..(first + CHUNKS_PER_WAVE).min(chunks))
+                .into_par_iter()
+                .map(|c| chunk(c * chunk_rows..((c + 1) * chunk_rows).min(rows)))
+                .collect();
+            for (ends, indices) in &wave {
+                assert!(
+                    self.indices.len() + indices.len() <= u32::MAX as usize,
+                    "neighbour list holds at most u32::MAX pairs"
+                );
+                let base = self.indices.len() as u32;
+                if ends_are_lengths {
+                    let mut end = base;
+                    self.offsets.extend(ends.iter().map(|len| {
+                        end += len;
+                        end
+                    }));
+                } else {
+                    self.offsets.extend(ends.iter().map(|e| base + e));
+                }
+                self.indices.extend_from_slice(indices);
             }
-            base += indices.len() as u32;
         }
-        concat_into(
-            &chunks.iter().map(|c| &c.1[..]).collect::<Vec<_>>(),
-            &mut self.indices,
-        );
     }
 
     /// Bytes held.
@@ -307,29 +326,24 @@ pub(crate) fn retain_rows<R: Iterator<Item = u32>>(
     keep: impl Fn(usize, usize) -> bool + Sync,
     out: &mut NeighborList,
 ) {
-    let chunks: Vec<(Vec<u32>, Vec<u32>)> = (0..rows.div_ceil(ROWS_PER_TASK))
-        .into_par_iter()
-        .map(|c| {
-            let chunk = c * ROWS_PER_TASK..((c + 1) * ROWS_PER_TASK).min(rows);
-            let mut ends = Vec::with_capacity(chunk.len());
-            let room = bound(chunk.clone());
-            let mut indices: Vec<u32> = Vec::with_capacity(room);
-            let slots = &mut indices.spare_capacity_mut()[..room];
-            let mut kept = 0;
-            for i in chunk {
-                for j in row(i) {
-                    slots[kept].write(j);
-                    kept += keep(i, j as usize) as usize;
-                }
-                ends.push(kept as u32);
+    out.fill_by_chunks(rows, ROWS_PER_TASK, false, |chunk| {
+        let mut ends = Vec::with_capacity(chunk.len());
+        let room = bound(chunk.clone());
+        let mut indices: Vec<u32> = Vec::with_capacity(room);
+        let slots = &mut indices.spare_capacity_mut()[..room];
+        let mut kept = 0;
+        for i in chunk {
+            for j in row(i) {
+                slots[kept].write(j);
+                kept += keep(i, j as usize) as usize;
             }
-            // SAFETY: every slot below `kept` was written when `kept`
-            // passed it (no zeroing pass over the candidates).
-            unsafe { indices.set_len(kept) };
-            (ends, indices)
-        })
-        .collect();
-    out.assign_chunks(&chunks, false);
+            ends.push(kept as u32);
+        }
+        // SAFETY: every slot below `kept` was written when `kept`
+        // passed it (no zeroing pass over the candidates).
+        unsafe { indices.set_len(kept) };
+        (ends, indices)
+    });
 }
 
 /// Row offsets (`rows + 1` of them, from 0) of rows with `counts` pairs:

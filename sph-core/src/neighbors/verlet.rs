@@ -183,10 +183,17 @@ impl SkinnedSearch {
         self.searches += 1;
         let candidates = if skinned {
             self.skinned_searches += 1;
+            // The search is the step's memory peak at a million particles:
+            // the last list is given back before it, and the plain
+            // candidates once packed, before the new list is made from the
+            // packed ones. So at most the plain and the packed candidates
+            // are held together, never beside a list.
+            *out = NeighborList::default();
             let found = self.search.find(queries, points.is_none());
             self.release_own_index(points.is_none());
-            found.retain_into(closer_than(queries, points, radius), out);
             let packed = PackedList::pack(&found);
+            drop(found);
+            packed.retain_into(closer_than(queries, points, radius), out);
             self.record(SKINNED, started);
             Some(packed)
         } else {
