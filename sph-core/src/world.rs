@@ -49,6 +49,14 @@ pub struct Settings {
     /// and steady seepage is `g Δt` faster than the drag law's Darcy speed:
     /// for reproducing the reference only.
     pub gravity_after_solve: bool,
+    /// Carry the last step's pressure acceleration into the non-pressure
+    /// solve as a known force (`pressureInSolve`, docs/model.md §4). The
+    /// implicit drag, viscosity and elasticity then act on the velocity the
+    /// pressure will give, so steady seepage is the drag law's Darcy speed
+    /// instead of lagging it by `-Δt a^p`; the pressure solve starts from
+    /// the solved velocity less that known part and solves the whole
+    /// pressure as before.
+    pub pressure_in_solve: bool,
     /// Simulated end time in s (`stopAt`; None: run until told).
     pub stop_at: Option<f64>,
     /// Pressure solve: iteration bounds and the allowed average density error in percent.
@@ -73,6 +81,7 @@ impl Default for Settings {
             time_step: TimeStepControl::Fixed(1e-3),
             gravity: Vector3::new(0.0, -9.81, 0.0),
             gravity_after_solve: false,
+            pressure_in_solve: true,
             stop_at: None,
             pressure_min_iterations: 2,
             pressure_max_iterations: 100,

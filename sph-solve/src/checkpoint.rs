@@ -34,7 +34,7 @@ const MAGIC: &[u8; 8] = b"SPHSTATE";
 /// The magic of format 2 (positional, no checksum), recognised to say so.
 const MAGIC_V2: &[u8; 8] = b"SPHCKPT2";
 /// The format this build writes and reads.
-pub const VERSION: u32 = 3;
+pub const VERSION: u32 = 4;
 
 /// Why a checkpoint could not be used.
 #[derive(Debug)]

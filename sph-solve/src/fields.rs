@@ -455,6 +455,20 @@ pub static FIELDS: &[Field] = &[
             get_mut: |s| Some(s.changes.before_last_mut()),
         },
     },
+    // The last step's pressure acceleration, a known force of the next
+    // non-pressure solve (`pressureInSolve`).
+    Field {
+        name: "pressure_acceleration",
+        rows: Rows::Dynamic,
+        saved: true,
+        permuted: true,
+        optional: true,
+        frame: None,
+        access: &Typed::<Vector3<f64>> {
+            get: |s| &s.pressure_acceleration,
+            get_mut: |s| Some(&mut s.pressure_acceleration),
+        },
+    },
     // The preconditioner's diagonal blocks of the step's systems (coupled:
     // the first; split: fluid, solid).
     Field {

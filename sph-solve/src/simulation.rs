@@ -157,9 +157,10 @@ pub struct Simulation {
     boundary_rebuilds: usize,
     /// The memory the steps work in, kept from step to step.
     workspace: StepWorkspace,
-    /// The last step's pressure acceleration, if
-    /// [`SimulationOptions::keep_pressure_acceleration`].
-    pressure_acceleration: Vec<Vector3<f64>>,
+    /// The last step's pressure acceleration, if the scene carries it into
+    /// the next solve (`pressureInSolve`) or
+    /// [`SimulationOptions::keep_pressure_acceleration`] asks for it.
+    pub(crate) pressure_acceleration: Vec<Vector3<f64>>,
     /// Rest state and rotations of the porous solids (None without solids).
     elastic: Option<ElasticSolids>,
     /// Porosity and saturation of the last step (None without porous coupling).
@@ -417,6 +418,8 @@ impl Simulation {
         if self.settings.gravity_after_solve {
             self.apply_gravity(dt);
         }
+        // The pressure solve adds the whole `Δt a^p` of this step.
+        self.add_carried_pressure(-dt);
         let pressure =
             self.solve_pressure_and_integrate(&neighborhoods, &density_hat, dt, &mut clock);
         self.relax_compression_allowance(dt);
@@ -466,7 +469,7 @@ impl Simulation {
         let n = self.particles.n_dynamic();
         let materials = self.materials.len();
         let (particles, kept) = (&mut self.particles, &mut self.pressure_acceleration);
-        let keep = self.options.keep_pressure_acceleration;
+        let keep = self.options.keep_pressure_acceleration || self.settings.pressure_in_solve;
         self.workspace.with_pressure_pairs(
             particles,
             neighborhoods,
@@ -591,8 +594,8 @@ impl Simulation {
         let n = self.particles.n_dynamic();
         let warm = self.options.cg_warm_start;
         let mut reports = Vec::new();
-        if gravity_in_solve && !matches!(plan, SolvePlan::Split { .. }) {
-            self.apply_gravity(dt);
+        if !matches!(plan, SolvePlan::Split { .. }) {
+            self.apply_known_accelerations(dt, gravity_in_solve);
         }
         let change = match plan {
             SolvePlan::Coupled(terms) if terms.is_empty() => vec![Vector3::zeros(); n],
@@ -620,9 +623,7 @@ impl Simulation {
                 for force in explicit.forces() {
                     force.add_rhs(&mut coupling);
                 }
-                if gravity_in_solve {
-                    self.apply_gravity(dt);
-                }
+                self.apply_known_accelerations(dt, gravity_in_solve);
                 let mut change = vec![Vector3::zeros(); n];
                 let nf = self.particles.n_fluid;
                 let fixed = self.particles.dynamic.fixed.clone();
@@ -796,6 +797,41 @@ impl Simulation {
             });
     }
 
+    /// `v ← v + Δt g` (with `gravity`) and `v ← v + Δt a^p` of the last
+    /// step (with `pressureInSolve`): the known accelerations the
+    /// non-pressure system solves with in its right-hand side.
+    fn apply_known_accelerations(&mut self, dt: f64, gravity: bool) {
+        if gravity {
+            self.apply_gravity(dt);
+        }
+        self.add_carried_pressure(dt);
+    }
+
+    /// `v ← v + τ a^p` of the fluid particles with the last step's
+    /// pressure acceleration, where `pressureInSolve` carries it (nothing
+    /// before the first pressure solve, or after a change of the particle
+    /// count). The fluid is what the drag must balance against its
+    /// pressure (Darcy's law); the solids keep the pressure after their
+    /// elastic solve, where carrying it would shift a loaded solid's
+    /// balance of stress and pressure (docs/model.md §4).
+    fn add_carried_pressure(&mut self, tau: f64) {
+        let nf = self.particles.n_fluid;
+        let set = &mut self.particles.dynamic;
+        let carried = &self.pressure_acceleration;
+        if !self.settings.pressure_in_solve || carried.len() != set.velocity.len() {
+            return;
+        }
+        set.velocity[..nf]
+            .par_iter_mut()
+            .zip(set.fixed[..nf].par_iter())
+            .zip(carried[..nf].par_iter())
+            .for_each(|((v, &fixed), a)| {
+                if !fixed {
+                    *v += a * tau;
+                }
+            });
+    }
+
     fn apply_gravity(&mut self, dt: f64) {
         let g = self.settings.gravity * dt;
         let set = &mut self.particles.dynamic;
@@ -833,11 +869,12 @@ impl Simulation {
     }
 
     /// The last step's pressure acceleration `a_i` per dynamic particle
-    /// (docs/model.md §4), if [`SimulationOptions::keep_pressure_acceleration`].
+    /// (docs/model.md §4), if the scene carries it (`pressureInSolve`) or
+    /// [`SimulationOptions::keep_pressure_acceleration`] keeps it.
     pub fn pressure_acceleration(&self) -> Option<&[Vector3<f64>]> {
         let a = &self.pressure_acceleration;
-        (self.options.keep_pressure_acceleration && a.len() == self.particles.n_dynamic())
-            .then_some(&a[..])
+        let kept = self.options.keep_pressure_acceleration || self.settings.pressure_in_solve;
+        (kept && a.len() == self.particles.n_dynamic()).then_some(&a[..])
     }
 
     pub fn max_speed(&self) -> f64 {

@@ -21,6 +21,7 @@ const CONFIG_KEYS: &[&str] = &[
     "stopAt",
     "boundaryHandlingMethod",
     "gravityAfterSolve",
+    "pressureInSolve",
     "PIISPH",
 ];
 
@@ -143,6 +144,7 @@ pub(crate) fn parse_configuration(root: &Obj, notes: &mut Notes) -> Result<Confi
         &format!("must be at most {} m/s² in magnitude", limits::MAX_GRAVITY),
     )?;
     let gravity_after_solve = c.boolean_or("gravityAfterSolve", false)?;
+    let pressure_in_solve = c.boolean_or("pressureInSolve", true)?;
 
     // SPlisHSPlasH writes stopAt = -1 for "never"; a run here needs an end.
     let stop_at = match c.num("stopAt")? {
@@ -164,6 +166,7 @@ pub(crate) fn parse_configuration(root: &Obj, notes: &mut Notes) -> Result<Confi
         time_step,
         gravity,
         gravity_after_solve,
+        pressure_in_solve,
         stop_at,
         ..Settings::default()
     };

@@ -3,11 +3,13 @@
 //! weight and the pressure force, supplement Eq. 23-25: `m_i (g + a^p_i) =
 //! K_i v`, `K_i = Σ_s K_is` the drag law's pair coefficients (docs/model.md
 //! §3), so the fluid seeps at `v_D = Σ_i m_i (g + a^p_i)_y / Σ_i K_i,yy` over
-//! the seeping particles. Gravity is in the implicit solve's right-hand side;
-//! with `gravityAfterSolve` (the reference implementation's order) the
-//! speed is `g Δt` above it. The pressure acceleration still comes after the
-//! drag solve, so the time-discrete steady state is Darcy's speed plus
-//! `-Δt a^p_y`, a first-order lag that the case measures beside it.
+//! the seeping particles. Gravity and the last step's pressure acceleration
+//! are known forces of the implicit solve, so its steady state is the drag
+//! law's. Two runs show the orders that leave them out: with
+//! `gravityAfterSolve` (the reference implementation's order) the speed is
+//! `g Δt` above Darcy's; with `pressureInSolve: false` it is Darcy's speed
+//! plus `-Δt a^p_y`, the first-order lag of a pressure acceleration that
+//! comes after the drag solve.
 
 use super::super::scene::{advance, block, configuration, container, world};
 use super::super::{CaseContext, CaseOutcome, Check, Plot, Series, Tolerance};
@@ -80,12 +82,24 @@ struct Seepage {
     speed: f64,
     /// Darcy's speed in the drag law's terms.
     darcy: f64,
-    /// `-Δt a^p_y` weighted alike: the step's pressure acceleration comes
-    /// after the implicit drag solve, so the time-discrete steady state of
-    /// `(M + Δt K) v* = M v + Δt M g`, `v = v* + Δt a^p` is
-    /// `K v = M (g + a^p) + Δt K a^p`: Darcy's speed plus this term.
+    /// `-Δt a^p_y` weighted alike. Where the pressure acceleration comes
+    /// after the implicit drag solve (`pressureInSolve: false`), the
+    /// time-discrete steady state of `(M + Δt K) v* = M v + Δt M g`,
+    /// `v = v* + Δt a^p` is `K v = M (g + a^p) + Δt K a^p`: Darcy's speed
+    /// plus this term.
     lag: f64,
     particles: usize,
+}
+
+/// Which known forces the non-pressure solve carries in its right-hand side.
+#[derive(Clone, Copy, PartialEq)]
+enum Order {
+    /// Gravity and the last step's pressure acceleration (the default).
+    Implicit,
+    /// Gravity after the solve (`gravityAfterSolve`, the reference's order).
+    GravityAfter,
+    /// The pressure acceleration only after it (`pressureInSolve: false`).
+    PressureAfter,
 }
 
 /// Drag-weighted downward speed of the seeping particles and Darcy's speed,
@@ -96,12 +110,13 @@ fn seep(
     mu: f64,
     dt: f64,
     max_error: f64,
-    after_solve: bool,
+    order: Order,
     window: (f64, f64),
 ) -> Result<Seepage, CliError> {
     let mut config = configuration(r, dt, max_error);
     config["PIISPH"]["drag"] = json!(mu);
-    config["gravityAfterSolve"] = json!(after_solve);
+    config["gravityAfterSolve"] = json!(order == Order::GravityAfter);
+    config["pressureInSolve"] = json!(order != Order::PressureAfter);
     let scene = json!({
         "Configuration": config,
         "Materials": [
@@ -169,48 +184,33 @@ pub fn run(ctx: &CaseContext) -> Result<CaseOutcome, CliError> {
     let r = ctx.resolution.radius(0.01, 0.005);
     // After the soft start (50 ms) has let the pore water expand to rest density.
     let window = ctx.resolution.pick((0.2, 0.25), (0.25, 0.3));
+    let max_error = ctx.max_error(0.05);
     let mut outcome = CaseOutcome::default();
     let mut points = Vec::new();
     let mut exact = Vec::new();
     for mu in [2.0, 6.0] {
         for dt in [1e-3, 5e-4] {
             let dt = ctx.dt(dt);
-            let run = seep(r, mu, dt, ctx.max_error(0.05), false, window)?;
+            let run = seep(r, mu, dt, max_error, Order::Implicit, window)?;
             let (v, v_d, n) = (run.speed, run.darcy, run.particles);
             outcome.checks.push(Check::new(
                 format!("seepage speed, drag {mu} Pa s, Δt {} ms", dt * 1e3),
                 v,
                 v_d,
-                // The aim is 3 %. The speed includes the splitting's
-                // first-order lag, the larger part of the excess at high
-                // drag; the next check takes it out (docs/validation.md).
-                Tolerance::Relative(ctx.resolution.pick(0.05, 0.03)),
+                Tolerance::Relative(0.03),
                 "m/s",
-            ));
-            outcome.checks.push(Check::new(
-                format!(
-                    "seepage speed / (Darcy + splitting lag -Δt a^p), drag {mu} Pa s, Δt {} ms",
-                    dt * 1e3
-                ),
-                v / (v_d + run.lag),
-                1.0,
-                Tolerance::Relative(0.02),
-                "",
             ));
             points.push((dt * 1e3, v / v_d));
             exact.push((dt * 1e3, 1.0));
             outcome.notes.push(format!(
-                "drag {mu} Pa s, Δt {} ms: {n} seeping particles, v = {v:.5} m/s, v_D = {v_d:.5} m/s, \
-                 -Δt a^p = {:.5} m/s (v - v_D = {:.5} m/s)",
+                "drag {mu} Pa s, Δt {} ms: {n} seeping particles, v = {v:.5} m/s, v_D = {v_d:.5} m/s",
                 dt * 1e3,
-                run.lag,
-                v - v_d
             ));
         }
     }
-    // The reference implementation's order, for comparison.
+    // The orders that leave a known force out of the solve, for comparison.
     let dt = ctx.dt(1e-3);
-    let run = seep(r, 6.0, dt, ctx.max_error(0.05), true, window)?;
+    let run = seep(r, 6.0, dt, max_error, Order::GravityAfter, window)?;
     let (v, v_d) = (run.speed, run.darcy);
     outcome.checks.push(Check::new(
         format!(
@@ -228,6 +228,25 @@ pub fn run(ctx: &CaseContext) -> Result<CaseOutcome, CliError> {
         dt * 1e3,
         100.0 * (v / v_d - 1.0),
         G * dt
+    ));
+    let run = seep(r, 6.0, dt, max_error, Order::PressureAfter, window)?;
+    let (v, v_d) = (run.speed, run.darcy);
+    outcome.checks.push(Check::new(
+        format!(
+            "pressureInSolve false: speed / (Darcy - Δt a^p), drag 6 Pa s, Δt {} ms",
+            dt * 1e3
+        ),
+        v / (v_d + run.lag),
+        1.0,
+        Tolerance::Relative(0.02),
+        "",
+    ));
+    outcome.notes.push(format!(
+        "pressureInSolve false, drag 6 Pa s, Δt {} ms: v = {v:.5} m/s against v_D = {v_d:.5} m/s \
+         ({:+.1} %; the lag -Δt a^p = {:.5} m/s)",
+        dt * 1e3,
+        100.0 * (v / v_d - 1.0),
+        run.lag
     ));
     outcome.notes.insert(
         0,
