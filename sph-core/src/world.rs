@@ -49,9 +49,9 @@ pub struct Settings {
     /// and steady seepage is `g Δt` faster than the drag law's Darcy speed:
     /// for reproducing the reference only.
     pub gravity_after_solve: bool,
-    /// Carry the last step's pressure acceleration into the non-pressure
-    /// solve as a known force (`pressureInSolve`, docs/model.md §4). The
-    /// implicit drag, viscosity and elasticity then act on the velocity the
+    /// Carry the fluid's last-step pressure acceleration into the
+    /// non-pressure solve as a known force (`pressureInSolve`, docs/model.md
+    /// §4). The implicit drag and viscosity then act on the velocity the
     /// pressure will give, so steady seepage is the drag law's Darcy speed
     /// instead of lagging it by `-Δt a^p`; the pressure solve starts from
     /// the solved velocity less that known part and solves the whole
