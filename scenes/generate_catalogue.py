@@ -26,6 +26,9 @@ def num(x):
     """A number without binary noise (0.3, not 0.30000000000000004)."""
     if isinstance(x, bool) or isinstance(x, int):
         return x
+    if 1e-15 < abs(x) < 1e-3:
+        # Small coefficients (a permeability in m^2): 9 significant digits.
+        return float(f"{x:.9g}")
     y = round(x, 9)
     if y == int(y) and abs(y) < 1e15:
         return float(int(y))
@@ -384,8 +387,38 @@ def capillary_build(r, p):
     return desc, scene(desc, c, m, b, fb)
 
 
+def ren2021_configuration(c, ren):
+    """`c` for the ren2021 mode (docs/ren2021.md): the coupling keys of this
+    paper's method removed, the model's own keys in `PIISPH.ren2021`."""
+    solver = c["PIISPH"]
+    for key in ("drag", "adhesion", "adhesionFalloff"):
+        solver.pop(key)
+    solver["mode"] = "ren2021"
+    solver["ren2021"] = dict(ren)
+    return c
+
+
+# The ren2021 variants' absorption: a permeability of 1e-10 m^2 and the
+# default bulk moduli (Biot modulus 1.25 MPa at phi 0.6); absorption rates
+# 10 (slow) and 50 (fast), so that the exchange per step at a dry surface,
+# about 0.03 and 0.13 of a particle's volume at r = 2 cm and 1 ms, stays
+# above the 0.01 floor below which the model drops a fraction (REN2021
+# step 8) and the two absorb at visibly different rates (scenes/README.md).
+REN_PERMEABILITY = 1e-10
+REN_SLOW = 10.0
+REN_FAST = 50.0
+
+
 def comparison_build(r, p):
     c, m, b, fb = climb_layout(r, p["drag"], 1000.0, 1.0, solid(1300, 0.6, 250, 0.33), 2.0)
+    if "ren" in p:
+        c = ren2021_configuration(c, p["ren"])
+        desc = (
+            f"Comparison, {p['label']} absorption with the model of Ren et al. 2021 (mode ren2021, "
+            f"absorption rate {p['ren']['absorptionRate']:g}, permeability {p['ren']['permeability']:g} m^2): "
+            f"rho_s 1300, phi 0.6, E 250 kPa (Porous_Climb layout)"
+        )
+        return desc, scene(desc, c, m, b, fb)
     desc = (
         f"Comparison (Ren et al. 2021), {p['label']} absorption, drag {p['drag']:g} Pa s: as capillary with "
         f"rho_s 1300, phi 0.6, E 250 kPa, C 1000 N/m, eta 1.0 (Porous_Climb layout)"
@@ -440,9 +473,19 @@ def dam_build(r, p):
         "Dam: a dam break against a porous dam (0.44 m thick, 0.6 m tall, bottom layers fixed; "
         "rho_s 3000, phi 0.4, E 1000 kPa, nu 0.33, drag 5 Pa s, C 0)"
     )
+    c = configuration(r, 2.0, 5.0)
+    if "ren" in p:
+        c = ren2021_configuration(c, p["ren"])
+        gravity = " with gravity in the Darcy flow" if p["ren"].get("darcyGravity") else ""
+        desc = (
+            f"Dam with the model of Ren et al. 2021{gravity} (mode ren2021, absorption rate "
+            f"{p['ren']['absorptionRate']:g}, permeability {p['ren']['permeability']:g} m^2): a dam break "
+            "against a porous dam (0.44 m thick, 0.6 m tall, bottom layers fixed; rho_s 3000, phi 0.4, "
+            "E 1000 kPa, nu 0.33)"
+        )
     return desc, scene(
         desc,
-        configuration(r, 2.0, 5.0),
+        c,
         [FLUID, solid(3000, 0.4, 1000, 0.33, fixed=fixed)],
         [container([-1.0, 0.0, -0.26], [1.0, 1.5, 0.26])],
         [
@@ -962,6 +1005,16 @@ def main():
         {
             "slow": {"drag": 5.0, "label": "slow"},
             "fast": {"drag": 0.5, "label": "fast"},
+            "ren-slow": {
+                "drag": 5.0,
+                "label": "slow",
+                "ren": {"absorptionRate": REN_SLOW, "permeability": REN_PERMEABILITY},
+            },
+            "ren-fast": {
+                "drag": 0.5,
+                "label": "fast",
+                "ren": {"absorptionRate": REN_FAST, "permeability": REN_PERMEABILITY},
+            },
         },
         "slow",
         comparison_build,
@@ -972,7 +1025,17 @@ def main():
     )
     emit(
         "dam",
-        {"default": {}},
+        {
+            "default": {},
+            "ren": {"ren": {"absorptionRate": REN_FAST, "permeability": REN_PERMEABILITY}},
+            "ren-gravity": {
+                "ren": {
+                    "absorptionRate": REN_FAST,
+                    "permeability": REN_PERMEABILITY,
+                    "darcyGravity": True,
+                }
+            },
+        },
         "default",
         dam_build,
         0.02,

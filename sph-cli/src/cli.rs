@@ -105,6 +105,8 @@ pub enum ModeArg {
     Coupled,
     /// Viscosity and elasticity on their own, porous coupling explicit (Algorithm 1).
     Split,
+    /// The porous model of Ren et al. 2021, the paper's baseline (docs/ren2021.md).
+    Ren2021,
 }
 
 impl From<ModeArg> for SolveMode {
@@ -112,6 +114,7 @@ impl From<ModeArg> for SolveMode {
         match m {
             ModeArg::Coupled => SolveMode::Coupled,
             ModeArg::Split => SolveMode::Split,
+            ModeArg::Ren2021 => SolveMode::Ren2021,
         }
     }
 }

@@ -508,9 +508,10 @@ fn args_for_resume(args: &RunArgs, found: &resume::Found) -> Result<RunArgs, Cli
         None => None,
         Some("coupled") => Some(crate::cli::ModeArg::Coupled),
         Some("split") => Some(crate::cli::ModeArg::Split),
+        Some("ren2021") => Some(crate::cli::ModeArg::Ren2021),
         Some(other) => {
             return Err(CliError::input(format!(
-                "checkpoint record: mode = {other:?} is not coupled or split"
+                "checkpoint record: mode = {other:?} is not coupled, split or ren2021"
             )))
         }
     };

@@ -48,6 +48,12 @@ pub struct ParticleSet {
     /// fraction of a second so that it is removed gently instead of in one
     /// step (a soft start; 0 for every particle that starts uncompressed).
     pub compression_allowance: Vec<f64>,
+    /// Free volume fraction `α` of each particle in the porous model of Ren
+    /// et al. 2021 (docs/ren2021.md): a fluid particle's rest volume in the
+    /// densities and the pressure solve is `α V⁰`, the rest is absorbed by
+    /// the solid. 1 for solid rows; empty in the other modes (every particle
+    /// then has its whole volume).
+    pub free_fraction: Vec<f64>,
 }
 
 impl ParticleSet {
@@ -84,6 +90,15 @@ impl ParticleSet {
         self.pressure = gather(&self.pressure, order);
         self.fixed = gather(&self.fixed, order);
         self.compression_allowance = gather(&self.compression_allowance, order);
+        if !self.free_fraction.is_empty() {
+            self.free_fraction = gather(&self.free_fraction, order);
+        }
+    }
+
+    /// The free fraction `α_k` of particle `k` (1 without [`Self::free_fraction`]).
+    #[inline]
+    pub fn free_fraction_of(&self, k: usize) -> f64 {
+        self.free_fraction.get(k).copied().unwrap_or(1.0)
     }
 
     pub fn total_mass(&self) -> f64 {

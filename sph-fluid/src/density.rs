@@ -5,7 +5,10 @@
 //! `ρ̂_i = c_i V⁰ W_0 + Σ_j f(i,j) V⁰ W_ij + Σ_b V_b W_ib`, over the pairs a
 //! particle sees (all of a fluid particle's, a solid's solid neighbours).
 //! The volume factors `f(i,j)` of a pair come from [`DensityParams`], the
-//! one place the pressure solve's pair data take them from too.
+//! one place the pressure solve's pair data take them from too. In the
+//! porous model of Ren et al. 2021 a fluid particle's volume is `α V⁰`
+//! (its free fraction): `c_i = α_i` and `f(i,j) = α_j` between fluid
+//! particles (docs/ren2021.md).
 
 use rayon::prelude::*;
 use sph_core::kernel::CubicKernel;
@@ -41,7 +44,9 @@ impl DensityParams {
         }
     }
 
-    /// `f(i,j)` and `f(j,i) ρ⁰_j/ρ⁰_i` for dynamic particles `i`, `j` (docs/model.md §2).
+    /// `f(i,j)` and `f(j,i) ρ⁰_j/ρ⁰_i` for dynamic particles `i`, `j` (docs/model.md §2),
+    /// a fluid neighbour's `f` times its free fraction `α_j` where the
+    /// particles have one (docs/ren2021.md).
     #[inline]
     pub fn pair_factors(&self, particles: &ParticleSystem, i: usize, j: usize) -> (f64, f64) {
         let set = &particles.dynamic;
@@ -49,6 +54,10 @@ impl DensityParams {
         let nf = particles.n_fluid;
         let ratio = self.density_ratio[mi as usize * self.materials + mj as usize];
         match (i < nf, j < nf) {
+            // Fluid volumes scaled by their free fractions (REN2021 step 4).
+            (true, true) if !set.free_fraction.is_empty() => {
+                (set.free_fraction[j], set.free_fraction[i] * ratio)
+            }
             (true, true) => (1.0, ratio),
             (true, false) => (self.factors.fluid_sees(mj), 0.0),
             (false, true) => (
@@ -116,7 +125,7 @@ pub(crate) fn row_pairs(
     let v0 = params.volume0;
     let xi = set.position[i];
     let c_i = if i < particles.n_fluid {
-        1.0
+        set.free_fraction_of(i)
     } else {
         params.factors.self_factor(set.material[i])
     };

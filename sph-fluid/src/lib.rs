@@ -1,6 +1,7 @@
 //! Fluid physics: densities with porous volume factors (docs/model.md §2), the
 //! implicit viscosity block of Weiler et al. 2018 (§3) and the porosity-aware
-//! IISPH pressure solver (§4).
+//! IISPH pressure solver (§4); both read a fluid particle's free fraction
+//! `α` where the particles have one (the ren2021 mode, docs/ren2021.md).
 //!
 //! Depends only on `sph-core`; it knows nothing of the solver that sums its
 //! blocks nor of the elastic and porous crates.

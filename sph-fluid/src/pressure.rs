@@ -132,7 +132,9 @@ impl PressureScratch<'_> {
                 // Σ_b V_b (v_i - v_b)·∇W_ib = v_i·Σ_b V_b ∇W_ib - Σ_b V_b v_b·∇W_ib
                 let boundary_div = vi.dot(&boundary_grad) - pairs.boundary_flux(i);
                 *s = 1.0 + allowance[i] - (density_hat[i] + dt * (div + boundary_div));
-                let denom = dt2 * (sum_sq + sum.norm_squared());
+                // A partly absorbed particle moves by `α_i a_i` (below):
+                // its own column of the diagonal scales with it.
+                let denom = dt2 * (sum_sq + set.free_fraction_of(i) * sum.norm_squared());
                 *alpha = if denom > 0.0 { 1.0 / denom } else { 0.0 };
                 *gradient_sum = sum;
             });
@@ -143,6 +145,7 @@ impl PressureScratch<'_> {
             .for_each(|p| *p *= settings.warm_start);
         let material = &particles.dynamic.material;
         let fixed = &particles.dynamic.fixed;
+        let free_fraction = &particles.dynamic.free_fraction;
         let position = &particles.dynamic.position;
         let mut report = PressureReport::default();
         let mut per_material = vec![([0.0f64; 2], 0usize); material_count];
@@ -156,6 +159,7 @@ impl PressureScratch<'_> {
                 pairs,
                 self.gradient_sum,
                 fixed,
+                free_fraction,
                 self.acceleration,
             );
             let acc = &*self.acceleration;
@@ -236,13 +240,17 @@ impl PressureScratch<'_> {
 /// `a_i = -Σ_j (p̃_i + f(j,i) (ρ⁰_j/ρ⁰_i) p̃_j) f(i,j) V⁰ ∇W_ij - p̃_i Σ_b V_b ∇W_ib`
 /// (docs/model.md §4), as `-(p̃_i G_i + Σ_j f(j,i) (ρ⁰_j/ρ⁰_i) p̃_j f(i,j) V⁰ ∇W_ij)`
 /// with `G_i = Σ_j f(i,j) V⁰ ∇W_ij + Σ_b V_b ∇W_ib` (`gradient_sum`) and
-/// `f(i,j) V⁰ ∇W_ij = s_ij (x_i - x_j)`; fixed particles get none.
+/// `f(i,j) V⁰ ∇W_ij = s_ij (x_i - x_j)`; fixed particles get none. With
+/// free fractions (docs/ren2021.md, REN2021 step 4) the pressure acts on the
+/// free part `α_i` of a particle's volume and the particle moves by `α_i a_i`:
+/// a fully absorbed one feels no pressure.
 fn pressure_acceleration(
     pressure: &[f64],
     position: &[Vector3<f64>],
     pairs: &PressurePairs<'_>,
     gradient_sum: &[Vector3<f64>],
     fixed: &[bool],
+    free_fraction: &[f64],
     out: &mut [Vector3<f64>],
 ) {
     out.par_iter_mut().enumerate().for_each(|(i, a)| {
@@ -254,7 +262,10 @@ fn pressure_acceleration(
         for (j, x, s, back) in pairs.terms(i, position) {
             sum += x * (s * back * pressure[j]);
         }
-        *a = -sum;
+        *a = match free_fraction.get(i) {
+            Some(&alpha) => -sum * alpha,
+            None => -sum,
+        };
     });
 }
 

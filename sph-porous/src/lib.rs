@@ -1,7 +1,10 @@
 //! Porous coupling between fluid and porous solids (docs/model.md §2-§3): fluid
 //! porosity `φ_i`, solid saturation `S_s`, the drag block, the capillary
 //! (adhesion) block with its saturation falloff, and the buoyancy
-//! right-hand side from the previous step's fluid pressure.
+//! right-hand side from the previous step's fluid pressure; and, in
+//! [`ren2021`], the porous model of Ren et al. 2021 that the paper compares
+//! against (free and absorbed fractions, Biot pore pressure, Darcy flow,
+//! explicit drag, absorption and emission).
 //!
 //! Depends only on `sph-core`; the volume factors it relies on are material
 //! data there. Never on the fluid, elastic or solver crates.
@@ -21,6 +24,7 @@ pub mod coupling;
 pub mod drag;
 pub mod fields;
 pub mod pairs;
+pub mod ren2021;
 
 pub use buoyancy::BuoyancyForce;
 pub use coupling::CouplingBlock;

@@ -298,6 +298,23 @@ const fn porous_value(phase: Phase) -> fn(&Simulation, usize) -> f64 {
     }
 }
 
+/// A field of the porous model of Ren et al. 2021: shown for one phase
+/// only, absent in the other modes.
+const fn ren2021_column(
+    name: &'static str,
+    phase: Phase,
+    value: fn(&Simulation, usize) -> f64,
+) -> FrameColumn {
+    FrameColumn {
+        name,
+        csv_columns: &[],
+        value: FrameValue::Scalar(value),
+        phase: Some(phase),
+        fill: 0.0,
+        optional: true,
+    }
+}
+
 /// A column of the dynamic particle set that checkpoints save and the
 /// reorder permutes, but frames do not show; the field is named after it.
 macro_rules! dynamic_state {
@@ -425,6 +442,78 @@ pub static FIELDS: &[Field] = &[
             get_mut: |s| Some(&mut s.porous.get_or_insert_with(Default::default).porosity),
         },
     },
+    // The porous model of Ren et al. 2021 (docs/ren2021.md; its mode only).
+    Field {
+        name: "free_fraction",
+        rows: Rows::Dynamic,
+        saved: true,
+        permuted: true,
+        optional: true,
+        frame: Some(ren2021_column("free_fraction", Phase::Fluid, |s, k| {
+            s.particles.dynamic.free_fraction_of(k)
+        })),
+        access: &Typed::<f64> {
+            get: |s| &s.particles.dynamic.free_fraction,
+            get_mut: |s| Some(&mut s.particles.dynamic.free_fraction),
+        },
+    },
+    Field {
+        name: "absorbed_fraction",
+        rows: Rows::Dynamic,
+        saved: true,
+        permuted: true,
+        optional: true,
+        frame: Some(ren2021_column("absorbed_fraction", Phase::Fluid, |s, k| {
+            s.ren2021.as_ref().map_or(0.0, |r| r.absorbed[k])
+        })),
+        access: &Typed::<f64> {
+            get: |s| s.ren2021.as_ref().map_or(&[], |r| &r.absorbed[..]),
+            get_mut: |s| s.ren2021.as_mut().map(|r| &mut r.absorbed),
+        },
+    },
+    Field {
+        name: "fluid_content",
+        rows: Rows::Solid,
+        saved: true,
+        permuted: false,
+        optional: true,
+        frame: Some(ren2021_column("fluid_content", Phase::Solid, |s, k| {
+            let nf = s.particles.n_fluid;
+            s.ren2021.as_ref().map_or(0.0, |r| r.content[k - nf])
+        })),
+        access: &Typed::<f64> {
+            get: |s| s.ren2021.as_ref().map_or(&[], |r| &r.content[..]),
+            get_mut: |s| s.ren2021.as_mut().map(|r| &mut r.content),
+        },
+    },
+    Field {
+        name: "pore_pressure",
+        rows: Rows::Solid,
+        saved: true,
+        permuted: false,
+        optional: true,
+        frame: Some(ren2021_column("pore_pressure", Phase::Solid, |s, k| {
+            let nf = s.particles.n_fluid;
+            s.ren2021.as_ref().map_or(0.0, |r| r.pore_pressure[k - nf])
+        })),
+        access: &Typed::<f64> {
+            get: |s| s.ren2021.as_ref().map_or(&[], |r| &r.pore_pressure[..]),
+            get_mut: |s| s.ren2021.as_mut().map(|r| &mut r.pore_pressure),
+        },
+    },
+    // The strains the next step's pore pressure reads.
+    Field {
+        name: "volumetric_strain",
+        rows: Rows::Solid,
+        saved: true,
+        permuted: false,
+        optional: true,
+        frame: None,
+        access: &Typed::<f64> {
+            get: |s| s.ren2021.as_ref().map_or(&[], |r| &r.volumetric_strain[..]),
+            get_mut: |s| s.ren2021.as_mut().map(|r| &mut r.volumetric_strain),
+        },
+    },
     dynamic_state!(material: u16),
     dynamic_state!(object: u32),
     dynamic_state!(fixed: bool),
@@ -516,6 +605,11 @@ mod tests {
 
     /// Water beside a porous block, no walls: every kind of field in use.
     fn soak() -> Simulation {
+        soak_in(None)
+    }
+
+    /// [`soak`] in another mode.
+    fn soak_in(mode: Option<sph_core::world::SolveMode>) -> Simulation {
         let scene = r#"{
             "Configuration": { "particleRadius": 0.025, "timeStepSize": 0.002, "cflMethod": 0, "mode": "split",
                 "PIISPH": { "drag": 1.0 } },
@@ -527,10 +621,22 @@ mod tests {
                 { "id": "water", "start": [-0.35, 0.05, -0.15], "end": [-0.05, 0.35, 0.15] },
                 { "id": "sponge", "start": [0.0, 0.05, -0.15], "end": [0.3, 0.35, 0.15] } ]
         }"#;
-        let loaded =
-            sph_core::scene::load_scene_str(scene, "soak.json", &Default::default()).unwrap();
+        let overrides = sph_core::scene::SceneOverrides {
+            mode,
+            ..Default::default()
+        };
+        let loaded = sph_core::scene::load_scene_str(scene, "soak.json", &overrides).unwrap();
         Simulation::new(loaded.world, SimulationOptions::default())
     }
+
+    /// The fields of the porous model of Ren et al. 2021, in use in its mode only.
+    const REN2021_FIELDS: &[&str] = &[
+        "free_fraction",
+        "absorbed_fraction",
+        "fluid_content",
+        "pore_pressure",
+        "volumetric_strain",
+    ];
 
     /// Each row of `field`, encoded, keyed by the particle's id.
     fn rows_by_id(sim: &Simulation, field: &Field) -> std::collections::HashMap<u32, Vec<u8>> {
@@ -547,7 +653,14 @@ mod tests {
 
     #[test]
     fn the_reorder_moves_every_permuted_field_with_its_particle() {
-        let mut sim = soak();
+        for mode in [None, Some(sph_core::world::SolveMode::Ren2021)] {
+            reorder_moves_every_permuted_field(mode);
+        }
+    }
+
+    fn reorder_moves_every_permuted_field(mode: Option<sph_core::world::SolveMode>) {
+        let ren2021 = mode == Some(sph_core::world::SolveMode::Ren2021);
+        let mut sim = soak_in(mode);
         for k in 0..sim.particles.n_dynamic() {
             // A shear, so that the viscous solve has work to do.
             let y = sim.particles.dynamic.position[k].y;
@@ -564,8 +677,17 @@ mod tests {
             .collect();
         for f in &permuted {
             // The solid system's diagonal stays empty while the solid rests.
-            if f.name != "diagonal_1" {
+            if f.name != "diagonal_1" && (ren2021 || !REN2021_FIELDS.contains(&f.name)) {
                 assert_eq!(f.len(&sim), f.expected_len(&sim), "{} in use", f.name);
+            }
+        }
+        if let Some(state) = sim.ren2021.as_mut() {
+            // Distinct rows, so that a field left behind by the reorder shows.
+            let nf = sim.particles.n_fluid;
+            for f in 0..nf {
+                let beta = f as f64 / nf as f64;
+                state.absorbed[f] = beta;
+                sim.particles.dynamic.free_fraction[f] = 1.0 - beta;
             }
         }
         let before: Vec<_> = permuted.iter().map(|f| rows_by_id(&sim, f)).collect();

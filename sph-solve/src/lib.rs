@@ -4,7 +4,9 @@
 //! it is built), solves it with a matrix-free block-Jacobi PCG
 //! (`cg`: ours, fused and parallel; faer's CG as the cross-check), and runs the
 //! coupled (Algorithm 2) and split (Algorithm 1) time steps with the
-//! pressure solve of `sph-fluid` (§4, §5).
+//! pressure solve of `sph-fluid` (§4, §5), and the ren2021 step (the
+//! porous model of Ren et al. 2021 from `sph-porous::ren2021`,
+//! docs/ren2021.md).
 //!
 //! Depends on `sph-core` and the physics crates; nothing depends on it but
 //! the command line and the tests. The `cross-check` feature (the tests

@@ -1,5 +1,7 @@
 //! A running simulation: the particles, the solvers' state and the time step
-//! of docs/model.md §5 (Algorithm 2; Algorithm 1 behind [`SolveMode::Split`]).
+//! of docs/model.md §5 (Algorithm 2; Algorithm 1 behind [`SolveMode::Split`];
+//! the porous model of Ren et al. 2021 behind [`SolveMode::Ren2021`],
+//! docs/ren2021.md).
 
 use crate::cg::{solve_change_with, solve_scratch, CgFailure, CgReport, CgSettings};
 use crate::fields::FIELDS;
@@ -25,6 +27,7 @@ use sph_core::world::{Settings, SolveMode, TimeStepControl, World};
 use sph_core::{Matrix3, Vector3};
 use sph_elastic::ElasticSolids;
 use sph_fluid::{densities, DensityParams, ExplicitViscosity, PressureScratch, PressureSettings};
+use sph_porous::ren2021::{ExchangeInputs, Ren2021State};
 use sph_porous::{needs_porous_fields, porous_fields_for};
 
 /// Time constant in s of the soft start that removes initial compression.
@@ -164,6 +167,10 @@ pub struct Simulation {
     elastic: Option<ElasticSolids>,
     /// Porosity and saturation of the last step (None without porous coupling).
     pub porous: Option<PorousFields>,
+    /// Absorbed fractions, fluid content and pore pressure of the porous
+    /// model of Ren et al. 2021 (its mode only; the free fractions are
+    /// `particles.dynamic.free_fraction`).
+    pub ren2021: Option<Ren2021State>,
     /// `v* - v` of the last two non-pressure solves (the CG's warm start).
     pub(crate) changes: ChangeHistory,
     /// The operator's diagonal blocks of each system of the step (coupled:
@@ -207,6 +214,8 @@ impl Simulation {
             b.volume = boundary_volumes_indexed(&b.position, &kernel, boundary_search.as_ref());
         }
         let n = particles.n_dynamic();
+        let ren2021 =
+            (world.settings.mode == SolveMode::Ren2021).then(|| Ren2021State::new(&mut particles));
         let mut sim = Self {
             name: world.name,
             particle_radius: world.particle_radius,
@@ -227,6 +236,7 @@ impl Simulation {
             pressure_acceleration: Vec::new(),
             elastic: None,
             porous: None,
+            ren2021,
             changes: ChangeHistory::default(),
             diagonals: Default::default(),
             density_hat: vec![1.0; n],
@@ -255,7 +265,9 @@ impl Simulation {
     pub fn refresh_fields(&mut self) {
         let neighborhoods = self.find_neighborhoods();
         let density_hat = densities(&self.particles, &neighborhoods, &self.density_params);
-        self.porous = self.porous_fields(&neighborhoods, &density_hat, 0.0).0;
+        let (porous, deformation) = self.porous_fields(&neighborhoods, &density_hat, 0.0);
+        self.porous = porous;
+        self.ren2021_after_fields(&deformation);
         self.keep_step_arrays(neighborhoods, density_hat);
     }
 
@@ -379,6 +391,12 @@ impl Simulation {
         let fresh_neighbor_search = self.dynamic_lists.searches() > searches;
         clock.lap(PhaseKind::Neighbors);
 
+        // REN2021 steps 1-3 and 8: the free fractions the densities read.
+        if self.ren2021.is_some() {
+            self.ren2021_exchange(&neighborhoods, dt);
+            clock.lap(PhaseKind::Porous);
+        }
+
         let density_hat = self.workspace.densities(
             &self.particles,
             &neighborhoods,
@@ -388,7 +406,11 @@ impl Simulation {
         clock.lap(PhaseKind::Density);
 
         // Porosity, saturation and rotations only where the scene has solids.
-        let (porous, deformation) = self.porous_fields(&neighborhoods, &density_hat, dt);
+        let (mut porous, deformation) = self.porous_fields(&neighborhoods, &density_hat, dt);
+        if let (Some(state), Some(fields)) = (self.ren2021.as_mut(), porous.as_mut()) {
+            state.record_strain(&deformation);
+            set_ren2021_saturation(state, fields, &self.particles, &self.materials);
+        }
         let ctx = self.context(&neighborhoods, &density_hat, porous.as_ref(), dt);
         clock.lap(PhaseKind::Porous);
 
@@ -396,6 +418,7 @@ impl Simulation {
         let inputs = TermInputs {
             step: &ctx,
             elastic: self.elastic.as_ref().map(|e| (e, &deformation[..])),
+            ren2021: self.ren2021.as_ref(),
         };
         let plan = SolvePlan::build(&inputs);
         let cg = self.solve_nonpressure(plan, dt, !self.settings.gravity_after_solve)?;
@@ -537,6 +560,33 @@ impl Simulation {
         (porous, deformation)
     }
 
+    /// REN2021 steps 1-3 and 8 at the start of a step (after the
+    /// neighbour search, before the densities): emission reset, fluid
+    /// content, pore pressure and the exchange of free and absorbed fluid.
+    fn ren2021_exchange(&mut self, neighborhoods: &Neighborhoods, dt: f64) {
+        let Some(state) = self.ren2021.as_mut() else {
+            return;
+        };
+        let inputs = ExchangeInputs {
+            neighborhoods,
+            kernel: self.kernel,
+            volume0: self.density_params.volume0,
+            materials: &self.materials,
+            params: &self.settings.ren2021,
+            dt,
+        };
+        state.exchange(&mut self.particles, &inputs);
+    }
+
+    /// In the ren2021 mode: keep the strains of `deformation` and show the
+    /// model's saturation in the porous fields.
+    fn ren2021_after_fields(&mut self, deformation: &[Matrix3<f64>]) {
+        if let (Some(state), Some(fields)) = (self.ren2021.as_mut(), self.porous.as_mut()) {
+            state.record_strain(deformation);
+            set_ren2021_saturation(state, fields, &self.particles, &self.materials);
+        }
+    }
+
     fn context<'a>(
         &'a self,
         neighborhoods: &'a Neighborhoods,
@@ -568,6 +618,7 @@ impl Simulation {
         let inputs = TermInputs {
             step: &ctx,
             elastic: self.elastic.as_ref().map(|e| (e, &deformation[..])),
+            ren2021: self.ren2021.as_ref(),
         };
         step_terms(&inputs, None)
     }
@@ -923,8 +974,11 @@ impl Simulation {
         }
     }
 
-    /// Fraction of fluid particles inside porous solids: those with
-    /// `1 - Σ_s (1-φ⁰_s) V⁰ W_is < 0.999` (boundaries not counted).
+    /// Fraction of the fluid volume inside porous solids: the fluid
+    /// particles with `1 - Σ_s (1-φ⁰_s) V⁰ W_is < 0.999` (boundaries not
+    /// counted) whole, and of every other particle its absorbed fraction
+    /// `β` (ren2021 mode; absorbed fluid is inside a solid by definition;
+    /// 0 in the other modes, where this is the fraction of particles inside).
     pub fn fluid_in_solid(&self) -> f64 {
         let (nf, ns) = (self.particles.n_fluid, self.particles.n_solid());
         if nf == 0 || ns == 0 {
@@ -935,22 +989,25 @@ impl Simulation {
         search.build(&set.position[nf..], self.kernel.h());
         let list = search.find(&set.position[..nf], false);
         let v0 = self.density_params.volume0;
-        let inside = (0..nf)
-            .into_par_iter()
-            .filter(|&i| {
-                let covered: f64 = list
-                    .row(i)
-                    .iter()
-                    .map(|&s| {
-                        let s = nf + s as usize;
-                        let fraction = 1.0 - self.materials.get(set.material[s]).porosity0();
-                        fraction * v0 * self.kernel.w_vec(&(set.position[i] - set.position[s]))
-                    })
-                    .sum();
-                1.0 - covered < 0.999
-            })
-            .count();
-        inside as f64 / nf as f64
+        let is_inside = |i: usize| {
+            let covered: f64 = list
+                .row(i)
+                .iter()
+                .map(|&s| {
+                    let s = nf + s as usize;
+                    let fraction = 1.0 - self.materials.get(set.material[s]).porosity0();
+                    fraction * v0 * self.kernel.w_vec(&(set.position[i] - set.position[s]))
+                })
+                .sum();
+            1.0 - covered < 0.999
+        };
+        match &self.ren2021 {
+            None => (0..nf).into_par_iter().filter(|&i| is_inside(i)).count() as f64 / nf as f64,
+            Some(state) => {
+                let beta = &state.absorbed;
+                sum_indexed(nf, |i| if is_inside(i) { 1.0 } else { beta[i] }) / nf as f64
+            }
+        }
     }
 
     pub fn fluid_mass(&self) -> f64 {
@@ -982,12 +1039,32 @@ impl SolvePlan {
     fn build(inputs: &TermInputs) -> Self {
         match inputs.step.settings.mode {
             SolveMode::Coupled => SolvePlan::Coupled(step_terms(inputs, None)),
-            SolveMode::Split => SolvePlan::Split {
+            // Ren et al. 2021: viscosity and elasticity on their own, the
+            // model's forces explicit, as the split mode solves.
+            SolveMode::Split | SolveMode::Ren2021 => SolvePlan::Split {
                 fluid: step_terms(inputs, Some(System::Fluid)),
                 solid: step_terms(inputs, Some(System::Solid)),
                 explicit: step_terms(inputs, Some(System::Coupling)),
             },
         }
+    }
+}
+
+/// The saturation of the porous model of Ren et al. 2021 (`min(1, ζ/φ⁰)`)
+/// in the solid rows of `fields`, where frames, the summary and the
+/// elastic softening read it.
+fn set_ren2021_saturation(
+    state: &Ren2021State,
+    fields: &mut PorousFields,
+    particles: &ParticleSystem,
+    materials: &Materials,
+) {
+    let nf = particles.n_fluid;
+    for (out, s) in fields.saturation[nf..]
+        .iter_mut()
+        .zip(state.saturation(particles, materials))
+    {
+        *out = s;
     }
 }
 

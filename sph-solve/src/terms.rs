@@ -2,13 +2,17 @@
 //! list: each entry says which system of the split mode it belongs to,
 //! whether a scene needs it and how it is built from the step's state. The
 //! time step asks the list for the terms of a scene ([`step_terms`]); a new
-//! term is one entry here and its physics crate's constructor.
+//! term is one entry here and its physics crate's constructor. Each entry
+//! also says which porous model it belongs to: this paper's coupling
+//! (coupled and split modes) or Ren et al. 2021 (the ren2021 mode).
 
 use sph_core::block::Terms;
 use sph_core::context::StepContext;
+use sph_core::world::SolveMode;
 use sph_core::Matrix3;
 use sph_elastic::ElasticSolids;
 use sph_fluid::{needs_viscosity, viscosity_blocks};
+use sph_porous::ren2021::{Ren2021Forces, Ren2021State};
 use sph_porous::{buoyancy_force, coupling_blocks, needs_buoyancy, needs_coupling};
 
 /// What a term is built from: the step's state, and the elastic solids
@@ -17,6 +21,30 @@ use sph_porous::{buoyancy_force, coupling_blocks, needs_buoyancy, needs_coupling
 pub struct TermInputs<'a> {
     pub step: &'a StepContext<'a>,
     pub elastic: Option<(&'a ElasticSolids, &'a [Matrix3<f64>])>,
+    /// The state of the porous model of Ren et al. 2021 (its mode only).
+    pub ren2021: Option<&'a Ren2021State>,
+}
+
+/// Which porous model a term belongs to.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum PorousModel {
+    /// Both (viscosity, elasticity).
+    Any,
+    /// This paper's coupling: the coupled and split modes.
+    Coupling,
+    /// Ren et al. 2021: the ren2021 mode.
+    Ren2021,
+}
+
+impl PorousModel {
+    /// Whether a step in `mode` uses terms of this model.
+    pub fn in_mode(self, mode: SolveMode) -> bool {
+        match self {
+            PorousModel::Any => true,
+            PorousModel::Coupling => mode != SolveMode::Ren2021,
+            PorousModel::Ren2021 => mode == SolveMode::Ren2021,
+        }
+    }
 }
 
 /// The system of the split mode (Algorithm 1) a term belongs to; the
@@ -36,6 +64,7 @@ pub struct TermBuilder {
     /// The name of what it builds, for listings and tests.
     pub name: &'static str,
     pub system: System,
+    pub model: PorousModel,
     /// Whether the scene needs the term (a quick test of its ingredients;
     /// `build` may still find nothing to build, e.g. a viscous material no
     /// particle uses).
@@ -50,6 +79,7 @@ pub const TERM_BUILDERS: &[TermBuilder] = &[
     TermBuilder {
         name: "viscosity",
         system: System::Fluid,
+        model: PorousModel::Any,
         needed: |t| needs_viscosity(t.step),
         build: |t, terms| {
             for block in viscosity_blocks(t.step) {
@@ -60,6 +90,7 @@ pub const TERM_BUILDERS: &[TermBuilder] = &[
     TermBuilder {
         name: "elasticity",
         system: System::Solid,
+        model: PorousModel::Any,
         needed: |t| t.elastic.is_some(),
         build: |t, terms| {
             let block = t
@@ -73,6 +104,7 @@ pub const TERM_BUILDERS: &[TermBuilder] = &[
     TermBuilder {
         name: "buoyancy",
         system: System::Solid,
+        model: PorousModel::Coupling,
         needed: |t| needs_buoyancy(t.step),
         build: |t, terms| {
             if let Some(force) = buoyancy_force(t.step) {
@@ -83,6 +115,7 @@ pub const TERM_BUILDERS: &[TermBuilder] = &[
     TermBuilder {
         name: "drag and capillary",
         system: System::Coupling,
+        model: PorousModel::Coupling,
         needed: |t| needs_coupling(t.step),
         build: |t, terms| {
             for block in coupling_blocks(t.step) {
@@ -90,14 +123,29 @@ pub const TERM_BUILDERS: &[TermBuilder] = &[
             }
         },
     },
+    TermBuilder {
+        name: "ren2021 drag, capillary and Biot stress",
+        system: System::Coupling,
+        model: PorousModel::Ren2021,
+        needed: |t| t.ren2021.is_some(),
+        build: |t, terms| {
+            if let Some(state) = t.ren2021 {
+                terms.push_force(Box::new(Ren2021Forces::new(t.step, state)));
+            }
+        },
+    },
 ];
 
-/// The terms of `system` (all of them for None) that the scene needs, in
-/// the order of [`TERM_BUILDERS`].
+/// The terms of `system` (all of them for None) that the scene needs in
+/// its mode's porous model, in the order of [`TERM_BUILDERS`].
 pub fn step_terms(inputs: &TermInputs, system: Option<System>) -> Terms {
     let mut terms = Terms::default();
+    let mode = inputs.step.settings.mode;
     for builder in TERM_BUILDERS {
-        if system.is_none_or(|s| s == builder.system) && (builder.needed)(inputs) {
+        if system.is_none_or(|s| s == builder.system)
+            && builder.model.in_mode(mode)
+            && (builder.needed)(inputs)
+        {
             (builder.build)(inputs, &mut terms);
         }
     }

@@ -14,7 +14,7 @@
 use serde_json::Value;
 use sph_core::material::MaterialKind;
 use sph_core::scene::{load_scene_file, LoadedScene, SceneOverrides};
-use sph_core::world::TimeStepControl;
+use sph_core::world::{SolveMode, TimeStepControl};
 use std::collections::{HashMap, HashSet};
 use std::path::{Path, PathBuf};
 use std::sync::OnceLock;
@@ -308,6 +308,14 @@ fn table1(name: &str) -> Option<Table1> {
             },
             ..BASE
         },
+        // The ren2021 variants: Table 1's values with "*" (C, η, μ_por)
+        // do not exist for the model of Ren et al. 2021 (left at 0).
+        ("comparison", "ren-slow" | "ren-fast") => Table1 {
+            solid_density: 1300.0,
+            porosity: 0.6,
+            youngs_modulus: 250e3,
+            ..BASE
+        },
         ("comparison", _) => Table1 {
             solid_density: 1300.0,
             porosity: 0.6,
@@ -319,6 +327,12 @@ fn table1(name: &str) -> Option<Table1> {
                 "fast" => 0.5,
                 _ => panic!("{name}: unknown variant"),
             },
+            ..BASE
+        },
+        ("dam", "ren" | "ren-gravity") => Table1 {
+            solid_density: 3000.0,
+            porosity: 0.4,
+            youngs_modulus: 1000e3,
             ..BASE
         },
         ("dam", _) => Table1 {
@@ -437,7 +451,8 @@ const VARIANTS: &[(&str, &[&str])] = &[
         &["c0-eta0", "c2500-eta0.7", "c500-eta1.0", "c500-eta0.5"],
     ),
     ("wall", &["drag0.5", "drag5", "drag50"]),
-    ("comparison", &["slow", "fast"]),
+    ("comparison", &["slow", "fast", "ren-slow", "ren-fast"]),
+    ("dam", &["ren", "ren-gravity"]),
     ("buoyancy", &["light", "medium", "heavy"]),
     ("seepage", &["drag10", "drag50", "c2500"]),
     ("sponge", &["nu0.49", "lambda0"]),
@@ -546,6 +561,12 @@ fn every_variant_carries_table_1_parameters() {
             what("maxError")
         );
         assert!(s.stop_at.is_some_and(|t| t > 0.0), "{}", what("stopAt"));
+        // The ren-* variants run the model of Ren et al. 2021.
+        let ren = name
+            .rsplit('/')
+            .next()
+            .is_some_and(|v| v.starts_with("ren"));
+        assert_eq!(s.mode == SolveMode::Ren2021, ren, "{}", what("mode"));
 
         let mut fluids = 0;
         let mut solids = 0;

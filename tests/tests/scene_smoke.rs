@@ -7,6 +7,7 @@
 //! `scripts/smoke.sh` (0.2 s of each default variant).
 
 use sph_core::scene::{load_scene_file, SceneOverrides};
+use sph_core::world::SolveMode;
 use sph_solve::{Simulation, SimulationOptions};
 use sph_tests::assert_density_within_tolerance;
 use std::path::{Path, PathBuf};
@@ -81,4 +82,58 @@ fn every_scene_file_runs_a_few_steps_at_a_coarse_radius() {
             sim.max_speed()
         );
     }
+}
+
+/// Every scene file with a porous solid, in the ren2021 mode (the porous
+/// model of Ren et al. 2021, docs/ren2021.md), at the smoke radius: a few
+/// steps stay finite, keep the particles in the domain and every fluid
+/// particle's free and absorbed fractions in [0, 1] with sum 1.
+#[test]
+fn every_scene_with_a_porous_solid_runs_in_the_ren2021_mode() {
+    let root = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../scenes");
+    let mut files = Vec::new();
+    json_files(&root, &mut files);
+    files.sort();
+    let mut porous = 0;
+    for path in &files {
+        let name = path.strip_prefix(&root).unwrap().display().to_string();
+        let radius = smoke_radius(path);
+        let overrides = SceneOverrides {
+            particle_radius: Some(radius),
+            mode: Some(SolveMode::Ren2021),
+        };
+        let loaded = load_scene_file(path, &overrides)
+            .unwrap_or_else(|e| panic!("{name} at r = {radius}: {e}"));
+        if loaded.world.solid.is_empty() {
+            continue;
+        }
+        porous += 1;
+        let mut sim = Simulation::new(loaded.world, SimulationOptions::default());
+        for step in 0..SMOKE_STEPS {
+            sim.step()
+                .unwrap_or_else(|e| panic!("{name} (ren2021) at r = {radius}: step {step}: {e}"));
+        }
+        assert!(sim.kinetic_energy().is_finite(), "{name}: not finite");
+        assert_eq!(sim.particles_outside_domain(), 0, "{name}: particles lost");
+        let nf = sim.particles.n_fluid;
+        let state = sim.ren2021.as_ref().expect("ren2021 state");
+        for f in 0..nf {
+            let (a, b) = (sim.particles.dynamic.free_fraction[f], state.absorbed[f]);
+            assert!(
+                (0.0..=1.0).contains(&a) && (0.0..=1.0).contains(&b) && (a + b - 1.0).abs() < 1e-14,
+                "{name}: particle {f}: α = {a}, β = {b}"
+            );
+        }
+        assert!(
+            state.pore_pressure.iter().all(|p| p.is_finite()),
+            "{name}: pore pressure"
+        );
+        println!(
+            "{name} (ren2021): r = {radius:.4} m, {} fluid, {} solid, absorbed {:.4}",
+            nf,
+            sim.particles.n_solid(),
+            state.absorbed.iter().sum::<f64>()
+        );
+    }
+    assert!(porous >= 15, "only {porous} scenes with a porous solid");
 }

@@ -173,7 +173,9 @@ fn panel(
             let xy: Vec<(f64, f64)> = points.iter().map(|p| (p.1, p.2)).collect();
             let (line, marker) = match mode {
                 SolveMode::Coupled => (color.stroke_width(2), color.filled()),
-                SolveMode::Split => (color.mix(0.45).stroke_width(2), color.stroke_width(2)),
+                SolveMode::Split | SolveMode::Ren2021 => {
+                    (color.mix(0.45).stroke_width(2), color.stroke_width(2))
+                }
             };
             chart
                 .draw_series(LineSeries::new(xy.iter().copied(), line))
@@ -252,7 +254,9 @@ pub fn draw(runs: &[SweepRun], title: &str) -> Result<Vec<u8>, String> {
         for (color, mode, text) in entries {
             let (line, marker) = match mode {
                 SolveMode::Coupled => (color.stroke_width(2), color.filled()),
-                SolveMode::Split => (color.mix(0.45).stroke_width(2), color.stroke_width(2)),
+                SolveMode::Split | SolveMode::Ren2021 => {
+                    (color.mix(0.45).stroke_width(2), color.stroke_width(2))
+                }
             };
             root.draw(&PathElement::new(vec![(x, y), (x + 30, y)], line))
                 .map_err(|e| format!("plot: {e}"))?;

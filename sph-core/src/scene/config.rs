@@ -4,7 +4,8 @@
 
 use super::error::{quoted, SceneError};
 use super::json::{Notes, Obj};
-use crate::world::{Settings, SolveMode, TimeStepControl};
+use crate::material::Materials;
+use crate::world::{Ren2021Params, Settings, SolveMode, TimeStepControl};
 use nalgebra::Vector3;
 use serde_json::{Map, Value};
 
@@ -34,6 +35,26 @@ const SOLVER_KEYS: &[&str] = &[
     "mode",
     "cgTolerance",
     "cgMaxIterations",
+    "ren2021",
+];
+
+/// The keys of `Configuration.PIISPH` that only the coupled and split modes
+/// read (this paper's porous coupling).
+const COUPLING_KEYS: &[&str] = &["drag", "adhesion", "adhesionFalloff"];
+
+/// The keys of `Configuration.PIISPH.ren2021` (docs/ren2021.md).
+const REN2021_KEYS: &[&str] = &[
+    "permeability",
+    "fluidViscosity",
+    "absorptionRate",
+    "pressureRatio",
+    "porousBulkModulus",
+    "grainBulkModulus",
+    "solidBulkModulus",
+    "fluidBulkModulus",
+    "capillaryForce",
+    "deformationCoupling",
+    "darcyGravity",
 ];
 
 /// SPlisHSPlasH defaults.
@@ -82,6 +103,28 @@ const DEFAULT_CFL_METHOD: i64 = 1;
 pub(crate) struct Config {
     pub particle_radius: f64,
     pub settings: Settings,
+    /// Paths of the porous model keys the scene gives, by the modes that
+    /// read them: the coupled and split modes', and ren2021's.
+    pub coupling_keys: Vec<String>,
+    pub ren2021_keys: Vec<String>,
+}
+
+impl Config {
+    /// One line naming the keys of the other porous model that `mode`
+    /// ignores, if the scene gives any.
+    pub fn ignored_by_mode(&self, mode: SolveMode) -> Option<String> {
+        let (keys, readers) = match mode {
+            SolveMode::Ren2021 => (&self.coupling_keys, "the coupled and split modes"),
+            SolveMode::Coupled | SolveMode::Split => (&self.ren2021_keys, "the ren2021 mode"),
+        };
+        (!keys.is_empty()).then(|| {
+            format!(
+                "mode {} ignores {} (parameters of {readers})",
+                mode.name(),
+                keys.join(", ")
+            )
+        })
+    }
 }
 
 /// Parse `Configuration` of `root` (all defaults if it is absent).
@@ -167,12 +210,28 @@ pub(crate) fn parse_configuration(root: &Obj, notes: &mut Notes) -> Result<Confi
         stop_at,
         ..Settings::default()
     };
+    let (mut coupling_keys, mut ren2021_keys) = (Vec::new(), Vec::new());
     if let Some(s) = c.object("PIISPH")? {
         solver_block(&s, &mut settings, notes)?;
+        coupling_keys = COUPLING_KEYS
+            .iter()
+            .filter(|k| s.has(k))
+            .map(|k| s.key_path(k))
+            .collect();
+        if let Some(ren) = s.object("ren2021")? {
+            settings.ren2021 = ren2021_block(&ren, notes)?;
+            ren2021_keys = REN2021_KEYS
+                .iter()
+                .filter(|k| ren.has(k))
+                .map(|k| ren.key_path(k))
+                .collect();
+        }
     }
     Ok(Config {
         particle_radius: r,
         settings,
+        coupling_keys,
+        ren2021_keys,
     })
 }
 
@@ -258,11 +317,12 @@ fn solver_block(s: &Obj, settings: &mut Settings, notes: &mut Notes) -> Result<(
         None => d.mode,
         Some("coupled") => SolveMode::Coupled,
         Some("split") => SolveMode::Split,
+        Some("ren2021") => SolveMode::Ren2021,
         Some(other) => {
             return Err(SceneError::invalid(
                 &s.key_path("mode"),
                 quoted(other),
-                "must be \"coupled\" or \"split\"",
+                "must be \"coupled\", \"split\" or \"ren2021\"",
             ))
         }
     };
@@ -285,5 +345,64 @@ fn solver_block(s: &Obj, settings: &mut Settings, notes: &mut Notes) -> Result<(
     settings.mode = mode;
     settings.cg_tolerance = cg_tol;
     settings.cg_max_iterations = cg_max as usize;
+    Ok(())
+}
+
+/// `Configuration.PIISPH.ren2021`: the parameters of the porous model of
+/// Ren et al. 2021 in SI units (docs/ren2021.md), defaults for absent keys.
+fn ren2021_block(s: &Obj, notes: &mut Notes) -> Result<Ren2021Params> {
+    notes.unused.note(s, REN2021_KEYS);
+    let d = Ren2021Params::default();
+    let positive = |key: &str, default: f64| -> Result<f64> {
+        let v = s.num_or(key, default)?;
+        s.ensure(v > 0.0, key, v, "must be positive")?;
+        Ok(v)
+    };
+    let non_negative = |key: &str, default: f64| -> Result<f64> {
+        let v = s.num_or(key, default)?;
+        s.ensure(v >= 0.0, key, v, "must not be negative")?;
+        Ok(v)
+    };
+    let p = Ren2021Params {
+        permeability: positive("permeability", d.permeability)?,
+        fluid_viscosity: positive("fluidViscosity", d.fluid_viscosity)?,
+        absorption_rate: non_negative("absorptionRate", d.absorption_rate)?,
+        pressure_ratio: non_negative("pressureRatio", d.pressure_ratio)?,
+        porous_bulk_modulus: positive("porousBulkModulus", d.porous_bulk_modulus)?,
+        grain_bulk_modulus: positive("grainBulkModulus", d.grain_bulk_modulus)?,
+        solid_bulk_modulus: positive("solidBulkModulus", d.solid_bulk_modulus)?,
+        fluid_bulk_modulus: positive("fluidBulkModulus", d.fluid_bulk_modulus)?,
+        capillary_force: non_negative("capillaryForce", d.capillary_force)?,
+        deformation_coupling: non_negative("deformationCoupling", d.deformation_coupling)?,
+        darcy_gravity: s.boolean_or("darcyGravity", d.darcy_gravity)?,
+    };
+    s.ensure(
+        p.porous_bulk_modulus < p.grain_bulk_modulus,
+        "porousBulkModulus",
+        p.porous_bulk_modulus,
+        "must be below grainBulkModulus (Biot's coefficient 1 - K_porous/K_grain must be positive)",
+    )?;
+    Ok(p)
+}
+
+/// Biot's modulus `M` (REN2021 step 3) must be positive and finite for
+/// every porous material: `(α_B - φ⁰) K_f + φ⁰ K_s > 0`.
+pub(crate) fn check_biot_modulus(p: &Ren2021Params, materials: &Materials) -> Result<()> {
+    for (k, m) in materials.iter().enumerate() {
+        if m.solid_params().is_none() {
+            continue;
+        }
+        let modulus = p.biot_modulus(m.porosity0());
+        if !(modulus.is_finite() && modulus > 0.0) {
+            return Err(SceneError::invalid(
+                &format!("Materials[{k}].PIISPH.porosity"),
+                m.porosity0(),
+                &format!(
+                    "gives Biot modulus M = {modulus} Pa with Configuration.PIISPH.ren2021's \
+                     bulk moduli; M = K_s K_f / ((α_B - φ⁰) K_f + φ⁰ K_s) must be positive"
+                ),
+            ));
+        }
+    }
     Ok(())
 }

@@ -208,7 +208,7 @@ fn load(text: &str, origin: &str, overrides: &SceneOverrides) -> Result<LoadedSc
         .map(|d| d.split_whitespace().collect::<Vec<_>>().join(" "));
 
     let config = config::parse_configuration(&root, &mut notes)?;
-    let mut settings = config.settings;
+    let mut settings = config.settings.clone();
     let r = match overrides.particle_radius {
         Some(r) => {
             if let Some(problem) = config::radius_problem(r) {
@@ -221,8 +221,14 @@ fn load(text: &str, origin: &str, overrides: &SceneOverrides) -> Result<LoadedSc
     if let Some(mode) = overrides.mode {
         settings.mode = mode;
     }
+    if let Some(line) = config.ignored_by_mode(settings.mode) {
+        notes.warnings.push(line);
+    }
 
     let materials = materials::parse_materials(&root, &mut notes)?;
+    if settings.mode == SolveMode::Ren2021 {
+        config::check_biot_modulus(&settings.ren2021, &materials)?;
+    }
     let blocks = blocks::parse_blocks(&root, &materials, &mut notes)?;
     let bodies = bodies::parse_bodies(&root, &mut notes)?;
 

@@ -1182,3 +1182,92 @@ fn helix_estimates_cut_off_shapes_and_bad_keys() {
     let s = load_value(&v).expect("valid");
     assert!(unused_line(&s).contains("colour"));
 }
+
+/// `Configuration.PIISPH.ren2021`: values read in SI units, defaults for
+/// absent keys, bad values refused naming the key and value, and Biot's
+/// modulus checked against the materials' porosity in the ren2021 mode.
+#[test]
+fn ren2021_parameters() {
+    use crate::world::Ren2021Params;
+    let mut v = small();
+    v["Configuration"]["PIISPH"] = json!({
+        "mode": "ren2021",
+        "ren2021": { "permeability": 2e-10, "absorptionRate": 5.0, "darcyGravity": true }
+    });
+    let s = load_value(&v).expect("valid");
+    let p = s.world.settings.ren2021;
+    assert_eq!(s.world.settings.mode, SolveMode::Ren2021);
+    assert_eq!(p.permeability, 2e-10);
+    assert_eq!(p.absorption_rate, 5.0);
+    assert!(p.darcy_gravity);
+    assert_eq!(p.pressure_ratio, Ren2021Params::default().pressure_ratio);
+    for (key, value, shown) in [
+        ("permeability", json!(0.0), "0"),
+        ("fluidViscosity", json!(-1e-3), "-0.001"),
+        ("absorptionRate", json!(-1), "-1"),
+        ("pressureRatio", json!(-0.5), "-0.5"),
+        ("fluidBulkModulus", json!(0), "0"),
+        ("porousBulkModulus", json!(2e6), "2000000"),
+        ("capillaryForce", json!(-2.0), "-2"),
+        ("deformationCoupling", json!(-1.0), "-1"),
+    ] {
+        let mut v = small();
+        v["Configuration"]["PIISPH"]["ren2021"] = json!({ key: value });
+        let path = format!("Configuration.PIISPH.ren2021.{key}");
+        expect_err(&v, SceneErrorKind::Invalid, &path, shown);
+    }
+    // K_s small against K_f with α_B < φ⁰: M < 0 at porosity 0.6.
+    let mut v = small();
+    v["Configuration"]["PIISPH"] = json!({
+        "mode": "ren2021",
+        "ren2021": { "porousBulkModulus": 9e5, "solidBulkModulus": 1e3, "fluidBulkModulus": 1e9 }
+    });
+    expect_err(
+        &v,
+        SceneErrorKind::Invalid,
+        "Materials[1].PIISPH.porosity",
+        "0.6",
+    );
+}
+
+/// A scene with both models' keys: one warning naming the keys its mode
+/// ignores, in either direction (also when `--mode` picks the mode).
+#[test]
+fn keys_of_the_other_porous_model_are_named_once() {
+    let mut v = small();
+    v["Configuration"]["PIISPH"]["ren2021"] = json!({ "permeability": 1e-10 });
+    let coupled = load_value(&v).expect("valid");
+    let line = coupled
+        .warnings
+        .iter()
+        .find(|w| w.contains("ignores"))
+        .expect("a warning for ren2021 keys");
+    assert!(
+        line.contains("Configuration.PIISPH.ren2021.permeability") && line.contains("coupled"),
+        "{line}"
+    );
+    let ren = load_scene_str(
+        &v.to_string(),
+        "test.json",
+        &SceneOverrides {
+            mode: Some(SolveMode::Ren2021),
+            ..Default::default()
+        },
+    )
+    .expect("valid");
+    let line = ren
+        .warnings
+        .iter()
+        .find(|w| w.contains("ignores"))
+        .expect("a warning for the coupling keys");
+    for key in ["drag", "adhesion", "adhesionFalloff"] {
+        assert!(
+            line.contains(&format!("Configuration.PIISPH.{key}")),
+            "{line}"
+        );
+    }
+    assert!(!line.contains("permeability"), "{line}");
+    // A scene with only its mode's keys: no such warning.
+    let plain = load_value(&small()).expect("valid");
+    assert!(plain.warnings.iter().all(|w| !w.contains("ignores")));
+}
