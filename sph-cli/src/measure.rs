@@ -42,6 +42,10 @@ pub struct Measured {
     /// Steps whose neighbour lists were searched afresh (the others
     /// filtered reused candidates).
     pub neighbor_searches: usize,
+    /// CG iterations and seconds of the solves of the solid system alone
+    /// (split and ren2021 modes: the elasticity).
+    pub solid_cg_iterations: usize,
+    pub solid_solve_seconds: f64,
     /// Why the run stopped early, if it did.
     pub error: Option<String>,
 }
@@ -52,6 +56,9 @@ impl Measured {
         self.sim_time += report.dt;
         self.times.add(&report.times);
         self.cg_iterations += report.cg_iterations();
+        let (iterations, seconds) = report.solve_of("solid");
+        self.solid_cg_iterations += iterations;
+        self.solid_solve_seconds += seconds;
         self.pressure_iterations += report.pressure.iterations;
         let p = &report.pressure;
         self.density_error_avg_sum += p.density_error_avg_percent;
@@ -92,6 +99,14 @@ impl Measured {
 
     pub fn cg_iterations_per_step(&self) -> f64 {
         self.per_step(self.cg_iterations as f64)
+    }
+
+    /// Mean CG iterations and ms per step of the solid system's solves.
+    pub fn solid_solve_per_step(&self) -> (f64, f64) {
+        (
+            self.per_step(self.solid_cg_iterations as f64),
+            1e3 * self.per_step(self.solid_solve_seconds),
+        )
     }
 
     pub fn pressure_iterations_per_step(&self) -> f64 {

@@ -463,6 +463,7 @@ impl Simulation {
             },
             times: PhaseTimes::default(),
             fresh_neighbor_search: h.last_fresh_neighbor_search,
+            solve_seconds: Vec::new(),
         };
         if self
             .porous

@@ -421,7 +421,8 @@ impl Simulation {
             ren2021: self.ren2021.as_ref(),
         };
         let plan = SolvePlan::build(&inputs);
-        let cg = self.solve_nonpressure(plan, dt, !self.settings.gravity_after_solve)?;
+        let (cg, solve_seconds) =
+            self.solve_nonpressure(plan, dt, !self.settings.gravity_after_solve)?;
         if let Some(explicit) = &self.explicit_viscosity {
             // Streamed from the neighbourhoods after the solve, at the solved
             // velocities.
@@ -465,6 +466,7 @@ impl Simulation {
             pressure,
             times: clock.finish(),
             fresh_neighbor_search,
+            solve_seconds,
         };
         self.stats.record(&self.last);
         Ok(&self.last)
@@ -638,10 +640,11 @@ impl Simulation {
         plan: SolvePlan,
         dt: f64,
         gravity_in_solve: bool,
-    ) -> Result<Vec<(&'static str, CgReport)>, StepError> {
+    ) -> Result<SolveReports, StepError> {
         let n = self.particles.n_dynamic();
         let warm = self.options.cg_warm_start;
         let mut reports = Vec::new();
+        let mut seconds = Vec::new();
         if gravity_in_solve && !matches!(plan, SolvePlan::Split { .. }) {
             self.apply_gravity(dt);
         }
@@ -651,7 +654,9 @@ impl Simulation {
                 let excluded = self.particles.dynamic.fixed.clone();
                 // Solved in place of the guess, which reuses the change before last.
                 let mut change = self.changes.take_guess(n, &excluded, warm);
+                let start = std::time::Instant::now();
                 let report = self.solve_system(0, &terms, None, &excluded, dt, &mut change)?;
+                seconds.push(("coupled", start.elapsed().as_secs_f64()));
                 reports.push(("coupled", report));
                 change
             }
@@ -697,6 +702,7 @@ impl Simulation {
                     // which would undo the other system's solution in a
                     // shared vector: each system solves a guess of its own.
                     let mut delta = self.changes.guess(n, &excluded, warm);
+                    let start = std::time::Instant::now();
                     let report = self.solve_system(
                         system,
                         terms,
@@ -708,6 +714,7 @@ impl Simulation {
                     for k in range.filter(|&k| !excluded[k]) {
                         change[k] = delta[k];
                     }
+                    seconds.push((name, start.elapsed().as_secs_f64()));
                     reports.push((name, report));
                 }
                 change
@@ -719,7 +726,7 @@ impl Simulation {
             .zip(change.par_iter())
             .for_each(|(v, d)| *v += d);
         self.changes.record(change);
-        Ok(reports)
+        Ok((reports, seconds))
     }
 
     /// Solve `(M - Δt A) δ = Δt (A v + b + extra)` for the slots not
@@ -1022,6 +1029,9 @@ impl Simulation {
             .sum()
     }
 }
+
+/// The reports of a step's non-pressure solves and their seconds, by name.
+type SolveReports = (Vec<(&'static str, CgReport)>, Vec<(&'static str, f64)>);
 
 /// The terms of a step's non-pressure solve, grouped as the mode solves
 /// them; only the terms the scene uses are built (docs/model.md §3).

@@ -15,6 +15,10 @@ pub struct StepReport {
     /// Whether the neighbour lists were searched afresh (false: filtered
     /// from candidates reused within the skin).
     pub fresh_neighbor_search: bool,
+    /// Seconds of each non-pressure solve of `cg` (its right-hand side and
+    /// CG), by the same names: the ren2021 mode's "solid" one is its
+    /// elasticity alone, what Table 2 reports for Ren et al. 2021.
+    pub solve_seconds: Vec<(&'static str, f64)>,
 }
 
 impl StepReport {
@@ -37,6 +41,23 @@ impl StepReport {
             .iter()
             .map(|(_, r)| r.momentum_residual)
             .fold(0.0, f64::max)
+    }
+
+    /// CG iterations and seconds of the solve called `name` (0 without one).
+    pub fn solve_of(&self, name: &str) -> (usize, f64) {
+        let iterations = self
+            .cg
+            .iter()
+            .filter(|(n, _)| *n == name)
+            .map(|(_, r)| r.iterations)
+            .sum();
+        let seconds = self
+            .solve_seconds
+            .iter()
+            .filter(|(n, _)| *n == name)
+            .map(|(_, s)| s)
+            .sum();
+        (iterations, seconds)
     }
 
     pub fn cg_hit_limit(&self) -> bool {

@@ -68,8 +68,27 @@ const fn paper(
 /// Table 2 by `family/variant` (the catalogue's names in `scenes/`). The
 /// supplement's text is OCR: capillary C 2500's pressure iterations read
 /// "438", taken as 4.8 (its 152.8 ms at the ~32 ms per iteration of its
-/// siblings). The comparison and dam rows are "Ours".
+/// siblings). The comparison and dam rows are "Ours"; the `ren-*` rows are
+/// Ren et al. 2021's (their non-pressure columns are the elasticity solve
+/// alone, as the caption says); the Ren dam's pressure iterations read
+/// "34", taken as 3.4 (its 8.1 ms against the gravity row's 15.5 ms for 7.0).
 const PAPER_ROWS: &[(&str, Anchor)] = &[
+    (
+        "comparison/ren-slow",
+        paper(84.9, 104.0, 1.0, 125.8, 40.8, 8.7, 54.2, 7.6),
+    ),
+    (
+        "comparison/ren-fast",
+        paper(84.9, 104.0, 1.0, 186.5, 42.7, 8.6, 111.3, 16.3),
+    ),
+    (
+        "dam/ren",
+        paper(32.0, 15.5, 1.0, 32.5, 10.1, 14.0, 8.1, 3.4),
+    ),
+    (
+        "dam/ren-gravity",
+        paper(32.0, 15.5, 1.0, 41.0, 10.3, 14.0, 15.5, 7.0),
+    ),
     ("sponge", paper(61.5, 21.3, 0.37, 43.6, 7.1, 0.6, 24.8, 2.2)),
     (
         "porosity/phi0.4",
@@ -219,6 +238,32 @@ pub fn catalogue_key(name: &str) -> String {
     }
 }
 
+/// Table 2's pairs of a run of Ren et al. 2021 and this paper's method on
+/// the same scene: (Ren's variant, ours).
+pub const REN_PAIRS: &[(&str, &str)] = &[
+    ("comparison/ren-slow", "comparison/slow"),
+    ("comparison/ren-fast", "comparison/fast"),
+    ("dam/ren", "dam"),
+    ("dam/ren-gravity", "dam"),
+];
+
+/// The catalogue files of Table 2's rows of `family` in a mode's porous
+/// model: this paper's (`ren2021 = false`) or Ren et al. 2021's; None for
+/// a family without rows of both.
+pub fn table2_rows(family: &str, ren2021: bool) -> Option<Vec<&'static str>> {
+    let rows: Vec<&'static str> = REN_PAIRS
+        .iter()
+        .filter(|(ren, _)| ren.split('/').next() == Some(family))
+        .map(|&(ren, ours)| if ren2021 { ren } else { ours })
+        .fold(Vec::new(), |mut rows, name| {
+            if !rows.contains(&name) {
+                rows.push(name);
+            }
+            rows
+        });
+    (!rows.is_empty()).then_some(rows)
+}
+
 /// The published row for a scene name (a catalogue name or a reference
 /// file's stem), if there is one.
 pub fn anchor_for(name: &str) -> Option<Anchor> {
@@ -245,6 +290,32 @@ mod tests {
         assert_eq!((a.step_ms, a.pressure_iterations), (187.3, 3.0));
         assert!(anchor_for("wall").is_none());
         assert!(anchor_for("Porous_Seep").unwrap().same_machine);
+        let ren = anchor_for("dam/ren-gravity").unwrap();
+        assert_eq!((ren.step_ms, ren.pressure_iterations), (41.0, 7.0));
+    }
+
+    #[test]
+    fn table2_rows_of_both_models() {
+        assert_eq!(
+            table2_rows("comparison", true).unwrap(),
+            ["comparison/ren-slow", "comparison/ren-fast"]
+        );
+        assert_eq!(
+            table2_rows("comparison", false).unwrap(),
+            ["comparison/slow", "comparison/fast"]
+        );
+        assert_eq!(table2_rows("dam", false).unwrap(), ["dam"]);
+        assert_eq!(
+            table2_rows("dam", true).unwrap(),
+            ["dam/ren", "dam/ren-gravity"]
+        );
+        assert!(table2_rows("capillary", true).is_none());
+        for (ren, ours) in REN_PAIRS {
+            assert!(
+                anchor_for(ren).is_some() && anchor_for(ours).is_some(),
+                "{ren}"
+            );
+        }
     }
 
     #[test]

@@ -58,11 +58,32 @@ pub fn bench(args: &BenchArgs) -> Result<(), CliError> {
             check_writable(path, flag)?;
         }
     }
-    let mut seen_warnings = HashSet::new();
-    let mut rows = Vec::new();
-    for scene in &resolved {
+    // With ren2021 among the modes, a family with Table 2 rows of Ren et al.
+    // 2021 (comparison, dam) runs each mode's rows of that table: its Ren
+    // variants in the ren2021 mode, this paper's in the others.
+    let ren_rows = modes.contains(&Some(SolveMode::Ren2021));
+    let mut jobs = Vec::new();
+    for (arg, scene) in args.scenes.iter().zip(&resolved) {
         for &radius in &radii {
             for &mode in &modes {
+                let ren2021 = mode == Some(SolveMode::Ren2021);
+                match anchors::table2_rows(arg, ren2021).filter(|_| ren_rows) {
+                    Some(names) => {
+                        for name in names {
+                            jobs.push((scenes::resolve(name)?, radius, mode));
+                        }
+                    }
+                    None => jobs.push((scene.clone(), radius, mode)),
+                }
+            }
+        }
+    }
+    let mut seen_warnings = HashSet::new();
+    let mut rows = Vec::new();
+    {
+        for (scene, radius, mode) in &jobs {
+            let (scene, radius, mode) = (scene, *radius, *mode);
+            {
                 let overrides = SceneOverrides {
                     particle_radius: radius,
                     mode,

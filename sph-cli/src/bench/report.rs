@@ -1,8 +1,9 @@
 //! The bench report: a Markdown table in Table 2's columns with the
 //! published row and the ratios under each run, and the same as CSV.
 
-use super::anchors::Anchor;
+use super::anchors::{self, Anchor, REN_PAIRS};
 use super::BenchRow;
+use sph_core::world::SolveMode;
 use sph_solve::PhaseKind;
 use std::fmt::Write as _;
 
@@ -58,8 +59,26 @@ pub struct Ratios {
     pub step_direct: Option<f64>,
 }
 
+/// A row's non-pressure ms and CG iterations per step: for the ren2021
+/// mode its elasticity solve alone (the solid system), as Table 2 reports
+/// for Ren et al. 2021; else the whole non-pressure phase.
+pub fn nonpressure(row: &BenchRow) -> (f64, f64) {
+    let m = &row.measured;
+    match row.mode {
+        SolveMode::Ren2021 => {
+            let (iterations, ms) = m.solid_solve_per_step();
+            (ms, iterations)
+        }
+        _ => (
+            m.phase_ms(PhaseKind::NonPressure),
+            m.cg_iterations_per_step(),
+        ),
+    }
+}
+
 pub fn ratios(row: &BenchRow, a: &Anchor) -> Ratios {
     let m = &row.measured;
+    let (nonpressure_ms, cg_iterations) = nonpressure(row);
     let n = (row.fluid + row.solid) as f64;
     let per_iteration = |ours_ms: f64, ours_it: f64, ms: f64, it: f64| {
         (ours_it > 0.0 && it > 0.0).then(|| (ours_ms / (n * ours_it)) / (ms / (a.particles() * it)))
@@ -69,8 +88,8 @@ pub fn ratios(row: &BenchRow, a: &Anchor) -> Ratios {
     Ratios {
         step_per_particle: (m.step_ms() / n) / (a.step_ms / a.particles()),
         nonpressure_per_particle_iteration: per_iteration(
-            m.phase_ms(PhaseKind::NonPressure),
-            m.cg_iterations_per_step(),
+            nonpressure_ms,
+            cg_iterations,
             a.nonpressure_ms,
             a.cg_iterations,
         ),
@@ -112,7 +131,8 @@ pub fn markdown(rows: &[BenchRow], machine: &Machine, steps: usize, from: f64) -
          ratios compare; the reference implementation's rows were measured on a \
          2-core machine like this one, so for those the ms per step compare too (×). \
          CG residual: the largest honest ‖r‖/‖Δt(Av⁰+b)‖ of any step; ref. measure: \
-         the reference's ‖r‖/‖Mv+Δtb‖."
+         the reference's ‖r‖/‖Mv+Δtb‖. ren2021 rows: non-pressure and CG it are the \
+         elasticity solve alone, as Table 2 gives them for Ren et al. 2021."
     );
     let _ = writeln!(s);
     let _ = writeln!(
@@ -125,6 +145,7 @@ pub fn markdown(rows: &[BenchRow], machine: &Machine, steps: usize, from: f64) -
     );
     for r in rows {
         let m = &r.measured;
+        let (nonpressure_ms, cg_iterations) = nonpressure(r);
         let _ = write!(
             s,
             "| {} | {} | {} | {} | {} | {:.3} | {:.1} | {:.1} | {:.1} | {:.1} | {:.1} | {:.1} | {:.4} | {:.1e} | {:.1e} |",
@@ -135,8 +156,8 @@ pub fn markdown(rows: &[BenchRow], machine: &Machine, steps: usize, from: f64) -
             thousands(r.solid as f64),
             m.dt_ms(),
             m.step_ms(),
-            m.phase_ms(PhaseKind::NonPressure),
-            m.cg_iterations_per_step(),
+            nonpressure_ms,
+            cg_iterations,
             m.phase_ms(PhaseKind::Pressure),
             m.pressure_iterations_per_step(),
             m.phase_ms(PhaseKind::Neighbors),
@@ -181,7 +202,61 @@ pub fn markdown(rows: &[BenchRow], machine: &Machine, steps: usize, from: f64) -
             );
         }
     }
+    ren_pairs(&mut s, rows);
     s
+}
+
+/// Table 2's Ren et al. 2021 rows against ours on the same scene and
+/// radius, where both ran: ms per step Ren / ours and the pressure
+/// iterations of each, measured and published.
+fn ren_pairs(s: &mut String, rows: &[BenchRow]) {
+    let key = |r: &BenchRow| anchors::catalogue_key(&r.scene);
+    let mut lines = Vec::new();
+    for (ren, ours) in REN_PAIRS {
+        for a in rows
+            .iter()
+            .filter(|r| r.mode == SolveMode::Ren2021 && key(r) == *ren)
+        {
+            let Some(b) = rows
+                .iter()
+                .find(|r| r.mode != SolveMode::Ren2021 && key(r) == *ours && r.radius == a.radius)
+            else {
+                continue;
+            };
+            let (Some(pa), Some(pb)) = (anchors::anchor_for(ren), anchors::anchor_for(ours)) else {
+                continue;
+            };
+            let (ma, mb) = (&a.measured, &b.measured);
+            lines.push(format!(
+                "| {ren} / {ours} | {} | {:.2} | {:.2} | {:.1} vs {:.1} | {:.1} vs {:.1} |",
+                a.radius,
+                ma.step_ms() / mb.step_ms(),
+                pa.step_ms / pb.step_ms,
+                ma.pressure_iterations_per_step(),
+                mb.pressure_iterations_per_step(),
+                pa.pressure_iterations,
+                pb.pressure_iterations,
+            ));
+        }
+    }
+    if lines.is_empty() {
+        return;
+    }
+    let _ = writeln!(s);
+    let _ = writeln!(
+        s,
+        "Ren et al. 2021 against ours (Table 2's pairs): ms per step Ren / ours, and \
+         pressure iterations per step Ren vs ours, measured here and in Table 2."
+    );
+    let _ = writeln!(s);
+    let _ = writeln!(
+        s,
+        "| Ren / ours | r (m) | ms/step, here | ms/step, Table 2 | p it, here | p it, Table 2 |"
+    );
+    let _ = writeln!(s, "|---|---:|---:|---:|---:|---:|");
+    for line in lines {
+        let _ = writeln!(s, "{line}");
+    }
 }
 
 const CSV_HEADER: &str = "scene,mode,radius,fluid,solid,boundary,steps,dt_ms,step_ms,neighbor_ms,density_ms,porous_ms,nonpressure_ms,cg_iterations,pressure_ms,pressure_iterations,integration_ms,density_error_avg_percent,density_error_max_percent,over_pressure_avg_percent,cg_force_residual_max,cg_momentum_residual_max,neighbor_searches,anchor,anchor_fluid,anchor_solid,anchor_dt_ms,anchor_step_ms,anchor_nonpressure_ms,anchor_cg_iterations,anchor_pressure_ms,anchor_pressure_iterations,ratio_step_per_particle,ratio_nonpressure_per_particle_iteration,ratio_pressure_per_particle_iteration,ratio_step_direct,error";
