@@ -399,14 +399,13 @@ def ren2021_configuration(c, ren):
 
 
 # The ren2021 variants' absorption: a permeability of 1e-10 m^2 and the
-# default bulk moduli (Biot modulus 1.25 MPa at phi 0.6); absorption rates
-# 10 (slow) and 50 (fast), so that the exchange per step at a dry surface,
-# about 0.03 and 0.13 of a particle's volume at r = 2 cm and 1 ms, stays
-# above the 0.01 floor below which the model drops a fraction (REN2021
-# step 8) and the two absorb at visibly different rates (scenes/README.md).
+# default bulk moduli (Biot modulus 1.25 MPa); absorption rates 0.5 (slow)
+# and 10 (fast), chosen from runs of the comparison at r = 4 cm (where the
+# exchange per step is 4 times smaller than at 2 cm, scenes/README.md) so
+# that the two absorb at visibly different rates.
 REN_PERMEABILITY = 1e-10
-REN_SLOW = 10.0
-REN_FAST = 50.0
+REN_SLOW = 0.5
+REN_FAST = 10.0
 
 
 def comparison_build(r, p):

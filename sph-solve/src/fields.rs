@@ -49,6 +49,9 @@ pub struct FrameColumn {
     pub fill: f64,
     /// Not shown for scenes without it (the field is empty).
     pub optional: bool,
+    /// In every CSV frame's header, empty where the field is (false: only
+    /// in the frames of runs that have it, e.g. the ren2021 mode's fields).
+    pub every_csv: bool,
 }
 
 /// One per-particle field.
@@ -276,6 +279,7 @@ const fn scalar(name: &'static str, value: fn(&Simulation, usize) -> f64) -> Fra
         phase: None,
         fill: 0.0,
         optional: false,
+        every_csv: true,
     }
 }
 
@@ -288,6 +292,7 @@ const fn porous(name: &'static str, phase: Phase, fill: f64) -> FrameColumn {
         phase: Some(phase),
         fill,
         optional: true,
+        every_csv: true,
     }
 }
 
@@ -312,6 +317,7 @@ const fn ren2021_column(
         phase: Some(phase),
         fill: 0.0,
         optional: true,
+        every_csv: false,
     }
 }
 
@@ -350,6 +356,7 @@ pub static FIELDS: &[Field] = &[
             phase: None,
             fill: 0.0,
             optional: false,
+            every_csv: true,
         }),
         access: &Typed::<u32> {
             get: |s| &s.particles.dynamic.id,
@@ -369,6 +376,7 @@ pub static FIELDS: &[Field] = &[
             phase: None,
             fill: 0.0,
             optional: false,
+            every_csv: true,
         }),
         access: &Typed::<Vector3<f64>> {
             get: |s| &s.particles.dynamic.position,
@@ -388,6 +396,7 @@ pub static FIELDS: &[Field] = &[
             phase: None,
             fill: 0.0,
             optional: false,
+            every_csv: true,
         }),
         access: &Typed::<Vector3<f64>> {
             get: |s| &s.particles.dynamic.velocity,

@@ -16,8 +16,8 @@ const RADIUS: f64 = 0.05;
 /// the built-in variants' 1e-10 m² at r = 2 cm, scaled to this radius, so
 /// that the rates of scenes/README.md have the same effect here.
 const PERMEABILITY: f64 = 1e-10 * (RADIUS / 0.02) * (RADIUS / 0.02);
-const SLOW: f64 = 10.0;
-const FAST: f64 = 50.0;
+const SLOW: f64 = 0.5;
+const FAST: f64 = 10.0;
 
 /// The comparison scene (water on both sides of a porous block) in the
 /// ren2021 mode with the given `Configuration.PIISPH.ren2021` keys.
@@ -115,9 +115,10 @@ fn dry_block_beside_water_absorbs_and_keeps_the_fluid_volume() {
 fn slow_absorption_absorbs_less_than_fast() {
     let slow = comparison(json!({ "absorptionRate": SLOW, "permeability": PERMEABILITY }));
     let fast = comparison(json!({ "absorptionRate": FAST, "permeability": PERMEABILITY }));
-    let (_, slow_share) = absorbed_after("slow", &slow, 100);
-    let (_, fast_share) = absorbed_after("fast", &fast, 100);
-    println!("absorbed share after 100 steps: slow {slow_share:.4}, fast {fast_share:.4}");
+    let (_, slow_share) = absorbed_after("slow", &slow, 250);
+    let (_, fast_share) = absorbed_after("fast", &fast, 250);
+    println!("absorbed share after 250 steps: slow {slow_share:.4}, fast {fast_share:.4}");
+    assert!(slow_share > 0.0, "slow absorbed nothing");
     assert!(
         slow_share < 0.8 * fast_share,
         "slow {slow_share} against fast {fast_share}"
@@ -128,10 +129,12 @@ fn slow_absorption_absorbs_less_than_fast() {
 fn absorption_stops_near_the_pressure_ratio_cap() {
     let ratio = 0.3;
     let mut scene = comparison(json!({
-        "absorptionRate": FAST, "permeability": PERMEABILITY, "pressureRatio": ratio
+        "absorptionRate": 5.0 * FAST, "permeability": PERMEABILITY, "pressureRatio": ratio
     }));
     // Without gravity the pools rest against the block: the exchange is
-    // the only thing that moves fluid into it.
+    // the only thing that moves fluid into it. A rate high enough that the
+    // weaker drive of the low pressure ratio still lifts fractions past the
+    // 0.01 floor.
     scene["Configuration"]["gravitation"] = json!([0.0, 0.0, 0.0]);
     let (sim, _) = absorbed_after("capped", &scene, 300);
     let state = sim.ren2021.as_ref().unwrap();

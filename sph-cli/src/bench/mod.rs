@@ -80,64 +80,59 @@ pub fn bench(args: &BenchArgs) -> Result<(), CliError> {
     }
     let mut seen_warnings = HashSet::new();
     let mut rows = Vec::new();
-    {
-        for (scene, radius, mode) in &jobs {
-            let (scene, radius, mode) = (scene, *radius, *mode);
-            {
-                let overrides = SceneOverrides {
-                    particle_radius: radius,
-                    mode,
-                };
-                let loaded = scenes::load(scene, &overrides)?;
-                for w in &loaded.warnings {
-                    if seen_warnings.insert((scene.name.clone(), w.clone())) {
-                        eprintln!("warning: {}: {w}", scene.name);
-                    }
-                }
-                check_time_step(&loaded.world.settings.time_step)?;
-                let world = loaded.world;
-                let (r, m) = (world.particle_radius, world.settings.mode);
-                if !args.quiet {
-                    eprintln!(
-                        "bench: {} at r = {r} m, {}: {} fluid, {} solid, {} boundary particles, {steps} steps",
-                        scene.name,
-                        m.name(),
-                        world.fluid.len(),
-                        world.solid.len(),
-                        world.boundary.len()
-                    );
-                }
-                let options = SimulationOptions {
-                    neighbor_skin: args.neighbor_skin,
-                    preconditioner_refresh: usize::try_from(args.preconditioner_refresh)
-                        .unwrap_or(usize::MAX),
-                    pressure_pairs_held_bytes: usize::try_from(args.pressure_pairs_held_mib)
-                        .ok()
-                        .and_then(|mib| mib.checked_mul(1 << 20))
-                        .unwrap_or(usize::MAX),
-                    ..Default::default()
-                };
-                let mut sim = Simulation::new(world, options);
-                let warm_up = measure(&mut sim, Stretch::Until(args.from));
-                let measured = match warm_up.error {
-                    Some(_) => warm_up,
-                    None => measure(&mut sim, Stretch::Steps(steps)),
-                };
-                if let (Some(e), false) = (&measured.error, args.quiet) {
-                    eprintln!("bench: {} at r = {r} m failed: {e}", scene.name);
-                }
-                rows.push(BenchRow {
-                    scene: scene.name.clone(),
-                    mode: m,
-                    radius: r,
-                    fluid: sim.particles.n_fluid,
-                    solid: sim.particles.n_solid(),
-                    boundary: sim.particles.boundary.len(),
-                    measured,
-                    anchor: anchors::anchor_for(&scene.name),
-                });
+    for (scene, radius, mode) in jobs {
+        let overrides = SceneOverrides {
+            particle_radius: radius,
+            mode,
+        };
+        let loaded = scenes::load(&scene, &overrides)?;
+        for w in &loaded.warnings {
+            if seen_warnings.insert((scene.name.clone(), w.clone())) {
+                eprintln!("warning: {}: {w}", scene.name);
             }
         }
+        check_time_step(&loaded.world.settings.time_step)?;
+        let world = loaded.world;
+        let (r, m) = (world.particle_radius, world.settings.mode);
+        if !args.quiet {
+            eprintln!(
+                "bench: {} at r = {r} m, {}: {} fluid, {} solid, {} boundary particles, {steps} steps",
+                scene.name,
+                m.name(),
+                world.fluid.len(),
+                world.solid.len(),
+                world.boundary.len()
+            );
+        }
+        let options = SimulationOptions {
+            neighbor_skin: args.neighbor_skin,
+            preconditioner_refresh: usize::try_from(args.preconditioner_refresh)
+                .unwrap_or(usize::MAX),
+            pressure_pairs_held_bytes: usize::try_from(args.pressure_pairs_held_mib)
+                .ok()
+                .and_then(|mib| mib.checked_mul(1 << 20))
+                .unwrap_or(usize::MAX),
+            ..Default::default()
+        };
+        let mut sim = Simulation::new(world, options);
+        let warm_up = measure(&mut sim, Stretch::Until(args.from));
+        let measured = match warm_up.error {
+            Some(_) => warm_up,
+            None => measure(&mut sim, Stretch::Steps(steps)),
+        };
+        if let (Some(e), false) = (&measured.error, args.quiet) {
+            eprintln!("bench: {} at r = {r} m failed: {e}", scene.name);
+        }
+        rows.push(BenchRow {
+            scene: scene.name.clone(),
+            mode: m,
+            radius: r,
+            fluid: sim.particles.n_fluid,
+            solid: sim.particles.n_solid(),
+            boundary: sim.particles.boundary.len(),
+            measured,
+            anchor: anchors::anchor_for(&scene.name),
+        });
     }
     let machine = report::Machine::this_one(threads);
     let markdown = report::markdown(&rows, &machine, steps, args.from);

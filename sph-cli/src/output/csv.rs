@@ -8,17 +8,20 @@
 //! for solid rows and `porosity` for fluid rows when the solver provides
 //! them, and is empty otherwise; boundary rows (first frame only where the
 //! boundary is static, every frame where the scene has kinematic bodies)
-//! leave density and pressure empty.
+//! leave density and pressure empty. Runs in the ren2021 mode add
+//! `free_fraction,absorbed_fraction` (fluid rows) and
+//! `fluid_content,pore_pressure` (solid rows) before `time`.
 
 use sph_core::particles::Phase;
 use sph_solve::fields::{frame_fields, Field, FrameColumn, FrameValue};
 use sph_solve::Simulation;
 use std::fmt::Write as _;
 
-/// The header: `phase`, the registry's frame columns, `time`.
-pub fn header() -> String {
+/// The header: `phase`, the registry's frame columns in `sim`'s CSV
+/// frames ([`in_csv`]), `time`.
+pub fn header(sim: &Simulation) -> String {
     let mut h = String::from("phase");
-    for (_, c) in frame_fields() {
+    for (_, c) in frame_fields().filter(|(f, c)| in_csv(sim, f, c)) {
         match c.value {
             FrameValue::Points | FrameValue::Vector(_) => {
                 c.csv_columns.iter().for_each(|n| {
@@ -36,6 +39,12 @@ pub fn header() -> String {
     h
 }
 
+/// Is the column in `sim`'s CSV frames: in every one, or its field in use
+/// (the ren2021 mode's fields only in its runs)?
+fn in_csv(sim: &Simulation, field: &Field, column: &FrameColumn) -> bool {
+    column.every_csv || !field.is_empty(sim)
+}
+
 /// Is the column shown for `sim` (an optional field in use)?
 fn shown(sim: &Simulation, field: &Field, column: &FrameColumn) -> bool {
     !column.optional || !field.is_empty(sim)
@@ -46,9 +55,12 @@ pub fn frame_csv(sim: &Simulation, with_boundary: bool) -> String {
     let ps = &sim.particles;
     let set = &ps.dynamic;
     let rows = set.len() + if with_boundary { ps.boundary.len() } else { 0 };
-    let columns: Vec<_> = frame_fields().map(|(f, c)| (c, shown(sim, f, c))).collect();
+    let columns: Vec<_> = frame_fields()
+        .filter(|(f, c)| in_csv(sim, f, c))
+        .map(|(f, c)| (c, shown(sim, f, c)))
+        .collect();
     let mut s = String::with_capacity(64 + rows * 160);
-    s.push_str(&header());
+    s.push_str(&header(sim));
     s.push('\n');
     for k in 0..set.len() {
         let phase = ps.phase(k);
