@@ -177,3 +177,44 @@ fn saturated_block_in_air_emits() {
     println!("absorbed share after 100 steps: {share:.4}");
     assert!(share < 0.95, "absorbed share {share}: nothing emitted");
 }
+
+/// Every state of the model as bits: positions, velocities, free and
+/// absorbed fractions, fluid content, pore pressure.
+fn ren_bits(sim: &Simulation) -> Vec<u64> {
+    let set = &sim.particles.dynamic;
+    let state = sim.ren2021.as_ref().unwrap();
+    set.position
+        .iter()
+        .chain(&set.velocity)
+        .flat_map(|v| v.iter().map(|c| c.to_bits()))
+        .chain(set.free_fraction.iter().map(|a| a.to_bits()))
+        .chain(state.absorbed.iter().map(|b| b.to_bits()))
+        .chain(state.content.iter().map(|z| z.to_bits()))
+        .chain(state.pore_pressure.iter().map(|p| p.to_bits()))
+        .collect()
+}
+
+/// A run of the ren2021 mode resumed from a checkpoint taken while it
+/// absorbs continues bit for bit like the uninterrupted one (the model's
+/// state is in the checkpoint, and the reorder carries it).
+#[test]
+fn resumed_ren2021_run_matches_uninterrupted_run_bit_for_bit() {
+    let scene = comparison(json!({ "absorptionRate": 5.0 * FAST, "permeability": PERMEABILITY }));
+    let (straight, _) = absorbed_after("straight", &scene, 160);
+    let (first, share) = absorbed_after("first", &scene, 100);
+    assert!(share > 0.0, "nothing absorbed at the checkpoint");
+    let mut file = Vec::new();
+    first.write_checkpoint(&mut file).expect("write");
+    drop(first);
+    let mut resumed = run("resumed", &scene);
+    resumed.restore_checkpoint(&file[..]).expect("restore");
+    for _ in 0..60 {
+        resumed.step().expect("step");
+    }
+    assert!(fractions(&resumed).1 > 0.0);
+    assert_eq!(straight.stats.steps, resumed.stats.steps);
+    assert!(
+        ren_bits(&straight) == ren_bits(&resumed),
+        "resumed state differs"
+    );
+}
