@@ -975,3 +975,61 @@ fn timing_at_scale() {
         });
     }
 }
+
+/// The model of Ren et al. 2021 (docs/ren2021.md), REN2021 step 6: inside a
+/// solid block with a linear pore pressure `p = G·x`, the Darcy velocity
+/// of an interior particle is `-κ/(μ φ⁰) G` (the SPH gradient on the
+/// lattice, within 10 %).
+#[test]
+fn ren2021_darcy_velocity_follows_the_pore_pressure_gradient() {
+    use sph_porous::ren2021::{Ren2021Forces, Ren2021State};
+    let solid = lattice([9; 3], Vector3::zeros(), D);
+    let mut f = Fixture::new(&[], &solid, &[], PHI0, 3, false);
+    let mut state = Ren2021State::new(&mut f.particles);
+    let g = Vector3::new(2.0e5, -1.0e5, 0.5e5);
+    state.pore_pressure = solid.iter().map(|x| g.dot(x)).collect();
+    let ctx = f.ctx();
+    let forces = Ren2021Forces::new(&ctx, &state);
+    let p = &ctx.settings.ren2021;
+    let expected = -g * (p.permeability / (p.fluid_viscosity * PHI0));
+    let centre = 4 * 81 + 4 * 9 + 4;
+    let got = forces.darcy_velocity()[centre];
+    assert!(
+        (got - expected).norm() <= 0.1 * expected.norm(),
+        "{got:?} against {expected:?}"
+    );
+    // No fluid, no deformation coupling: no force.
+    assert!(forces.forces().iter().all(|f| f.norm() == 0.0));
+}
+
+/// REN2021 step 7: a partly absorbed fluid particle inside a solid moving at
+/// `u` with no pore pressure gets the drag `m β (u - v_f)/Δt` (the porous
+/// velocity is the solid's), a free one none, and the solid no reaction.
+#[test]
+fn ren2021_drag_pulls_absorbed_fluid_toward_the_porous_velocity() {
+    use sph_porous::ren2021::{Ren2021Forces, Ren2021State};
+    let solid = lattice([5; 3], Vector3::zeros(), D);
+    let fluid = vec![
+        Vector3::repeat(2.0 * D + 0.5 * R),
+        Vector3::repeat(2.0 * D - 0.5 * R),
+    ];
+    let mut f = Fixture::new(&fluid, &solid, &[], PHI0, 4, false);
+    let u = Vector3::new(0.3, -0.1, 0.2);
+    for v in &mut f.particles.dynamic.velocity[2..] {
+        *v = u;
+    }
+    let mut state = Ren2021State::new(&mut f.particles);
+    state.absorbed[0] = 0.4;
+    f.particles.dynamic.free_fraction[0] = 0.6;
+    let ctx = f.ctx();
+    let forces = Ren2021Forces::new(&ctx, &state);
+    let set = &f.particles.dynamic;
+    let expected = (u - set.velocity[0]) * (set.mass[0] * 0.4 / DT);
+    let got = forces.forces()[0];
+    assert!(
+        (got - expected).norm() <= 1e-12 * expected.norm(),
+        "{got:?} against {expected:?}"
+    );
+    assert_eq!(forces.forces()[1], Vector3::zeros(), "a free particle");
+    assert!(forces.forces()[2..].iter().all(|f| f.norm() == 0.0));
+}
