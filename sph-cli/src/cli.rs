@@ -244,6 +244,9 @@ pub struct BenchArgs {
     pub radius: Vec<f64>,
 
     /// Non-pressure solve modes to run each scene in (comma separated) [default: the scene's own].
+    /// With ren2021 among them, `comparison` and `dam` run Table 2's rows of
+    /// both porous models: their ren-* variants in the ren2021 mode, the
+    /// others (comparison/slow, comparison/fast, dam) in the other modes.
     #[arg(
         long,
         value_enum,
