@@ -49,6 +49,9 @@ pub struct FrameColumn {
     pub fill: f64,
     /// Not shown for scenes without it (the field is empty).
     pub optional: bool,
+    /// In every CSV frame's header, empty where the field is (false: only
+    /// in the frames of runs that have it, e.g. the ren2021 mode's fields).
+    pub every_csv: bool,
 }
 
 /// One per-particle field.
@@ -276,6 +279,7 @@ const fn scalar(name: &'static str, value: fn(&Simulation, usize) -> f64) -> Fra
         phase: None,
         fill: 0.0,
         optional: false,
+        every_csv: true,
     }
 }
 
@@ -288,6 +292,7 @@ const fn porous(name: &'static str, phase: Phase, fill: f64) -> FrameColumn {
         phase: Some(phase),
         fill,
         optional: true,
+        every_csv: true,
     }
 }
 
@@ -295,6 +300,24 @@ const fn porous_value(phase: Phase) -> fn(&Simulation, usize) -> f64 {
     match phase {
         Phase::Solid => |s, k| s.saturation().map_or(0.0, |v| v[k]),
         _ => |s, k| s.porosity().map_or(1.0, |v| v[k]),
+    }
+}
+
+/// A field of the porous model of Ren et al. 2021: shown for one phase
+/// only, absent in the other modes.
+const fn ren2021_column(
+    name: &'static str,
+    phase: Phase,
+    value: fn(&Simulation, usize) -> f64,
+) -> FrameColumn {
+    FrameColumn {
+        name,
+        csv_columns: &[],
+        value: FrameValue::Scalar(value),
+        phase: Some(phase),
+        fill: 0.0,
+        optional: true,
+        every_csv: false,
     }
 }
 
@@ -333,6 +356,7 @@ pub static FIELDS: &[Field] = &[
             phase: None,
             fill: 0.0,
             optional: false,
+            every_csv: true,
         }),
         access: &Typed::<u32> {
             get: |s| &s.particles.dynamic.id,
@@ -352,6 +376,7 @@ pub static FIELDS: &[Field] = &[
             phase: None,
             fill: 0.0,
             optional: false,
+            every_csv: true,
         }),
         access: &Typed::<Vector3<f64>> {
             get: |s| &s.particles.dynamic.position,
@@ -371,6 +396,7 @@ pub static FIELDS: &[Field] = &[
             phase: None,
             fill: 0.0,
             optional: false,
+            every_csv: true,
         }),
         access: &Typed::<Vector3<f64>> {
             get: |s| &s.particles.dynamic.velocity,
@@ -423,6 +449,78 @@ pub static FIELDS: &[Field] = &[
         access: &Typed::<f64> {
             get: |s| s.porous.as_ref().map_or(&[], |p| &p.porosity[..]),
             get_mut: |s| Some(&mut s.porous.get_or_insert_with(Default::default).porosity),
+        },
+    },
+    // The porous model of Ren et al. 2021 (docs/ren2021.md; its mode only).
+    Field {
+        name: "free_fraction",
+        rows: Rows::Dynamic,
+        saved: true,
+        permuted: true,
+        optional: true,
+        frame: Some(ren2021_column("free_fraction", Phase::Fluid, |s, k| {
+            s.particles.dynamic.free_fraction_of(k)
+        })),
+        access: &Typed::<f64> {
+            get: |s| &s.particles.dynamic.free_fraction,
+            get_mut: |s| Some(&mut s.particles.dynamic.free_fraction),
+        },
+    },
+    Field {
+        name: "absorbed_fraction",
+        rows: Rows::Dynamic,
+        saved: true,
+        permuted: true,
+        optional: true,
+        frame: Some(ren2021_column("absorbed_fraction", Phase::Fluid, |s, k| {
+            s.ren2021.as_ref().map_or(0.0, |r| r.absorbed[k])
+        })),
+        access: &Typed::<f64> {
+            get: |s| s.ren2021.as_ref().map_or(&[], |r| &r.absorbed[..]),
+            get_mut: |s| s.ren2021.as_mut().map(|r| &mut r.absorbed),
+        },
+    },
+    Field {
+        name: "fluid_content",
+        rows: Rows::Solid,
+        saved: true,
+        permuted: false,
+        optional: true,
+        frame: Some(ren2021_column("fluid_content", Phase::Solid, |s, k| {
+            let nf = s.particles.n_fluid;
+            s.ren2021.as_ref().map_or(0.0, |r| r.content[k - nf])
+        })),
+        access: &Typed::<f64> {
+            get: |s| s.ren2021.as_ref().map_or(&[], |r| &r.content[..]),
+            get_mut: |s| s.ren2021.as_mut().map(|r| &mut r.content),
+        },
+    },
+    Field {
+        name: "pore_pressure",
+        rows: Rows::Solid,
+        saved: true,
+        permuted: false,
+        optional: true,
+        frame: Some(ren2021_column("pore_pressure", Phase::Solid, |s, k| {
+            let nf = s.particles.n_fluid;
+            s.ren2021.as_ref().map_or(0.0, |r| r.pore_pressure[k - nf])
+        })),
+        access: &Typed::<f64> {
+            get: |s| s.ren2021.as_ref().map_or(&[], |r| &r.pore_pressure[..]),
+            get_mut: |s| s.ren2021.as_mut().map(|r| &mut r.pore_pressure),
+        },
+    },
+    // The strains the next step's pore pressure reads.
+    Field {
+        name: "volumetric_strain",
+        rows: Rows::Solid,
+        saved: true,
+        permuted: false,
+        optional: true,
+        frame: None,
+        access: &Typed::<f64> {
+            get: |s| s.ren2021.as_ref().map_or(&[], |r| &r.volumetric_strain[..]),
+            get_mut: |s| s.ren2021.as_mut().map(|r| &mut r.volumetric_strain),
         },
     },
     dynamic_state!(material: u16),
@@ -530,6 +628,11 @@ mod tests {
 
     /// Water beside a porous block, no walls: every kind of field in use.
     fn soak() -> Simulation {
+        soak_in(None)
+    }
+
+    /// [`soak`] in another mode.
+    fn soak_in(mode: Option<sph_core::world::SolveMode>) -> Simulation {
         let scene = r#"{
             "Configuration": { "particleRadius": 0.025, "timeStepSize": 0.002, "cflMethod": 0, "mode": "split",
                 "PIISPH": { "drag": 1.0 } },
@@ -541,10 +644,22 @@ mod tests {
                 { "id": "water", "start": [-0.35, 0.05, -0.15], "end": [-0.05, 0.35, 0.15] },
                 { "id": "sponge", "start": [0.0, 0.05, -0.15], "end": [0.3, 0.35, 0.15] } ]
         }"#;
-        let loaded =
-            sph_core::scene::load_scene_str(scene, "soak.json", &Default::default()).unwrap();
+        let overrides = sph_core::scene::SceneOverrides {
+            mode,
+            ..Default::default()
+        };
+        let loaded = sph_core::scene::load_scene_str(scene, "soak.json", &overrides).unwrap();
         Simulation::new(loaded.world, SimulationOptions::default())
     }
+
+    /// The fields of the porous model of Ren et al. 2021, in use in its mode only.
+    const REN2021_FIELDS: &[&str] = &[
+        "free_fraction",
+        "absorbed_fraction",
+        "fluid_content",
+        "pore_pressure",
+        "volumetric_strain",
+    ];
 
     /// Each row of `field`, encoded, keyed by the particle's id.
     fn rows_by_id(sim: &Simulation, field: &Field) -> std::collections::HashMap<u32, Vec<u8>> {
@@ -561,7 +676,14 @@ mod tests {
 
     #[test]
     fn the_reorder_moves_every_permuted_field_with_its_particle() {
-        let mut sim = soak();
+        for mode in [None, Some(sph_core::world::SolveMode::Ren2021)] {
+            reorder_moves_every_permuted_field(mode);
+        }
+    }
+
+    fn reorder_moves_every_permuted_field(mode: Option<sph_core::world::SolveMode>) {
+        let ren2021 = mode == Some(sph_core::world::SolveMode::Ren2021);
+        let mut sim = soak_in(mode);
         for k in 0..sim.particles.n_dynamic() {
             // A shear, so that the viscous solve has work to do.
             let y = sim.particles.dynamic.position[k].y;
@@ -578,8 +700,17 @@ mod tests {
             .collect();
         for f in &permuted {
             // The solid system's diagonal stays empty while the solid rests.
-            if f.name != "diagonal_1" {
+            if f.name != "diagonal_1" && (ren2021 || !REN2021_FIELDS.contains(&f.name)) {
                 assert_eq!(f.len(&sim), f.expected_len(&sim), "{} in use", f.name);
+            }
+        }
+        if let Some(state) = sim.ren2021.as_mut() {
+            // Distinct rows, so that a field left behind by the reorder shows.
+            let nf = sim.particles.n_fluid;
+            for f in 0..nf {
+                let beta = f as f64 / nf as f64;
+                state.absorbed[f] = beta;
+                sim.particles.dynamic.free_fraction[f] = 1.0 - beta;
             }
         }
         let before: Vec<_> = permuted.iter().map(|f| rows_by_id(&sim, f)).collect();

@@ -58,65 +58,81 @@ pub fn bench(args: &BenchArgs) -> Result<(), CliError> {
             check_writable(path, flag)?;
         }
     }
-    let mut seen_warnings = HashSet::new();
-    let mut rows = Vec::new();
-    for scene in &resolved {
+    // With ren2021 among the modes, a family with Table 2 rows of Ren et al.
+    // 2021 (comparison, dam) runs each mode's rows of that table: its Ren
+    // variants in the ren2021 mode, this paper's in the others.
+    let ren_rows = modes.contains(&Some(SolveMode::Ren2021));
+    let mut jobs = Vec::new();
+    for (arg, scene) in args.scenes.iter().zip(&resolved) {
         for &radius in &radii {
             for &mode in &modes {
-                let overrides = SceneOverrides {
-                    particle_radius: radius,
-                    mode,
-                };
-                let loaded = scenes::load(scene, &overrides)?;
-                for w in &loaded.warnings {
-                    if seen_warnings.insert((scene.name.clone(), w.clone())) {
-                        eprintln!("warning: {}: {w}", scene.name);
+                let ren2021 = mode == Some(SolveMode::Ren2021);
+                match anchors::table2_rows(arg, ren2021).filter(|_| ren_rows) {
+                    Some(names) => {
+                        for name in names {
+                            jobs.push((scenes::resolve(name)?, radius, mode));
+                        }
                     }
+                    None => jobs.push((scene.clone(), radius, mode)),
                 }
-                check_time_step(&loaded.world.settings.time_step)?;
-                let world = loaded.world;
-                let (r, m) = (world.particle_radius, world.settings.mode);
-                if !args.quiet {
-                    eprintln!(
-                        "bench: {} at r = {r} m, {}: {} fluid, {} solid, {} boundary particles, {steps} steps",
-                        scene.name,
-                        m.name(),
-                        world.fluid.len(),
-                        world.solid.len(),
-                        world.boundary.len()
-                    );
-                }
-                let options = SimulationOptions {
-                    neighbor_skin: args.neighbor_skin,
-                    preconditioner_refresh: usize::try_from(args.preconditioner_refresh)
-                        .unwrap_or(usize::MAX),
-                    pressure_pairs_held_bytes: usize::try_from(args.pressure_pairs_held_mib)
-                        .ok()
-                        .and_then(|mib| mib.checked_mul(1 << 20))
-                        .unwrap_or(usize::MAX),
-                    ..Default::default()
-                };
-                let mut sim = Simulation::new(world, options);
-                let warm_up = measure(&mut sim, Stretch::Until(args.from));
-                let measured = match warm_up.error {
-                    Some(_) => warm_up,
-                    None => measure(&mut sim, Stretch::Steps(steps)),
-                };
-                if let (Some(e), false) = (&measured.error, args.quiet) {
-                    eprintln!("bench: {} at r = {r} m failed: {e}", scene.name);
-                }
-                rows.push(BenchRow {
-                    scene: scene.name.clone(),
-                    mode: m,
-                    radius: r,
-                    fluid: sim.particles.n_fluid,
-                    solid: sim.particles.n_solid(),
-                    boundary: sim.particles.boundary.len(),
-                    measured,
-                    anchor: anchors::anchor_for(&scene.name),
-                });
             }
         }
+    }
+    let mut seen_warnings = HashSet::new();
+    let mut rows = Vec::new();
+    for (scene, radius, mode) in jobs {
+        let overrides = SceneOverrides {
+            particle_radius: radius,
+            mode,
+        };
+        let loaded = scenes::load(&scene, &overrides)?;
+        for w in &loaded.warnings {
+            if seen_warnings.insert((scene.name.clone(), w.clone())) {
+                eprintln!("warning: {}: {w}", scene.name);
+            }
+        }
+        check_time_step(&loaded.world.settings.time_step)?;
+        let world = loaded.world;
+        let (r, m) = (world.particle_radius, world.settings.mode);
+        if !args.quiet {
+            eprintln!(
+                "bench: {} at r = {r} m, {}: {} fluid, {} solid, {} boundary particles, {steps} steps",
+                scene.name,
+                m.name(),
+                world.fluid.len(),
+                world.solid.len(),
+                world.boundary.len()
+            );
+        }
+        let options = SimulationOptions {
+            neighbor_skin: args.neighbor_skin,
+            preconditioner_refresh: usize::try_from(args.preconditioner_refresh)
+                .unwrap_or(usize::MAX),
+            pressure_pairs_held_bytes: usize::try_from(args.pressure_pairs_held_mib)
+                .ok()
+                .and_then(|mib| mib.checked_mul(1 << 20))
+                .unwrap_or(usize::MAX),
+            ..Default::default()
+        };
+        let mut sim = Simulation::new(world, options);
+        let warm_up = measure(&mut sim, Stretch::Until(args.from));
+        let measured = match warm_up.error {
+            Some(_) => warm_up,
+            None => measure(&mut sim, Stretch::Steps(steps)),
+        };
+        if let (Some(e), false) = (&measured.error, args.quiet) {
+            eprintln!("bench: {} at r = {r} m failed: {e}", scene.name);
+        }
+        rows.push(BenchRow {
+            scene: scene.name.clone(),
+            mode: m,
+            radius: r,
+            fluid: sim.particles.n_fluid,
+            solid: sim.particles.n_solid(),
+            boundary: sim.particles.boundary.len(),
+            measured,
+            anchor: anchors::anchor_for(&scene.name),
+        });
     }
     let machine = report::Machine::this_one(threads);
     let markdown = report::markdown(&rows, &machine, steps, args.from);
