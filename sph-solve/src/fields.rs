@@ -321,6 +321,44 @@ const fn ren2021_column(
     }
 }
 
+/// A column of the ren2021 mode's state (docs/ren2021.md), named `$name`:
+/// saved, empty outside that mode, permuted where it has a row per dynamic
+/// particle (a solid row's order never changes), and shown in frames for
+/// the particles of `$phase` if one is given.
+macro_rules! ren2021_state {
+    ($name:ident: $member:ident, $rows:expr $(, $phase:expr)?) => {
+        Field {
+            name: stringify!($name),
+            rows: $rows,
+            saved: true,
+            permuted: matches!($rows, Rows::Dynamic),
+            optional: true,
+            frame: ren2021_state!(@frame $name, $member, $rows $(, $phase)?),
+            access: &Typed::<f64> {
+                get: |s| s.ren2021.as_ref().map_or(&[], |r| &r.$member[..]),
+                get_mut: |s| s.ren2021.as_mut().map(|r| &mut r.$member),
+            },
+        }
+    };
+    (@frame $name:ident, $member:ident, $rows:expr) => {
+        None
+    };
+    (@frame $name:ident, $member:ident, $rows:expr, $phase:expr) => {
+        Some(ren2021_column(stringify!($name), $phase, |s, k| {
+            let row = row_in(s, $rows, k);
+            s.ren2021.as_ref().map_or(0.0, |r| r.$member[row])
+        }))
+    };
+}
+
+/// The row of dynamic particle `k` in a field of `rows`.
+fn row_in(sim: &Simulation, rows: Rows, k: usize) -> usize {
+    match rows {
+        Rows::Dynamic => k,
+        Rows::Solid => k - sim.particles.n_fluid,
+    }
+}
+
 /// A column of the dynamic particle set that checkpoints save and the
 /// reorder permutes, but frames do not show; the field is named after it.
 macro_rules! dynamic_state {
@@ -466,63 +504,11 @@ pub static FIELDS: &[Field] = &[
             get_mut: |s| Some(&mut s.particles.dynamic.free_fraction),
         },
     },
-    Field {
-        name: "absorbed_fraction",
-        rows: Rows::Dynamic,
-        saved: true,
-        permuted: true,
-        optional: true,
-        frame: Some(ren2021_column("absorbed_fraction", Phase::Fluid, |s, k| {
-            s.ren2021.as_ref().map_or(0.0, |r| r.absorbed[k])
-        })),
-        access: &Typed::<f64> {
-            get: |s| s.ren2021.as_ref().map_or(&[], |r| &r.absorbed[..]),
-            get_mut: |s| s.ren2021.as_mut().map(|r| &mut r.absorbed),
-        },
-    },
-    Field {
-        name: "fluid_content",
-        rows: Rows::Solid,
-        saved: true,
-        permuted: false,
-        optional: true,
-        frame: Some(ren2021_column("fluid_content", Phase::Solid, |s, k| {
-            let nf = s.particles.n_fluid;
-            s.ren2021.as_ref().map_or(0.0, |r| r.content[k - nf])
-        })),
-        access: &Typed::<f64> {
-            get: |s| s.ren2021.as_ref().map_or(&[], |r| &r.content[..]),
-            get_mut: |s| s.ren2021.as_mut().map(|r| &mut r.content),
-        },
-    },
-    Field {
-        name: "pore_pressure",
-        rows: Rows::Solid,
-        saved: true,
-        permuted: false,
-        optional: true,
-        frame: Some(ren2021_column("pore_pressure", Phase::Solid, |s, k| {
-            let nf = s.particles.n_fluid;
-            s.ren2021.as_ref().map_or(0.0, |r| r.pore_pressure[k - nf])
-        })),
-        access: &Typed::<f64> {
-            get: |s| s.ren2021.as_ref().map_or(&[], |r| &r.pore_pressure[..]),
-            get_mut: |s| s.ren2021.as_mut().map(|r| &mut r.pore_pressure),
-        },
-    },
+    ren2021_state!(absorbed_fraction: absorbed, Rows::Dynamic, Phase::Fluid),
+    ren2021_state!(fluid_content: content, Rows::Solid, Phase::Solid),
+    ren2021_state!(pore_pressure: pore_pressure, Rows::Solid, Phase::Solid),
     // The strains the next step's pore pressure reads.
-    Field {
-        name: "volumetric_strain",
-        rows: Rows::Solid,
-        saved: true,
-        permuted: false,
-        optional: true,
-        frame: None,
-        access: &Typed::<f64> {
-            get: |s| s.ren2021.as_ref().map_or(&[], |r| &r.volumetric_strain[..]),
-            get_mut: |s| s.ren2021.as_mut().map(|r| &mut r.volumetric_strain),
-        },
-    },
+    ren2021_state!(volumetric_strain: volumetric_strain, Rows::Solid),
     dynamic_state!(material: u16),
     dynamic_state!(object: u32),
     dynamic_state!(fixed: bool),
