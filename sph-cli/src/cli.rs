@@ -3,6 +3,7 @@
 //! `sph` without a subcommand is `sph run dam_break` with every default.
 
 use clap::{Args, CommandFactory, Parser, Subcommand, ValueEnum};
+use sph_core::neighbors::DEFAULT_CANDIDATE_BUDGET;
 use sph_core::world::SolveMode;
 use sph_solve::{
     DEFAULT_NEIGHBOR_SKIN, DEFAULT_PRECONDITIONER_REFRESH, DEFAULT_PRESSURE_PAIRS_HELD_BYTES,
@@ -278,6 +279,11 @@ pub struct BenchArgs {
     /// solves (1: every step; the solution meets the same tolerance).
     #[arg(long, value_name = "N", default_value_t = DEFAULT_PRECONDITIONER_REFRESH as u64, value_parser = clap::value_parser!(u64).range(1..), help_heading = "Run")]
     pub preconditioner_refresh: u64,
+
+    /// Largest neighbour candidates in MiB held between steps per list; a
+    /// scene whose candidates would be larger searches afresh every step.
+    #[arg(long, value_name = "MIB", default_value_t = (DEFAULT_CANDIDATE_BUDGET >> 20) as u64, help_heading = "Run")]
+    pub neighbor_candidates_held_mib: u64,
 
     /// Largest pressure pair data in MiB built with the densities and held
     /// through the non-pressure solve; larger ones are built after it by a

@@ -116,30 +116,33 @@ impl ElasticSolids {
         let offset = particles.n_fluid;
         let set = &particles.dynamic;
 
-        let law: Vec<(f64, f64, f64)> = (0..n)
+        // Softened Lamé parameters and bloating of solid `s`, evaluated
+        // where they are used rather than stored per solid.
+        let law = |s: usize| {
+            let k = offset + s;
+            let saturation = ctx.porous.map_or(0.0, |p| p.saturation[k]);
+            match ctx.materials.get(set.material[k]).solid_params() {
+                Some(params) => saturated_lame(params, saturation),
+                None => (0.0, 0.0, 0.0),
+            }
+        };
+        let (mu, lambda): (Vec<f64>, Vec<f64>) = (0..n)
             .into_par_iter()
             .map(|s| {
-                let k = offset + s;
-                let saturation = ctx.porous.map_or(0.0, |p| p.saturation[k]);
-                match ctx.materials.get(set.material[k]).solid_params() {
-                    Some(params) => saturated_lame(params, saturation),
-                    None => (0.0, 0.0, 0.0),
-                }
+                let (mu, lambda, _) = law(s);
+                (mu, lambda)
             })
-            .collect();
-        let rotation: Vec<Matrix3<f64>> =
-            (0..n).into_par_iter().map(|s| self.rotation(s)).collect();
+            .unzip();
         let mut block = ElasticityBlock {
             topology: Arc::clone(topology),
             offset,
             dt: ctx.dt,
-            frame: rotation
-                .par_iter()
-                .enumerate()
-                .map(|(s, r)| r * topology.correction(s))
+            frame: (0..n)
+                .into_par_iter()
+                .map(|s| self.rotation(s) * topology.correction(s))
                 .collect(),
-            mu: law.iter().map(|l| l.0).collect(),
-            lambda: law.iter().map(|l| l.1).collect(),
+            mu,
+            lambda,
             rhs: Vec::new(),
         };
 
@@ -148,11 +151,11 @@ impl ElasticSolids {
         let stress: Vec<Matrix3<f64>> = (0..n)
             .into_par_iter()
             .map(|i| {
-                let r = rotation[i];
+                let r = self.rotation(i);
                 let f = deformation[i];
                 let displacement_gradient = (f - r * topology.rest_frame(i)) * r.transpose();
                 // ε = sym(I + H) - I = sym(H).
-                let (mu, lambda, bloating) = law[i];
+                let (mu, lambda, bloating) = law(i);
                 let p = isotropic_stress(&displacement_gradient, mu, lambda)
                     - Matrix3::identity() * bloating;
                 block.weighted_stress(i, &p)

@@ -101,14 +101,14 @@ pub fn densities_into(
         .with_min_len(ROWS_PER_TASK)
         .enumerate()
         .for_each(|(i, out)| {
-            let pairs = row_pairs(particles, neighborhoods, params, i, |_, _, _, _| {});
+            let pairs = row_pairs(particles, neighborhoods, params, i, |_, _, _| {});
             *out = row_boundary(particles, neighborhoods, params, i, pairs).0;
         });
 }
 
 /// `c_i V⁰ W_0 + Σ_j f(i,j) V⁰ W_ij` over row `i`'s seen pairs, handing
-/// each pair's place in the row, `f(i,j)`, back factor `f(j,i) ρ⁰_j/ρ⁰_i`
-/// and gradient scale `c_ij` (`∇W_ij = c_ij x_ij`,
+/// each pair's place in the row, `f(i,j)` and gradient scale `c_ij`
+/// (`∇W_ij = c_ij x_ij`,
 /// [`CubicKernel::w_and_grad_scale`]) to `visit`: the one place a pair's
 /// factors and kernel are evaluated. (What a caller ignores, the sum or
 /// the gradient scales, is pure arithmetic the optimiser may drop.)
@@ -118,7 +118,7 @@ pub(crate) fn row_pairs(
     neighborhoods: &Neighborhoods,
     params: &DensityParams,
     i: usize,
-    mut visit: impl FnMut(usize, f64, f64, f64),
+    mut visit: impl FnMut(usize, f64, f64),
 ) -> f64 {
     let set = &particles.dynamic;
     let kernel = params.kernel;
@@ -135,10 +135,10 @@ pub(crate) fn row_pairs(
         .enumerate()
     {
         let j = j as usize;
-        let (f, back) = params.pair_factors(particles, i, j);
+        let f = params.pair_factors(particles, i, j).0;
         let (w, grad_scale) = kernel.w_and_grad_scale(&(xi - set.position[j]));
         rho += f * v0 * w;
-        visit(k, f, back, grad_scale);
+        visit(k, f, grad_scale);
     }
     rho
 }

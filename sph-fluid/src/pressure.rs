@@ -123,7 +123,7 @@ impl PressureScratch<'_> {
                 let mut sum_sq = 0.0;
                 let boundary_grad = pairs.boundary_grad(i);
                 let mut sum = boundary_grad;
-                for (j, x, s, _) in pairs.terms(i, position) {
+                for (j, x, s) in pairs.terms(i, position) {
                     let g = x * s;
                     div += g.dot(&(vi - velocity[j]));
                     sum_sq += g.norm_squared();
@@ -139,29 +139,21 @@ impl PressureScratch<'_> {
                 *gradient_sum = sum;
             });
 
-        let pressure = &mut particles.dynamic.pressure;
-        pressure
+        particles
+            .dynamic
+            .pressure
             .par_iter_mut()
             .for_each(|p| *p *= settings.warm_start);
-        let material = &particles.dynamic.material;
-        let fixed = &particles.dynamic.fixed;
-        let free_fraction = &particles.dynamic.free_fraction;
-        let position = &particles.dynamic.position;
         let mut report = PressureReport::default();
         let mut per_material = vec![([0.0f64; 2], 0usize); material_count];
-        for m in material.iter() {
+        for m in particles.dynamic.material.iter() {
             per_material[*m as usize].1 += 1;
         }
         loop {
-            pressure_acceleration(
-                pressure,
-                position,
-                pairs,
-                self.gradient_sum,
-                fixed,
-                free_fraction,
-                self.acceleration,
-            );
+            pressure_acceleration(particles, pairs, self.gradient_sum, self.acceleration);
+            let set = &particles.dynamic;
+            let (material, pressure) = (&set.material, &set.pressure);
+            let position = &set.position;
             let acc = &*self.acceleration;
             let (source, gradient_sum) = (&*self.source, &*self.gradient_sum);
             // `(A p)_i` and, in the same pass, the compression error and the
@@ -182,7 +174,7 @@ impl PressureScratch<'_> {
                         // the pair sum kept per component (no reduction
                         // per pair).
                         let mut gathered = Vector3::zeros();
-                        for (j, x, s, _) in pairs.terms(i, position) {
+                        for (j, x, s) in pairs.terms(i, position) {
                             gathered += x.component_mul(&acc[j]) * s;
                         }
                         *ap = dt2 * (acc[i].dot(&gradient_sum[i]) - gathered.sum());
@@ -228,6 +220,7 @@ impl PressureScratch<'_> {
                 break;
             }
             let (source, alpha, ap) = (&*self.source, &*self.alpha, &*self.ap);
+            let pressure = &mut particles.dynamic.pressure;
             pressure.par_iter_mut().enumerate().for_each(|(i, p)| {
                 *p = (*p - 0.5 * (source[i] - ap[i]) * alpha[i]).max(0.0);
             });
@@ -245,21 +238,22 @@ impl PressureScratch<'_> {
 /// free part `α_i` of a particle's volume and the particle moves by `α_i a_i`:
 /// a fully absorbed one feels no pressure.
 fn pressure_acceleration(
-    pressure: &[f64],
-    position: &[Vector3<f64>],
+    particles: &ParticleSystem,
     pairs: &PressurePairs<'_>,
     gradient_sum: &[Vector3<f64>],
-    fixed: &[bool],
-    free_fraction: &[f64],
     out: &mut [Vector3<f64>],
 ) {
+    let set = &particles.dynamic;
+    let (pressure, position) = (&set.pressure, &set.position);
+    let (fixed, free_fraction) = (&set.fixed, &set.free_fraction);
     out.par_iter_mut().enumerate().for_each(|(i, a)| {
         if fixed[i] {
             *a = Vector3::zeros();
             return;
         }
         let mut sum = gradient_sum[i] * pressure[i];
-        for (j, x, s, back) in pairs.terms(i, position) {
+        for (j, x, s) in pairs.terms(i, position) {
+            let back = pairs.back_factor(particles, i, j);
             sum += x * (s * back * pressure[j]);
         }
         *a = match free_fraction.get(i) {
@@ -273,6 +267,9 @@ fn pressure_acceleration(
 mod tests {
     use super::*;
     use crate::pressure_pairs::PairData;
+    use crate::DensityParams;
+    use sph_core::kernel::CubicKernel;
+    use sph_core::material::{Material, Materials};
     use sph_core::neighbors::NeighborList;
     use sph_core::particles::{BoundarySet, ParticleSet};
 
@@ -295,13 +292,15 @@ mod tests {
         let data = PairData {
             offsets: vec![0, 1, 2],
             scale: vec![scale, scale],
-            back: vec![1.0, 1.0],
             boundary_grad: vec![Vector3::zeros(); 2],
             boundary_flux: vec![0.0; 2],
         };
+        let materials = Materials::new(vec![Material::fluid("water", 1000.0, 0.0)]);
+        let params = DensityParams::new(CubicKernel::for_particle_radius(0.01), 0.01, &materials);
         let pairs = PressurePairs {
             neighbors: &neighbors,
             data: &data,
+            params: &params,
         };
         let (mut s, mut alpha, mut ap) = (vec![0.0; 2], vec![0.0; 2], vec![0.0; 2]);
         let (mut gradient_sum, mut acceleration) =

@@ -1,13 +1,15 @@
 //! The pressure solve's per-pair data (docs/model.md §4): for every pair a
 //! particle sees (a fluid row all its list neighbours, a solid row its
 //! solid ones, `f(s,i) = 0`: a suffix of its sorted list row, so no index
-//! array of its own) the scaled gradient `g_ij = f(i,j) V⁰ ∇W_ij` and the
-//! back factor `f(j,i) ρ⁰_j/ρ⁰_i`, so that the iterations never evaluate the
-//! kernel; and per particle the boundary's sums `Σ_b V_b ∇W_ib` and
-//! `Σ_b V_b v_b·∇W_ib`. The gradient is kept as the scalar `s_ij` with
-//! `g_ij = s_ij (x_i - x_j)` (the kernel's gradient is radial): 8 bytes per
-//! pair instead of 16, the direction taken from the positions, which the
-//! passes read for neighbours whose data they read anyway.
+//! array of its own) the scaled gradient `g_ij = f(i,j) V⁰ ∇W_ij`, so that
+//! the iterations never evaluate the kernel; and per particle the
+//! boundary's sums `Σ_b V_b ∇W_ib` and `Σ_b V_b v_b·∇W_ib`. The gradient is
+//! kept as the scalar `s_ij` with `g_ij = s_ij (x_i - x_j)` (the kernel's
+//! gradient is radial): 4 bytes per pair instead of 24, the direction taken
+//! from the positions, which the passes read for neighbours whose data they
+//! read anyway. The back factor `f(j,i) ρ⁰_j/ρ⁰_i` depends only on the two
+//! particles' materials, phases and objects, so the one pass that needs it
+//! looks it up ([`PressurePairs::back_factor`]) instead of storing it.
 //!
 //! Built by [`PairData::fill`] into arrays kept from the last step (cleared
 //! and refilled, grown only when a step has more pairs), either with the
@@ -24,18 +26,16 @@ use std::mem::MaybeUninit;
 
 /// The arrays of the pressure pair data, owned, without the neighbour list
 /// they index. A pair with `f(i,j) = 0` (a fully porous material) keeps a
-/// zero gradient and back factor, which add nothing to any sum.
+/// zero gradient, which adds nothing to any sum.
 #[derive(Clone, Debug, Default)]
 pub struct PairData {
-    /// Start of row `i`'s pairs in `scale` and `back` (`n + 1` entries).
+    /// Start of row `i`'s pairs in `scale` (`n + 1` entries).
     pub(crate) offsets: Vec<u32>,
     /// `s_ij = f(i,j) V⁰ W'(r_ij)/r_ij` per pair, in single precision: the
     /// pressure iterations stream these every pass (memory-bound), and
     /// their relative rounding (6e-8) is far below the 5e-4 density
     /// tolerance.
     pub(crate) scale: Vec<f32>,
-    /// `f(j,i) ρ⁰_j/ρ⁰_i` per pair (single precision, as `scale`).
-    pub(crate) back: Vec<f32>,
     /// `Σ_b V_b ∇W_ib` per dynamic particle.
     pub(crate) boundary_grad: Vec<Vector3<f64>>,
     /// `Σ_b V_b v_b·∇W_ib` per dynamic particle (zero for static boundaries).
@@ -43,31 +43,45 @@ pub struct PairData {
 }
 
 /// Per-pair data of one pressure solve: [`PairData`] with the step's
-/// neighbour list among dynamic particles, whose rows' suffixes its pairs are.
+/// neighbour list among dynamic particles, whose rows' suffixes its pairs
+/// are, and the factors it was filled with.
 #[derive(Clone, Copy, Debug)]
 pub struct PressurePairs<'n> {
     pub(crate) neighbors: &'n NeighborList,
     pub(crate) data: &'n PairData,
+    pub(crate) params: &'n DensityParams,
 }
 
 impl<'n> PressurePairs<'n> {
-    /// `data` as filled from `neighborhoods` ([`PairData::fill`]).
-    pub fn new(neighborhoods: &'n Neighborhoods, data: &'n PairData) -> Self {
+    /// `data` as filled from `neighborhoods` with `params` ([`PairData::fill`]).
+    pub fn new(
+        neighborhoods: &'n Neighborhoods,
+        data: &'n PairData,
+        params: &'n DensityParams,
+    ) -> Self {
         assert_eq!(data.offsets.len(), neighborhoods.dynamic.rows() + 1);
         Self {
             neighbors: &neighborhoods.dynamic,
             data,
+            params,
         }
     }
 
-    /// Row `i`'s neighbours with their gradient scales `s_ij` and back factors.
+    /// Row `i`'s neighbours with their gradient scales `s_ij`.
     #[inline]
-    pub fn row(&self, i: usize) -> (&'n [u32], &'n [f32], &'n [f32]) {
+    pub fn row(&self, i: usize) -> (&'n [u32], &'n [f32]) {
         let data = self.data;
         let pairs = data.offsets[i] as usize..data.offsets[i + 1] as usize;
         let row = self.neighbors.row(i);
         let neighbors = &row[row.len() - pairs.len()..];
-        (neighbors, &data.scale[pairs.clone()], &data.back[pairs])
+        (neighbors, &data.scale[pairs])
+    }
+
+    /// The back factor `f(j,i) ρ⁰_j/ρ⁰_i` of pair `(i, j)`
+    /// ([`DensityParams::pair_factors`]).
+    #[inline]
+    pub fn back_factor(&self, particles: &ParticleSystem, i: usize, j: usize) -> f64 {
+        self.params.pair_factors(particles, i, j).1
     }
 
     /// `Σ_b V_b ∇W_ib` of row `i`.
@@ -82,33 +96,29 @@ impl<'n> PressurePairs<'n> {
         self.data.boundary_flux[i]
     }
 
-    /// Row `i`'s pairs as `(j, x_i - x_j, s_ij, f(j,i) ρ⁰_j/ρ⁰_i)` at
-    /// `position` (the step's), with `f(i,j) V⁰ ∇W_ij = s_ij (x_i - x_j)`:
-    /// the one place the solve's passes read the pair data (each applies
-    /// `s_ij` where it costs the fewest products).
+    /// Row `i`'s pairs as `(j, x_i - x_j, s_ij)` at `position` (the
+    /// step's), with `f(i,j) V⁰ ∇W_ij = s_ij (x_i - x_j)`: the one place the
+    /// solve's passes read the pair data (each applies `s_ij` where it costs
+    /// the fewest products).
     #[inline]
     pub fn terms<'a>(
         &'a self,
         i: usize,
         position: &'a [Vector3<f64>],
-    ) -> impl Iterator<Item = (usize, Vector3<f64>, f64, f64)> + 'a {
-        let (neighbors, scales, backs) = self.row(i);
+    ) -> impl Iterator<Item = (usize, Vector3<f64>, f64)> + 'a {
+        let (neighbors, scales) = self.row(i);
         let xi = position[i];
-        neighbors
-            .iter()
-            .zip(scales)
-            .zip(backs)
-            .map(move |((&j, &s), &back)| {
-                let j = j as usize;
-                (j, xi - position[j], f64::from(s), f64::from(back))
-            })
+        neighbors.iter().zip(scales).map(move |(&j, &s)| {
+            let j = j as usize;
+            (j, xi - position[j], f64::from(s))
+        })
     }
 
     /// Bytes of pair data `neighborhoods` would give at most (every list
     /// pair seen).
     pub fn bytes_at_most(neighborhoods: &Neighborhoods) -> usize {
         let rows = neighborhoods.dynamic.rows();
-        neighborhoods.dynamic.pairs() * 2 * std::mem::size_of::<f32>()
+        neighborhoods.dynamic.pairs() * std::mem::size_of::<f32>()
             + rows * (std::mem::size_of::<Vector3<f64>>() + std::mem::size_of::<f64>())
     }
 }
@@ -133,11 +143,9 @@ impl PairData {
         ));
         let offsets = &self.offsets;
         let pairs = offsets[n] as usize;
-        let (scale, back) = (&mut self.scale, &mut self.back);
+        let scale = &mut self.scale;
         scale.clear();
-        back.clear();
         scale.reserve(pairs);
-        back.reserve(pairs);
         self.boundary_grad.clear();
         self.boundary_grad.resize(n, Vector3::zeros());
         self.boundary_flux.clear();
@@ -151,7 +159,6 @@ impl PairData {
                 boundary_grad: &mut self.boundary_grad,
                 boundary_flux: &mut self.boundary_flux,
                 scale: &mut scale.spare_capacity_mut()[..pairs],
-                back: &mut back.spare_capacity_mut()[..pairs],
             };
             while !rest.rows.is_empty() {
                 let rows = ROWS_PER_CHUNK.min(rest.rows.len());
@@ -166,10 +173,9 @@ impl PairData {
                     let local = i - task.rows.start;
                     let pairs = offsets[i] as usize - task.first_pair
                         ..offsets[i + 1] as usize - task.first_pair;
-                    let (scales, backs) = (&mut task.scale[pairs.clone()], &mut task.back[pairs]);
-                    let rho = row_pairs(particles, neighborhoods, params, i, |k, f, b, c| {
+                    let scales = &mut task.scale[pairs];
+                    let rho = row_pairs(particles, neighborhoods, params, i, |k, f, c| {
                         scales[k].write((c * (f * params.volume0)) as f32);
-                        backs[k].write(b as f32);
                     });
                     let density;
                     (
@@ -188,7 +194,6 @@ impl PairData {
         // its row (its seen neighbours and its range have the same length).
         unsafe {
             scale.set_len(pairs);
-            back.set_len(pairs);
         }
     }
 }
@@ -205,7 +210,6 @@ struct RowsOut<'a> {
     boundary_grad: &'a mut [Vector3<f64>],
     boundary_flux: &'a mut [f64],
     scale: &'a mut [MaybeUninit<f32>],
-    back: &'a mut [MaybeUninit<f32>],
 }
 
 impl<'a> RowsOut<'a> {
@@ -221,7 +225,6 @@ impl<'a> RowsOut<'a> {
         let (boundary_grad, boundary_grad_rest) = self.boundary_grad.split_at_mut(rows);
         let (boundary_flux, boundary_flux_rest) = self.boundary_flux.split_at_mut(rows);
         let (scale, scale_rest) = self.scale.split_at_mut(pairs);
-        let (back, back_rest) = self.back.split_at_mut(pairs);
         let middle = self.rows.start + rows;
         (
             RowsOut {
@@ -231,7 +234,6 @@ impl<'a> RowsOut<'a> {
                 boundary_grad,
                 boundary_flux,
                 scale,
-                back,
             },
             RowsOut {
                 rows: middle..self.rows.end,
@@ -240,7 +242,6 @@ impl<'a> RowsOut<'a> {
                 boundary_grad: boundary_grad_rest,
                 boundary_flux: boundary_flux_rest,
                 scale: scale_rest,
-                back: back_rest,
             },
         )
     }
@@ -254,7 +255,7 @@ mod tests {
 
     /// Every row's pairs are, in order, its list neighbours with `f(i,j) > 0`
     /// plus the zero-factor ones a fluid row keeps, with exactly the gradient
-    /// and back factor of [`DensityParams::pair_factors`], and its boundary
+    /// of [`DensityParams::pair_factors`] and its back factor, and its boundary
     /// sums are the direct sums; both walks give the same pairs, and the one
     /// with densities the same densities as [`densities`].
     #[test]
@@ -263,7 +264,7 @@ mod tests {
         let kernel = params.kernel;
         let mut alone = PairData::default();
         alone.fill(&particles, &neighborhoods, &params, None);
-        let pairs = PressurePairs::new(&neighborhoods, &alone);
+        let pairs = PressurePairs::new(&neighborhoods, &alone, &params);
         // Refilled arrays (from data of another size) are those of a first fill.
         let mut held = PairData::default();
         held.fill(&particles, &neighborhoods, &params, None);
@@ -271,22 +272,19 @@ mod tests {
         let mut density_hat = vec![0.0; particles.n_dynamic()];
         held.fill(&particles, &neighborhoods, &params, Some(&mut density_hat));
         assert_eq!(density_hat, densities(&particles, &neighborhoods, &params));
-        assert_eq!(
-            (&alone.offsets, &alone.scale, &alone.back),
-            (&held.offsets, &held.scale, &held.back)
-        );
+        assert_eq!((&alone.offsets, &alone.scale), (&held.offsets, &held.scale));
         assert_eq!(
             (&alone.boundary_grad, &alone.boundary_flux),
             (&held.boundary_grad, &held.boundary_flux)
         );
-        assert!(alone.scale.len() * 8 <= PressurePairs::bytes_at_most(&neighborhoods));
+        assert!(alone.scale.len() * 4 <= PressurePairs::bytes_at_most(&neighborhoods));
         let set = &particles.dynamic;
         let boundary = &particles.boundary;
         let nf = particles.n_fluid;
         let mut moving_boundary_rows = 0;
         let (mut fluid_pairs, mut zero_pairs, mut solid_pairs) = (0, 0, 0);
         for i in 0..particles.n_dynamic() {
-            let (neighbors, scales, backs) = pairs.row(i);
+            let (neighbors, scales) = pairs.row(i);
             let expected: Vec<u32> = neighborhoods
                 .dynamic
                 .row(i)
@@ -295,7 +293,7 @@ mod tests {
                 .filter(|&j| i < nf || j as usize >= nf)
                 .collect();
             assert_eq!(neighbors, &expected[..], "row {i}");
-            for ((&j, &s), &back) in neighbors.iter().zip(scales).zip(backs) {
+            for (&j, &s) in neighbors.iter().zip(scales) {
                 let j = j as usize;
                 let (f, expected_back) = params.pair_factors(&particles, i, j);
                 let x = set.position[i] - set.position[j];
@@ -307,7 +305,11 @@ mod tests {
                     "pair ({i}, {j})"
                 );
                 assert!(f == 0.0 || grad.norm() > 0.0, "pair ({i}, {j})");
-                assert_eq!(back, expected_back as f32, "pair ({i}, {j})");
+                assert_eq!(
+                    pairs.back_factor(&particles, i, j),
+                    expected_back,
+                    "pair ({i}, {j})"
+                );
                 match (i < nf, f > 0.0) {
                     (true, true) => fluid_pairs += 1,
                     (true, false) => zero_pairs += 1,
@@ -320,12 +322,12 @@ mod tests {
             // The passes' view: the same pairs, directions and factors.
             let terms: Vec<_> = pairs.terms(i, &set.position).collect();
             assert_eq!(terms.len(), neighbors.len());
-            for (&(j, x, s, back), ((&expected_j, &expected_s), &b)) in
-                terms.iter().zip(neighbors.iter().zip(scales).zip(backs))
+            for (&(j, x, s), (&expected_j, &expected_s)) in
+                terms.iter().zip(neighbors.iter().zip(scales))
             {
                 assert_eq!(j, expected_j as usize);
                 assert_eq!(x, set.position[i] - set.position[j]);
-                assert_eq!((s, back), (f64::from(expected_s), f64::from(b)));
+                assert_eq!(s, f64::from(expected_s));
             }
             let (mut grad_sum, mut flux) = (Vector3::zeros(), 0.0);
             for &b in neighborhoods.boundary.row(i) {

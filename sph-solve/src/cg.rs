@@ -110,13 +110,18 @@ pub fn solve_change(
     )
 }
 
-/// The scratch [`solve_change_with`] takes from its stack for `op`: two
-/// slot vectors (the product and the search direction), then the product's
-/// own ([`SystemOperator::product_scratch`]).
+/// The scratch [`solve_change_with`] takes from its stack for `op`: the
+/// preconditioner's full blocks while they are summed
+/// ([`ForceDiagonal::scratch`]), then two slot vectors (the product and the
+/// search direction) and the product's own
+/// ([`SystemOperator::product_scratch`]).
 pub fn solve_scratch(op: &SystemOperator) -> StackReq {
-    StackReq::new::<Vector3<f64>>(op.slots())
-        .array(2)
-        .and(op.product_scratch())
+    StackReq::any_of(&[
+        ForceDiagonal::scratch(op),
+        StackReq::new::<Vector3<f64>>(op.slots())
+            .array(2)
+            .and(op.product_scratch()),
+    ])
 }
 
 /// [`solve_change`] with the preconditioner built from `diagonal`, whose
@@ -154,7 +159,7 @@ pub fn solve_change_with(
     let precond = Preconditioner::for_operator(
         settings.preconditioner,
         op,
-        diagonal.for_solve(op, refresh_every),
+        diagonal.for_solve(op, refresh_every, stack),
     );
     let stop = floor.max(settings.tolerance * rhs_norm);
     let outcome = match settings.engine {

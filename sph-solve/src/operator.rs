@@ -144,10 +144,16 @@ impl<'a> SystemOperator<'a> {
     /// The 3×3 diagonal blocks of `A` (of the forces, without `M` and `Δt`).
     pub fn force_diagonal(&self) -> Vec<Matrix3<f64>> {
         let mut d = vec![Matrix3::zeros(); self.slots()];
-        for b in self.blocks {
-            b.add_diagonal(&mut d);
-        }
+        self.add_force_diagonal(&mut d);
         d
+    }
+
+    /// [`SystemOperator::force_diagonal`] added to `d` (one block per slot).
+    pub fn add_force_diagonal(&self, d: &mut [Matrix3<f64>]) {
+        assert_eq!(d.len(), self.slots());
+        for b in self.blocks {
+            b.add_diagonal(d);
+        }
     }
 
     /// The 3×3 diagonal block of `M - Δt A` of slot `k`, from the force

@@ -148,22 +148,32 @@ pub struct ForceDiagonal {
 }
 
 impl ForceDiagonal {
+    /// The scratch [`ForceDiagonal::for_solve`] takes from its stack for
+    /// `op`: the full 3×3 blocks while they are summed.
+    pub fn scratch(op: &SystemOperator) -> StackReq {
+        StackReq::new::<Matrix3<f64>>(op.slots())
+    }
+
     /// Stored `blocks` (empty: none yet) that have served `uses` solves.
     pub fn from_blocks(blocks: Vec<SymmetricBlock>, uses: usize) -> Self {
         Self { blocks, uses }
     }
 
     /// The blocks for a solve with `op`: computed afresh when there are
-    /// none for its slots or they have served `refresh_every` solves.
-    pub fn for_solve(&mut self, op: &SystemOperator, refresh_every: usize) -> &[SymmetricBlock] {
+    /// none for its slots or they have served `refresh_every` solves, the
+    /// full blocks summed on `stack` ([`ForceDiagonal::scratch`]).
+    pub fn for_solve(
+        &mut self,
+        op: &SystemOperator,
+        refresh_every: usize,
+        stack: &mut MemStack,
+    ) -> &[SymmetricBlock] {
         if self.blocks.len() != op.slots() || self.uses >= refresh_every.max(1) {
             // The old blocks are given back before the full ones are summed.
             self.blocks = Vec::new();
-            self.blocks = op
-                .force_diagonal()
-                .par_iter()
-                .map(SymmetricBlock::from_matrix)
-                .collect();
+            let (mut full, _) = stack.make_with(op.slots(), |_| Matrix3::zeros());
+            op.add_force_diagonal(&mut full);
+            self.blocks = full.par_iter().map(SymmetricBlock::from_matrix).collect();
             self.uses = 0;
         }
         self.uses += 1;

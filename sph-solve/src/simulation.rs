@@ -40,10 +40,10 @@ pub const DEFAULT_NEIGHBOR_SKIN: f64 = sph_core::neighbors::DEFAULT_SKIN;
 pub const DEFAULT_PRECONDITIONER_REFRESH: usize = 8;
 
 /// Default [`SimulationOptions::pressure_pairs_held_bytes`]: 64 MiB, about
-/// 8 million pairs. The small scenes, whose steps are short, keep the one
+/// 16 million pairs. The small scenes, whose steps are short, keep the one
 /// walk (Porous_Float: 1.7 MB of pressure pair data; built by a walk of
 /// their own, its density phase took 0.65-1.07 ms more per 12-16 ms step);
-/// the large ones, whose memory matters, do not hold 8 bytes per pair
+/// the large ones, whose memory matters, do not hold 4 bytes per pair
 /// through the CG (docs/performance.md, "Pair data").
 pub const DEFAULT_PRESSURE_PAIRS_HELD_BYTES: usize = 64 << 20;
 
@@ -66,6 +66,11 @@ pub struct SimulationOptions {
     /// the particles stay within the skin (0: search every step). The lists
     /// are exact either way; the skin trades search time for memory.
     pub neighbor_skin: f64,
+    /// Largest skin candidates held between steps, in bytes, per list
+    /// (among dynamic particles, against the boundary): a scene whose
+    /// candidates would be larger searches at `h` every step
+    /// ([`SkinnedSearch::with_candidate_budget`]).
+    pub neighbor_candidates_held_bytes: usize,
     /// Largest pressure pair data, in bytes ([`PressurePairs::bytes_at_most`]),
     /// built in the density walk and held through the non-pressure solve;
     /// larger ones are built after it by a walk of their own (a second
@@ -87,6 +92,7 @@ impl Default for SimulationOptions {
             preconditioner_refresh: DEFAULT_PRECONDITIONER_REFRESH,
             reorder_every: 25,
             neighbor_skin: DEFAULT_NEIGHBOR_SKIN,
+            neighbor_candidates_held_bytes: sph_core::neighbors::DEFAULT_CANDIDATE_BUDGET,
             pressure_pairs_held_bytes: DEFAULT_PRESSURE_PAIRS_HELD_BYTES,
             keep_pressure_acceleration: false,
         }
@@ -224,8 +230,10 @@ impl Simulation {
             settings: world.settings,
             domain: world.domain,
             particles,
-            dynamic_lists: SkinnedSearch::new(options.search, options.neighbor_skin),
-            boundary_lists: SkinnedSearch::new(options.search, options.neighbor_skin),
+            dynamic_lists: SkinnedSearch::new(options.search, options.neighbor_skin)
+                .with_candidate_budget(options.neighbor_candidates_held_bytes),
+            boundary_lists: SkinnedSearch::new(options.search, options.neighbor_skin)
+                .with_candidate_budget(options.neighbor_candidates_held_bytes),
             boundary_search,
             kinematic,
             boundary_rebuilds: 0,
@@ -406,37 +414,8 @@ impl Simulation {
         );
         clock.lap(PhaseKind::Density);
 
-        // Porosity, saturation and rotations only where the scene has solids.
-        let (mut porous, deformation) = self.porous_fields(&neighborhoods, &density_hat, dt);
-        if let (Some(state), Some(fields)) = (self.ren2021.as_mut(), porous.as_mut()) {
-            state.record_strain(&deformation);
-            set_ren2021_saturation(state, fields, &self.particles, &self.materials);
-        }
-        let ctx = self.context(&neighborhoods, &density_hat, porous.as_ref(), dt);
-        clock.lap(PhaseKind::Porous);
-
-        // The deformation gradients go into the elastic block's construction.
-        let inputs = TermInputs {
-            step: &ctx,
-            elastic: self.elastic.as_ref().map(|e| (e, &deformation[..])),
-            ren2021: self.ren2021.as_ref(),
-        };
-        let plan = SolvePlan::build(&inputs);
-        let (cg, solve_seconds) =
-            self.solve_nonpressure(plan, dt, !self.settings.gravity_after_solve)?;
-        if let Some(explicit) = &self.explicit_viscosity {
-            // Streamed from the neighbourhoods after the solve, at the solved
-            // velocities.
-            let ctx = self.context(&neighborhoods, &density_hat, porous.as_ref(), dt);
-            let change = explicit.velocity_change(&ctx);
-            let solids = self.particles.solid_range();
-            let velocity = &mut self.particles.dynamic.velocity[solids];
-            velocity
-                .par_iter_mut()
-                .zip(&change)
-                .for_each(|(v, dv)| *v += dv);
-        }
-        clock.lap(PhaseKind::NonPressure);
+        let (porous, (cg, solve_seconds)) =
+            self.nonpressure_phase(&neighborhoods, &density_hat, dt, &mut clock)?;
         self.porous = porous;
 
         if self.settings.gravity_after_solve {
@@ -473,6 +452,53 @@ impl Simulation {
         };
         self.stats.record(&self.last);
         Ok(&self.last)
+    }
+
+    /// The porous fields and the non-pressure solve of a step (docs/model.md
+    /// §3): porosity, saturation and rotations where the scene has solids,
+    /// then the blocks it needs solved as one system (or one by one), and the
+    /// explicit solid viscosity after it. The deformation gradients live
+    /// only until the blocks are built.
+    fn nonpressure_phase(
+        &mut self,
+        neighborhoods: &Neighborhoods,
+        density_hat: &[f64],
+        dt: f64,
+        clock: &mut PhaseClock,
+    ) -> Result<(Option<PorousFields>, SolveReports), StepError> {
+        // Porosity, saturation and rotations only where the scene has solids;
+        // the deformation gradients go into the elastic block's construction.
+        let (porous, plan) = {
+            let (mut porous, deformation) = self.porous_fields(neighborhoods, density_hat, dt);
+            if let (Some(state), Some(fields)) = (self.ren2021.as_mut(), porous.as_mut()) {
+                state.record_strain(&deformation);
+                set_ren2021_saturation(state, fields, &self.particles, &self.materials);
+            }
+            let ctx = self.context(neighborhoods, density_hat, porous.as_ref(), dt);
+            clock.lap(PhaseKind::Porous);
+            let inputs = TermInputs {
+                step: &ctx,
+                elastic: self.elastic.as_ref().map(|e| (e, &deformation[..])),
+                ren2021: self.ren2021.as_ref(),
+            };
+            let plan = SolvePlan::build(&inputs);
+            (porous, plan)
+        };
+        let reports = self.solve_nonpressure(plan, dt, !self.settings.gravity_after_solve)?;
+        if let Some(explicit) = &self.explicit_viscosity {
+            // Streamed from the neighbourhoods after the solve, at the solved
+            // velocities.
+            let ctx = self.context(neighborhoods, density_hat, porous.as_ref(), dt);
+            let change = explicit.velocity_change(&ctx);
+            let solids = self.particles.solid_range();
+            let velocity = &mut self.particles.dynamic.velocity[solids];
+            velocity
+                .par_iter_mut()
+                .zip(&change)
+                .for_each(|(v, dv)| *v += dv);
+        }
+        clock.lap(PhaseKind::NonPressure);
+        Ok((porous, reports))
     }
 
     /// The pressure solve of the step (docs/model.md §4) from the

@@ -99,7 +99,7 @@ impl StepWorkspace {
             built = data;
             &built
         };
-        let pairs = PressurePairs::new(neighborhoods, data);
+        let pairs = PressurePairs::new(neighborhoods, data, params);
         f(&pairs, particles, grown(&mut self.scratch, req))
     }
 }

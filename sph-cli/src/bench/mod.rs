@@ -108,10 +108,8 @@ pub fn bench(args: &BenchArgs) -> Result<(), CliError> {
             neighbor_skin: args.neighbor_skin,
             preconditioner_refresh: usize::try_from(args.preconditioner_refresh)
                 .unwrap_or(usize::MAX),
-            pressure_pairs_held_bytes: usize::try_from(args.pressure_pairs_held_mib)
-                .ok()
-                .and_then(|mib| mib.checked_mul(1 << 20))
-                .unwrap_or(usize::MAX),
+            neighbor_candidates_held_bytes: mib_to_bytes(args.neighbor_candidates_held_mib),
+            pressure_pairs_held_bytes: mib_to_bytes(args.pressure_pairs_held_mib),
             ..Default::default()
         };
         let mut sim = Simulation::new(world, options);
@@ -157,4 +155,12 @@ pub fn bench(args: &BenchArgs) -> Result<(), CliError> {
             failed.join(", ")
         )))
     }
+}
+
+/// `mib` MiB in bytes (saturating).
+fn mib_to_bytes(mib: u64) -> usize {
+    usize::try_from(mib)
+        .ok()
+        .and_then(|mib| mib.checked_mul(1 << 20))
+        .unwrap_or(usize::MAX)
 }

@@ -21,7 +21,7 @@ pub use kdtree::KdTreeSearch;
 pub use list::{concat, offsets_of, NeighborList, SelectedPairs};
 pub use morton::morton_order;
 pub use packed::PackedList;
-pub use verlet::{SkinnedSearch, DEFAULT_SKIN, MIN_CALLS_PER_SEARCH};
+pub use verlet::{SkinnedSearch, DEFAULT_CANDIDATE_BUDGET, DEFAULT_SKIN, MIN_CALLS_PER_SEARCH};
 
 use nalgebra::Vector3;
 

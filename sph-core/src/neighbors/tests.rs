@@ -475,3 +475,23 @@ fn skinned_lists_after_a_non_finite_position_or_a_new_radius() {
     }
     assert_eq!((plain.searches(), plain.skinned_searches()), (3, 0));
 }
+
+#[test]
+fn candidates_over_the_budget_are_never_searched_or_held() {
+    // Points at rest: a skin would last forever, so only the budget stops it.
+    let mut rng = StdRng::seed_from_u64(24);
+    let radius = 0.1;
+    let points = random_points(&mut rng, 800, 0.0, 1.0);
+    let exact = brute_lists(&points, None, radius);
+    let mut tight = SkinnedSearch::new(SearchKind::Grid, 0.125).with_candidate_budget(1024);
+    let mut ample = SkinnedSearch::new(SearchKind::Grid, 0.125).with_candidate_budget(64 << 20);
+    for _ in 0..5 {
+        assert!(tight.find(&points, None, radius) == exact);
+        assert!(ample.find(&points, None, radius) == exact);
+    }
+    // Over the budget: a search at `h` every call, no candidates.
+    assert_eq!((tight.searches(), tight.skinned_searches()), (5, 0));
+    // Within it: the first search at `h` (nothing to estimate from), then
+    // one skinned search that serves every later call.
+    assert_eq!((ample.searches(), ample.skinned_searches()), (2, 1));
+}

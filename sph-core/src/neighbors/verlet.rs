@@ -22,7 +22,10 @@
 //! a skinned search and `L - 1` reuses with that of searches at `h` alone
 //! (no candidates, nothing to filter), from the measured times of the
 //! three kinds of call (running means; a model's ratios until one is
-//! measured). A dam break's fast front exhausts an affordable skin every
+//! measured). Candidates larger than a byte budget are never searched:
+//! their bytes would be held through every step (at a million particles
+//! more than a tenth of the step's memory), so a large scene searches at
+//! `h` every call. A dam break's fast front exhausts an affordable skin every
 //! step; a large scene whose lists overflow the caches can make the wider
 //! search and the filters dearer than the model says. Timing only chooses
 //! how the lists are found, never what they hold: runs stay bitwise
@@ -55,6 +58,10 @@ pub const MIN_CALLS_PER_SEARCH: f64 = 2.0;
 const MODEL_SKINNED_COST: f64 = 1.6;
 const MODEL_REUSE_COST: f64 = 0.2;
 
+/// Default [`SkinnedSearch::with_candidate_budget`]: 64 MiB, the
+/// candidates of about 500,000 particles of a porous scene.
+pub const DEFAULT_CANDIDATE_BUDGET: usize = 64 << 20;
+
 /// Weight of the newest time in the running means.
 const COST_SMOOTHING: f64 = 0.3;
 
@@ -64,6 +71,10 @@ pub struct SkinnedSearch {
     search: Box<dyn NeighborSearch>,
     /// Skin as a multiple of the radius (0: search afresh every call).
     skin_ratio: f64,
+    /// Largest candidate lists held between calls, in bytes.
+    candidate_budget: usize,
+    /// Bytes of the last list returned (0: none yet).
+    list_bytes: usize,
     /// The radius `search` was built with and, for a search against another
     /// set, the points it indexes: an index of points that have not moved
     /// (a static boundary) serves every later search. These points are also
@@ -109,6 +120,8 @@ impl SkinnedSearch {
             } else {
                 0.0
             },
+            candidate_budget: usize::MAX,
+            list_bytes: 0,
             index_radius: f64::NAN,
             index_points: Vec::new(),
             last: None,
@@ -117,6 +130,15 @@ impl SkinnedSearch {
             skinned_searches: 0,
             calls: 0,
         }
+    }
+
+    /// The same search, holding no candidates of more than `bytes`
+    /// (estimated before a search from the last candidates, or from the
+    /// last list grown by the skin's volume `(1 + s)³` and halved by the
+    /// packing; with neither, the first search is at `h`, to measure).
+    pub fn with_candidate_budget(mut self, bytes: usize) -> Self {
+        self.candidate_budget = bytes;
+        self
     }
 
     /// For every query, the points at distance strictly below `radius`,
@@ -154,6 +176,7 @@ impl SkinnedSearch {
             if let Some(candidates) = &last.candidates {
                 if moved <= allowed {
                     candidates.retain_into(closer_than(queries, points, radius), out);
+                    self.list_bytes = out.memory_bytes();
                     self.record(REUSE, started);
                     return;
                 }
@@ -169,7 +192,8 @@ impl SkinnedSearch {
             (_, Some(moved)) if moved.is_nan() => 1.0,
             _ => f64::INFINITY,
         };
-        let skinned = self.skin_ratio > 0.0 && self.skin_pays(lifetime);
+        let fits = self.candidates_fit();
+        let skinned = self.skin_ratio > 0.0 && fits == Some(true) && self.skin_pays(lifetime);
         // The last search's candidates and anchors are of no further use:
         // given back before the new search builds its lists (at 1M
         // particles 115 + 25 MB, held through the search's own peak).
@@ -202,9 +226,11 @@ impl SkinnedSearch {
             self.record(PLAIN, started);
             None
         };
+        self.list_bytes = out.memory_bytes();
         // Anchors are kept even without candidates: the next search
-        // estimates the particles' speed from them.
-        self.last = (self.skin_ratio > 0.0).then(|| LastSearch {
+        // estimates the particles' speed from them (unless no candidates
+        // would fit).
+        self.last = (self.skin_ratio > 0.0 && fits != Some(false)).then(|| LastSearch {
             radius,
             same_set: points.is_none(),
             query_anchor: queries.to_vec(),
@@ -220,6 +246,23 @@ impl SkinnedSearch {
         if same_set {
             self.search.release();
         }
+    }
+
+    /// Whether candidates of a new search would fit the budget (None: no
+    /// estimate yet), from the last candidates or the last list.
+    fn candidates_fit(&self) -> Option<bool> {
+        if self.candidate_budget == usize::MAX {
+            return Some(true);
+        }
+        let last = self.last.as_ref().and_then(|l| l.candidates.as_ref());
+        let estimate = match last {
+            Some(candidates) => candidates.memory_bytes() as f64,
+            None if self.list_bytes > 0 => {
+                self.list_bytes as f64 * (1.0 + self.skin_ratio).powi(3) / 2.0
+            }
+            None => return None,
+        };
+        Some(estimate <= self.candidate_budget as f64)
     }
 
     /// Whether a skinned search and `lifetime - 1` reuses cost less per

@@ -184,12 +184,16 @@ pub fn run(ctx: &CaseContext) -> Result<CaseOutcome, CliError> {
     let r = ctx.resolution.radius(0.01, 0.005);
     // After the soft start (50 ms) has let the pore water expand to rest density.
     let window = ctx.resolution.pick((0.2, 0.25), (0.25, 0.3));
+    // Two time steps a factor two apart. At r = 1 cm the steady seepage is
+    // the same from Δt 0.25 to 2 ms (docs/validation.md, speed against
+    // error), so the coarse resolution takes the cheaper pair.
+    let (dt_large, dt_small) = ctx.resolution.pick((2e-3, 1e-3), (1e-3, 5e-4));
     let max_error = ctx.max_error(0.05);
     let mut outcome = CaseOutcome::default();
     let mut points = Vec::new();
     let mut exact = Vec::new();
     for mu in [2.0, 6.0] {
-        for dt in [1e-3, 5e-4] {
+        for dt in [dt_large, dt_small] {
             let dt = ctx.dt(dt);
             let run = seep(r, mu, dt, max_error, Order::Implicit, window)?;
             let (v, v_d, n) = (run.speed, run.darcy, run.particles);
@@ -209,7 +213,7 @@ pub fn run(ctx: &CaseContext) -> Result<CaseOutcome, CliError> {
         }
     }
     // The orders that leave a known force out of the solve, for comparison.
-    let dt = ctx.dt(1e-3);
+    let dt = ctx.dt(dt_large);
     let run = seep(r, 6.0, dt, max_error, Order::GravityAfter, window)?;
     let (v, v_d) = (run.speed, run.darcy);
     outcome.checks.push(Check::new(
