@@ -52,6 +52,8 @@ pub enum Command {
     Sweep(SweepArgs),
     /// Draw CSV frames of `sph run --format csv` as PNG pictures.
     Render(crate::render::RenderArgs),
+    /// Reconstruct the fluid's surface of VTK frames already written, one triangle mesh per frame.
+    Surface(SurfaceArgs),
     /// Compare the simulator with published experiments and exact solutions.
     Validate(ValidateArgs),
 }
@@ -89,13 +91,101 @@ pub struct ValidateArgs {
 /// Output file format of `sph run`.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
 pub enum Format {
-    /// Legacy binary VTK PolyData, one file per frame, plus `series.pvd` and `boundary.vtk`.
+    /// Legacy binary VTK (an unstructured grid of vertex cells), one file per frame, plus
+    /// `series.pvd` and `boundary.vtk`.
     Vtk,
     /// One CSV file per frame (`frame_NNNNN.csv`); boundary rows in the first frame only
     /// (in every frame where kinematic bodies move).
     Csv,
+    /// Houdini's bgeo, one file per frame (`frame_NNNNN.bgeo`), the VTK frames' point
+    /// attributes; the walls in `boundary.bgeo`.
+    Bgeo,
     /// No frames (timings and the summary only).
     None,
+}
+
+/// The second file format of each surface mesh (beside its VTK file).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum MeshFormat {
+    /// Wavefront OBJ (Blender, Houdini, most 3D programs).
+    Obj,
+    /// Stanford PLY, binary.
+    Ply,
+}
+
+/// Default smoothing length of the surface reconstruction, in particle radii
+/// (the kernel's support is twice that: the simulation's own 4 r).
+pub const DEFAULT_SMOOTHING_LENGTH: f64 = 2.0;
+/// Default marching-cubes cell edge, in particle radii.
+pub const DEFAULT_CUBE_SIZE: f64 = 0.5;
+/// Default iso-value: the share of the rest density at the surface.
+pub const DEFAULT_ISO: f64 = 0.6;
+
+/// How surfaces are reconstructed (splashsurf's marching cubes on the
+/// particles' density); shared by `sph run --surface` and `sph surface`.
+#[derive(Debug, Clone, Copy, PartialEq, Args)]
+pub struct SurfaceParams {
+    /// Also reconstruct the outer surface of the porous solids
+    /// (`solids_NNNNN.vtk` and .obj/.ply beside each frame).
+    #[arg(long, help_heading = "Surface")]
+    pub surface_solids: bool,
+
+    /// Smoothing length of the reconstruction's kernel in particle radii
+    /// (support radius twice that).
+    #[arg(long, value_name = "L", default_value_t = DEFAULT_SMOOTHING_LENGTH, value_parser = positive_f64, allow_negative_numbers = true, help_heading = "Surface")]
+    pub smoothing_length: f64,
+
+    /// Marching-cubes cell edge in particle radii (smaller: finer, slower).
+    #[arg(long, value_name = "C", default_value_t = DEFAULT_CUBE_SIZE, value_parser = cube_size, allow_negative_numbers = true, help_heading = "Surface")]
+    pub cube_size: f64,
+
+    /// Iso-value of the surface: share of the rest density, in (0, 1).
+    #[arg(long, value_name = "ISO", default_value_t = DEFAULT_ISO, value_parser = iso_value, allow_negative_numbers = true, help_heading = "Surface")]
+    pub iso: f64,
+
+    /// File format of each mesh beside its VTK file.
+    #[arg(long, value_enum, default_value = "obj", help_heading = "Surface")]
+    pub mesh_format: MeshFormat,
+}
+
+impl Default for SurfaceParams {
+    fn default() -> Self {
+        Self {
+            surface_solids: false,
+            smoothing_length: DEFAULT_SMOOTHING_LENGTH,
+            cube_size: DEFAULT_CUBE_SIZE,
+            iso: DEFAULT_ISO,
+            mesh_format: MeshFormat::Obj,
+        }
+    }
+}
+
+/// `sph surface`.
+#[derive(Debug, Clone, Args)]
+pub struct SurfaceArgs {
+    /// VTK frames of `sph run` (`frame_NNNNN.vtk`), or directories holding them.
+    #[arg(value_name = "FRAMES", required = true)]
+    pub frames: Vec<PathBuf>,
+
+    /// The particle radius r in m of the run that wrote the frames (its
+    /// scene's `particleRadius`, or `--radius` of `sph run`).
+    #[arg(long, value_name = "R", required = true, value_parser = positive_f64, allow_negative_numbers = true)]
+    pub radius: f64,
+
+    /// Output directory [default: beside each frame].
+    #[arg(long, value_name = "DIR")]
+    pub out: Option<PathBuf>,
+
+    #[command(flatten)]
+    pub params: SurfaceParams,
+
+    /// Worker threads [default: all cores].
+    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u64).range(1..), allow_negative_numbers = true)]
+    pub threads: Option<u64>,
+
+    /// No line per frame.
+    #[arg(short, long)]
+    pub quiet: bool,
 }
 
 /// The non-pressure solve (docs/model.md §5).
@@ -191,6 +281,15 @@ pub struct RunArgs {
     #[arg(long, value_name = "FILE", help_heading = "Output")]
     pub summary: Option<PathBuf>,
 
+    /// Beside each frame, reconstruct the fluid's surface as one triangle
+    /// mesh: `surface_NNNNN.vtk` (listed in `surface.pvd`) and `.obj` (or
+    /// `.ply`). Defaults: smoothing length 2 r, cube size 0.5 r, iso 0.6.
+    #[arg(long, help_heading = "Surface")]
+    pub surface: bool,
+
+    #[command(flatten)]
+    pub surface_params: SurfaceParams,
+
     /// No progress bar and no timing table.
     #[arg(short, long, help_heading = "Output")]
     pub quiet: bool,
@@ -221,6 +320,8 @@ impl RunArgs {
             every: None,
             png_every: None,
             summary: None,
+            surface: false,
+            surface_params: SurfaceParams::default(),
             quiet: false,
             threads: None,
             neighbor_skin: DEFAULT_NEIGHBOR_SKIN,
@@ -365,6 +466,26 @@ fn non_negative_f64(s: &str) -> Result<f64, String> {
         Ok(v) if v.is_finite() && v >= 0.0 => Ok(v),
         Ok(_) => Err(format!("`{s}` must be a finite number of at least 0")),
         Err(_) => Err(format!("`{s}` is not a number")),
+    }
+}
+
+/// A marching-cubes cell edge in particle radii, in [0.05, 4].
+fn cube_size(s: &str) -> Result<f64, String> {
+    let v = positive_f64(s)?;
+    if (0.05..=4.0).contains(&v) {
+        Ok(v)
+    } else {
+        Err(format!("`{s}` must be between 0.05 and 4 particle radii"))
+    }
+}
+
+/// An iso-value strictly between 0 and 1.
+fn iso_value(s: &str) -> Result<f64, String> {
+    let v = positive_f64(s)?;
+    if v < 1.0 {
+        Ok(v)
+    } else {
+        Err(format!("`{s}` must lie between 0 and 1"))
     }
 }
 

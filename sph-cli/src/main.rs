@@ -13,6 +13,7 @@ mod render;
 mod resume;
 mod run;
 mod scenes;
+mod surface;
 mod sweep;
 mod validate;
 
@@ -29,6 +30,7 @@ fn main() -> ExitCode {
         Some(Command::Bench(args)) => bench::bench(&args),
         Some(Command::Sweep(args)) => sweep::sweep(&args),
         Some(Command::Render(args)) => render::command::render_frames(&args),
+        Some(Command::Surface(args)) => surface::surface(&args),
         Some(Command::Validate(args)) => validate::validate(&args),
     };
     match result {

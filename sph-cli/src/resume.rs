@@ -15,7 +15,7 @@
 //! output directory holds a complete `checkpoint/` or, between the two
 //! renames, a complete `checkpoint.old/`, which `--resume` then uses.
 
-use crate::cli::Format;
+use crate::cli::{Format, MeshFormat, SurfaceParams};
 use crate::error::CliError;
 use serde::{Deserialize, Serialize};
 use sph_solve::Simulation;
@@ -60,6 +60,74 @@ pub struct RunRecord {
     pub out: PathBuf,
     /// CRC-32 of the `state.bin` beside this record.
     pub state_checksum: u32,
+    /// The surface reconstruction beside the frames (`--surface`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub surface: Option<SurfaceRecord>,
+}
+
+/// `--surface` and its parameters, as a run was started with them.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct SurfaceRecord {
+    pub solids: bool,
+    pub smoothing_length: f64,
+    pub cube_size: f64,
+    pub iso: f64,
+    /// `"obj"` or `"ply"`.
+    pub mesh_format: String,
+}
+
+impl SurfaceRecord {
+    pub fn of(params: &SurfaceParams) -> Self {
+        Self {
+            solids: params.surface_solids,
+            smoothing_length: params.smoothing_length,
+            cube_size: params.cube_size,
+            iso: params.iso,
+            mesh_format: match params.mesh_format {
+                MeshFormat::Obj => "obj",
+                MeshFormat::Ply => "ply",
+            }
+            .into(),
+        }
+    }
+
+    pub fn params(&self) -> Result<SurfaceParams, CliError> {
+        let bad = |key: &str, v: String| {
+            CliError::input(format!(
+                "{RUN_FILE}: surface.{key} = {v} is not a value sph writes"
+            ))
+        };
+        let mesh_format = match self.mesh_format.as_str() {
+            "obj" => MeshFormat::Obj,
+            "ply" => MeshFormat::Ply,
+            other => return Err(bad("mesh_format", format!("{other:?}"))),
+        };
+        for (key, v, ok) in [
+            (
+                "smoothing_length",
+                self.smoothing_length,
+                self.smoothing_length > 0.0,
+            ),
+            (
+                "cube_size",
+                self.cube_size,
+                (0.05..=4.0).contains(&self.cube_size),
+            ),
+            ("iso", self.iso, self.iso > 0.0 && self.iso < 1.0),
+        ] {
+            if !(v.is_finite() && ok) {
+                return Err(bad(key, v.to_string()));
+            }
+        }
+        Ok(SurfaceParams {
+            surface_solids: self.solids,
+            smoothing_length: self.smoothing_length,
+            cube_size: self.cube_size,
+            iso: self.iso,
+            mesh_format,
+        })
+    }
 }
 
 /// Where the output of the run stands at the checkpoint (stored in
@@ -94,9 +162,10 @@ impl RunRecord {
         match self.format.as_str() {
             "vtk" => Ok(Format::Vtk),
             "csv" => Ok(Format::Csv),
+            "bgeo" => Ok(Format::Bgeo),
             "none" => Ok(Format::None),
             other => Err(CliError::input(format!(
-                "{RUN_FILE}: format = {other:?} is not vtk, csv or none"
+                "{RUN_FILE}: format = {other:?} is not vtk, csv, bgeo or none"
             ))),
         }
     }
@@ -143,6 +212,9 @@ impl RunRecord {
                 return bad(key, "must be an absolute path");
             }
         }
+        if let Some(surface) = &self.surface {
+            surface.params()?;
+        }
         self.format().map(drop)
     }
 }
@@ -151,6 +223,7 @@ pub fn format_name(format: Format) -> &'static str {
     match format {
         Format::Vtk => "vtk",
         Format::Csv => "csv",
+        Format::Bgeo => "bgeo",
         Format::None => "none",
     }
 }

@@ -4,6 +4,7 @@
 use crate::cli::{Format, RunArgs};
 use crate::error::CliError;
 use crate::output::summary::{RunInfo, Summary};
+use crate::output::surface::SurfaceOutput;
 use crate::output::{check_dir_writable, check_writable, FrameWriter};
 use crate::progress::{End, Progress};
 use crate::render::live::PngFrames;
@@ -132,6 +133,11 @@ pub fn run(args: &RunArgs) -> Result<(), CliError> {
         None => args.clone(),
     };
     let format = args.format.unwrap_or(Format::Vtk);
+    if args.surface && format == Format::None {
+        return Err(CliError::input(
+            "--surface writes a mesh beside each frame: not with --format none",
+        ));
+    }
     let threads = setup_threads(args.threads)?;
     let scene_arg = args
         .scene
@@ -217,6 +223,9 @@ pub fn run(args: &RunArgs) -> Result<(), CliError> {
             writer
         }
     };
+    if args.surface {
+        writer = writer.with_surface(SurfaceOutput::new(sim.particle_radius, args.surface_params));
+    }
     if args.checkpoint_every.is_some() {
         // Checkpoints go into the output directory whatever the format.
         check_dir_writable(&out_dir, "output directory")?;
@@ -263,6 +272,9 @@ pub fn run(args: &RunArgs) -> Result<(), CliError> {
             summary: summary_path.clone(),
             out: out_dir.clone(),
             state_checksum: 0,
+            surface: args
+                .surface
+                .then(|| resume::SurfaceRecord::of(&args.surface_params)),
         },
         scene_checksum,
         out: out_dir.clone(),
@@ -284,6 +296,10 @@ pub fn run(args: &RunArgs) -> Result<(), CliError> {
     progress.finish();
 
     info.frames = writer.frames();
+    if let Some(surface) = writer.surface() {
+        info.surface_frames = surface.frames;
+        info.surface_s = surface.seconds;
+    }
     info.wall_s = started.elapsed().as_secs_f64();
     let failure = match outcome {
         Ok(()) => None,
@@ -561,6 +577,19 @@ fn args_for_resume(args: &RunArgs, found: &resume::Found) -> Result<RunArgs, Cli
             );
         }
     }
+    let surface = record.surface.as_ref().map(|r| r.params()).transpose()?;
+    if (args.surface || args.surface_params != Default::default())
+        && (!args.surface || Some(args.surface_params) != surface)
+    {
+        return refuse(
+            "surface",
+            "with these parameters".into(),
+            match surface {
+                Some(_) => "other surface parameters".into(),
+                None => "no --surface".into(),
+            },
+        );
+    }
     if let Some(out) = &args.out {
         if absolute(out)? != found.out {
             return refuse(
@@ -599,6 +628,8 @@ fn args_for_resume(args: &RunArgs, found: &resume::Found) -> Result<RunArgs, Cli
         every: record.every,
         png_every: record.png_every,
         summary,
+        surface: surface.is_some(),
+        surface_params: surface.unwrap_or_default(),
         quiet: args.quiet,
         threads: args.threads,
         neighbor_skin: args.neighbor_skin,
@@ -718,6 +749,18 @@ pub fn report(sim: &Simulation, info: &RunInfo, out_dir: Option<&Path>) -> Strin
         1e3 * stats.per_step(total),
         100.0
     );
+    if info.surface_frames > 0 {
+        // Beside the steps, not part of them: once per frame.
+        let _ = writeln!(
+            s,
+            "{:<20} {:>12.1} {:>10.3}   ({} frames, {:.1} ms per frame)",
+            "surface",
+            1e3 * info.surface_s,
+            1e3 * stats.per_step(info.surface_s),
+            info.surface_frames,
+            1e3 * info.surface_s / info.surface_frames as f64
+        );
+    }
     let _ = writeln!(s);
     let _ = writeln!(
         s,

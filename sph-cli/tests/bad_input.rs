@@ -156,7 +156,17 @@ fn bad_flags_exit_2_with_one_line_naming_the_flag() {
         (&["--threads", "100000"], &["--threads 100000", "at most"]),
         (
             &["--format", "xml"],
-            &["--format", "'xml'", "vtk, csv, none"],
+            &["--format", "'xml'", "vtk, csv, bgeo, none"],
+        ),
+        (&["--cube-size", "0.01"], &["--cube-size", "'0.01'"]),
+        (&["--iso", "1"], &["--iso", "'1'"]),
+        (
+            &["--smoothing-length", "-2"],
+            &["--smoothing-length", "'-2'"],
+        ),
+        (
+            &["--mesh-format", "stl"],
+            &["--mesh-format", "'stl'", "obj, ply"],
         ),
         (&["--mode", "fast"], &["--mode", "'fast'", "coupled, split"]),
         (&["--steps", "2", "--until", "1"], &["--steps", "--until"]),

@@ -291,7 +291,7 @@ fn vtk_frames_boundary_and_series() {
         let bytes = std::fs::read(out.join(f)).unwrap();
         let text = String::from_utf8_lossy(&bytes);
         assert!(text.starts_with("# vtk DataFile Version"), "{f}");
-        assert!(text.contains("DATASET POLYDATA"), "{f}");
+        assert!(text.contains("DATASET UNSTRUCTURED_GRID"), "{f}");
     }
     let frame =
         String::from_utf8_lossy(&std::fs::read(out.join("frame_00001.vtk")).unwrap()).into_owned();
@@ -752,5 +752,174 @@ fn the_library_gives_the_numbers_of_the_binary() {
     // The state moved: the comparison is not one of two initial states.
     let first = std::fs::read_to_string(out.join("frame_00000.csv")).expect("first frame");
     assert!(first.lines().nth(1) != binary.first().copied());
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn bgeo_frames_carry_the_vtk_attributes() {
+    use splashsurf_lib::io::bgeo_format::{load_bgeo_file, AttributeStorage};
+    let (dir, scene) = tiny_scene("bgeo");
+    let out = dir.join("out");
+    let o = sph(&[
+        "run",
+        s(&scene),
+        "--steps",
+        "2",
+        "--every",
+        "2",
+        "--format",
+        "bgeo",
+        "--threads",
+        "1",
+        "--out",
+        s(&out),
+        "-q",
+    ]);
+    assert_ok(&o);
+    assert_eq!(
+        sorted_files(&out, ".bgeo"),
+        ["boundary.bgeo", "frame_00000.bgeo", "frame_00001.bgeo"]
+    );
+    let frame = load_bgeo_file(out.join("frame_00001.bgeo")).expect("bgeo reads back");
+    assert_eq!(frame.header.num_points as usize, TINY_FLUID);
+    let names: Vec<&str> = frame
+        .attribute_data
+        .iter()
+        .map(|(n, _)| n.as_str())
+        .collect();
+    for name in ["id", "velocity", "density", "pressure", "phase", "time"] {
+        assert!(names.contains(&name), "{name} in {names:?}");
+    }
+    let attribute =
+        |name: &str| &frame.attribute_data[names.iter().position(|n| *n == name).unwrap()].1;
+    match attribute("phase") {
+        AttributeStorage::Int(p) => assert!(p.iter().all(|&p| p == 0)),
+        other => panic!("phase {other:?}"),
+    }
+    match attribute("time") {
+        AttributeStorage::Float(t) => assert!(t.iter().all(|&t| (t - 0.002).abs() < 1e-7)),
+        other => panic!("time {other:?}"),
+    }
+    // The same values as the VTK frame of the same run (one thread: bitwise the same run).
+    let vtk_out = dir.join("vtk");
+    let o = sph(&[
+        "run",
+        s(&scene),
+        "--steps",
+        "2",
+        "--every",
+        "2",
+        "--threads",
+        "1",
+        "--out",
+        s(&vtk_out),
+        "-q",
+    ]);
+    assert_ok(&o);
+    let vtk = vtkio::Vtk::import(vtk_out.join("frame_00001.vtk")).expect("vtk frame");
+    let vtkio::model::DataSet::UnstructuredGrid { pieces, .. } = vtk.data else {
+        panic!("not an unstructured grid")
+    };
+    let Some(vtkio::model::Piece::Inline(piece)) = pieces.into_iter().next() else {
+        panic!("no piece")
+    };
+    let vtk_density: Vec<f32> = piece
+        .data
+        .point
+        .iter()
+        .find_map(|a| match a {
+            vtkio::model::Attribute::DataArray(d) if d.name == "density" => {
+                d.data.clone().cast_into::<f32>()
+            }
+            _ => None,
+        })
+        .expect("density in the VTK frame");
+    match attribute("density") {
+        AttributeStorage::Float(d) => assert_eq!(d, &vtk_density),
+        other => panic!("density {other:?}"),
+    }
+    match attribute("velocity") {
+        AttributeStorage::Vector(3, v) => assert_eq!(v.len(), 3 * TINY_FLUID),
+        other => panic!("velocity {other:?}"),
+    }
+    match &frame.positions {
+        AttributeStorage::Vector(3, p) => {
+            assert!(p.iter().all(|c| c.is_finite() && c.abs() < 1.0))
+        }
+        other => panic!("positions {other:?}"),
+    }
+    let boundary = load_bgeo_file(out.join("boundary.bgeo")).expect("boundary reads back");
+    assert!(boundary.header.num_points > 0);
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn surfaces_beside_frames_and_from_frames() {
+    let (dir, scene) = tiny_scene("surface");
+    let out = dir.join("out");
+    let o = sph(&[
+        "run",
+        s(&scene),
+        "--steps",
+        "2",
+        "--every",
+        "1",
+        "--surface",
+        "--mesh-format",
+        "ply",
+        "--out",
+        s(&out),
+    ]);
+    assert_ok(&o);
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    assert!(stdout.contains("(3 frames, "), "{stdout}");
+    assert_eq!(
+        sorted_files(&out, ".ply"),
+        [
+            "surface_00000.ply",
+            "surface_00001.ply",
+            "surface_00002.ply"
+        ]
+    );
+    let mesh = std::fs::read(out.join("surface_00002.vtk")).unwrap();
+    let text = String::from_utf8_lossy(&mesh);
+    assert!(text.contains("DATASET UNSTRUCTURED_GRID"));
+    let pvd = std::fs::read_to_string(out.join("surface.pvd")).unwrap();
+    assert_eq!(pvd.matches("<DataSet ").count(), 3);
+    assert!(pvd.contains("file=\"surface_00002.vtk\""));
+
+    // The same meshes again from the frames, into another directory.
+    let again = dir.join("again");
+    let o = sph(&[
+        "surface",
+        s(&out),
+        "--radius",
+        "0.05",
+        "--mesh-format",
+        "ply",
+        "--out",
+        s(&again),
+        "-q",
+    ]);
+    assert_ok(&o);
+    assert_eq!(sorted_files(&again, ".ply"), sorted_files(&out, ".ply"));
+    // A bad frame is refused before any mesh is written.
+    let bad = dir.join("bad");
+    std::fs::create_dir_all(&bad).unwrap();
+    std::fs::copy(out.join("frame_00000.vtk"), bad.join("frame_00000.vtk")).unwrap();
+    std::fs::write(bad.join("frame_00001.vtk"), "not a frame").unwrap();
+    let o = sph(&["surface", s(&bad), "--radius", "0.05"]);
+    assert_input_error(&o, "frame_00001.vtk");
+    assert!(sorted_files(&bad, ".vtk").len() == 2, "nothing written");
+    // A frame without the phase field.
+    std::fs::copy(out.join("surface_00000.vtk"), bad.join("frame_00001.vtk")).unwrap();
+    let o = sph(&["surface", s(&bad), "--radius", "0.05"]);
+    assert_input_error(&o, "no `phase` point field");
+    let o = sph(&["surface", s(&dir.join("missing")), "--radius", "0.05"]);
+    assert_input_error(&o, "missing");
+    let o = sph(&["run", s(&scene), "--surface", "--format", "none"]);
+    assert_input_error(&o, "--format none");
+    let o = sph(&["run", s(&scene), "--surface", "--cube-size", "0"]);
+    assert_input_error(&o, "--cube-size");
     let _ = std::fs::remove_dir_all(&dir);
 }

@@ -1,10 +1,12 @@
-//! Output of `sph run`: frames (VTK or CSV), the ParaView series file and the
-//! JSON summary. Every regular file is written to a temporary name in its
+//! Output of `sph run`: frames (VTK, CSV or bgeo), the ParaView series file,
+//! the surface meshes and the JSON summary. Every regular file is written to a temporary name in its
 //! directory and renamed into place, so no reader ever sees a half-written
 //! file; special files (devices, FIFOs) are written through, never replaced.
 
+pub mod bgeo;
 pub mod csv;
 pub mod summary;
+pub mod surface;
 pub mod vtk;
 
 use crate::cli::Format;
@@ -13,14 +15,18 @@ use sph_solve::Simulation;
 use std::fs;
 use std::io::Write;
 use std::path::{Path, PathBuf};
+use surface::SurfaceOutput;
 
 /// Writes the frames of one run into one directory.
 pub struct FrameWriter {
     dir: PathBuf,
     format: Format,
     frames: usize,
-    /// `(time, file name)` of every frame so far, for `series.pvd`.
+    /// `(time, file name)` of every frame so far, for `series.pvd` (and,
+    /// with surfaces, for their collections whatever the format).
     series: Vec<(f64, String)>,
+    /// Surface meshes beside the frames.
+    surface: Option<SurfaceOutput>,
 }
 
 impl FrameWriter {
@@ -36,6 +42,7 @@ impl FrameWriter {
             format,
             frames: 0,
             series: Vec::new(),
+            surface: None,
         })
     }
 
@@ -61,16 +68,37 @@ impl FrameWriter {
             format,
             frames,
             series,
+            surface: None,
         })
+    }
+
+    /// Reconstruct surfaces beside the frames (continuing the series of
+    /// the frames written so far).
+    pub fn with_surface(mut self, mut surface: SurfaceOutput) -> Self {
+        surface.resume(self.series.iter().map(|(t, _)| *t));
+        self.surface = Some(surface);
+        self
+    }
+
+    /// The surface output, when surfaces are reconstructed.
+    pub fn surface(&self) -> Option<&SurfaceOutput> {
+        self.surface.as_ref()
     }
 
     /// Remove the files of frame `index` (if there are any).
     pub fn discard_frame(&self, index: usize) -> Result<(), CliError> {
-        let names = [
+        let mut names = vec![
             format!("frame_{index:05}.vtk"),
             format!("frame_{index:05}.csv"),
+            format!("frame_{index:05}.bgeo"),
             vtk::moving_boundary_file(index),
+            bgeo::moving_boundary_file(index),
         ];
+        for which in [surface::Wrapped::Fluid, surface::Wrapped::Solids] {
+            for ext in ["vtk", "obj", "ply"] {
+                names.push(format!("{}.{ext}", which.stem(index)));
+            }
+        }
         for name in names {
             let path = self.dir.join(name);
             match fs::remove_file(&path) {
@@ -131,22 +159,70 @@ impl FrameWriter {
                 let boundary = index == 0 || sim.has_kinematic_boundary();
                 let text = csv::frame_csv(sim, boundary);
                 write_atomic(&self.dir.join(&name), text.as_bytes())?;
+                self.note_for_surface(sim.time, name);
             }
+            Format::Bgeo => {
+                let encoded = |name: &str, bytes: Result<Vec<u8>, String>| {
+                    bytes.map_err(|e| CliError::Output(format!("cannot encode {name}: {e}")))
+                };
+                if index == 0 && !sim.particles.boundary.is_empty() {
+                    let bytes = encoded(bgeo::BOUNDARY_FILE, bgeo::boundary_bytes(sim))?;
+                    write_atomic(&self.dir.join(bgeo::BOUNDARY_FILE), &bytes)?;
+                }
+                if sim.has_kinematic_boundary() {
+                    let name = bgeo::moving_boundary_file(index);
+                    let bytes = encoded(&name, bgeo::boundary_bytes(sim))?;
+                    write_atomic(&self.dir.join(&name), &bytes)?;
+                }
+                let name = format!("frame_{index:05}.bgeo");
+                let bytes = encoded(&name, bgeo::frame_bytes(sim))?;
+                write_atomic(&self.dir.join(&name), &bytes)?;
+                self.note_for_surface(sim.time, name);
+            }
+        }
+        if let Some(surface) = &mut self.surface {
+            let ps = &sim.particles;
+            let f32s = |p: &[sph_core::Vector3<f64>]| -> Vec<_> {
+                p.iter()
+                    .map(|v| {
+                        splashsurf_lib::nalgebra::Vector3::new(v.x as f32, v.y as f32, v.z as f32)
+                    })
+                    .collect()
+            };
+            let (fluid, solids) = ps.dynamic.position.split_at(ps.n_fluid);
+            let solids = if surface.params.surface_solids {
+                f32s(solids)
+            } else {
+                Vec::new()
+            };
+            surface.write_frame(&self.dir, index, sim.time, &f32s(fluid), &solids, &sim.name)?;
         }
         self.frames += 1;
         Ok(())
     }
+
+    /// List a CSV or bgeo frame in the series when surfaces are dated by it
+    /// (the VTK frames always are).
+    fn note_for_surface(&mut self, time: f64, name: String) {
+        if self.surface.is_some() {
+            self.series.push((time, name));
+        }
+    }
 }
 
-/// Is `name` one of the files a run writes (`frame_NNNNN.vtk|csv`,
-/// `boundary_NNNNN.vtk`, `series.pvd`, `boundary.vtk`)?
+/// Is `name` one of the files a run writes (`frame_NNNNN.vtk|csv|bgeo`,
+/// `boundary_NNNNN.vtk|bgeo`, `series.pvd`, `boundary.vtk|bgeo`, the
+/// surface meshes and their collections)?
 fn is_run_output(name: &str) -> bool {
-    if name == vtk::SERIES_FILE || name == vtk::BOUNDARY_FILE {
+    if name == vtk::SERIES_FILE || name == vtk::BOUNDARY_FILE || name == bgeo::BOUNDARY_FILE {
+        return true;
+    }
+    if surface::is_surface_output(name) {
         return true;
     }
     if let Some(digits) = name
         .strip_prefix("boundary_")
-        .and_then(|r| r.strip_suffix(".vtk"))
+        .and_then(|r| r.strip_suffix(".vtk").or_else(|| r.strip_suffix(".bgeo")))
     {
         return digits.len() >= 5 && digits.bytes().all(|b| b.is_ascii_digit());
     }
@@ -156,6 +232,7 @@ fn is_run_output(name: &str) -> bool {
     let Some(digits) = rest
         .strip_suffix(".vtk")
         .or_else(|| rest.strip_suffix(".csv"))
+        .or_else(|| rest.strip_suffix(".bgeo"))
     else {
         return false;
     };
@@ -340,6 +417,11 @@ mod tests {
         assert!(is_run_output("series.pvd"));
         assert!(is_run_output("boundary.vtk"));
         assert!(is_run_output("boundary_00012.vtk"));
+        assert!(is_run_output("frame_00003.bgeo"));
+        assert!(is_run_output("boundary.bgeo"));
+        assert!(is_run_output("boundary_00012.bgeo"));
+        assert!(is_run_output("surface_00003.obj"));
+        assert!(is_run_output("solids.pvd"));
         assert!(!is_run_output("boundary_12.vtk"));
         assert!(!is_run_output("boundary_00012.csv"));
         assert!(!is_run_output("frame_1.vtk"));

@@ -27,6 +27,9 @@ pub struct RunInfo {
     pub error: Option<String>,
     /// A step produced NaN or infinity.
     pub non_finite: bool,
+    /// Frames whose surfaces were reconstructed, and the seconds that took.
+    pub surface_frames: usize,
+    pub surface_s: f64,
 }
 
 #[derive(Clone, Debug, Serialize)]
@@ -81,6 +84,10 @@ pub struct Summary {
     /// Fraction of fluid particles inside porous solids.
     pub fluid_in_solid: f64,
     pub frames: usize,
+    /// Frames with surface meshes (`--surface`) by this process, and the
+    /// reconstruction's milliseconds per such frame (0 without).
+    pub surface_frames: usize,
+    pub surface_ms_per_frame: f64,
     pub wall_s: f64,
     pub warnings: Vec<String>,
 }
@@ -139,6 +146,12 @@ impl Summary {
             saturation_avg: sim.saturation_avg(),
             fluid_in_solid: sim.fluid_in_solid(),
             frames: info.frames,
+            surface_frames: info.surface_frames,
+            surface_ms_per_frame: if info.surface_frames > 0 {
+                1e3 * info.surface_s / info.surface_frames as f64
+            } else {
+                0.0
+            },
             wall_s: info.wall_s,
             warnings: info.warnings.clone(),
         }

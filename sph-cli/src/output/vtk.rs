@@ -1,11 +1,14 @@
-//! Legacy VTK frames (binary, big endian, `vtkio` 0.6): PolyData with one
-//! vertex cell per particle, and the ParaView collection `series.pvd`.
+//! Legacy VTK frames (binary, big endian, `vtkio` 0.6): an unstructured grid
+//! with one vertex cell per particle (the data set every VTK reader reads,
+//! ParaView's and meshio's alike), and the ParaView collection `series.pvd`.
 //!
 //! A frame holds the dynamic particles (fluid, then solid) with point data
 //! the frame fields of the registry (`sph_solve::fields`): `id`,
 //! `velocity` (m/s), `density` (kg/m³), `pressure` (Pa), and `saturation`
 //! (0 for fluid) / `porosity` (1 for solids) where the scene has porous
-//! coupling; then `phase` (0 fluid, 1 solid). The boundary particles are written once, to
+//! coupling; then `phase` (0 fluid, 1 solid) and `time` (the frame's
+//! simulated time in s, double precision, the same for every particle: a
+//! frame is dated by its own data, as the CSV frames are). The boundary particles are written once, to
 //! `boundary.vtk` (`velocity`, `phase` = 2, `id`, `volume` in m³); where
 //! the scene has kinematic bodies, also with every frame, to
 //! `boundary_NNNNN.vtk` (the frame's number; ParaView opens them as a series).
@@ -14,8 +17,10 @@ use sph_core::particles::Phase;
 use sph_solve::fields::{frame_fields, FrameValue};
 use sph_solve::Simulation;
 use std::fmt::Write as _;
+use std::path::Path;
 use vtkio::model::{
-    Attribute, Attributes, ByteOrder, DataSet, IOBuffer, PolyDataPiece, Version, VertexNumbers, Vtk,
+    Attribute, Attributes, ByteOrder, CellType, Cells, DataSet, IOBuffer, Piece,
+    UnstructuredGridPiece, Version, VertexNumbers, Vtk,
 };
 
 /// The boundary particles, written with the first frame.
@@ -37,8 +42,8 @@ pub fn phase_id(phase: Phase) -> i32 {
     }
 }
 
-/// The dynamic particles of `sim` as one PolyData data set: the registry's
-/// frame fields (`sph_solve::fields`) as point data, then `phase`.
+/// The dynamic particles of `sim` as one data set: the registry's
+/// frame fields (`sph_solve::fields`) as point data, then `phase`, `time`.
 pub fn frame_dataset(sim: &Simulation) -> Vtk {
     let ps = &sim.particles;
     let set = &ps.dynamic;
@@ -83,14 +88,15 @@ pub fn frame_dataset(sim: &Simulation) -> Vtk {
     }
     let phase: Vec<i32> = (0..n).map(|k| phase_id(ps.phase(k))).collect();
     point.push(Attribute::scalars("phase", 1).with_data(phase));
-    poly_data(
+    point.push(Attribute::scalars("time", 1).with_data(vec![sim.time; n]));
+    particle_grid(
         format!("{} t = {:.6} s", sim.name, sim.time),
         &set.position,
         point,
     )
 }
 
-/// The boundary particles of `sim` as one PolyData data set.
+/// The boundary particles of `sim` as one data set.
 pub fn boundary_dataset(sim: &Simulation) -> Vtk {
     let b = &sim.particles.boundary;
     let n = b.len();
@@ -106,30 +112,53 @@ pub fn boundary_dataset(sim: &Simulation) -> Vtk {
         Attribute::scalars("volume", 1)
             .with_data(b.volume.iter().map(|&v| v as f32).collect::<Vec<f32>>()),
     ];
-    poly_data(format!("{} boundary", sim.name), &b.position, point)
+    particle_grid(format!("{} boundary", sim.name), &b.position, point)
 }
 
-fn poly_data(title: String, positions: &[sph_core::Vector3<f64>], point: Vec<Attribute>) -> Vtk {
+/// Particles as an unstructured grid of vertex cells.
+fn particle_grid(
+    title: String,
+    positions: &[sph_core::Vector3<f64>],
+    point: Vec<Attribute>,
+) -> Vtk {
     let n = positions.len();
     let points: Vec<f32> = positions
         .iter()
         .flat_map(|p| [p.x as f32, p.y as f32, p.z as f32])
         .collect();
-    let mut vertices = Vec::with_capacity(2 * n);
-    for k in 0..n as u32 {
-        vertices.extend_from_slice(&[1, k]);
+    let cells: Vec<u32> = (0..n as u32).collect();
+    grid(title, points, &cells, 1, CellType::Vertex, point)
+}
+
+/// An unstructured grid of `points` (x, y, z each) and cells of one type
+/// with `per_cell` point indices each, listed in `cells`.
+pub fn grid(
+    title: String,
+    points: Vec<f32>,
+    cells: &[u32],
+    per_cell: usize,
+    kind: CellType,
+    point: Vec<Attribute>,
+) -> Vtk {
+    let num_cells = cells.len() / per_cell;
+    let mut vertices = Vec::with_capacity(num_cells * (per_cell + 1));
+    for c in cells.chunks_exact(per_cell) {
+        vertices.push(per_cell as u32);
+        vertices.extend_from_slice(c);
     }
-    let piece = PolyDataPiece {
+    let piece = UnstructuredGridPiece {
         points: IOBuffer::from(points),
-        verts: Some(VertexNumbers::Legacy {
-            num_cells: n as u32,
-            vertices,
-        }),
+        cells: Cells {
+            cell_verts: VertexNumbers::Legacy {
+                num_cells: num_cells as u32,
+                vertices,
+            },
+            types: vec![kind; num_cells],
+        },
         data: Attributes {
             point,
             cell: Vec::new(),
         },
-        ..Default::default()
     };
     Vtk {
         version: Version::new((4, 2)),
@@ -138,6 +167,61 @@ fn poly_data(title: String, positions: &[sph_core::Vector3<f64>], point: Vec<Att
         data: DataSet::inline(piece),
         file_path: None,
     }
+}
+
+/// A legacy VTK file read back: its points, point data and cells (each a
+/// count followed by that many point indices).
+pub struct ReadBack {
+    pub points: Vec<f64>,
+    pub point_data: Vec<Attribute>,
+    pub cells: Vec<u32>,
+}
+
+impl ReadBack {
+    /// The point array `name`, if there is one.
+    pub fn array(&self, name: &str) -> Option<&IOBuffer> {
+        self.point_data.iter().find_map(|a| match a {
+            Attribute::DataArray(d) if d.name == name => Some(&d.data),
+            _ => None,
+        })
+    }
+}
+
+/// Read a binary legacy VTK file of `sph` (an unstructured grid), or
+/// PolyData of vertices or polygons; errors name `path`.
+pub fn read_legacy(path: &Path) -> Result<ReadBack, crate::error::CliError> {
+    let bad = |why: String| crate::error::CliError::input(format!("{}: {why}", path.display()));
+    let bytes =
+        std::fs::read(path).map_err(|e| crate::error::CliError::io("cannot read", path, &e))?;
+    let vtk = Vtk::parse_legacy_be(&bytes[..])
+        .map_err(|e| bad(format!("not a binary legacy VTK file: {e}")))?;
+    let (points, data, cells) = match vtk.data {
+        DataSet::UnstructuredGrid { pieces, .. } => match pieces.into_iter().next() {
+            Some(Piece::Inline(p)) => (p.points, p.data, Some(p.cells.cell_verts)),
+            _ => return Err(bad("no inline piece".into())),
+        },
+        DataSet::PolyData { pieces, .. } => match pieces.into_iter().next() {
+            Some(Piece::Inline(p)) => {
+                let cells = p.polys.or(p.verts);
+                (p.points, p.data, cells)
+            }
+            _ => return Err(bad("no inline piece".into())),
+        },
+        _ => return Err(bad("not a point or mesh data set of `sph`".into())),
+    };
+    let points: Vec<f64> = points
+        .cast_into::<f64>()
+        .ok_or_else(|| bad("points are not numbers".into()))?;
+    let cells = match cells {
+        None => Vec::new(),
+        Some(VertexNumbers::Legacy { vertices, .. }) => vertices,
+        Some(VertexNumbers::XML { .. }) => return Err(bad("cells not in legacy form".into())),
+    };
+    Ok(ReadBack {
+        points,
+        point_data: data.point,
+        cells,
+    })
 }
 
 /// Binary legacy bytes of `vtk`.
@@ -186,12 +270,12 @@ mod tests {
     }
 
     #[test]
-    fn poly_data_encodes_vertices_and_arrays() {
+    fn grid_encodes_vertices_and_arrays() {
         let pos = vec![
             sph_core::Vector3::new(0.0, 1.0, 2.0),
             sph_core::Vector3::new(3.0, 4.0, 5.0),
         ];
-        let vtk = poly_data(
+        let vtk = particle_grid(
             "test".into(),
             &pos,
             vec![Attribute::scalars("density", 1).with_data(vec![1000.0f32, 999.0])],
@@ -199,9 +283,10 @@ mod tests {
         let bytes = encode(vtk).unwrap();
         let text = String::from_utf8_lossy(&bytes);
         assert!(text.starts_with("# vtk DataFile Version 4.2\ntest\nBINARY\n"));
-        assert!(text.contains("DATASET POLYDATA"));
+        assert!(text.contains("DATASET UNSTRUCTURED_GRID"));
         assert!(text.contains("POINTS 2 float"));
-        assert!(text.contains("VERTICES 2 4"));
+        assert!(text.contains("CELLS 2 4"));
+        assert!(text.contains("CELL_TYPES 2"));
         assert!(text.contains("POINT_DATA 2"));
         assert!(text.contains("SCALARS density float 1"));
     }
@@ -212,7 +297,7 @@ mod tests {
             sph_core::Vector3::new(0.5, 1.0, 2.0),
             sph_core::Vector3::new(3.0, 4.0, 5.0),
         ];
-        let vtk = poly_data(
+        let vtk = particle_grid(
             "round trip".into(),
             &pos,
             vec![
@@ -223,19 +308,19 @@ mod tests {
         let bytes = encode(vtk).unwrap();
         let back = Vtk::parse_legacy_be(&bytes[..]).unwrap();
         match back.data {
-            DataSet::PolyData { pieces, .. } => {
-                let Some(vtkio::model::Piece::Inline(piece)) = pieces.into_iter().next() else {
+            DataSet::UnstructuredGrid { pieces, .. } => {
+                let Some(Piece::Inline(piece)) = pieces.into_iter().next() else {
                     panic!("no inline piece")
                 };
                 assert_eq!(piece.num_points(), 2);
-                assert_eq!(piece.num_verts(), 2);
+                assert_eq!(piece.cells.types, vec![CellType::Vertex; 2]);
                 assert_eq!(piece.data.point.len(), 2);
                 assert_eq!(
                     piece.points.cast_into::<f32>().unwrap(),
                     vec![0.5, 1.0, 2.0, 3.0, 4.0, 5.0]
                 );
             }
-            other => panic!("not poly data: {other:?}"),
+            other => panic!("not an unstructured grid: {other:?}"),
         }
     }
 }

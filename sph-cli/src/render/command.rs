@@ -1,7 +1,10 @@
 //! `sph render FRAMES...`: one PNG per CSV frame of `sph run --format csv`.
 
 use super::frames::{expand, is_frame_name, read_frame};
-use super::{encode_png, estimate_spacing, render, Axis, Bounds, RenderOptions, RenderParticle};
+use super::mesh::{read_surface, surface_beside};
+use super::{
+    encode_png, estimate_spacing, render_with_surface, Axis, Bounds, RenderOptions, RenderParticle,
+};
 use crate::error::CliError;
 use crate::output::{check_dir_writable_leaving_nothing, write_atomic};
 use clap::Args;
@@ -53,6 +56,12 @@ pub struct RenderArgs {
     /// Draw only the particles inside --bounds (a cut-away view, e.g. half the tank).
     #[arg(long, requires = "bounds")]
     pub cut: bool,
+
+    /// Draw the fluid as its surface mesh, shaded, instead of its particles:
+    /// `surface_NNNNN.vtk` beside each frame_NNNNN.csv (`sph run --surface`
+    /// or `sph surface`).
+    #[arg(long)]
+    pub surface: bool,
 
     /// Print nothing on success.
     #[arg(short, long)]
@@ -167,17 +176,39 @@ pub fn render_frames(args: &RenderArgs) -> Result<(), CliError> {
             check_dir_writable_leaving_nothing(dir, "output directory")?;
         }
     }
+    // Every surface is there before the first picture is drawn.
+    let surfaces: Vec<Option<PathBuf>> = frames
+        .iter()
+        .map(|f| {
+            if !args.surface {
+                return Ok(None);
+            }
+            match surface_beside(f) {
+                Some(s) if s.is_file() => Ok(Some(s)),
+                Some(s) => Err(CliError::input(format!(
+                    "--surface: no surface mesh {} beside {} (write it with `sph surface`)",
+                    s.display(),
+                    f.display()
+                ))),
+                None => Err(CliError::input(format!(
+                    "--surface: {} is not named frame_NNNNN.csv, so it has no surface_NNNNN.vtk",
+                    f.display()
+                ))),
+            }
+        })
+        .collect::<Result<_, _>>()?;
     let opts = args.options();
     let mut boundaries = BoundaryCache::default();
     let mut dirs = HashSet::new();
-    for (frame, target) in frames.iter().zip(&targets) {
+    for ((frame, target), surface) in frames.iter().zip(&targets).zip(&surfaces) {
         let mut particles = read_frame(frame)?;
+        let triangles = surface.as_deref().map(read_surface).transpose()?;
         // Spacing from the moving particles before borrowed walls join them.
         let spacing = estimate_spacing(&particles).unwrap_or(0.0);
         if opts.boundary && !particles.iter().any(|p| p.phase == Phase::Boundary) {
             particles.extend_from_slice(boundaries.for_frame(frame));
         }
-        let img = render(&particles, spacing, &opts);
+        let img = render_with_surface(&particles, spacing, &opts, triangles.as_deref());
         let bytes = encode_png(&img)?;
         if let Some(dir) = target.parent().filter(|d| !d.as_os_str().is_empty()) {
             if dirs.insert(dir.to_path_buf()) {

@@ -15,10 +15,15 @@
 //!   (saturated), boundary particles are light grey, drawn faintly (40 %
 //!   over the background) and only behind fluid and solid, so walls never
 //!   hide what is inside them.
+//! - A fluid surface mesh ([`render_with_surface`]), where given, stands in
+//!   for the fluid's splats: each triangle filled in fluid blue with flat
+//!   Lambert shading (its normal turned toward the viewer) and the same
+//!   depth darkening, through the same depth buffer as the solids.
 
 pub mod command;
 pub mod frames;
 pub mod live;
+pub mod mesh;
 
 pub use command::RenderArgs;
 
@@ -449,6 +454,17 @@ fn to_f32(c: [u8; 3]) -> [f32; 3] {
 /// between neighbouring particles, `2r`; it sets the splat size unless
 /// `opts.radius_px` does.
 pub fn render(particles: &[RenderParticle], spacing: f64, opts: &RenderOptions) -> RgbImage {
+    render_with_surface(particles, spacing, opts, None)
+}
+
+/// [`render`], with the fluid drawn as the triangles of `surface` (world
+/// coordinates, m) instead of its particles when it is given.
+pub fn render_with_surface(
+    particles: &[RenderParticle],
+    spacing: f64,
+    opts: &RenderOptions,
+    surface: Option<&[[Vector3<f64>; 3]]>,
+) -> RgbImage {
     let (width, height) = (opts.width.max(1), opts.height.max(1));
     let cut = opts.bounds.filter(|_| opts.cut);
     let drawn = |p: &&RenderParticle| {
@@ -486,7 +502,37 @@ pub fn render(particles: &[RenderParticle], spacing: f64, opts: &RenderOptions) 
     let (h, n) = (height as usize, width as usize * height as usize);
     let mut walls = Layer::new(width, height);
     let mut matter = Layer::new(width, height);
+    if let Some(triangles) = surface {
+        let fluid = to_f32(FLUID);
+        for t in triangles {
+            if cut.is_some_and(|b| !t.iter().all(|v| b.contains(v))) {
+                continue;
+            }
+            let n = (t[1] - t[0]).cross(&(t[2] - t[0]));
+            let view = Vector3::new(
+                n.dot(&camera.basis[0]),
+                n.dot(&camera.basis[1]),
+                n.dot(&camera.basis[2]),
+            );
+            let Some(view) = view.try_normalize(1e-30) else {
+                continue;
+            };
+            // Two-sided: the side facing the viewer is lit.
+            let view = if view.z < 0.0 { -view } else { view };
+            let lambert =
+                (LIGHT[0] * view.x as f32 + LIGHT[1] * view.y as f32 + LIGHT[2] * view.z as f32)
+                    .max(0.0);
+            let centre = (t[0] + t[1] + t[2]) / 3.0;
+            let depth = camera.depth_factor(camera.project(&centre).2);
+            let s = (0.45 + 0.55 * lambert) * depth;
+            let corners = t.map(|v| camera.project(&v));
+            mesh::fill_triangle(&mut matter, h, corners, fluid.map(|c| c * s));
+        }
+    }
     for p in particles.iter().filter(drawn) {
+        if surface.is_some() && p.phase == Phase::Fluid {
+            continue;
+        }
         let at = camera.project(&p.position);
         let colour = to_f32(base_colour(p));
         if p.phase == Phase::Boundary {
