@@ -135,7 +135,7 @@ pub struct SurfaceParams {
     #[arg(long, value_name = "L", default_value_t = DEFAULT_SMOOTHING_LENGTH, value_parser = positive_f64, allow_negative_numbers = true, help_heading = "Surface")]
     pub smoothing_length: f64,
 
-    /// Marching-cubes cell edge in particle radii (smaller: finer, slower).
+    /// Marching-cubes cell edge in particle radii, 0.05 to 4 (smaller: finer, slower).
     #[arg(long, value_name = "C", default_value_t = DEFAULT_CUBE_SIZE, value_parser = cube_size, allow_negative_numbers = true, help_heading = "Surface")]
     pub cube_size: f64,
 

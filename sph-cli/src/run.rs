@@ -133,6 +133,11 @@ pub fn run(args: &RunArgs) -> Result<(), CliError> {
         None => args.clone(),
     };
     let format = args.format.unwrap_or(Format::Vtk);
+    if !args.surface && args.surface_params != Default::default() {
+        return Err(CliError::input(
+            "--surface-solids, --smoothing-length, --cube-size, --iso and --mesh-format apply with --surface",
+        ));
+    }
     if args.surface && format == Format::None {
         return Err(CliError::input(
             "--surface writes a mesh beside each frame: not with --format none",

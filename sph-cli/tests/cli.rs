@@ -921,5 +921,7 @@ fn surfaces_beside_frames_and_from_frames() {
     assert_input_error(&o, "--format none");
     let o = sph(&["run", s(&scene), "--surface", "--cube-size", "0"]);
     assert_input_error(&o, "--cube-size");
+    let o = sph(&["run", s(&scene), "--iso", "0.5"]);
+    assert_input_error(&o, "apply with --surface");
     let _ = std::fs::remove_dir_all(&dir);
 }
