@@ -1,7 +1,8 @@
 //! Output of `sph run`: frames (VTK, CSV or bgeo), the ParaView series file,
-//! the surface meshes and the JSON summary. Every regular file is written to a temporary name in its
-//! directory and renamed into place, so no reader ever sees a half-written
-//! file; special files (devices, FIFOs) are written through, never replaced.
+//! the surface meshes and the JSON summary. Every regular file is written to
+//! a temporary name in its directory and renamed into place, so no reader
+//! ever sees a half-written file; special files (devices, FIFOs) are
+//! written through, never replaced.
 
 pub mod bgeo;
 pub mod csv;

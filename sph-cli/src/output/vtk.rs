@@ -8,10 +8,11 @@
 //! (0 for fluid) / `porosity` (1 for solids) where the scene has porous
 //! coupling; then `phase` (0 fluid, 1 solid) and `time` (the frame's
 //! simulated time in s, double precision, the same for every particle: a
-//! frame is dated by its own data, as the CSV frames are). The boundary particles are written once, to
-//! `boundary.vtk` (`velocity`, `phase` = 2, `id`, `volume` in m³); where
-//! the scene has kinematic bodies, also with every frame, to
-//! `boundary_NNNNN.vtk` (the frame's number; ParaView opens them as a series).
+//! frame is dated by its own data, as the CSV frames are). The boundary
+//! particles are written once, to `boundary.vtk` (`velocity`, `phase` = 2,
+//! `id`, `volume` in m³); where the scene has kinematic bodies, also with
+//! every frame, to `boundary_NNNNN.vtk` (the frame's number; ParaView opens
+//! them as a series).
 
 use sph_core::particles::Phase;
 use sph_solve::fields::{frame_fields, FrameValue};
