@@ -140,6 +140,18 @@ pub fn surface(args: &SurfaceArgs) -> Result<(), CliError> {
                 .map_or_else(|| PathBuf::from("."), Path::to_path_buf),
         }
     };
+    let mut targets = std::collections::HashMap::new();
+    for file in &files {
+        let dir = out_of(file);
+        if let Some(first) = targets.insert((dir.clone(), frame_index(file)?), file) {
+            return Err(CliError::input(format!(
+                "{} and {} would write the same meshes in {}; give them different --out directories",
+                first.display(),
+                file.display(),
+                dir.display()
+            )));
+        }
+    }
     for file in &files {
         check_dir_writable(&out_of(file), "output directory")?;
     }

@@ -915,6 +915,16 @@ fn surfaces_beside_frames_and_from_frames() {
     std::fs::copy(out.join("surface_00000.vtk"), bad.join("frame_00001.vtk")).unwrap();
     let o = sph(&["surface", s(&bad), "--radius", "0.05"]);
     assert_input_error(&o, "no `phase` point field");
+    let o = sph(&[
+        "surface",
+        s(&out),
+        s(&bad.join("frame_00000.vtk")),
+        "--radius",
+        "0.05",
+        "--out",
+        s(&again),
+    ]);
+    assert_input_error(&o, "would write the same meshes");
     let o = sph(&["surface", s(&dir.join("missing")), "--radius", "0.05"]);
     assert_input_error(&o, "missing");
     let o = sph(&["run", s(&scene), "--surface", "--format", "none"]);
