@@ -291,6 +291,21 @@ mod tests {
     }
 
     #[test]
+    fn a_particle_far_away_gets_a_mesh_of_its_own() {
+        // An ejected particle far from the rest: the sparse grid keeps the
+        // reconstruction small, and the lone particle is a small closed blob.
+        let r = 0.01;
+        let mut particles = ball(r, 3);
+        particles.push(Vector3::new(1.0e4, 0.0, 0.0));
+        let mesh = reconstruct(&particles, r as f64, &SurfaceParams::default()).unwrap();
+        let far = mesh.vertices.iter().filter(|v| v.x > 1.0e3).count();
+        assert!(
+            far > 0 && far < mesh.vertices.len() / 2,
+            "{far} far vertices"
+        );
+    }
+
+    #[test]
     fn no_particles_no_triangles() {
         let mesh = reconstruct(&[], 0.01, &SurfaceParams::default()).unwrap();
         assert!(mesh.triangles.is_empty());
