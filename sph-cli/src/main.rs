@@ -4,7 +4,6 @@
 
 mod bench;
 mod cli;
-mod error;
 mod font;
 mod measure;
 mod output;
@@ -12,12 +11,12 @@ mod progress;
 mod render;
 mod resume;
 mod run;
-mod scenes;
 mod sweep;
 mod validate;
 
 use clap::Parser;
 use cli::{Cli, Command, RunArgs, DEFAULT_SCENE};
+use sph_cli::{error, scenes};
 use std::process::ExitCode;
 
 fn main() -> ExitCode {

@@ -331,7 +331,7 @@ pub fn run(args: &RunArgs) -> Result<(), CliError> {
     }
     if let Some(path) = &summary_path {
         let summary = Summary::collect(&sim, &info);
-        if let Err(e) = summary.write(path) {
+        if let Err(e) = crate::output::summary::write(&summary, path) {
             // The run's own failure is the more important message.
             match failure {
                 Some(f) => {
