@@ -101,7 +101,7 @@ impl Simulation {
     }
 
     fn field<'py>(slf: &Bound<'py, Self>, field: Field) -> PyResult<Option<Bound<'py, PyAny>>> {
-        let mut this = slf.borrow_mut();
+        let mut this = slf.try_borrow_mut()?;
         let slot = this.exports.slot(field);
         let Some(buffer) = field.buffer(&this.solver) else {
             return Ok(None);

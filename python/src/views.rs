@@ -29,7 +29,7 @@ pub struct Exports {
 }
 
 impl Exports {
-    /// The slot of `field` for a view fetched now.
+    /// The slot of `field` for a view fetched at the present state.
     pub fn slot(&mut self, field: Field) -> Arc<Slot> {
         let weak = &mut self.slots[field.index()];
         match weak.upgrade() {

@@ -11,6 +11,7 @@ import gc
 import json
 import os
 import subprocess
+import threading
 
 import numpy as np
 import pytest
@@ -118,14 +119,14 @@ def test_a_view_keeps_its_state_while_the_simulation_steps_on():
     np.testing.assert_array_equal(held_ids, ids_before)
     # ...and a fresh fetch shows the state after the steps: particle for
     # particle (matched by id), the fluid has moved.
-    now = sim.positions
-    assert not np.shares_memory(now, held)
-    by_id_now = np.empty_like(now)
-    by_id_now[sim.ids] = now
+    after = sim.positions
+    assert not np.shares_memory(after, held)
+    by_id_after = np.empty_like(after)
+    by_id_after[sim.ids] = after
     by_id_before = np.empty_like(before)
     by_id_before[ids_before] = before
     fluid = ids_before[: sim.n_fluid]
-    assert np.linalg.norm(by_id_now[fluid] - by_id_before[fluid], axis=1).max() > 1e-6
+    assert np.linalg.norm(by_id_after[fluid] - by_id_before[fluid], axis=1).max() > 1e-6
 
 
 def test_a_view_keeps_its_simulation_alive():
@@ -264,3 +265,25 @@ def test_bad_options_raise_scene_errors():
     with pytest.raises(porous_sph.SceneError, match="one of until"):
         sim.run(until=1.0, steps=3)
     assert sim.steps == 0
+
+
+def test_a_simulation_is_not_read_while_it_steps():
+    sim = capillary()
+    running = threading.Event()
+    errors = []
+
+    def reader():
+        running.wait()
+        while running.is_set() and not errors:
+            try:
+                sim.positions
+            except RuntimeError as e:
+                errors.append(str(e))
+
+    thread = threading.Thread(target=reader)
+    thread.start()
+    running.set()
+    sim.run(steps=40)
+    running.clear()
+    thread.join()
+    assert errors and "borrowed" in errors[0], errors
