@@ -12,7 +12,7 @@ use sph_cli::error::CliError;
 use sph_cli::scenes;
 use sph_cli::summary::{RunInfo, Summary};
 use sph_core::scene::SceneOverrides;
-use sph_core::world::{SolveMode, TimeStepControl};
+use sph_core::world::SolveMode;
 use sph_solve::{Simulation as Solver, SimulationOptions, StepError};
 use std::ffi::CString;
 use std::time::{Duration, Instant};
@@ -56,23 +56,6 @@ fn parse_mode(mode: &str) -> PyResult<SolveMode> {
         other => Err(SceneError::new_err(format!(
             "mode {other:?}: not one of coupled, split, ren2021"
         ))),
-    }
-}
-
-/// The scene's time step control, refused as `sph run` refuses it.
-fn check_time_step(control: &TimeStepControl) -> Result<(), CliError> {
-    let ok = match *control {
-        TimeStepControl::Fixed(dt) => dt.is_finite() && dt > 0.0,
-        TimeStepControl::Cfl {
-            factor, min, max, ..
-        } => [factor, min, max].iter().all(|v| v.is_finite() && *v > 0.0) && min <= max,
-    };
-    if ok {
-        Ok(())
-    } else {
-        Err(CliError::input(format!(
-            "the scene's time step control {control:?} is not usable"
-        )))
     }
 }
 
@@ -146,7 +129,7 @@ impl Simulation {
         let pool = threads::pool(threads)?;
         let resolved = scenes::resolve(scene).map_err(to_py)?;
         let loaded = scenes::load(&resolved, &overrides).map_err(to_py)?;
-        check_time_step(&loaded.world.settings.time_step).map_err(to_py)?;
+        scenes::check_time_step(&loaded.world.settings.time_step).map_err(to_py)?;
         for w in &loaded.warnings {
             let message = CString::new(w.replace('\0', " ")).expect("no NUL left");
             PyErr::warn(

@@ -11,7 +11,7 @@ use crate::render::live::PngFrames;
 use crate::resume::{self, Interrupt, OutputState, RunRecord};
 use crate::scenes;
 use sph_core::scene::{LoadedScene, SceneOverrides};
-use sph_core::world::{SolveMode, TimeStepControl};
+use sph_core::world::SolveMode;
 use sph_solve::{PhaseKind, Simulation, SimulationOptions, StepError};
 use std::fmt::Write as _;
 use std::io::Write as _;
@@ -60,23 +60,6 @@ pub fn on_pool<R: Send>(work: impl FnOnce() -> R + Send) -> R {
 pub fn print_warnings(warnings: &[String]) {
     for w in warnings {
         eprintln!("warning: {w}");
-    }
-}
-
-/// Check the time step control of a loaded scene before running it.
-pub fn check_time_step(control: &TimeStepControl) -> Result<(), CliError> {
-    let ok = match *control {
-        TimeStepControl::Fixed(dt) => dt.is_finite() && dt > 0.0,
-        TimeStepControl::Cfl {
-            factor, min, max, ..
-        } => [factor, min, max].iter().all(|v| v.is_finite() && *v > 0.0) && min <= max,
-    };
-    if ok {
-        Ok(())
-    } else {
-        Err(CliError::input(format!(
-            "the scene's time step control {control:?} is not usable"
-        )))
     }
 }
 
@@ -161,7 +144,7 @@ pub fn run(args: &RunArgs) -> Result<(), CliError> {
         warnings,
         description,
     } = scenes::load(&scene, &overrides)?;
-    check_time_step(&world.settings.time_step)?;
+    scenes::check_time_step(&world.settings.time_step)?;
 
     let end = match (args.steps, args.until) {
         (Some(n), _) => End::Steps(n),

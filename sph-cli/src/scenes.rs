@@ -9,6 +9,7 @@
 
 use crate::error::CliError;
 use sph_core::scene::{load_scene_file, LoadedScene, SceneOverrides};
+use sph_core::world::TimeStepControl;
 use std::io::Write;
 use std::path::{Component, Path, PathBuf};
 
@@ -222,6 +223,23 @@ pub fn list() -> Result<(), CliError> {
         }
     }
     Ok(())
+}
+
+/// Check the time step control of a loaded scene before running it.
+pub fn check_time_step(control: &TimeStepControl) -> Result<(), CliError> {
+    let ok = match *control {
+        TimeStepControl::Fixed(dt) => dt.is_finite() && dt > 0.0,
+        TimeStepControl::Cfl {
+            factor, min, max, ..
+        } => [factor, min, max].iter().all(|v| v.is_finite() && *v > 0.0) && min <= max,
+    };
+    if ok {
+        Ok(())
+    } else {
+        Err(CliError::input(format!(
+            "the scene's time step control {control:?} is not usable"
+        )))
+    }
 }
 
 #[cfg(test)]
