@@ -111,6 +111,15 @@ pub fn gather<T: Copy>(values: &[T], order: &[u32]) -> Vec<T> {
     order.iter().map(|&i| values[i as usize]).collect()
 }
 
+/// `values[k] = values[order[k]]` in the array's own allocation (the
+/// permuted copy is transient), so that arrays that live through the run
+/// keep their place in memory and a reorder leaves no freed holes between
+/// them.
+pub fn permute_in_place<T: Copy>(values: &mut [T], order: &[u32]) {
+    let permuted = gather(values, order);
+    values.copy_from_slice(&permuted);
+}
+
 /// Boundary particles (Akinci et al. 2012): position, velocity, volume;
 /// and per body its prescribed motion, if any.
 #[derive(Clone, Debug, Default, PartialEq)]
@@ -215,5 +224,23 @@ impl ParticleSystem {
 
     pub fn has_fixed(&self) -> bool {
         self.dynamic.fixed.iter().any(|&f| f)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The permuted values are the gathered ones, written into the array's
+    /// own allocation.
+    #[test]
+    fn a_permutation_in_place_keeps_the_allocation() {
+        let original: Vec<u64> = (0..1000).map(|k| k * k).collect();
+        let order: Vec<u32> = (0..1000u32).map(|k| (k * 7 + 3) % 1000).collect();
+        let mut values = original.clone();
+        let place = values.as_ptr();
+        permute_in_place(&mut values, &order);
+        assert_eq!(values, gather(&original, &order));
+        assert_eq!(values.as_ptr(), place);
     }
 }

@@ -10,7 +10,7 @@
 use crate::precond::SymmetricBlock;
 use crate::simulation::Simulation;
 use sph_core::nalgebra::{Quaternion, UnitQuaternion};
-use sph_core::particles::{gather, Phase};
+use sph_core::particles::{permute_in_place, Phase};
 use sph_core::Vector3;
 
 /// Which particles a field has one row for.
@@ -238,7 +238,7 @@ impl<T: Element> Access for Typed<T> {
     fn permute(&self, sim: &mut Simulation, order: &[u32]) {
         if let Some(values) = (self.get_mut)(sim) {
             if !values.is_empty() {
-                *values = gather(values, order);
+                permute_in_place(values, order);
             }
         }
     }
