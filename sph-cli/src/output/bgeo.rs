@@ -7,9 +7,9 @@
 //! `time` (the frame's simulated time in s). Positions are Houdini's `P`.
 //! Values are 32-bit, the format's only width.
 
+use super::columns::{frame_columns, ColumnValues};
 use super::vtk::phase_id;
 use sph_core::particles::Phase;
-use sph_solve::fields::{frame_fields, FrameValue};
 use sph_solve::Simulation;
 use splashsurf_lib::io::bgeo_format::{
     write_bgeo_file, AttribDefinition, AttributeStorage, BgeoAttributeType, BgeoFile, BgeoHeader,
@@ -105,41 +105,15 @@ impl Points {
 
 /// The dynamic particles of `sim` (fluid, then solid) as bgeo bytes.
 pub fn frame_bytes(sim: &Simulation) -> Result<Vec<u8>, String> {
-    let ps = &sim.particles;
-    let n = ps.dynamic.len();
-    let mut points = Points::new(&ps.dynamic.position);
-    for (field, c) in frame_fields() {
-        if c.optional && field.is_empty(sim) {
-            continue;
-        }
-        // A value of another phase's field is `fill`, as in the VTK frames.
-        let own = |k: usize| c.phase.is_none_or(|p| p == ps.phase(k));
-        match c.value {
-            FrameValue::Points => {}
-            FrameValue::Vector(v) => points.vector(
-                c.name,
-                (0..n)
-                    .flat_map(|k| {
-                        let x = v(sim, k);
-                        [x.x as f32, x.y as f32, x.z as f32]
-                    })
-                    .collect(),
-            ),
-            FrameValue::Int(v) => points.int(
-                c.name,
-                (0..n)
-                    .map(|k| if own(k) { v(sim, k) } else { c.fill as i64 } as i32)
-                    .collect(),
-            ),
-            FrameValue::Scalar(v) => points.float(
-                c.name,
-                (0..n)
-                    .map(|k| if own(k) { v(sim, k) } else { c.fill } as f32)
-                    .collect(),
-            ),
+    let n = sim.particles.dynamic.len();
+    let mut points = Points::new(&sim.particles.dynamic.position);
+    for column in frame_columns(sim) {
+        match column.values {
+            ColumnValues::Vectors(v) => points.vector(column.name, v),
+            ColumnValues::Ints(v) => points.int(column.name, v),
+            ColumnValues::Floats(v) => points.float(column.name, v),
         }
     }
-    points.int("phase", (0..n).map(|k| phase_id(ps.phase(k))).collect());
     points.float("time", vec![sim.time as f32; n]);
     points.encode()
 }

@@ -5,6 +5,7 @@
 //! written through, never replaced.
 
 pub mod bgeo;
+pub mod columns;
 pub mod csv;
 pub mod summary;
 pub mod surface;

@@ -14,8 +14,8 @@
 //! every frame, to `boundary_NNNNN.vtk` (the frame's number; ParaView opens
 //! them as a series).
 
+use super::columns::{frame_columns, ColumnValues};
 use sph_core::particles::Phase;
-use sph_solve::fields::{frame_fields, FrameValue};
 use sph_solve::Simulation;
 use std::fmt::Write as _;
 use std::path::Path;
@@ -46,49 +46,16 @@ pub fn phase_id(phase: Phase) -> i32 {
 /// The dynamic particles of `sim` as one data set: the registry's
 /// frame fields (`sph_solve::fields`) as point data, then `phase`, `time`.
 pub fn frame_dataset(sim: &Simulation) -> Vtk {
-    let ps = &sim.particles;
-    let set = &ps.dynamic;
+    let set = &sim.particles.dynamic;
     let n = set.len();
-    let mut point = Vec::new();
-    for (field, c) in frame_fields() {
-        if c.optional && field.is_empty(sim) {
-            continue;
-        }
-        // A value of another phase's field is `fill`.
-        let own = |k: usize| c.phase.is_none_or(|p| p == ps.phase(k));
-        match c.value {
-            FrameValue::Points => {}
-            FrameValue::Vector(v) => {
-                let data: Vec<f32> = (0..n)
-                    .flat_map(|k| {
-                        let x = v(sim, k);
-                        [x.x as f32, x.y as f32, x.z as f32]
-                    })
-                    .collect();
-                point.push(Attribute::vectors(c.name).with_data(data));
-            }
-            FrameValue::Int(v) => {
-                let data: Vec<i32> = (0..n)
-                    .map(|k| {
-                        if own(k) {
-                            v(sim, k) as i32
-                        } else {
-                            c.fill as i32
-                        }
-                    })
-                    .collect();
-                point.push(Attribute::scalars(c.name, 1).with_data(data));
-            }
-            FrameValue::Scalar(v) => {
-                let data: Vec<f32> = (0..n)
-                    .map(|k| if own(k) { v(sim, k) } else { c.fill } as f32)
-                    .collect();
-                point.push(Attribute::scalars(c.name, 1).with_data(data));
-            }
-        }
-    }
-    let phase: Vec<i32> = (0..n).map(|k| phase_id(ps.phase(k))).collect();
-    point.push(Attribute::scalars("phase", 1).with_data(phase));
+    let mut point: Vec<Attribute> = frame_columns(sim)
+        .into_iter()
+        .map(|column| match column.values {
+            ColumnValues::Vectors(v) => Attribute::vectors(column.name).with_data(v),
+            ColumnValues::Ints(v) => Attribute::scalars(column.name, 1).with_data(v),
+            ColumnValues::Floats(v) => Attribute::scalars(column.name, 1).with_data(v),
+        })
+        .collect();
     point.push(Attribute::scalars("time", 1).with_data(vec![sim.time; n]));
     particle_grid(
         format!("{} t = {:.6} s", sim.name, sim.time),
