@@ -315,6 +315,36 @@ impl CoefficientScale for AnisoScale {
     }
 }
 
+/// The isotropic scalar alone: `K = iso·I`, in single precision (4 bytes
+/// per pair), read alike by the product, the diagonal and the entries (see
+/// [`AnisoScale`]).
+#[derive(Clone, Copy, Debug, PartialEq, Default)]
+pub struct IsoScale(pub f32);
+
+impl IsoScale {
+    /// From a double-precision scalar (rounded to nearest).
+    #[inline]
+    pub fn new(iso: f64) -> Self {
+        Self(iso as f32)
+    }
+}
+
+impl CoefficientScale for IsoScale {
+    #[inline]
+    fn coefficient(&self, x: Vector3<f64>) -> PairCoefficient {
+        PairCoefficient {
+            iso: f64::from(self.0),
+            aniso: 0.0,
+            x,
+        }
+    }
+
+    #[inline]
+    fn apply(&self, _: &Vector3<f64>, w: &Vector3<f64>) -> Vector3<f64> {
+        w * f64::from(self.0)
+    }
+}
+
 /// Rows of a pair coupling: row `i` (a particle of the row set) feels
 /// `f_i = Σ_j K_ij (v_j - v_i)` from each column particle `j` in its list.
 ///

@@ -48,6 +48,37 @@ pub struct FluidParams {
     pub viscosity: f64,
     /// Kinematic viscosity against boundaries in m²/s (0: free slip).
     pub boundary_viscosity: f64,
+    /// The discrete operator both viscosities are applied with.
+    pub viscosity_operator: ViscosityOperator,
+}
+
+/// The discrete viscosity operator of a fluid (docs/model.md §3). Both are
+/// exact for the continuum; on particles they differ in what they conserve
+/// and in how sharply they see a shear between lattice planes.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum ViscosityOperator {
+    /// Weiler et al. 2018: pair forces along `x_ij`, so angular momentum
+    /// is conserved; a shear between the planes of the sampling lattice
+    /// sees only 0.69 of `ν`, because the operator weighs each pair by the
+    /// fourth moment of the neighbour set, which a cubic lattice within
+    /// two spacings holds unevenly.
+    #[default]
+    Weiler2018,
+    /// Morris et al. 1997: the SPH Laplacian of each velocity component,
+    /// which weighs a pair by the second moment of the neighbour set alone
+    /// and so sees 0.98 of `ν` on the lattice in every direction; its pair
+    /// forces lie along `v_ij`, so angular momentum is not conserved.
+    Morris1997,
+}
+
+impl ViscosityOperator {
+    /// The scene key's value.
+    pub fn name(self) -> &'static str {
+        match self {
+            ViscosityOperator::Weiler2018 => "weiler2018",
+            ViscosityOperator::Morris1997 => "morris1997",
+        }
+    }
 }
 
 /// Parameters of a porous elastic solid material (docs/model.md §3, §6).
@@ -114,7 +145,7 @@ impl Material {
             density0,
             kind: MaterialKind::Fluid(FluidParams {
                 viscosity,
-                boundary_viscosity: 0.0,
+                ..FluidParams::default()
             }),
         }
     }

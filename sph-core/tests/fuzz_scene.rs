@@ -96,6 +96,7 @@ const KEYS: &[&str] = &[
     "viscosity",
     "dynamicViscosity",
     "boundaryViscosity",
+    "viscosityOperator",
     "porosity",
     "youngsModulus",
     "poissonsRatio",

@@ -3,7 +3,7 @@
 //! between particles of the same material and with boundaries, applied after
 //! the non-pressure solve as `v ← v + Δt f(v) / m`. It damps the solids.
 
-use crate::viscosity::viscous_forces;
+use crate::viscosity::{viscous_forces, Weiler2018};
 use rayon::prelude::*;
 use sph_core::context::StepContext;
 use sph_core::material::{Material, Materials};
@@ -40,7 +40,8 @@ impl ExplicitViscosity {
         let set = &ctx.particles.dynamic;
         let rows = ctx.particles.solid_range();
         let first = rows.start;
-        let mut change = viscous_forces(ctx, rows, &self.nu, &self.nu_b, &set.velocity);
+        let mut change =
+            viscous_forces::<Weiler2018>(ctx, rows, &self.nu, &self.nu_b, &set.velocity);
         let dt = ctx.dt;
         change.par_iter_mut().enumerate().for_each(|(k, dv)| {
             let i = first + k;

@@ -1,5 +1,5 @@
 //! Fluid physics: densities with porous volume factors (docs/model.md §2), the
-//! implicit viscosity block of Weiler et al. 2018 (§3) and the porosity-aware
+//! implicit viscosity blocks of Weiler et al. 2018 and Morris et al. 1997 (§3) and the porosity-aware
 //! IISPH pressure solver (§4); both read a fluid particle's free fraction
 //! `α` where the particles have one (the ren2021 mode, docs/ren2021.md).
 //!
@@ -18,5 +18,5 @@ pub use pressure::{PressureReport, PressureScratch, PressureSettings};
 pub use pressure_pairs::{PairData, PressurePairs};
 pub use viscosity::{
     needs_viscosity, viscosity_blocks, viscous_blocks, viscous_forces, BoundaryViscosityBlock,
-    ViscosityBlock,
+    Morris1997, ViscosityBlock, ViscousForm, Weiler2018,
 };

@@ -1,40 +1,173 @@
-//! Viscosity in the kernel form of Weiler et al. 2018 (docs/model.md §3), as
-//! blocks of the non-pressure system.
+//! Viscosity in two kernel forms (docs/model.md §3), as blocks of the
+//! non-pressure system: Weiler et al. 2018 (the paper's, [`Weiler2018`]) and
+//! Morris et al. 1997 ([`Morris1997`]).
 //!
-//! Particles `i`, `j` of the same material:
-//! `f_i = (m_i/ρ_i) Σ_j d μ (m_j/ρ_j) ((v_i - v_j)·x_ij) / (|x_ij|² + 0.01h²) ∇W_ij`,
-//! `d = 10`, `μ = ν ρ⁰`. With `m/ρ = V⁰/ρ̂` the pair coefficient is
-//! `K_ij = d μ (V⁰/ρ̂_i)(V⁰/ρ̂_j) w_ij x_ij x_ijᵀ` (`CubicKernel::viscous_weight`),
-//! symmetric in `i, j`, so the block is symmetric and conserves momentum.
-//! Against boundaries the same form with `V_b`: the `v_i` part in `A`, the
-//! boundary velocity in `b`.
+//! Particles `i`, `j` of the same material, `μ = ν ρ⁰`, `m/ρ = V⁰/ρ̂`:
+//! - Weiler 2018: `f_i = (m_i/ρ_i) Σ_j d μ (m_j/ρ_j) ((v_i - v_j)·x_ij) / (|x_ij|² + 0.01h²) ∇W_ij`,
+//!   `d = 10`, so `K_ij = d μ (V⁰/ρ̂_i)(V⁰/ρ̂_j) w_ij x_ij x_ijᵀ`
+//!   (`CubicKernel::viscous_weight`);
+//! - Morris 1997: `f_i = (m_i/ρ_i) Σ_j 2 μ (m_j/ρ_j) (x_ij·∇W_ij) / (|x_ij|² + 0.01h²) (v_i - v_j)`,
+//!   so `K_ij = 2 μ (V⁰/ρ̂_i)(V⁰/ρ̂_j) w_ij |x_ij|² I`.
+//!
+//! Both are symmetric in `i, j`, so the blocks are symmetric and conserve
+//! momentum. Against boundaries the same forms with `V_b`: the `v_i` part
+//! in `A`, the boundary velocity in `b`.
 //!
 //! The same two blocks serve the implicit fluid viscosity (fluid rows, the
-//! material's `viscosity`) and the explicit `Standard viscosity` of solids
-//! (solid rows, see [`crate::explicit_viscosity`]).
+//! material's `viscosity` and `viscosityOperator`) and the explicit
+//! `Standard viscosity` of solids (solid rows, Weiler 2018, see
+//! [`crate::explicit_viscosity`]).
 
 use rayon::prelude::*;
 use sph_core::block::{
-    add_streamed_product, AnisoScale, Block, BlockEntry, MemStack, PairCoefficient, PairRows,
+    add_streamed_product, AnisoScale, Block, BlockEntry, CoefficientScale, IsoScale, MemStack,
+    PairCoefficient, PairRows,
 };
 use sph_core::context::StepContext;
+use sph_core::kernel::CubicKernel;
+use sph_core::material::ViscosityOperator;
 use sph_core::{Matrix3, Vector3};
+use std::marker::PhantomData;
 use std::ops::Range;
 
 /// `d` of the Weiler et al. 2018 form in 3D.
 pub const VISCOSITY_DIMENSION_FACTOR: f64 = 10.0;
 
-/// Viscosity between dynamic particles of the same material.
-pub struct ViscosityBlock {
-    /// `K_ij = aniso x xᵀ`: the form has no isotropic part.
-    rows: PairRows<AnisoScale>,
+/// A discrete viscosity operator: the pair coefficient `K_ij` of
+/// `f_i = Σ_j K_ij (v_j - v_i)` (module doc), as `s g(x)` with
+/// `s = FACTOR μ (V⁰/ρ̂_i) V_j` and `g` the form's kernel weight.
+pub trait ViscousForm: Send + Sync + 'static {
+    /// What a stored pair keeps of `K_ij`.
+    type Scale: CoefficientScale;
+    /// The form's constant factor.
+    const FACTOR: f64;
+    /// `K_ij` at `x = x_i - x_j` for the pair's `s`.
+    fn coefficient(kernel: &CubicKernel, s: f64, x: Vector3<f64>) -> PairCoefficient;
+    /// `K_ij` as a stored pair keeps it.
+    fn stored(kernel: &CubicKernel, s: f64, x: &Vector3<f64>) -> Self::Scale;
+    /// The factor on the wall term of fluid particle `i` (whose viscous
+    /// neighbours are the `rows` of its material): 1, the wall particles'
+    /// own velocity, unless the form extrapolates it.
+    fn wall_factor(_ctx: &StepContext, _rows: &Range<usize>, _i: usize) -> f64 {
+        1.0
+    }
 }
 
-impl ViscosityBlock {
+/// Weiler et al. 2018: `K_ij = s w_ij x_ij x_ijᵀ`, `s = d μ V_i V_j`.
+pub struct Weiler2018;
+
+impl ViscousForm for Weiler2018 {
+    type Scale = AnisoScale;
+    const FACTOR: f64 = VISCOSITY_DIMENSION_FACTOR;
+
+    #[inline]
+    fn coefficient(kernel: &CubicKernel, s: f64, x: Vector3<f64>) -> PairCoefficient {
+        PairCoefficient {
+            iso: 0.0,
+            aniso: s * kernel.viscous_weight(&x),
+            x,
+        }
+    }
+
+    #[inline]
+    fn stored(kernel: &CubicKernel, s: f64, x: &Vector3<f64>) -> AnisoScale {
+        AnisoScale::new(s * kernel.viscous_weight(x))
+    }
+}
+
+/// Morris et al. 1997: `K_ij = s w_ij |x_ij|² I`, `s = 2 μ V_i V_j`
+/// (`-(x·∇W)/(|x|² + 0.01h²) = w |x|²`).
+pub struct Morris1997;
+
+impl ViscousForm for Morris1997 {
+    type Scale = IsoScale;
+    const FACTOR: f64 = 2.0;
+
+    #[inline]
+    fn coefficient(kernel: &CubicKernel, s: f64, x: Vector3<f64>) -> PairCoefficient {
+        PairCoefficient {
+            iso: s * kernel.viscous_weight(&x) * x.norm_squared(),
+            aniso: 0.0,
+            x,
+        }
+    }
+
+    #[inline]
+    fn stored(kernel: &CubicKernel, s: f64, x: &Vector3<f64>) -> IsoScale {
+        IsoScale::new(s * kernel.viscous_weight(x) * x.norm_squared())
+    }
+
+    fn wall_factor(ctx: &StepContext, rows: &Range<usize>, i: usize) -> f64 {
+        no_slip_wall_factor(ctx, rows, i)
+    }
+}
+
+/// Morris et al. 1997's no-slip wall on a wall sampled by one layer of
+/// particles on its surface (docs/model.md §3, "No-slip wall"): the factor
+/// `c_i` on the wall term `Σ_b K_ib (v_b - v_i)` for which a shear that
+/// vanishes on the wall, `u = γ n·(x - x_w)`, feels no viscous force at
+/// `i`: `c_i = Σ_j g_ij V_j n·x_ji / Σ_b g_ib V_b n·x_ib`, `g = w |x|²`
+/// the form's pair weight, `n = -Σ_b V_b ∇W_ib / |·|` the wall's normal
+/// into the fluid. It is the wall particles' velocity extrapolated through
+/// the wall, `v_b' = v_b - (c_i - 1)(v_i - v_b)`, as Morris et al. extrapolate
+/// the fluid's velocity to their boundary particles, so that the velocity
+/// vanishes on the wall at any resolution and any distance the fluid
+/// keeps from it. 1 (the wall particles' own velocity) where the
+/// particle has no wall neighbour or no viscous neighbour towards the fluid.
+fn no_slip_wall_factor(ctx: &StepContext, rows: &Range<usize>, i: usize) -> f64 {
+    let set = &ctx.particles.dynamic;
+    let boundary = &ctx.particles.boundary;
+    let xi = set.position[i];
+    let walls = ctx.neighborhoods.boundary.row(i);
+    let gradient: Vector3<f64> = walls
+        .iter()
+        .map(|&b| {
+            boundary.volume[b as usize] * ctx.kernel.grad(&(xi - boundary.position[b as usize]))
+        })
+        .sum();
+    let length = gradient.norm();
+    if length == 0.0 {
+        return 1.0;
+    }
+    let n = -gradient / length;
+    let weight = |x: &Vector3<f64>| ctx.kernel.viscous_weight(x) * x.norm_squared();
+    let wall: f64 = walls
+        .iter()
+        .map(|&b| {
+            let x = xi - boundary.position[b as usize];
+            boundary.volume[b as usize] * weight(&x) * n.dot(&x)
+        })
+        .sum();
+    let material = set.material[i];
+    let fluid: f64 = ctx
+        .neighborhoods
+        .dynamic
+        .row(i)
+        .iter()
+        .map(|&j| j as usize)
+        .filter(|&j| rows.contains(&j) && set.material[j] == material)
+        .map(|j| {
+            let x = xi - set.position[j];
+            ctx.volume0 / ctx.density_hat[j] * weight(&x) * -n.dot(&x)
+        })
+        .sum();
+    if wall > 0.0 && fluid > 0.0 {
+        fluid / wall
+    } else {
+        1.0
+    }
+}
+
+/// Viscosity between dynamic particles of the same material, in form `F`.
+pub struct ViscosityBlock<F: ViscousForm = Weiler2018> {
+    rows: PairRows<F::Scale>,
+}
+
+impl<F: ViscousForm> ViscosityBlock<F> {
     /// Pairs among the dynamic particles `rows` of the same material, with
     /// kinematic viscosity `nu[material]` (pairs with `ν = 0` are dropped).
     pub fn new(ctx: &StepContext, rows: Range<usize>, nu: &[f64]) -> Self {
-        let viscous = ViscousPairs::new(ctx, rows.clone(), nu);
+        let viscous = ViscousPairs::<F>::new(ctx, rows.clone(), nu);
         // Columns are dynamic indices (the list's), so they start at 0; only
         // those up to the rows' end can be kept, and only their positions
         // are copied.
@@ -53,7 +186,7 @@ impl ViscosityBlock {
 /// The pair coefficients `K_ij` of one step among the dynamic particles
 /// `rows` (docs/model.md §3): the one place both the stored block and the
 /// streamed explicit force take them from.
-struct ViscousPairs<'a> {
+struct ViscousPairs<'a, F: ViscousForm> {
     ctx: &'a StepContext<'a>,
     rows: Range<usize>,
     /// `μ = ν ρ⁰` per material.
@@ -61,15 +194,17 @@ struct ViscousPairs<'a> {
     /// `V⁰/ρ̂` per dynamic particle up to the rows' end, once per particle
     /// instead of twice per pair (a division is most of a pair's cost here).
     volume: Vec<f64>,
+    form: PhantomData<F>,
 }
 
-impl<'a> ViscousPairs<'a> {
+impl<'a, F: ViscousForm> ViscousPairs<'a, F> {
     fn new(ctx: &'a StepContext<'a>, rows: Range<usize>, nu: &[f64]) -> Self {
         Self {
             mu: dynamic_viscosities(ctx, nu),
             volume: particle_volumes(ctx.volume0, &ctx.density_hat[..rows.end]),
             ctx,
             rows,
+            form: PhantomData,
         }
     }
 
@@ -80,13 +215,12 @@ impl<'a> ViscousPairs<'a> {
         self.rows.contains(&j) && material[i] == material[j] && self.mu[material[i] as usize] > 0.0
     }
 
-    /// `K_ij = d μ (V⁰/ρ̂_i)(V⁰/ρ̂_j) w_ij x xᵀ` for a pair `i`, `j`
-    /// ([`Self::sees`]) at `x = x_i - x_j`.
+    /// `K_ij` for a pair `i`, `j` ([`Self::sees`]) at `x = x_i - x_j`.
     #[inline]
-    fn scale(&self, i: usize, j: usize, x: &Vector3<f64>) -> AnisoScale {
+    fn scale(&self, i: usize, j: usize, x: &Vector3<f64>) -> F::Scale {
         let mu = self.mu[self.ctx.particles.dynamic.material[i] as usize];
-        let scale = VISCOSITY_DIMENSION_FACTOR * mu * self.volume[i] * self.volume[j];
-        AnisoScale::new(scale * self.ctx.kernel.viscous_weight(x))
+        let s = F::FACTOR * mu * self.volume[i] * self.volume[j];
+        F::stored(&self.ctx.kernel, s, x)
     }
 }
 
@@ -99,7 +233,7 @@ fn dynamic_viscosities(ctx: &StepContext, nu: &[f64]) -> Vec<f64> {
         .collect()
 }
 
-impl Block for ViscosityBlock {
+impl<F: ViscousForm> Block for ViscosityBlock<F> {
     fn name(&self) -> &'static str {
         "viscosity"
     }
@@ -123,7 +257,7 @@ fn particle_volumes(volume0: f64, density_hat: &[f64]) -> Vec<f64> {
 }
 
 /// Viscosity against boundaries: `f_i = -D_i v_i + Σ_b K_ib v_b` with
-/// `D_i = Σ_b K_ib`, `K_ib = d μ_b (V⁰/ρ̂_i) V_b w_ib x_ib x_ibᵀ`.
+/// `D_i = Σ_b K_ib`, `K_ib` the form's coefficient with `μ_b` and `V_b`.
 pub struct BoundaryViscosityBlock {
     first: usize,
     /// `D_i` per row.
@@ -133,9 +267,10 @@ pub struct BoundaryViscosityBlock {
 }
 
 impl BoundaryViscosityBlock {
-    /// For the dynamic particles `rows`, with kinematic boundary viscosity `nu_b[material]`.
-    pub fn new(ctx: &StepContext, rows: Range<usize>, nu_b: &[f64]) -> Self {
-        let boundary = BoundaryViscousPairs::new(ctx, nu_b);
+    /// For the dynamic particles `rows`, with kinematic boundary viscosity
+    /// `nu_b[material]`, in form `F`.
+    pub fn new<F: ViscousForm>(ctx: &StepContext, rows: Range<usize>, nu_b: &[f64]) -> Self {
+        let boundary = BoundaryViscousPairs::<F>::new(ctx, rows.clone(), nu_b);
         let first = rows.start;
         let (diagonal, rhs) = rows
             .into_par_iter()
@@ -159,23 +294,29 @@ impl BoundaryViscosityBlock {
 
 /// The boundary pair coefficients `K_ib` of one step: the one place both
 /// the stored block and the streamed explicit force take them from.
-struct BoundaryViscousPairs<'a> {
+struct BoundaryViscousPairs<'a, F: ViscousForm> {
     ctx: &'a StepContext<'a>,
+    /// The rows: the particles whose viscous neighbours they are.
+    rows: Range<usize>,
     /// `μ_b = ν_b ρ⁰` per material.
     mu_b: Vec<f64>,
+    form: PhantomData<F>,
 }
 
-impl<'a> BoundaryViscousPairs<'a> {
-    fn new(ctx: &'a StepContext<'a>, nu_b: &[f64]) -> Self {
+impl<'a, F: ViscousForm> BoundaryViscousPairs<'a, F> {
+    fn new(ctx: &'a StepContext<'a>, rows: Range<usize>, nu_b: &[f64]) -> Self {
         Self {
             mu_b: dynamic_viscosities(ctx, nu_b),
             ctx,
+            rows,
+            form: PhantomData,
         }
     }
 
     /// `visit(K_ib, v_b)` for every boundary neighbour `b` of dynamic
-    /// particle `i`, `K_ib = d μ_b (V⁰/ρ̂_i) V_b w_ib x_ib x_ibᵀ`; nothing
-    /// where the material has no boundary viscosity.
+    /// particle `i`, `K_ib` the form's with `s = FACTOR μ_b c_i (V⁰/ρ̂_i) V_b`,
+    /// `c_i` its wall factor; nothing where the material has no boundary
+    /// viscosity.
     #[inline]
     fn for_each(&self, i: usize, mut visit: impl FnMut(PairCoefficient, &Vector3<f64>)) {
         let StepContext {
@@ -192,17 +333,12 @@ impl<'a> BoundaryViscousPairs<'a> {
         if mu <= 0.0 {
             return;
         }
-        let volume_i = volume0 / density_hat[i];
+        let volume_i = volume0 / density_hat[i] * F::wall_factor(self.ctx, &self.rows, i);
         for &b in neighborhoods.boundary.row(i) {
             let b = b as usize;
             let x = set.position[i] - boundary.position[b];
-            let scale = VISCOSITY_DIMENSION_FACTOR * mu * volume_i * boundary.volume[b];
-            let k = PairCoefficient {
-                iso: 0.0,
-                aniso: scale * kernel.viscous_weight(&x),
-                x,
-            };
-            visit(k, &boundary.velocity[b]);
+            let s = F::FACTOR * mu * volume_i * boundary.volume[b];
+            visit(F::coefficient(&kernel, s, x), &boundary.velocity[b]);
         }
     }
 }
@@ -257,27 +393,47 @@ pub fn needs_viscosity(ctx: &StepContext) -> bool {
         })
 }
 
-/// The viscosity blocks the fluid needs: none when no fluid material is viscous.
+/// The viscosity blocks the fluid needs: none when no fluid material is
+/// viscous; per operator the blocks of the materials that use it (pairs
+/// join particles of one material only).
 pub fn viscosity_blocks(ctx: &StepContext) -> Vec<Box<dyn Block>> {
-    let StepContext {
-        particles,
-        materials,
-        ..
-    } = *ctx;
-    let nu: Vec<f64> = materials
-        .iter()
-        .map(|m| m.fluid_params().map_or(0.0, |f| f.viscosity))
-        .collect();
-    let nu_b: Vec<f64> = materials
-        .iter()
-        .map(|m| m.fluid_params().map_or(0.0, |f| f.boundary_viscosity))
-        .collect();
-    viscous_blocks(ctx, particles.fluid_range(), &nu, &nu_b)
+    let rows = ctx.particles.fluid_range();
+    let mut blocks =
+        viscosity_blocks_of::<Weiler2018>(ctx, rows.clone(), ViscosityOperator::Weiler2018);
+    blocks.extend(viscosity_blocks_of::<Morris1997>(
+        ctx,
+        rows,
+        ViscosityOperator::Morris1997,
+    ));
+    blocks
 }
 
-/// Blocks for `rows` with per-material kinematic viscosities `nu` (among the
-/// rows) and `nu_b` (against boundaries); a zero viscosity builds nothing.
-pub fn viscous_blocks(
+/// The fluid's viscosity blocks in form `F` for the materials whose
+/// `viscosityOperator` is `operator`.
+fn viscosity_blocks_of<F: ViscousForm>(
+    ctx: &StepContext,
+    rows: Range<usize>,
+    operator: ViscosityOperator,
+) -> Vec<Box<dyn Block>> {
+    let table = |value: fn(&sph_core::material::FluidParams) -> f64| -> Vec<f64> {
+        ctx.materials
+            .iter()
+            .map(|m| {
+                m.fluid_params()
+                    .filter(|f| f.viscosity_operator == operator)
+                    .map_or(0.0, value)
+            })
+            .collect()
+    };
+    let nu = table(|f| f.viscosity);
+    let nu_b = table(|f| f.boundary_viscosity);
+    viscous_blocks::<F>(ctx, rows, &nu, &nu_b)
+}
+
+/// Blocks in form `F` for `rows` with per-material kinematic viscosities
+/// `nu` (among the rows) and `nu_b` (against boundaries); a zero viscosity
+/// builds nothing.
+pub fn viscous_blocks<F: ViscousForm>(
     ctx: &StepContext,
     rows: Range<usize>,
     nu: &[f64],
@@ -294,10 +450,10 @@ pub fn viscous_blocks(
             .any(|&m| table[m as usize] > 0.0)
     };
     if used(nu) {
-        blocks.push(Box::new(ViscosityBlock::new(ctx, rows.clone(), nu)));
+        blocks.push(Box::new(ViscosityBlock::<F>::new(ctx, rows.clone(), nu)));
     }
     if !ctx.particles.boundary.is_empty() && used(nu_b) {
-        blocks.push(Box::new(BoundaryViscosityBlock::new(ctx, rows, nu_b)));
+        blocks.push(Box::new(BoundaryViscosityBlock::new::<F>(ctx, rows, nu_b)));
     }
     blocks
 }
@@ -307,7 +463,7 @@ pub fn viscous_blocks(
 /// coefficient computed as it is used and none stored: for a force applied
 /// once per step (the explicit solid viscosity), where blocks would hold
 /// their pairs only for one product. The same coefficients as the blocks'.
-pub fn viscous_forces(
+pub fn viscous_forces<F: ViscousForm>(
     ctx: &StepContext,
     rows: Range<usize>,
     nu: &[f64],
@@ -321,7 +477,7 @@ pub fn viscous_forces(
     let set = &ctx.particles.dynamic;
     let used = |table: &[f64]| table.iter().any(|&nu| nu > 0.0);
     if used(nu) {
-        let viscous = ViscousPairs::new(ctx, rows.clone(), nu);
+        let viscous = ViscousPairs::<F>::new(ctx, rows.clone(), nu);
         add_streamed_product(
             rows.clone(),
             &ctx.neighborhoods.dynamic,
@@ -333,7 +489,7 @@ pub fn viscous_forces(
         );
     }
     if !ctx.particles.boundary.is_empty() && used(nu_b) {
-        let boundary = BoundaryViscousPairs::new(ctx, nu_b);
+        let boundary = BoundaryViscousPairs::<F>::new(ctx, rows.clone(), nu_b);
         force.par_iter_mut().enumerate().for_each(|(k, f)| {
             let i = rows.start + k;
             boundary.for_each(i, |coefficient, v_b| *f += coefficient.apply(&(v_b - v[i])));

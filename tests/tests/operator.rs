@@ -7,13 +7,15 @@ use rand::{Rng, SeedableRng};
 use sph_core::block::{Block, MemBuffer, MemStack};
 use sph_core::context::StepContext;
 use sph_core::kernel::CubicKernel;
-use sph_core::material::{Material, Materials};
+use sph_core::material::{Material, MaterialKind, Materials, ViscosityOperator};
 use sph_core::neighborhoods::Neighborhoods;
 use sph_core::neighbors::{BruteForce, NeighborSearch};
 use sph_core::particles::{BoundarySet, ParticleSet, ParticleSystem};
 use sph_core::world::Settings;
 use sph_core::{Matrix3, Vector3};
-use sph_fluid::{densities, viscosity_blocks, viscous_forces, DensityParams};
+use sph_fluid::{
+    densities, viscosity_blocks, viscous_forces, DensityParams, Morris1997, ViscousForm, Weiler2018,
+};
 use sph_solve::assemble::{assemble, asymmetry, direct_solve, multiply};
 use sph_solve::cg::{norm, solve_change, solve_change_with, solve_scratch, CgEngine, CgSettings};
 use sph_solve::precond::{ForceDiagonal, SymmetricBlock};
@@ -21,12 +23,21 @@ use sph_solve::{PreconditionerKind, SystemOperator};
 
 const R: f64 = 0.02;
 
+const OPERATORS: [ViscosityOperator; 2] =
+    [ViscosityOperator::Weiler2018, ViscosityOperator::Morris1997];
+
 /// A jittered lattice of fluid with random velocities, plus a boundary floor.
-fn blob(seed: u64, n: usize, boundary_viscosity: f64) -> (ParticleSystem, Materials) {
+fn blob(
+    seed: u64,
+    n: usize,
+    boundary_viscosity: f64,
+    operator: ViscosityOperator,
+) -> (ParticleSystem, Materials) {
     let mut rng = StdRng::seed_from_u64(seed);
     let mut fluid_material = Material::fluid("water", 1000.0, 0.05);
-    if let sph_core::material::MaterialKind::Fluid(f) = &mut fluid_material.kind {
+    if let MaterialKind::Fluid(f) = &mut fluid_material.kind {
         f.boundary_viscosity = boundary_viscosity;
+        f.viscosity_operator = operator;
     }
     let materials = Materials::new(vec![fluid_material]);
     let mut fluid = ParticleSet::default();
@@ -77,7 +88,16 @@ struct Fixture {
 }
 
 fn fixture(seed: u64, n: usize, boundary_viscosity: f64) -> Fixture {
-    let (particles, materials) = blob(seed, n, boundary_viscosity);
+    fixture_of(seed, n, boundary_viscosity, ViscosityOperator::Weiler2018)
+}
+
+fn fixture_of(
+    seed: u64,
+    n: usize,
+    boundary_viscosity: f64,
+    operator: ViscosityOperator,
+) -> Fixture {
+    let (particles, materials) = blob(seed, n, boundary_viscosity, operator);
     let kernel = CubicKernel::for_particle_radius(R);
     let mut search = BruteForce::default();
     let mut boundary_search = BruteForce::default();
@@ -143,18 +163,20 @@ fn random_vectors(seed: u64, n: usize) -> Vec<Vector3<f64>> {
 
 #[test]
 fn matrix_free_product_equals_assembled_matrix() {
-    let f = fixture(1, 5, 0.1);
-    let blocks = f.blocks();
-    assert_eq!(blocks.len(), 2, "viscosity and boundary viscosity");
-    let op = SystemOperator::new(&blocks, &f.particles.dynamic.mass, 1e-3, None);
-    let matrix = assemble(&op);
-    let x = random_vectors(2, f.particles.n_dynamic());
-    let mut free = vec![Vector3::zeros(); x.len()];
-    op.apply_slots(&x, &mut free);
-    let assembled = multiply(&matrix, &x);
-    let scale = norm(&free);
-    for (a, b) in free.iter().zip(&assembled) {
-        assert!((a - b).norm() <= 1e-12 * scale, "{a} vs {b}");
+    for operator in OPERATORS {
+        let f = fixture_of(1, 5, 0.1, operator);
+        let blocks = f.blocks();
+        assert_eq!(blocks.len(), 2, "viscosity and boundary viscosity");
+        let op = SystemOperator::new(&blocks, &f.particles.dynamic.mass, 1e-3, None);
+        let matrix = assemble(&op);
+        let x = random_vectors(2, f.particles.n_dynamic());
+        let mut free = vec![Vector3::zeros(); x.len()];
+        op.apply_slots(&x, &mut free);
+        let assembled = multiply(&matrix, &x);
+        let scale = norm(&free);
+        for (a, b) in free.iter().zip(&assembled) {
+            assert!((a - b).norm() <= 1e-12 * scale, "{operator:?}: {a} vs {b}");
+        }
     }
 }
 
@@ -164,8 +186,13 @@ fn matrix_free_product_equals_assembled_matrix() {
 /// per pair instead of as `-D_i v_i + Σ_b K_ib v_b`, to rounding.
 #[test]
 fn streamed_viscous_forces_equal_the_stored_blocks() {
+    streamed_forces_equal_stored::<Weiler2018>(ViscosityOperator::Weiler2018);
+    streamed_forces_equal_stored::<Morris1997>(ViscosityOperator::Morris1997);
+}
+
+fn streamed_forces_equal_stored<F: ViscousForm>(operator: ViscosityOperator) {
     for boundary_viscosity in [0.0, 0.1] {
-        let f = fixture(5, 5, boundary_viscosity);
+        let f = fixture_of(5, 5, boundary_viscosity, operator);
         let blocks = f.blocks();
         let v = &f.particles.dynamic.velocity;
         let mut stored = vec![Vector3::zeros(); v.len()];
@@ -181,7 +208,7 @@ fn streamed_viscous_forces_equal_the_stored_blocks() {
             .map(|m| m.fluid_params().map_or(0.0, |p| p.viscosity))
             .collect();
         let nu_b = vec![boundary_viscosity; nu.len()];
-        let streamed = viscous_forces(&ctx, rows.clone(), &nu, &nu_b, v);
+        let streamed = viscous_forces::<F>(&ctx, rows.clone(), &nu, &nu_b, v);
         assert_eq!(streamed.len(), rows.len());
         let scale = norm(&stored);
         assert!(scale > 0.0);
@@ -197,7 +224,13 @@ fn streamed_viscous_forces_equal_the_stored_blocks() {
 
 #[test]
 fn operator_is_symmetric_positive_definite() {
-    let f = fixture(3, 4, 0.1);
+    for operator in OPERATORS {
+        operator_of_is_symmetric_positive_definite(operator);
+    }
+}
+
+fn operator_of_is_symmetric_positive_definite(operator: ViscosityOperator) {
+    let f = fixture_of(3, 4, 0.1, operator);
     let blocks = f.blocks();
     // A large Δt makes the force part dominate the mass part.
     let op = SystemOperator::new(&blocks, &f.particles.dynamic.mass, 1.0, None);
@@ -218,7 +251,13 @@ fn operator_is_symmetric_positive_definite() {
 
 #[test]
 fn viscosity_conserves_momentum_and_damps() {
-    let f = fixture(4, 5, 0.0);
+    for operator in OPERATORS {
+        viscosity_of_conserves_momentum_and_damps(operator);
+    }
+}
+
+fn viscosity_of_conserves_momentum_and_damps(operator: ViscosityOperator) {
+    let f = fixture_of(4, 5, 0.0, operator);
     let blocks = f.blocks();
     assert_eq!(blocks.len(), 1);
     let v = &f.particles.dynamic.velocity;
@@ -228,7 +267,8 @@ fn viscosity_conserves_momentum_and_damps() {
     let magnitude: f64 = force.iter().map(|x| x.norm()).sum();
     assert!(magnitude > 0.0);
     assert!(total.norm() <= 1e-12 * magnitude, "Σ f = {total}");
-    // Angular momentum too: the pair force is along x_ij.
+    // Angular momentum too where the pair force is along x_ij (Weiler
+    // 2018); Morris 1997's lies along v_ij and does not conserve it.
     let torque: Vector3<f64> = f
         .particles
         .dynamic
@@ -237,7 +277,12 @@ fn viscosity_conserves_momentum_and_damps() {
         .zip(&force)
         .map(|(x, f)| x.cross(f))
         .sum();
-    assert!(torque.norm() <= 1e-10 * magnitude, "Σ x × f = {torque}");
+    match operator {
+        ViscosityOperator::Weiler2018 => {
+            assert!(torque.norm() <= 1e-10 * magnitude, "Σ x × f = {torque}")
+        }
+        ViscosityOperator::Morris1997 => assert!(torque.norm() > 1e-6 * magnitude),
+    }
     // Viscosity dissipates: vᵀ A v ≤ 0.
     let power: f64 = v.iter().zip(&force).map(|(a, b)| a.dot(b)).sum();
     assert!(power < 0.0);
@@ -410,4 +455,156 @@ fn preconditioner_blocks_from_another_operator_still_reach_the_direct_solution()
     )
     .expect("SPD");
     assert_eq!(diagonal.blocks(), &stored(&small_op.force_diagonal())[..]);
+}
+
+/// On the sampling lattice the two operators see a shear between lattice
+/// planes differently (docs/model.md §3): for `v = (0, x²/2, 0)`, whose
+/// Laplacian is `(0, 1, 0)`, Morris 1997 weighs pairs by the neighbour
+/// set's second moment and returns 0.98 of it (the `0.01 h²` regulariser's
+/// share is the rest), Weiler 2018 by the fourth moment, which the lattice
+/// holds unevenly, and returns 0.69 of it.
+#[test]
+fn lattice_shear_is_seen_fully_by_morris_and_at_0_69_by_weiler() {
+    let n = 7;
+    let centre = (n / 2) as f64 * 2.0 * R;
+    for (operator, low, high) in [
+        (ViscosityOperator::Weiler2018, 0.67, 0.71),
+        (ViscosityOperator::Morris1997, 0.97, 1.0),
+    ] {
+        let (_, materials) = blob(0, 1, 0.0, operator);
+        let mut fluid = ParticleSet::default();
+        let mass = 1000.0 * (2.0 * R).powi(3);
+        for i in 0..n {
+            for j in 0..n {
+                for k in 0..n {
+                    let p = Vector3::new(i as f64, j as f64, k as f64) * 2.0 * R;
+                    fluid.push(0, 0, p, mass);
+                    let last = fluid.velocity.len() - 1;
+                    fluid.velocity[last] = Vector3::new(0.0, 0.5 * (p.x - centre).powi(2), 0.0);
+                }
+            }
+        }
+        let particles = ParticleSystem::new(fluid, ParticleSet::default(), BoundarySet::default());
+        let kernel = CubicKernel::for_particle_radius(R);
+        let mut search = BruteForce::default();
+        let neighborhoods = Neighborhoods::find(&particles, kernel.h(), &mut search, None);
+        let density_hat = densities(
+            &particles,
+            &neighborhoods,
+            &DensityParams::new(kernel, R, &materials),
+        );
+        let f = Fixture {
+            particles,
+            materials,
+            neighborhoods,
+            density_hat,
+            kernel,
+            settings: Settings::default(),
+        };
+        let blocks = f.blocks();
+        let v = &f.particles.dynamic.velocity;
+        let mut force = vec![Vector3::zeros(); v.len()];
+        blocks[0].add_product(v, &mut force);
+        let middle = (n / 2) * n * n + (n / 2) * n + n / 2;
+        let nu = f.materials.get(0).fluid_params().unwrap().viscosity;
+        // f_i = m_i ν ∇²v_i.
+        let seen = force[middle] / (mass * nu);
+        assert!(
+            (low..high).contains(&seen.y),
+            "{operator:?}: ∇²v_y seen as {}",
+            seen.y
+        );
+        assert!(seen.x.abs() < 1e-9 && seen.z.abs() < 1e-9, "{seen}");
+    }
+}
+
+/// Morris 1997's no-slip wall (docs/model.md §3): next to a flat wall of
+/// one particle layer, a shear `u_x = y` that vanishes on the wall feels
+/// no viscous force, however far the fluid rests from the wall; with the
+/// wall particles' own velocity (Weiler 2018's wall term) it feels the
+/// friction of a wall at another place.
+#[test]
+fn morris_wall_holds_a_shear_that_vanishes_on_the_wall() {
+    let spacing = 2.0 * R;
+    let mut weiler = Vec::new();
+    for gap in [2.0 * R, 2.5 * R] {
+        let mut seen = Vec::new();
+        for operator in OPERATORS {
+            let (_, materials) = blob(0, 1, 0.05, operator);
+            let mut fluid = ParticleSet::default();
+            let mass = 1000.0 * spacing.powi(3);
+            for i in 0..7 {
+                for j in 0..4 {
+                    for k in 0..7 {
+                        let p = Vector3::new(
+                            i as f64 * spacing,
+                            gap + j as f64 * spacing,
+                            k as f64 * spacing,
+                        );
+                        fluid.push(0, 0, p, mass);
+                        let last = fluid.velocity.len() - 1;
+                        fluid.velocity[last] = Vector3::new(p.y, 0.0, 0.0);
+                    }
+                }
+            }
+            let mut boundary = BoundarySet::default();
+            for i in -3..10 {
+                for k in -3..10 {
+                    boundary.position.push(Vector3::new(
+                        i as f64 * spacing,
+                        0.0,
+                        k as f64 * spacing,
+                    ));
+                    boundary.velocity.push(Vector3::zeros());
+                    boundary.body.push(0);
+                }
+            }
+            let kernel = CubicKernel::for_particle_radius(R);
+            boundary.volume = sph_core::boundary::boundary_volumes(
+                &boundary.position,
+                &kernel,
+                &mut BruteForce::default(),
+            );
+            let particles = ParticleSystem::new(fluid, ParticleSet::default(), boundary);
+            let mut search = BruteForce::default();
+            let mut boundary_search = BruteForce::default();
+            boundary_search.build(&particles.boundary.position, kernel.h());
+            let neighborhoods =
+                Neighborhoods::find(&particles, kernel.h(), &mut search, Some(&boundary_search));
+            let density_hat = densities(
+                &particles,
+                &neighborhoods,
+                &DensityParams::new(kernel, R, &materials),
+            );
+            let f = Fixture {
+                particles,
+                materials,
+                neighborhoods,
+                density_hat,
+                kernel,
+                settings: Settings::default(),
+            };
+            let blocks = f.blocks();
+            assert_eq!(blocks.len(), 2);
+            let v = &f.particles.dynamic.velocity;
+            let (mut pairs, mut wall) = (
+                vec![Vector3::zeros(); v.len()],
+                vec![Vector3::zeros(); v.len()],
+            );
+            blocks[0].add_product(v, &mut pairs);
+            blocks[1].add_product(v, &mut wall);
+            blocks[1].add_rhs(&mut wall);
+            // The middle particle of the layer next to the wall.
+            let middle = 3 * 28 + 3;
+            assert!(pairs[middle].x > 0.0, "the shear drags the layer along");
+            seen.push((pairs[middle].x + wall[middle].x) / pairs[middle].x);
+        }
+        // Morris: the wall balances the fluid's drag at every gap.
+        assert!(seen[1].abs() < 1e-6, "gap {gap}: Morris leaves {seen:?}");
+        weiler.push(seen[0]);
+    }
+    // Weiler's wall term, with the wall particles' own velocity, balances
+    // it at one gap only: its no-slip plane moves with the fluid's rest
+    // distance from the wall.
+    assert!((weiler[0] - weiler[1]).abs() > 0.05, "{weiler:?}");
 }

@@ -7,6 +7,7 @@ use super::error::{quoted, SceneError, SceneErrorKind};
 use super::json::{Notes, Obj};
 use crate::material::{
     Aabb, ExplicitViscosity, FluidParams, Material, MaterialKind, Materials, SolidParams,
+    ViscosityOperator,
 };
 
 type Result<T> = std::result::Result<T, SceneError>;
@@ -23,6 +24,7 @@ const FLUID_KEYS: &[&str] = &[
     "viscosity",
     "dynamicViscosity",
     "boundaryViscosity",
+    "viscosityOperator",
 ];
 const SOLID_KEYS: &[&str] = &[
     "isFluid",
@@ -149,7 +151,8 @@ fn note_other_kind(p: &Obj, own: &[&str], other: &[&str], what: &str, notes: &mu
 }
 
 /// Fluid: kinematic `viscosity` or dynamic `dynamicViscosity` (ν = μ/ρ⁰,
-/// docs/model.md §3, §6), optional `boundaryViscosity` (kinematic).
+/// docs/model.md §3, §6), optional `boundaryViscosity` (kinematic) and the
+/// `viscosityOperator` both are applied with.
 fn fluid_params(p: &Obj, density0: f64, notes: &mut Notes) -> Result<FluidParams> {
     note_other_kind(p, FLUID_KEYS, SOLID_KEYS, "solid materials", notes);
     let kinematic = p.num("viscosity")?;
@@ -196,9 +199,22 @@ fn fluid_params(p: &Obj, density0: f64, notes: &mut Notes) -> Result<FluidParams
         boundary_viscosity,
         "must not be negative",
     )?;
+    let viscosity_operator = match p.string("viscosityOperator")? {
+        None => ViscosityOperator::default(),
+        Some("weiler2018") => ViscosityOperator::Weiler2018,
+        Some("morris1997") => ViscosityOperator::Morris1997,
+        Some(other) => {
+            return Err(SceneError::invalid(
+                &p.key_path("viscosityOperator"),
+                quoted(other),
+                "must be \"weiler2018\" or \"morris1997\"",
+            ))
+        }
+    };
     Ok(FluidParams {
         viscosity,
         boundary_viscosity,
+        viscosity_operator,
     })
 }
 

@@ -505,7 +505,8 @@ fn invalid_solver_parameters() {
 #[test]
 fn dynamic_viscosity_and_project_keys() {
     let mut v = small();
-    v["Materials"][0]["PIISPH"] = json!({ "dynamicViscosity": 20.0, "boundaryViscosity": 0.5 });
+    v["Materials"][0]["PIISPH"] = json!({ "dynamicViscosity": 20.0, "boundaryViscosity": 0.5,
+        "viscosityOperator": "morris1997" });
     v["Configuration"]["PIISPH"]["mode"] = json!("split");
     v["Configuration"]["PIISPH"]["cgTolerance"] = json!(1e-6);
     v["Configuration"]["PIISPH"]["cgMaxIterations"] = json!(50);
@@ -524,6 +525,10 @@ fn dynamic_viscosity_and_project_keys() {
         .expect("fluid");
     assert!((f.viscosity - 0.02).abs() < 1e-15);
     assert_eq!(f.boundary_viscosity, 0.5);
+    assert_eq!(
+        f.viscosity_operator,
+        crate::material::ViscosityOperator::Morris1997
+    );
     assert_eq!(s.world.settings.mode, SolveMode::Split);
     assert_eq!(s.world.settings.cg_tolerance, 1e-6);
     assert_eq!(s.world.settings.cg_max_iterations, 50);

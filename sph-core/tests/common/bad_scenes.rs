@@ -492,6 +492,18 @@ pub fn cases() -> Vec<Case> {
             "1e100",
         ),
         mutate(
+            "viscosity_operator_unknown",
+            |v| v["Materials"][0]["PIISPH"]["viscosityOperator"] = json!("xsph"),
+            "Materials[0].PIISPH.viscosityOperator",
+            "= \"xsph\"",
+        ),
+        mutate(
+            "viscosity_operator_number",
+            |v| v["Materials"][0]["PIISPH"]["viscosityOperator"] = json!(7),
+            "Materials[0].PIISPH.viscosityOperator",
+            "= 7:",
+        ),
+        mutate(
             "density_1e300",
             |v| v["Materials"][0]["density0"] = json!(1e300),
             "Materials[0].density0",

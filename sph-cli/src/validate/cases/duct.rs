@@ -15,6 +15,7 @@ use super::super::{CaseContext, CaseOutcome, Check, Plot, Series, Tolerance};
 use super::shear_wave;
 use crate::error::CliError;
 use serde_json::json;
+use sph_core::material::ViscosityOperator;
 
 const NU: f64 = 0.05;
 const G: f64 = 9.81;
@@ -37,19 +38,33 @@ pub fn exact_speed(x: f64, z: f64) -> f64 {
     16.0 * G * B * B / (NU * pi.powi(3)) * sum
 }
 
-pub fn run(ctx: &CaseContext) -> Result<CaseOutcome, CliError> {
-    let r = ctx.resolution.radius(0.005, 0.0025);
-    let (bottom, height) = (0.6, 0.3);
+/// One developed duct flow: the mean and centreline speeds over the exact
+/// ones, the profile across the middle at the end, and the bulk's
+/// viscosity (the shear wave at the same r and operator).
+struct Flow {
+    ratio: f64,
+    centre_ratio: f64,
+    profile: Vec<(f64, f64)>,
+    nu_eff: f64,
+    particles: usize,
+    samples: usize,
+}
+
+/// Developed after ~10 diffusion times of the slowest mode, (2b/π)²/ν = 0.02 s.
+const WINDOW: (f64, f64) = (0.2, 0.3);
+
+fn flow(r: f64, operator: ViscosityOperator) -> Result<Flow, CliError> {
+    let (bottom, height) = (0.6, HEIGHT);
     let scene = json!({
         "Configuration": configuration(r, 5e-4, 0.05),
         "Materials": [{ "id": "water", "density0": 1000.0,
-            "PIISPH": { "viscosity": NU, "boundaryViscosity": NU } }],
+            "PIISPH": { "viscosity": NU, "boundaryViscosity": NU,
+                        "viscosityOperator": operator.name() } }],
         "RigidBodies": [container([-B, 0.0, -B], [B, 1.0, B])],
         "FluidBlocks": [block("water", [-B, bottom, -B], [B, bottom + height, B])]
     });
     let mut sim = simulation(world("duct", &scene)?);
-    // Developed after ~10 diffusion times of the slowest mode, (2b/π)²/ν = 0.02 s.
-    let (from, to) = (0.2, 0.3);
+    let (from, to) = WINDOW;
     let (mut measured, mut exact) = (0.0, 0.0);
     let mut centre = (0.0, 0.0);
     let mut samples = 0usize;
@@ -82,71 +97,97 @@ pub fn run(ctx: &CaseContext) -> Result<CaseOutcome, CliError> {
         }
         samples += 1;
     })?;
-    let ratio = measured / exact;
-    let centre_ratio = centre.0 / centre.1;
-    // The exact speed scales as 1/ν: at the viscosity the bulk acts with
-    // (the shear wave at the same r), what is left is the wall's error.
-    let bulk = shear_wave::decay(r, NU)?;
-    let wall_ratio = ratio * bulk.nu_eff / NU;
-    let checks = vec![
-        Check::new(
-            "mean speed / exact mean speed",
-            ratio,
+    Ok(Flow {
+        ratio: measured / exact,
+        centre_ratio: centre.0 / centre.1,
+        profile,
+        nu_eff: shear_wave::decay(r, NU, operator)?.nu_eff,
+        particles: sim.particles.n_fluid,
+        samples,
+    })
+}
+
+/// The column's height in m.
+const HEIGHT: f64 = 0.3;
+
+pub fn run(ctx: &CaseContext) -> Result<CaseOutcome, CliError> {
+    let r = ctx.resolution.radius(0.005, 0.0025);
+    let aim = || Tolerance::Relative(ctx.resolution.pick(0.10, 0.05));
+    let mut checks = Vec::new();
+    let mut flows = Vec::new();
+    for operator in [ViscosityOperator::Weiler2018, ViscosityOperator::Morris1997] {
+        let flow = flow(r, operator)?;
+        let (name, label) = match operator {
+            ViscosityOperator::Weiler2018 => ("Weiler 2018 (the default operator)", "Weiler 2018"),
+            ViscosityOperator::Morris1997 => ("Morris 1997", "Morris 1997"),
+        };
+        // The exact speed scales as 1/ν: at the viscosity the bulk acts
+        // with, what is left is the wall's error.
+        let wall_ratio = flow.ratio * flow.nu_eff / NU;
+        checks.push(Check::new(
+            format!("mean speed / exact mean speed, {name}"),
+            flow.ratio,
             1.0,
-            Tolerance::Relative(ctx.resolution.pick(0.10, 0.05)),
+            aim(),
             "",
-        ),
-        Check::new(
-            "centreline speed / exact",
-            centre_ratio,
+        ));
+        checks.push(Check::new(
+            format!("centreline speed / exact, {name}"),
+            flow.centre_ratio,
             1.0,
-            Tolerance::Relative(ctx.resolution.pick(0.10, 0.05)),
+            aim(),
             "",
-        ),
-        Check::new(
-            "mean speed / exact at the bulk's viscosity ν_eff",
+        ));
+        checks.push(Check::new(
+            format!("mean speed / exact at the bulk's viscosity ν_eff, {name}"),
             wall_ratio,
             1.0,
-            Tolerance::Relative(ctx.resolution.pick(0.10, 0.05)),
+            aim(),
             "",
-        ),
-    ];
+        ));
+        flows.push((name, label, flow));
+    }
     let curve: Vec<(f64, f64)> = (0..=100)
         .map(|k| {
             let x = -B + 2.0 * B * k as f64 / 100.0;
             (x, exact_speed(x, 0.0))
         })
         .collect();
+    let (from, to) = WINDOW;
+    let mut series: Vec<Series> = flows
+        .iter()
+        .map(|(_, label, f)| Series::points(*label, f.profile.clone()))
+        .collect();
+    series.push(Series::line("exact (White Eq. 3-48)", curve));
+    // The particles within r of the plane z = 0.
     let plots = vec![Plot {
         title: format!(
-            "Square duct, profile across the middle at {to} s, r = {:.2} mm",
+            "Square duct, profile across the middle (|z| < r) at {to} s, r = {:.2} mm",
             r * 1e3
         ),
         x_label: "x (m)".into(),
         y_label: "speed down the duct (m/s)".into(),
-        series: vec![
-            Series::points("particles within r of z = 0", profile),
-            Series::line("exact (White Eq. 3-48)", curve),
-        ],
+        series,
     }];
-    let notes = vec![
-        format!(
-            "{} particles (r = {:.2} mm): a {height} m column of water (ν = {NU} m²/s, \
-             boundaryViscosity = ν) in a {} m wide square duct, Δt 0.5 ms",
-            sim.particles.n_fluid,
-            r * 1e3,
-            2.0 * B
-        ),
-        format!(
-            "the bulk acts with ν_eff = {:.4} ν (the shear wave at the same r): \
-             the exact speed scales as 1/ν, so the last row is the wall's share",
-            bulk.nu_eff / NU
-        ),
-        format!(
-            "speeds summed over the middle third of the column in {samples} steps \
-             between {from} and {to} s, against the exact solution at the same positions"
-        ),
-    ];
+    let mut notes = vec![format!(
+        "{} particles (r = {:.2} mm): a {HEIGHT} m column of water (ν = {NU} m²/s, \
+         boundaryViscosity = ν) in a {} m wide square duct, Δt 0.5 ms",
+        flows[0].2.particles,
+        r * 1e3,
+        2.0 * B
+    )];
+    for (name, _, f) in &flows {
+        notes.push(format!(
+            "{name}: the bulk acts with ν_eff = {:.4} ν (the shear wave at the same r); \
+             the exact speed scales as 1/ν, so the row at ν_eff is the wall's share",
+            f.nu_eff / NU
+        ));
+    }
+    notes.push(format!(
+        "speeds summed over the middle third of the column in {} steps \
+         between {from} and {to} s, against the exact solution at the same positions",
+        flows[0].2.samples
+    ));
     Ok(CaseOutcome {
         checks,
         plots,

@@ -17,6 +17,7 @@ use crate::error::CliError;
 use nalgebra::Vector3;
 use serde_json::json;
 use sph_core::kernel::CubicKernel;
+use sph_core::material::ViscosityOperator;
 use sph_solve::Simulation;
 
 const NU: f64 = 0.01;
@@ -33,13 +34,17 @@ const H: f64 = 3.0 * L;
 const U: f64 = 0.01;
 const DT: f64 = 1e-3;
 
-/// What the viscosity operator (docs/model.md §3, `d = 2 (3 + 2) = 10`)
-/// gives for this wave on the particles' sampling lattice, over its exact
-/// `-ν k²`: the kernel sum at a particle with every neighbour on the cubic
-/// lattice of spacing 2r, computed here by brute force over the lattice.
-/// Below 1 because the kernel's support holds two spacings: the shear
-/// reaches a particle through few neighbours off its own lattice plane.
-pub fn lattice_factor(r: f64) -> f64 {
+/// What the viscosity operator (docs/model.md §3) gives for this wave on
+/// the particles' sampling lattice, over its exact `-ν k²`: the kernel sum
+/// at a particle with every neighbour on the cubic lattice of spacing 2r,
+/// computed here by brute force over the lattice. Weiler 2018
+/// (`d = 2 (3 + 2) = 10`, the pair term along `x_ij`) is below 1 because
+/// the kernel's support holds two spacings: it weighs a pair by the
+/// neighbour set's fourth moment, and the shear reaches a particle through
+/// few neighbours off its own lattice plane. Morris 1997 (the pair term
+/// along `v_ij`) weighs it by the second moment, which the lattice holds
+/// as the continuum does.
+pub fn lattice_factor(r: f64, operator: ViscosityOperator) -> f64 {
     let (h, s) = (4.0 * r, 2.0 * r);
     let kernel = CubicKernel::new(h);
     let k = wavenumber();
@@ -57,8 +62,13 @@ pub fn lattice_factor(r: f64) -> f64 {
     let laplacian: f64 = sites()
         .map(|x_ij| {
             let u_ij = (k * x0).cos() - (k * (x0 - x_ij.x)).cos();
-            let dot = u_ij * x_ij.y / (x_ij.norm_squared() + 0.01 * h * h);
-            10.0 * volume / (density * density) * dot * kernel.grad(&x_ij).y
+            let regularised = x_ij.norm_squared() + 0.01 * h * h;
+            let grad = kernel.grad(&x_ij);
+            let term = match operator {
+                ViscosityOperator::Weiler2018 => 10.0 * u_ij * x_ij.y / regularised * grad.y,
+                ViscosityOperator::Morris1997 => 2.0 * u_ij * x_ij.dot(&grad) / regularised,
+            };
+            volume / (density * density) * term
         })
         .sum();
     laplacian / (-k * k * (k * x0).cos())
@@ -97,14 +107,16 @@ pub struct Decay {
     pub particles: usize,
 }
 
-/// The shear wave's decay at particle radius `r` (m) and viscosity `nu` (m²/s).
-pub fn decay(r: f64, nu: f64) -> Result<Decay, CliError> {
+/// The shear wave's decay at particle radius `r` (m) and viscosity `nu`
+/// (m²/s) with the viscosity operator `operator`.
+pub fn decay(r: f64, nu: f64, operator: ViscosityOperator) -> Result<Decay, CliError> {
     let h = 4.0 * r;
     let mut configuration = configuration(r, DT, 0.01);
     configuration["gravitation"] = json!([0.0, 0.0, 0.0]);
     let scene = json!({
         "Configuration": configuration,
-        "Materials": [{ "id": "water", "density0": 1000.0, "PIISPH": { "viscosity": nu } }],
+        "Materials": [{ "id": "water", "density0": 1000.0,
+            "PIISPH": { "viscosity": nu, "viscosityOperator": operator.name() } }],
         "FluidBlocks": [block("water", [-0.5 * L - r, -r, -0.5 * W - r], [0.5 * L + r, H + r, 0.5 * W + r])]
     });
     let mut sim = simulation(world("shear-wave", &scene)?);
@@ -133,42 +145,65 @@ pub fn decay(r: f64, nu: f64) -> Result<Decay, CliError> {
 
 pub fn run(ctx: &CaseContext) -> Result<CaseOutcome, CliError> {
     let r = ctx.resolution.radius(0.005, 0.0025);
-    let Decay {
-        nu_eff,
-        amplitudes,
-        particles: nf,
-    } = decay(r, NU)?;
-    let k = wavenumber();
-    let steps = amplitudes.len() - 1;
-    let a0 = amplitudes[0].1;
-    let lattice = lattice_factor(r);
+    let weiler = decay(r, NU, ViscosityOperator::Weiler2018)?;
+    let morris = decay(r, NU, ViscosityOperator::Morris1997)?;
+    let lattice = [
+        lattice_factor(r, ViscosityOperator::Weiler2018),
+        lattice_factor(r, ViscosityOperator::Morris1997),
+    ];
     let checks = vec![
         Check::new(
-            "bulk viscosity ν_eff / ν",
-            nu_eff / NU,
+            "bulk viscosity ν_eff / ν, Weiler 2018 (the default operator)",
+            weiler.nu_eff / NU,
             1.0,
             Tolerance::Relative(0.05),
             "",
         ),
         Check::new(
-            "ν_eff / the operator's value on the lattice",
-            nu_eff / (lattice * NU),
+            "ν_eff / the operator's value on the lattice, Weiler 2018",
+            weiler.nu_eff / (lattice[0] * NU),
+            1.0,
+            Tolerance::Relative(0.02),
+            "",
+        ),
+        Check::new(
+            "bulk viscosity ν_eff / ν, Morris 1997",
+            morris.nu_eff / NU,
+            1.0,
+            Tolerance::Relative(0.05),
+            "",
+        ),
+        Check::new(
+            "ν_eff / the operator's value on the lattice, Morris 1997",
+            morris.nu_eff / (lattice[1] * NU),
             1.0,
             Tolerance::Relative(0.02),
             "",
         ),
     ];
-    let exact: Vec<(f64, f64)> = amplitudes
+    let k = wavenumber();
+    let a0 = weiler.amplitudes[0].1;
+    let exact: Vec<(f64, f64)> = weiler
+        .amplitudes
         .iter()
         .enumerate()
         .map(|(n, &(t, _))| (t, a0 * (1.0 + NU * k * k * DT).powi(-(n as i32))))
         .collect();
+    let steps = weiler.amplitudes.len() - 1;
+    let nf = weiler.particles;
     let plots = vec![Plot {
-        title: format!("Shear wave u = U cos(kx), amplitude, r = {:.2} mm", r * 1e3),
+        title: format!(
+            "Shear wave u = U cos(kx), amplitude farther than h from the faces, r = {:.2} mm",
+            r * 1e3
+        ),
         x_label: "t (s)".into(),
         y_label: "amplitude (m/s)".into(),
         series: vec![
-            Series::points("particles farther than h from the faces", amplitudes),
+            Series::points(
+                "Weiler 2018, particles farther than h from the faces",
+                weiler.amplitudes,
+            ),
+            Series::points("Morris 1997", morris.amplitudes),
             Series::line("exact, backward Euler at the same Δt", exact),
         ],
     }];
@@ -176,13 +211,18 @@ pub fn run(ctx: &CaseContext) -> Result<CaseOutcome, CliError> {
         format!(
             "{nf} particles (r = {:.2} mm): a weightless {L} × {H:.2} × {W} m block of water \
          (ν = {NU} m²/s), u_y = {U} cos(2π x/{L}) m/s at t = 0, Δt {DT} s, {steps} steps; \
-         the viscosity the particles act with is {nu_eff:.5} m²/s",
-            r * 1e3
+         the viscosity the particles act with is {:.5} m²/s (Weiler 2018) and {:.5} m²/s \
+         (Morris 1997)",
+            r * 1e3,
+            weiler.nu_eff,
+            morris.nu_eff
         ),
         format!(
-            "the viscosity operator on the sampling lattice gives {lattice:.4} of the exact \
-         -ν k² (brute-force kernel sum, `lattice_factor`): the measured decay is the \
-         operator's, and the operator at two spacings of support is short of ν"
+            "on the sampling lattice the operators give {:.4} (Weiler 2018) and {:.4} \
+         (Morris 1997) of the exact -ν k² (brute-force kernel sums, `lattice_factor`): \
+         the measured decays are the operators', and Weiler's at two spacings of \
+         support is short of ν",
+            lattice[0], lattice[1]
         ),
     ];
     Ok(CaseOutcome {
