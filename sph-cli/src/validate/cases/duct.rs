@@ -162,7 +162,7 @@ pub fn run(ctx: &CaseContext) -> Result<CaseOutcome, CliError> {
     // The particles within r of the plane z = 0.
     let plots = vec![Plot {
         title: format!(
-            "Square duct, profile across the middle (|z| < r) at {to} s, r = {:.2} mm",
+            "Square duct, profile within r of z = 0 at {to} s, r = {:.2} mm",
             r * 1e3
         ),
         x_label: "x (m)".into(),

@@ -193,18 +193,15 @@ pub fn run(ctx: &CaseContext) -> Result<CaseOutcome, CliError> {
     let nf = weiler.particles;
     let plots = vec![Plot {
         title: format!(
-            "Shear wave u = U cos(kx), amplitude farther than h from the faces, r = {:.2} mm",
+            "Shear wave amplitude away from the faces, r = {:.2} mm",
             r * 1e3
         ),
         x_label: "t (s)".into(),
         y_label: "amplitude (m/s)".into(),
         series: vec![
-            Series::points(
-                "Weiler 2018, particles farther than h from the faces",
-                weiler.amplitudes,
-            ),
+            Series::points("Weiler 2018", weiler.amplitudes),
             Series::points("Morris 1997", morris.amplitudes),
-            Series::line("exact, backward Euler at the same Δt", exact),
+            Series::line("exact (backward Euler)", exact),
         ],
     }];
     let notes = vec![
