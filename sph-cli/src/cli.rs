@@ -6,7 +6,8 @@ use clap::{Args, CommandFactory, Parser, Subcommand, ValueEnum};
 use sph_core::neighbors::DEFAULT_CANDIDATE_BUDGET;
 use sph_core::world::SolveMode;
 use sph_solve::{
-    DEFAULT_NEIGHBOR_SKIN, DEFAULT_PRECONDITIONER_REFRESH, DEFAULT_PRESSURE_PAIRS_HELD_BYTES,
+    PreconditionerKind, DEFAULT_NEIGHBOR_SKIN, DEFAULT_PRECONDITIONER_REFRESH,
+    DEFAULT_PRESSURE_PAIRS_HELD_BYTES,
 };
 use std::path::PathBuf;
 
@@ -200,6 +201,27 @@ pub enum ModeArg {
     Ren2021,
 }
 
+/// The non-pressure CG's preconditioner (docs/model.md §3, "Solver").
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum PreconditionerArg {
+    /// The inverse of the scalar diagonal.
+    Jacobi,
+    /// The inverse of each particle's 3×3 diagonal block.
+    BlockJacobi,
+    /// Block-Jacobi plus an exact solve on each free elastic body's rigid motions.
+    RigidBodies,
+}
+
+impl From<PreconditionerArg> for PreconditionerKind {
+    fn from(p: PreconditionerArg) -> Self {
+        match p {
+            PreconditionerArg::Jacobi => PreconditionerKind::Jacobi,
+            PreconditionerArg::BlockJacobi => PreconditionerKind::BlockJacobi,
+            PreconditionerArg::RigidBodies => PreconditionerKind::RigidBodies,
+        }
+    }
+}
+
 impl From<ModeArg> for SolveMode {
     fn from(m: ModeArg) -> Self {
         match m {
@@ -375,6 +397,10 @@ pub struct BenchArgs {
     /// radius (0: search every step; the lists are exact either way).
     #[arg(long, value_name = "RATIO", default_value_t = DEFAULT_NEIGHBOR_SKIN, value_parser = non_negative_f64, help_heading = "Run")]
     pub neighbor_skin: f64,
+
+    /// The non-pressure CG's preconditioner.
+    #[arg(long, value_enum, value_name = "KIND", default_value_t = PreconditionerArg::BlockJacobi, help_heading = "Run")]
+    pub preconditioner: PreconditionerArg,
 
     /// Recompute the non-pressure preconditioner's diagonal blocks every N
     /// solves (1: every step; the solution meets the same tolerance).

@@ -10,6 +10,7 @@
 
 use crate::operator::SystemOperator;
 use crate::precond::{ForceDiagonal, Preconditioner, PreconditionerKind};
+use crate::rigid_bodies::{CoarseCorrection, RigidBodies};
 use faer::dyn_stack::{MemBuffer, MemStack, StackReq};
 use rayon::prelude::*;
 use sph_core::reduce::{add_partials, sum_by, CHUNK};
@@ -106,6 +107,7 @@ pub fn solve_change(
         settings,
         &mut fresh,
         1,
+        None,
         MemStack::new(&mut buffer),
     )
 }
@@ -118,6 +120,7 @@ pub fn solve_change(
 pub fn solve_scratch(op: &SystemOperator) -> StackReq {
     StackReq::any_of(&[
         ForceDiagonal::scratch(op),
+        CoarseCorrection::scratch(op),
         StackReq::new::<Vector3<f64>>(op.slots())
             .array(2)
             .and(op.product_scratch()),
@@ -126,8 +129,11 @@ pub fn solve_scratch(op: &SystemOperator) -> StackReq {
 
 /// [`solve_change`] with the preconditioner built from `diagonal`, whose
 /// blocks are refreshed after `refresh_every` solves (1: every solve), and
-/// its vectors from `stack` ([`solve_scratch`]). The right-hand side is
-/// overwritten: the CG's residual starts in its place.
+/// its vectors from `stack` ([`solve_scratch`]). With
+/// [`PreconditionerKind::RigidBodies`] the rigid motions of `bodies` are
+/// solved exactly besides (faer's CG, the cross-check, uses the
+/// block-Jacobi part alone). The right-hand side is overwritten: the CG's
+/// residual starts in its place.
 #[allow(clippy::too_many_arguments)]
 pub fn solve_change_with(
     op: &SystemOperator,
@@ -137,6 +143,7 @@ pub fn solve_change_with(
     settings: &CgSettings,
     diagonal: &mut ForceDiagonal,
     refresh_every: usize,
+    bodies: Option<&RigidBodies>,
     stack: &mut MemStack,
 ) -> Result<CgReport, CgFailure> {
     let n = 3 * op.slots();
@@ -161,11 +168,15 @@ pub fn solve_change_with(
         op,
         diagonal.for_solve(op, refresh_every, stack),
     );
+    let coarse = bodies
+        .filter(|b| settings.preconditioner == PreconditionerKind::RigidBodies && !b.is_empty())
+        .map(|b| CoarseCorrection::new(op, b, stack));
     let stop = floor.max(settings.tolerance * rhs_norm);
     let outcome = match settings.engine {
         CgEngine::Fused => fused_pcg(
             op,
             &precond,
+            coarse.as_ref(),
             rhs,
             delta,
             stop,
@@ -196,13 +207,16 @@ struct CgOutcome {
 }
 
 /// Preconditioned CG (Hestenes-Stiefel with `P⁻¹` = the block-Jacobi
-/// inverse) until `‖r‖ ≤ stop` or `max_iterations` products. Per iteration:
-/// one product (its last pass also sums `p·Ap`), one fused pass updating
-/// `δ`, `r` with `r·r` and `r·z` (`z = P⁻¹ r`), one pass for `p = z + β p`. None when
-/// a search direction has `p·Ap ≤ 0` (not positive definite).
+/// inverse `B⁻¹`, plus `Z G⁻¹ Zᵀ` with a `coarse` correction) until
+/// `‖r‖ ≤ stop` or `max_iterations` products. Per iteration: one product
+/// (its last pass also sums `p·Ap`), one fused pass updating `δ`, `r` with
+/// `r·r` and `r·B⁻¹r`, one pass for `p = B⁻¹r + β p`; the coarse part adds
+/// `(Zᵀ r)·c` to `r·z` and `Z c` to `p` (`c = G⁻¹ Zᵀ r`). None when a
+/// search direction has `p·Ap ≤ 0` (not positive definite).
 fn fused_pcg(
     op: &SystemOperator,
     precond: &Preconditioner,
+    coarse: Option<&CoarseCorrection>,
     rhs: &mut [Vector3<f64>],
     delta: &mut [Vector3<f64>],
     stop: f64,
@@ -240,6 +254,11 @@ fn fused_pcg(
         })
         .collect();
     let [mut rr, mut rz] = add_partials(&partials);
+    if let Some(coarse) = coarse {
+        let (c, share) = coarse.solve(residual);
+        rz += share;
+        coarse.add_prolonged(&c, &mut direction);
+    }
     let mut iterations = 0;
     while rr.sqrt() > stop && iterations < max_iterations {
         let curvature = op.apply_slots_dot(&direction, &mut product, stack);
@@ -265,13 +284,21 @@ fn fused_pcg(
                 sums
             })
             .collect();
-        let [rr_next, rz_next] = add_partials(&partials);
+        let [rr_next, mut rz_next] = add_partials(&partials);
+        let correction = coarse.map(|coarse| {
+            let (c, share) = coarse.solve(residual);
+            rz_next += share;
+            (coarse, c)
+        });
         let beta = rz_next / rz;
         direction
             .par_iter_mut()
             .zip(residual.par_iter())
             .zip(inverse.par_iter())
             .for_each(|((p, r), inv)| *p = inv.apply(r) + *p * beta);
+        if let Some((coarse, c)) = correction {
+            coarse.add_prolonged(&c, &mut direction);
+        }
         rr = rr_next;
         rz = rz_next;
         iterations += 1;

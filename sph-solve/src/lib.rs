@@ -20,6 +20,7 @@ pub mod checkpoint;
 pub mod fields;
 pub mod operator;
 pub mod precond;
+pub mod rigid_bodies;
 
 pub use cg::{CgReport, CgSettings};
 pub use operator::SystemOperator;

@@ -1,4 +1,5 @@
-//! Jacobi and 3×3 block-Jacobi preconditioners for the non-pressure CG.
+//! Jacobi and 3×3 block-Jacobi preconditioners for the non-pressure CG (the
+//! coarse correction over rigid motions is `rigid_bodies.rs`).
 
 use crate::operator::{as_vectors_mut, for_each_column, SystemOperator};
 use faer::dyn_stack::{MemStack, StackReq};
@@ -16,6 +17,10 @@ pub enum PreconditionerKind {
     /// Inverse of each particle's 3×3 diagonal block.
     #[default]
     BlockJacobi,
+    /// Block-Jacobi plus the exact solve on each free elastic body's six
+    /// rigid motions (`rigid_bodies.rs`): iteration counts that do not grow
+    /// with a body's stiffness.
+    RigidBodies,
 }
 
 impl PreconditionerKind {
@@ -23,6 +28,7 @@ impl PreconditionerKind {
         match self {
             PreconditionerKind::Jacobi => "jacobi",
             PreconditionerKind::BlockJacobi => "block-jacobi",
+            PreconditionerKind::RigidBodies => "rigid-bodies",
         }
     }
 }
@@ -123,7 +129,7 @@ impl Preconditioner {
 fn invert_block(kind: PreconditionerKind, d: &Matrix3<f64>) -> Matrix3<f64> {
     match kind {
         PreconditionerKind::Jacobi => Matrix3::from_diagonal(&d.diagonal().map(safe_reciprocal)),
-        PreconditionerKind::BlockJacobi => d
+        PreconditionerKind::BlockJacobi | PreconditionerKind::RigidBodies => d
             .try_inverse()
             .filter(|m| m.iter().all(|v| v.is_finite()))
             .unwrap_or_else(|| Matrix3::from_diagonal(&d.diagonal().map(safe_reciprocal))),

@@ -7,6 +7,8 @@ use crate::cg::{solve_change_with, solve_scratch, CgFailure, CgReport, CgSetting
 use crate::fields::FIELDS;
 use crate::operator::SystemOperator;
 use crate::precond::ForceDiagonal;
+use crate::precond::PreconditionerKind;
+use crate::rigid_bodies::RigidBodies;
 use crate::stats::{RunStats, StepReport};
 use crate::terms::{step_terms, System, TermInputs};
 use crate::timers::{PhaseClock, PhaseKind};
@@ -782,6 +784,9 @@ impl Simulation {
             max_iterations: self.settings.cg_max_iterations,
             ..self.options.cg
         };
+        let bodies = (settings.preconditioner == PreconditionerKind::RigidBodies).then(|| {
+            RigidBodies::new(&set.position, &set.object, self.particles.n_fluid, excluded)
+        });
         let report = solve_change_with(
             &op,
             &mut rhs,
@@ -790,6 +795,7 @@ impl Simulation {
             &settings,
             &mut self.diagonals[system],
             self.options.preconditioner_refresh,
+            bodies.as_ref(),
             stack,
         )
         .map_err(|failure| StepError::NonPressure {

@@ -7,14 +7,23 @@ use serde_json::json;
 use sph_core::scene::SceneOverrides;
 use sph_core::Vector3;
 use sph_solve::assemble::{assemble, asymmetry, direct_solve, multiply};
-use sph_solve::cg::{norm, solve_change, CgSettings};
-use sph_solve::{Simulation, SystemOperator};
+use sph_solve::cg::{norm, solve_change, solve_change_with, solve_scratch, CgSettings};
+use sph_solve::precond::ForceDiagonal;
+use sph_solve::rigid_bodies::RigidBodies;
+use sph_solve::{PreconditionerKind, Simulation, SystemOperator};
 use sph_tests::{run_until, scene_json, scene_path, simulation_from_json};
 
 /// The capillary scene at 8 cm (a few hundred particles) with strong drag
 /// and adhesion, advanced until fluid and solid overlap.
 fn porous_state() -> Simulation {
+    porous_state_with(1.0)
+}
+
+/// [`porous_state`] with the solid's Young's modulus scaled by `stiffer`.
+fn porous_state_with(stiffer: f64) -> Simulation {
     let mut scene = scene_json(&scene_path("capillary"));
+    let modulus = &mut scene["Materials"][1]["PIISPH"]["youngsModulus"];
+    *modulus = json!(modulus.as_f64().expect("a solid's modulus") * stiffer);
     scene["Configuration"]["PIISPH"]["drag"] = json!(5.0);
     scene["Configuration"]["PIISPH"]["adhesion"] = json!(2500.0);
     let mut sim = simulation_from_json(
@@ -175,4 +184,60 @@ fn the_term_list_builds_what_each_scene_needs_in_its_order() {
     assert_eq!(dry.particles.n_fluid, 0);
     assert!(dry.particles.n_solid() > 0);
     assert_eq!(dry.coupled_terms(1e-3).names(), ["elasticity"]);
+}
+
+/// The rigid motions of a stiff free body, which block-Jacobi cannot see,
+/// solved exactly besides it (`rigid_bodies.rs`): the CG reaches the same
+/// direct solution in fewer iterations.
+#[test]
+fn rigid_body_coarse_correction_reaches_the_direct_solution_in_fewer_iterations() {
+    let mut sim = porous_state_with(1e4);
+    let dt = 1e-3;
+    let terms = sim.coupled_terms(dt);
+    let set = &sim.particles.dynamic;
+    let op = SystemOperator::new(terms.blocks(), &set.mass, dt, Some(&set.fixed));
+    let bodies = RigidBodies::new(
+        &set.position,
+        &set.object,
+        sim.particles.n_fluid,
+        &set.fixed,
+    );
+    assert_eq!(bodies.len(), 1, "the capillary scene's one free block");
+    let exact = direct_solve(&assemble(&op), &random_vectors(5, op.slots()));
+    let mut iterations = Vec::new();
+    for kind in [
+        PreconditionerKind::BlockJacobi,
+        PreconditionerKind::RigidBodies,
+    ] {
+        let settings = CgSettings {
+            tolerance: 1e-10,
+            max_iterations: 5000,
+            preconditioner: kind,
+            ..Default::default()
+        };
+        let mut x = vec![Vector3::zeros(); op.slots()];
+        let mut buffer = sph_core::block::MemBuffer::new(solve_scratch(&op));
+        let report = solve_change_with(
+            &op,
+            &mut random_vectors(5, op.slots()),
+            &mut x,
+            1.0,
+            &settings,
+            &mut ForceDiagonal::default(),
+            1,
+            Some(&bodies),
+            sph_core::block::MemStack::new(&mut buffer),
+        )
+        .expect("SPD");
+        assert!(!report.hit_limit, "{kind:?}");
+        let err: f64 = x
+            .iter()
+            .zip(&exact)
+            .map(|(a, b)| (a - b).norm_squared())
+            .sum::<f64>()
+            .sqrt();
+        assert!(err <= 1e-6 * norm(&exact), "{kind:?}: CG vs direct {err}");
+        iterations.push(report.iterations);
+    }
+    assert!(iterations[1] < iterations[0], "{iterations:?}");
 }

@@ -421,6 +421,7 @@ fn preconditioner_blocks_from_another_operator_still_reach_the_direct_solution()
             &settings,
             &mut diagonal,
             3,
+            None,
             MemStack::new(&mut buffer),
         )
         .expect("SPD");
@@ -451,6 +452,7 @@ fn preconditioner_blocks_from_another_operator_still_reach_the_direct_solution()
         &settings,
         &mut diagonal,
         8,
+        None,
         MemStack::new(&mut buffer),
     )
     .expect("SPD");

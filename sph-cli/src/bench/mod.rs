@@ -18,7 +18,7 @@ use crate::scenes::{self, ResolvedScene};
 use anchors::Anchor;
 use sph_core::scene::SceneOverrides;
 use sph_core::world::SolveMode;
-use sph_solve::{Simulation, SimulationOptions};
+use sph_solve::{CgSettings, Simulation, SimulationOptions};
 use std::collections::HashSet;
 use std::io::Write as _;
 
@@ -107,6 +107,10 @@ pub fn bench(args: &BenchArgs) -> Result<(), CliError> {
         }
         let options = SimulationOptions {
             neighbor_skin: args.neighbor_skin,
+            cg: CgSettings {
+                preconditioner: args.preconditioner.into(),
+                ..CgSettings::default()
+            },
             preconditioner_refresh: usize::try_from(args.preconditioner_refresh)
                 .unwrap_or(usize::MAX),
             neighbor_candidates_held_bytes: mib_to_bytes(args.neighbor_candidates_held_mib),
