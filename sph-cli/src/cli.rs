@@ -334,6 +334,25 @@ impl RunArgs {
 /// every report must have.
 pub const BENCH_SCENES: &str = "capillary,seepage,buoyancy,dam";
 
+/// `sph bench --from`: where the measured steps of each run start.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum BenchFrom {
+    /// After the first step in which the scene's solves do work.
+    Auto,
+    /// At this simulated time (s).
+    Time(f64),
+}
+
+fn bench_from(s: &str) -> Result<BenchFrom, String> {
+    if s.trim() == "auto" {
+        Ok(BenchFrom::Auto)
+    } else {
+        non_negative_f64(s)
+            .map(BenchFrom::Time)
+            .map_err(|e| format!("{e}, nor `auto`"))
+    }
+}
+
 #[derive(Debug, Clone, Args)]
 pub struct BenchArgs {
     /// Scenes to time (files or built-in names), comma separated.
@@ -362,10 +381,14 @@ pub struct BenchArgs {
     #[arg(long, value_name = "N", default_value_t = 50, value_parser = clap::value_parser!(u64).range(1..), allow_negative_numbers = true, help_heading = "Run")]
     pub steps: u64,
 
-    /// Simulated seconds to run (unmeasured) before the measured steps, so
-    /// that they see the scene in motion rather than at rest.
-    #[arg(long, value_name = "T", default_value_t = 0.0, value_parser = non_negative_f64, help_heading = "Run")]
-    pub from: f64,
+    /// Where the measured steps start: `auto` runs each scene unmeasured
+    /// until the end of its first step in which the solves do work (the
+    /// non-pressure CG iterates or the pressure solve finds the fluid
+    /// compressed), so that they time the scene in motion rather than at
+    /// rest on its initial lattice; a number T runs every scene unmeasured
+    /// to T simulated seconds (0: measure from the start).
+    #[arg(long, value_name = "auto|T", default_value = "auto", value_parser = bench_from, help_heading = "Run")]
+    pub from: BenchFrom,
 
     /// Worker threads [default: all cores].
     #[arg(long, value_name = "N", value_parser = clap::value_parser!(u64).range(1..), allow_negative_numbers = true, help_heading = "Run")]
@@ -526,6 +549,7 @@ mod tests {
                 assert!(b.radius.is_empty() && b.mode.is_empty());
                 assert_eq!(b.scenes.join(","), BENCH_SCENES);
                 assert_eq!(b.steps, 50);
+                assert_eq!(b.from, BenchFrom::Auto);
             }
             other => panic!("unexpected {other:?}"),
         }
@@ -544,9 +568,26 @@ mod tests {
                 assert_eq!(b.radius, vec![0.05, 0.04]);
                 assert_eq!(b.mode, vec![ModeArg::Coupled, ModeArg::Split]);
                 assert_eq!(b.scenes, vec!["a".to_string(), "b".to_string()]);
+                assert_eq!(b.from, BenchFrom::Auto);
             }
             other => panic!("unexpected {other:?}"),
         }
+    }
+
+    #[test]
+    fn bench_from_is_auto_or_a_time() {
+        let from = |v: &str| match Cli::try_parse_from(["sph", "bench", "--from", v]) {
+            Ok(Cli {
+                command: Some(Command::Bench(b)),
+                ..
+            }) => Some(b.from),
+            _ => None,
+        };
+        assert_eq!(from("auto"), Some(BenchFrom::Auto));
+        assert_eq!(from("0"), Some(BenchFrom::Time(0.0)));
+        assert_eq!(from("0.3"), Some(BenchFrom::Time(0.3)));
+        assert_eq!(from("-1"), None);
+        assert_eq!(from("soon"), None);
     }
 
     #[test]

@@ -12,6 +12,18 @@ pub enum Stretch {
     Steps(usize),
     /// Until this simulated time (s).
     Until(f64),
+    /// Until the end of the first step in which the solves do work
+    /// ([`does_work`]), or this simulated time (s) if none does before it.
+    UntilWork(f64),
+}
+
+/// Whether a step's solves had anything to do: the non-pressure CG
+/// iterated, or the pressure solve found the fluid compressed. Neither
+/// holds while a scene is at rest on its initial lattice or falls as one
+/// piece: no velocity differences for the viscosity, no strain for the
+/// elasticity, no particle closer to its neighbours than the lattice.
+pub fn does_work(report: &StepReport) -> bool {
+    report.cg_iterations() > 0 || report.pressure.density_error_avg_percent > 0.0
 }
 
 /// What a run measured; per-step averages come from the sums.
@@ -39,6 +51,8 @@ pub struct Measured {
     pub momentum_residual_max: f64,
     pub cg_limit_steps: usize,
     pub pressure_limit_steps: usize,
+    /// Steps in which the solves did work ([`does_work`]).
+    pub working_steps: usize,
     /// Steps whose neighbour lists were searched afresh (the others
     /// filtered reused candidates).
     pub neighbor_searches: usize,
@@ -71,6 +85,7 @@ impl Measured {
         self.momentum_residual_max = self.momentum_residual_max.max(report.momentum_residual());
         self.cg_limit_steps += report.cg_hit_limit() as usize;
         self.pressure_limit_steps += p.hit_limit as usize;
+        self.working_steps += does_work(report) as usize;
         self.neighbor_searches += report.fresh_neighbor_search as usize;
     }
 
@@ -128,6 +143,13 @@ impl Measured {
         self.per_step(self.force_residual_sum)
     }
 
+    /// No step of the run did work ([`does_work`]): it timed the scene at
+    /// rest, where the iteration counts, errors and costs say nothing of
+    /// the scene in motion.
+    pub fn at_rest(&self) -> bool {
+        self.steps > 0 && self.working_steps == 0
+    }
+
     /// Wall-clock seconds per simulated second.
     pub fn seconds_per_simulated_second(&self) -> f64 {
         if self.sim_time > 0.0 {
@@ -154,6 +176,7 @@ impl Measured {
             times: PhaseTimes { seconds },
             cg_iterations,
             pressure_iterations,
+            working_steps: if cg_iterations > 0 { steps } else { 0 },
             ..Self::default()
         }
     }
@@ -162,6 +185,9 @@ impl Measured {
     pub fn force_density_error_for_tests(&mut self, percent: f64) {
         self.density_error_avg_sum = percent * self.steps as f64;
         self.density_error_avg_max = percent;
+        if percent > 0.0 {
+            self.working_steps = self.steps;
+        }
     }
 }
 
@@ -179,6 +205,7 @@ fn measure_here(sim: &mut Simulation, stretch: Stretch) -> Measured {
             // Half a step of slack so that rounding in the summed Δt does
             // not add a step.
             Stretch::Until(t) => sim.time + 0.5 * sim.next_dt() >= t,
+            Stretch::UntilWork(t) => out.working_steps > 0 || sim.time + 0.5 * sim.next_dt() >= t,
         };
         if done {
             break;

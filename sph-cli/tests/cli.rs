@@ -547,6 +547,106 @@ fn bench_runs_each_mode_and_writes_csv_beside_the_markdown() {
     let _ = std::fs::remove_dir_all(&dir);
 }
 
+/// The columns of a `sph bench --csv` file by name, and its rows.
+fn bench_csv(path: &Path) -> (Vec<String>, Vec<Vec<String>>) {
+    let text = std::fs::read_to_string(path).unwrap();
+    // Fields split at the commas outside quotes (the anchor's name holds one).
+    let fields = |line: &str| {
+        let (mut out, mut field, mut quoted) = (Vec::new(), String::new(), false);
+        for c in line.chars() {
+            match c {
+                '"' => quoted = !quoted,
+                ',' if !quoted => out.push(std::mem::take(&mut field)),
+                c => field.push(c),
+            }
+        }
+        out.push(field);
+        out
+    };
+    let mut lines = text.lines().map(fields);
+    let header = lines.next().unwrap();
+    (header, lines.collect())
+}
+
+fn column<'a>(header: &[String], row: &'a [String], name: &str) -> &'a str {
+    let k = header.iter().position(|h| h == name).unwrap();
+    &row[k]
+}
+
+#[test]
+fn bench_by_default_measures_the_capillary_scene_in_motion() {
+    // As a newcomer runs it, fewer steps: capillary at rest on its initial
+    // lattice falls as one piece for 44 ms before its solves have work.
+    let dir = temp_dir("bench-auto");
+    let csv = dir.join("b.csv");
+    let o = sph(&[
+        "bench",
+        "--scenes",
+        "capillary",
+        "--steps",
+        "2",
+        "--threads",
+        "2",
+        "--csv",
+        s(&csv),
+        "-q",
+    ]);
+    assert_ok(&o);
+    let report = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        report.contains("from the time in the from column"),
+        "{report}"
+    );
+    assert!(!report.contains("at rest."), "{report}");
+    assert!(!stderr(&o).contains("warning"), "{}", stderr(&o));
+    let (header, rows) = bench_csv(&csv);
+    let row = &rows[0];
+    let number = |name: &str| column(&header, row, name).parse::<f64>().unwrap();
+    assert!(number("from_s") > 0.0, "{row:?}");
+    assert_eq!(column(&header, row, "at_rest"), "false");
+    assert!(number("cg_iterations") > 0.0, "{row:?}");
+    assert!(number("density_error_avg_percent") > 0.0, "{row:?}");
+    assert!(number("cg_force_residual_max") > 0.0, "{row:?}");
+    assert!(
+        number("ratio_nonpressure_per_particle_iteration") > 0.0,
+        "{row:?}"
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn bench_from_a_time_measures_from_it_and_warns_of_a_scene_at_rest() {
+    let dir = temp_dir("bench-from");
+    let csv = dir.join("b.csv");
+    let o = sph(&[
+        "bench",
+        "--scenes",
+        "capillary",
+        "--from",
+        "0",
+        "--steps",
+        "2",
+        "--threads",
+        "2",
+        "--csv",
+        s(&csv),
+        "-q",
+    ]);
+    assert_ok(&o);
+    let report = String::from_utf8_lossy(&o.stdout);
+    assert!(report.contains("over 2 steps from t = 0 s,"), "{report}");
+    assert!(report.contains("**Warning: at rest.**"), "{report}");
+    assert!(report.contains("— (at rest)"), "{report}");
+    assert!(stderr(&o).contains("warning: capillary"), "{}", stderr(&o));
+    let (header, rows) = bench_csv(&csv);
+    let row = &rows[0];
+    assert_eq!(column(&header, row, "from_s"), "0");
+    assert_eq!(column(&header, row, "at_rest"), "true");
+    assert_eq!(column(&header, row, "cg_iterations"), "0");
+    assert_eq!(column(&header, row, "ratio_step_per_particle"), "");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
 #[test]
 fn sweep_writes_csv_and_plot() {
     let (dir, scene) = tiny_scene("sweep");

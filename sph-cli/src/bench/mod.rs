@@ -4,11 +4,18 @@
 //! each run beside the paper's Table 2 row (or the reference
 //! implementation's run of a shipped file) with the ratios per particle and
 //! per iteration (`report.rs`, `anchors.rs`).
+//!
+//! The measured steps start after an unmeasured stretch from t = 0: by
+//! default (`--from auto`) until the end of the scene's first step in
+//! which the solves do work (`measure::does_work`). Before it a scene is
+//! at rest on its initial lattice (or falls as one piece): the CG takes no
+//! iteration, the pressure solve finds nothing compressed, and a step's
+//! cost says nothing of the scene in motion that Table 2 timed.
 
 mod anchors;
 mod report;
 
-use crate::cli::BenchArgs;
+use crate::cli::{BenchArgs, BenchFrom};
 use crate::error::CliError;
 use crate::measure::{measure, Measured, Stretch};
 use crate::output::{check_writable, write_atomic};
@@ -31,9 +38,15 @@ pub struct BenchRow {
     pub fluid: usize,
     pub solid: usize,
     pub boundary: usize,
+    /// Simulated time (s) at which the measured steps start.
+    pub from: f64,
     pub measured: Measured,
     pub anchor: Option<Anchor>,
 }
+
+/// How long `--from auto` waits for a scene's solves to do work: the
+/// scene's own end (`stopAt`), else this many simulated seconds.
+pub const AUTO_FROM_LIMIT_S: f64 = 1.0;
 
 pub fn bench(args: &BenchArgs) -> Result<(), CliError> {
     let threads = setup_threads(args.threads)?;
@@ -94,6 +107,12 @@ pub fn bench(args: &BenchArgs) -> Result<(), CliError> {
         }
         check_time_step(&loaded.world.settings.time_step)?;
         let world = loaded.world;
+        let warm_up = match args.from {
+            BenchFrom::Auto => {
+                Stretch::UntilWork(world.settings.stop_at.unwrap_or(AUTO_FROM_LIMIT_S))
+            }
+            BenchFrom::Time(t) => Stretch::Until(t),
+        };
         let (r, m) = (world.particle_radius, world.settings.mode);
         if !args.quiet {
             eprintln!(
@@ -114,13 +133,33 @@ pub fn bench(args: &BenchArgs) -> Result<(), CliError> {
             ..Default::default()
         };
         let mut sim = Simulation::new(world, options);
-        let warm_up = measure(&mut sim, Stretch::Until(args.from));
+        let warm_up = measure(&mut sim, warm_up);
+        let from = sim.time;
+        if let (BenchFrom::Auto, true, None) = (args.from, warm_up.at_rest(), &warm_up.error) {
+            eprintln!(
+                "warning: {}: no solve did work before t = {from:.3} s; measuring from there",
+                scene.name
+            );
+        } else if !args.quiet && warm_up.error.is_none() {
+            eprintln!(
+                "bench: {}: measuring from t = {from:.3} s ({} unmeasured steps)",
+                scene.name, warm_up.steps
+            );
+        }
         let measured = match warm_up.error {
             Some(_) => warm_up,
             None => measure(&mut sim, Stretch::Steps(steps)),
         };
         if let (Some(e), false) = (&measured.error, args.quiet) {
             eprintln!("bench: {} at r = {r} m failed: {e}", scene.name);
+        }
+        if measured.at_rest() {
+            eprintln!(
+                "warning: {} at r = {r} m ({}): no solve did work in the measured steps \
+                 from t = {from:.3} s: the scene is at rest there and its ratios are left out",
+                scene.name,
+                m.name()
+            );
         }
         rows.push(BenchRow {
             scene: scene.name.clone(),
@@ -129,6 +168,7 @@ pub fn bench(args: &BenchArgs) -> Result<(), CliError> {
             fluid: sim.particles.n_fluid,
             solid: sim.particles.n_solid(),
             boundary: sim.particles.boundary.len(),
+            from,
             measured,
             anchor: anchors::anchor_for(&scene.name),
         });

@@ -3,6 +3,7 @@
 
 use super::anchors::{self, Anchor, REN_PAIRS};
 use super::BenchRow;
+use crate::cli::BenchFrom;
 use sph_core::world::SolveMode;
 use sph_solve::PhaseKind;
 use std::fmt::Write as _;
@@ -76,8 +77,14 @@ pub fn nonpressure(row: &BenchRow) -> (f64, f64) {
     }
 }
 
-pub fn ratios(row: &BenchRow, a: &Anchor) -> Ratios {
+/// The ratios of a run against its published row; none for a run that
+/// measured the scene at rest, whose costs and iterations compare with
+/// nothing in the published rows.
+pub fn ratios(row: &BenchRow, a: &Anchor) -> Option<Ratios> {
     let m = &row.measured;
+    if m.at_rest() {
+        return None;
+    }
     let (nonpressure_ms, cg_iterations) = nonpressure(row);
     let n = (row.fluid + row.solid) as f64;
     let per_iteration = |ours_ms: f64, ours_it: f64, ms: f64, it: f64| {
@@ -85,7 +92,7 @@ pub fn ratios(row: &BenchRow, a: &Anchor) -> Ratios {
     };
     let same_counts = (row.fluid as f64 - a.fluid).abs() <= 0.01 * a.fluid
         && (row.solid as f64 - a.solid).abs() <= 0.01 * a.solid.max(1.0);
-    Ratios {
+    Some(Ratios {
         step_per_particle: (m.step_ms() / n) / (a.step_ms / a.particles()),
         nonpressure_per_particle_iteration: per_iteration(
             nonpressure_ms,
@@ -100,7 +107,7 @@ pub fn ratios(row: &BenchRow, a: &Anchor) -> Ratios {
             a.pressure_iterations,
         ),
         step_direct: (a.same_machine && same_counts).then(|| m.step_ms() / a.step_ms),
-    }
+    })
 }
 
 fn thousands(n: f64) -> String {
@@ -119,41 +126,60 @@ fn opt(v: Option<f64>, digits: usize) -> String {
     v.map_or_else(|| "—".to_string(), |v| format!("{v:.digits$}"))
 }
 
-pub fn markdown(rows: &[BenchRow], machine: &Machine, steps: usize, from: f64) -> String {
+/// The report's first sentence: what was averaged and where the measured
+/// steps start.
+fn window(steps: usize, from: BenchFrom) -> String {
+    match from {
+        BenchFrom::Time(t) => {
+            format!("Per-step means over {steps} steps from t = {t} s, output off; times in ms.")
+        }
+        BenchFrom::Auto => format!(
+            "Per-step means over {steps} steps from the time in the from column, output off; \
+             times in ms. Each run first ran unmeasured from t = 0 to the end of its first step \
+             in which the solves did work (the non-pressure CG iterated or the pressure solve \
+             found the fluid compressed): before it the scene is at rest on its initial lattice \
+             or falls as one piece, and its steps iterate and cost nothing like the scene in \
+             motion (`--from T` measures every run from t = T s instead)."
+        ),
+    }
+}
+
+pub fn markdown(rows: &[BenchRow], machine: &Machine, steps: usize, from: BenchFrom) -> String {
     let mut s = String::new();
     let _ = writeln!(s, "Machine: {}.", machine.describe());
     let _ = writeln!(
         s,
-        "Per-step means over {steps} steps from t = {from} s, output off; times in ms. \
-         Under each run: the published row and ours / published, per particle \
+        "{} Under each run: the published row and ours / published, per particle \
          (step) and per particle and iteration (non-pressure CG, pressure); below 1 \
          is cheaper. Table 2 was measured on the authors' machine, so only these \
          ratios compare; the reference implementation's rows were measured on a \
          2-core machine like this one, so for those the ms per step compare too (×). \
          CG residual: the largest honest ‖r‖/‖Δt(Av⁰+b)‖ of any step; ref. measure: \
          the reference's ‖r‖/‖Mv+Δtb‖. ren2021 rows: non-pressure and CG it are the \
-         elasticity solve alone, as Table 2 gives them for Ren et al. 2021."
+         elasticity solve alone, as Table 2 gives them for Ren et al. 2021.",
+        window(steps, from)
     );
     let _ = writeln!(s);
     let _ = writeln!(
         s,
-        "| scene | mode | r (m) | fluid | solid | Δt (ms) | ms/step | non-pressure | CG it | pressure | p it | neighbour | ρ err avg % | CG residual | ref. measure |"
+        "| scene | mode | r (m) | fluid | solid | from (s) | Δt (ms) | ms/step | non-pressure | CG it | pressure | p it | neighbour | ρ err avg % | CG residual | ref. measure |"
     );
     let _ = writeln!(
         s,
-        "|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|"
+        "|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|"
     );
     for r in rows {
         let m = &r.measured;
         let (nonpressure_ms, cg_iterations) = nonpressure(r);
         let _ = write!(
             s,
-            "| {} | {} | {} | {} | {} | {:.3} | {:.1} | {:.1} | {:.1} | {:.1} | {:.1} | {:.1} | {:.4} | {:.1e} | {:.1e} |",
+            "| {} | {} | {} | {} | {} | {:.3} | {:.3} | {:.1} | {:.1} | {:.1} | {:.1} | {:.1} | {:.1} | {:.4} | {:.1e} | {:.1e} |",
             r.scene,
             r.mode.name(),
             r.radius,
             thousands(r.fluid as f64),
             thousands(r.solid as f64),
+            r.from,
             m.dt_ms(),
             m.step_ms(),
             nonpressure_ms,
@@ -177,7 +203,7 @@ pub fn markdown(rows: &[BenchRow], machine: &Machine, steps: usize, from: f64) -
         if let Some(a) = &r.anchor {
             let _ = writeln!(
                 s,
-                "| ↳ {} | | | {} | {} | {:.2} | {:.1} | {:.1} | {:.1} | {:.1} | {:.1} | {} | | | |",
+                "| ↳ {} | | | {} | {} | | {:.2} | {:.1} | {:.1} | {:.1} | {:.1} | {:.1} | {} | | | |",
                 a.source,
                 thousands(a.fluid),
                 thousands(a.solid),
@@ -189,21 +215,61 @@ pub fn markdown(rows: &[BenchRow], machine: &Machine, steps: usize, from: f64) -
                 a.pressure_iterations,
                 opt(a.neighbor_ms, 1),
             );
-            let q = ratios(r, a);
-            let direct = q
-                .step_direct
-                .map_or(String::new(), |d| format!(" (× {d:.2})"));
-            let _ = writeln!(
-                s,
-                "| ↳ ours / published | | | | | | {:.2}{direct} | {} | | {} | | | | | |",
-                q.step_per_particle,
-                opt(q.nonpressure_per_particle_iteration, 2),
-                opt(q.pressure_per_particle_iteration, 2),
-            );
+            match ratios(r, a) {
+                Some(q) => {
+                    let direct = q
+                        .step_direct
+                        .map_or(String::new(), |d| format!(" (× {d:.2})"));
+                    let _ = writeln!(
+                        s,
+                        "| ↳ ours / published | | | | | | | {:.2}{direct} | {} | | {} | | | | | |",
+                        q.step_per_particle,
+                        opt(q.nonpressure_per_particle_iteration, 2),
+                        opt(q.pressure_per_particle_iteration, 2),
+                    );
+                }
+                None => {
+                    let _ = writeln!(
+                        s,
+                        "| ↳ ours / published | | | | | | | — (at rest) | — | | — | | | | | |"
+                    );
+                }
+            }
         }
     }
+    at_rest(&mut s, rows);
     ren_pairs(&mut s, rows);
     s
+}
+
+/// A warning under the table naming the runs whose measured steps saw
+/// the scene at rest.
+fn at_rest(s: &mut String, rows: &[BenchRow]) {
+    let runs: Vec<String> = rows
+        .iter()
+        .filter(|r| r.measured.at_rest())
+        .map(|r| {
+            format!(
+                "{} ({}, r = {} m, from t = {:.3} s)",
+                r.scene,
+                r.mode.name(),
+                r.radius,
+                r.from
+            )
+        })
+        .collect();
+    if runs.is_empty() {
+        return;
+    }
+    let _ = writeln!(s);
+    let _ = writeln!(
+        s,
+        "**Warning: at rest.** No solve did work in any measured step of {}: no CG \
+         iteration, no compression. Such a run times a scene at rest on its initial \
+         lattice, so its ratios are left out; measure it later (`--from auto`, or \
+         `--from T` with a later T) or over more steps.",
+        runs.join(", ")
+    );
 }
 
 /// Table 2's Ren et al. 2021 rows against ours on the same scene and
@@ -259,7 +325,7 @@ fn ren_pairs(s: &mut String, rows: &[BenchRow]) {
     }
 }
 
-const CSV_HEADER: &str = "scene,mode,radius,fluid,solid,boundary,steps,dt_ms,step_ms,neighbor_ms,density_ms,porous_ms,nonpressure_ms,cg_iterations,pressure_ms,pressure_iterations,integration_ms,density_error_avg_percent,density_error_max_percent,over_pressure_avg_percent,cg_force_residual_max,cg_momentum_residual_max,neighbor_searches,anchor,anchor_fluid,anchor_solid,anchor_dt_ms,anchor_step_ms,anchor_nonpressure_ms,anchor_cg_iterations,anchor_pressure_ms,anchor_pressure_iterations,ratio_step_per_particle,ratio_nonpressure_per_particle_iteration,ratio_pressure_per_particle_iteration,ratio_step_direct,error";
+const CSV_HEADER: &str = "scene,mode,radius,fluid,solid,boundary,steps,from_s,at_rest,dt_ms,step_ms,neighbor_ms,density_ms,porous_ms,nonpressure_ms,cg_iterations,pressure_ms,pressure_iterations,integration_ms,density_error_avg_percent,density_error_max_percent,over_pressure_avg_percent,cg_force_residual_max,cg_momentum_residual_max,neighbor_searches,anchor,anchor_fluid,anchor_solid,anchor_dt_ms,anchor_step_ms,anchor_nonpressure_ms,anchor_cg_iterations,anchor_pressure_ms,anchor_pressure_iterations,ratio_step_per_particle,ratio_nonpressure_per_particle_iteration,ratio_pressure_per_particle_iteration,ratio_step_direct,error";
 
 pub fn csv(rows: &[BenchRow]) -> String {
     let mut s = String::new();
@@ -269,7 +335,7 @@ pub fn csv(rows: &[BenchRow]) -> String {
         let m = &r.measured;
         let _ = write!(
             s,
-            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
+            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
             csv_text(&r.scene),
             r.mode.name(),
             r.radius,
@@ -277,6 +343,8 @@ pub fn csv(rows: &[BenchRow]) -> String {
             r.solid,
             r.boundary,
             m.steps,
+            r.from,
+            m.at_rest(),
             m.dt_ms(),
             m.step_ms(),
             m.phase_ms(PhaseKind::Neighbors),
@@ -309,10 +377,10 @@ pub fn csv(rows: &[BenchRow]) -> String {
                     a.cg_iterations,
                     a.pressure_ms,
                     a.pressure_iterations,
-                    q.step_per_particle,
-                    field(q.nonpressure_per_particle_iteration),
-                    field(q.pressure_per_particle_iteration),
-                    field(q.step_direct),
+                    field(q.map(|q| q.step_per_particle)),
+                    field(q.and_then(|q| q.nonpressure_per_particle_iteration)),
+                    field(q.and_then(|q| q.pressure_per_particle_iteration)),
+                    field(q.and_then(|q| q.step_direct)),
                 );
             }
             None => s.push_str(",,,,,,,,,,,,,"),
@@ -345,6 +413,7 @@ mod tests {
             fluid: 1000,
             solid: 1000,
             boundary: 10,
+            from: 0.0,
             measured: Measured::default(),
             anchor,
         }
@@ -373,6 +442,75 @@ mod tests {
             assert_eq!(fields(line), header, "{line}");
         }
         assert_eq!(text.lines().count(), 3);
+    }
+
+    fn machine() -> Machine {
+        Machine {
+            cpu: "test".into(),
+            logical_cpus: 2,
+            threads: 2,
+        }
+    }
+
+    #[test]
+    fn a_run_at_rest_is_named_and_has_no_ratios() {
+        let a = super::super::anchors::anchor_for("capillary").unwrap();
+        // Ten steps in which no solve did work, then ten in which they did.
+        let at_rest = BenchRow {
+            measured: Measured::synthetic(10, [1e-3; 6], 0, 20),
+            ..row(Some(a))
+        };
+        let moving = BenchRow {
+            measured: Measured::synthetic(10, [1e-3; 6], 40, 20),
+            from: 0.021,
+            ..row(Some(a))
+        };
+        assert!(ratios(&at_rest, &a).is_none());
+        assert!(ratios(&moving, &a).is_some());
+        let text = markdown(&[at_rest.clone()], &machine(), 10, BenchFrom::Time(0.0));
+        assert!(text.contains("**Warning: at rest.**"), "{text}");
+        assert!(text.contains("capillary (coupled, r = 0.02 m, from t = 0.000 s)"));
+        assert!(text.contains("— (at rest)"), "{text}");
+        let text = markdown(&[moving.clone()], &machine(), 10, BenchFrom::Auto);
+        assert!(!text.contains("at rest."), "{text}");
+        assert!(text.contains("| capillary | coupled | 0.02 | 1,000 | 1,000 | 0.021 |"));
+        // The CSV: at_rest set and no ratio for the run at rest.
+        let text = csv(&[at_rest, moving]);
+        // Fields split at the commas outside quotes (the anchor's name holds one).
+        let fields = |line: &str| {
+            let mut quoted = false;
+            line.split(|c| {
+                quoted ^= c == '"';
+                c == ',' && !quoted
+            })
+            .map(str::to_string)
+            .collect::<Vec<_>>()
+        };
+        let lines: Vec<Vec<String>> = text.lines().map(fields).collect();
+        let col = |name: &str| lines[0].iter().position(|h| *h == name).unwrap();
+        let (rest, ratio) = (col("at_rest"), col("ratio_step_per_particle"));
+        assert_eq!(
+            (lines[1][rest].as_str(), lines[1][ratio].as_str()),
+            ("true", "")
+        );
+        assert_eq!(lines[2][rest], "false");
+        assert!(lines[2][ratio].parse::<f64>().is_ok(), "{text}");
+    }
+
+    #[test]
+    fn the_header_says_where_the_measured_steps_start() {
+        let rows = [row(None)];
+        let given = markdown(&rows, &machine(), 30, BenchFrom::Time(0.3));
+        assert!(given.contains("Per-step means over 30 steps from t = 0.3 s, output off"));
+        let auto = markdown(&rows, &machine(), 30, BenchFrom::Auto);
+        assert!(auto.contains("from the time in the from column"), "{auto}");
+        assert!(
+            auto.contains("first step in which the solves did work"),
+            "{auto}"
+        );
+        for text in [given, auto] {
+            assert!(text.contains("| solid | from (s) | Δt (ms) |"), "{text}");
+        }
     }
 
     #[test]
@@ -404,13 +542,13 @@ mod tests {
             (a.cg_iterations * steps as f64) as usize,
             (a.pressure_iterations * steps as f64).round() as usize,
         );
-        let q = ratios(&same, &a);
+        let q = ratios(&same, &a).unwrap();
         assert!((q.step_per_particle - 1.0).abs() < 1e-12);
         assert!((q.step_direct.unwrap() - 1.0).abs() < 1e-12);
         // Half the particles at the same cost: twice as costly per particle.
         same.fluid /= 2;
         same.solid /= 2;
-        let q = ratios(&same, &a);
+        let q = ratios(&same, &a).unwrap();
         assert!((q.step_per_particle - 2.0).abs() < 1e-3, "{q:?}");
         assert!(q.step_direct.is_none());
     }
