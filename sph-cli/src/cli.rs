@@ -385,8 +385,9 @@ pub struct BenchArgs {
     /// until the end of its first step in which the solves do work (the
     /// non-pressure CG iterates or the pressure solve finds the fluid
     /// compressed), so that they time the scene in motion rather than at
-    /// rest on its initial lattice; a number T runs every scene unmeasured
-    /// to T simulated seconds (0: measure from the start).
+    /// rest on its initial lattice (at most until the scene's `stopAt`,
+    /// else 1 s); a number T runs every scene unmeasured to T simulated
+    /// seconds (0: measure from the start).
     #[arg(long, value_name = "auto|T", default_value = "auto", value_parser = bench_from, help_heading = "Run")]
     pub from: BenchFrom,
 

@@ -575,8 +575,9 @@ fn column<'a>(header: &[String], row: &'a [String], name: &str) -> &'a str {
 
 #[test]
 fn bench_by_default_measures_the_capillary_scene_in_motion() {
-    // As a newcomer runs it, fewer steps: capillary at rest on its initial
-    // lattice falls as one piece for 44 ms before its solves have work.
+    // As a newcomer runs it, with fewer steps. Capillary's pools and block
+    // fall freely for 44 ms before they reach the floor and the solves have
+    // work.
     let dir = temp_dir("bench-auto");
     let csv = dir.join("b.csv");
     let o = sph(&[
