@@ -4,10 +4,9 @@
 
 use clap::{Args, CommandFactory, Parser, Subcommand, ValueEnum};
 use sph_core::neighbors::DEFAULT_CANDIDATE_BUDGET;
-use sph_core::world::SolveMode;
+use sph_core::world::{CgPreconditioner, SolveMode};
 use sph_solve::{
-    PreconditionerKind, DEFAULT_NEIGHBOR_SKIN, DEFAULT_PRECONDITIONER_REFRESH,
-    DEFAULT_PRESSURE_PAIRS_HELD_BYTES,
+    DEFAULT_NEIGHBOR_SKIN, DEFAULT_PRECONDITIONER_REFRESH, DEFAULT_PRESSURE_PAIRS_HELD_BYTES,
 };
 use std::path::PathBuf;
 
@@ -204,20 +203,17 @@ pub enum ModeArg {
 /// The non-pressure CG's preconditioner (docs/model.md §3, "Solver").
 #[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
 pub enum PreconditionerArg {
-    /// The inverse of the scalar diagonal.
-    Jacobi,
     /// The inverse of each particle's 3×3 diagonal block.
     BlockJacobi,
     /// Block-Jacobi plus an exact solve on each free elastic body's rigid motions.
     RigidBodies,
 }
 
-impl From<PreconditionerArg> for PreconditionerKind {
+impl From<PreconditionerArg> for CgPreconditioner {
     fn from(p: PreconditionerArg) -> Self {
         match p {
-            PreconditionerArg::Jacobi => PreconditionerKind::Jacobi,
-            PreconditionerArg::BlockJacobi => PreconditionerKind::BlockJacobi,
-            PreconditionerArg::RigidBodies => PreconditionerKind::RigidBodies,
+            PreconditionerArg::BlockJacobi => CgPreconditioner::BlockJacobi,
+            PreconditionerArg::RigidBodies => CgPreconditioner::RigidBodies,
         }
     }
 }
@@ -422,9 +418,10 @@ pub struct BenchArgs {
     #[arg(long, value_name = "RATIO", default_value_t = DEFAULT_NEIGHBOR_SKIN, value_parser = non_negative_f64, help_heading = "Run")]
     pub neighbor_skin: f64,
 
-    /// The non-pressure CG's preconditioner.
-    #[arg(long, value_enum, value_name = "KIND", default_value_t = PreconditionerArg::BlockJacobi, help_heading = "Run")]
-    pub preconditioner: PreconditionerArg,
+    /// The non-pressure CG's preconditioner [default: the scene's
+    /// `preconditioner`, else block-jacobi].
+    #[arg(long, value_enum, value_name = "KIND", help_heading = "Run")]
+    pub preconditioner: Option<PreconditionerArg>,
 
     /// Recompute the non-pressure preconditioner's diagonal blocks every N
     /// solves (1: every step; the solution meets the same tolerance).

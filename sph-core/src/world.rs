@@ -29,6 +29,28 @@ impl SolveMode {
     }
 }
 
+/// The non-pressure CG's preconditioner (docs/model.md §3, "Solver").
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum CgPreconditioner {
+    /// The inverse of each particle's 3×3 diagonal block.
+    #[default]
+    BlockJacobi,
+    /// Block-Jacobi plus an exact solve on each free elastic body's six
+    /// rigid motions: for stiff bodies, whose rigid motions block-Jacobi
+    /// cannot see (six more operator products a solve).
+    RigidBodies,
+}
+
+impl CgPreconditioner {
+    /// The scene key's value.
+    pub fn name(self) -> &'static str {
+        match self {
+            CgPreconditioner::BlockJacobi => "block-jacobi",
+            CgPreconditioner::RigidBodies => "rigid-bodies",
+        }
+    }
+}
+
 /// Parameters of the porous model of Ren, Xu, Li 2021 (docs/ren2021.md),
 /// in SI units (`Configuration.PIISPH.ren2021`); read only in
 /// [`SolveMode::Ren2021`].
@@ -133,6 +155,8 @@ pub struct Settings {
     /// Non-pressure CG: relative tolerance on the force residual and iteration cap.
     pub cg_tolerance: f64,
     pub cg_max_iterations: usize,
+    /// Non-pressure CG: the preconditioner (`preconditioner`).
+    pub cg_preconditioner: CgPreconditioner,
     pub mode: SolveMode,
     /// Porous viscosity (drag) coefficient μ_por in Pa s.
     pub drag: f64,
@@ -160,6 +184,7 @@ impl Default for Settings {
             // Δt 1 ms) needs up to ~210 iterations, and a capped CG can leave a
             // residual larger than the right-hand side (5.8 at 100).
             cg_max_iterations: 1000,
+            cg_preconditioner: CgPreconditioner::BlockJacobi,
             mode: SolveMode::Coupled,
             drag: 0.0,
             adhesion: 0.0,

@@ -87,6 +87,7 @@ const KEYS: &[&str] = &[
     "mode",
     "cgTolerance",
     "cgMaxIterations",
+    "preconditioner",
     "id",
     "density0",
     "viscosityMethod",

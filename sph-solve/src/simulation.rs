@@ -25,7 +25,7 @@ use sph_core::neighborhoods::Neighborhoods;
 use sph_core::neighbors::{morton_order, NeighborSearch, SearchKind, SkinnedSearch};
 use sph_core::particles::{ParticleSet, ParticleSystem};
 use sph_core::reduce::sum_indexed;
-use sph_core::world::{Settings, SolveMode, TimeStepControl, World};
+use sph_core::world::{CgPreconditioner, Settings, SolveMode, TimeStepControl, World};
 use sph_core::{Matrix3, Vector3};
 use sph_elastic::ElasticSolids;
 use sph_fluid::{densities, DensityParams, ExplicitViscosity, PressureScratch, PressureSettings};
@@ -779,11 +779,14 @@ impl Simulation {
         let stack = self.workspace.stack(nonpressure_scratch(&op));
         let (mut rhs, stack) = stack.make_with(n, |_| Vector3::zeros());
         let momentum = right_hand_side(terms, extra_force, excluded, set, dt, &mut rhs, stack);
-        let settings = CgSettings {
+        let mut settings = CgSettings {
             tolerance: self.settings.cg_tolerance,
             max_iterations: self.settings.cg_max_iterations,
             ..self.options.cg
         };
+        if self.settings.cg_preconditioner == CgPreconditioner::RigidBodies {
+            settings.preconditioner = PreconditionerKind::RigidBodies;
+        }
         let bodies = (settings.preconditioner == PreconditionerKind::RigidBodies).then(|| {
             RigidBodies::new(&set.position, &set.object, self.particles.n_fluid, excluded)
         });

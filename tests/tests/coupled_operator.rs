@@ -21,7 +21,19 @@ fn porous_state() -> Simulation {
 
 /// [`porous_state`] with the solid's Young's modulus scaled by `stiffer`.
 fn porous_state_with(stiffer: f64) -> Simulation {
+    porous_state_of(stiffer, "block-jacobi")
+}
+
+/// [`porous_state_with`] solved with the scene's `preconditioner`.
+fn porous_state_of(stiffer: f64, preconditioner: &str) -> Simulation {
+    porous_state_at(stiffer, preconditioner, 1e-4)
+}
+
+/// [`porous_state_of`] with the CG's tolerance `tolerance`.
+fn porous_state_at(stiffer: f64, preconditioner: &str, tolerance: f64) -> Simulation {
     let mut scene = scene_json(&scene_path("capillary"));
+    scene["Configuration"]["PIISPH"]["preconditioner"] = json!(preconditioner);
+    scene["Configuration"]["PIISPH"]["cgTolerance"] = json!(tolerance);
     let modulus = &mut scene["Materials"][1]["PIISPH"]["youngsModulus"];
     *modulus = json!(modulus.as_f64().expect("a solid's modulus") * stiffer);
     scene["Configuration"]["PIISPH"]["drag"] = json!(5.0);
@@ -240,4 +252,53 @@ fn rigid_body_coarse_correction_reaches_the_direct_solution_in_fewer_iterations(
         iterations.push(report.iterations);
     }
     assert!(iterations[1] < iterations[0], "{iterations:?}");
+}
+
+/// A stiff free block's rigid motion has the system's smallest eigenvalues,
+/// so a residual test stops block-Jacobi's CG long before that motion is
+/// solved; `preconditioner: "rigid-bodies"` (the scene key, read by the
+/// solver) solves it exactly. Measured over five steps of a stiff block
+/// (E 10⁴ times the scene's): at the tolerance 1e-4 the block-Jacobi
+/// velocities were 2.4 m/s (27 %) from the converged ones, the
+/// rigid-bodies velocities 0.12 m/s; converged (1e-9), both agree and
+/// rigid-bodies took 200 iterations to block-Jacobi's 260.
+#[test]
+fn rigid_bodies_key_solves_a_stiff_blocks_motion_that_block_jacobi_leaves() {
+    let run = |preconditioner: &str, tolerance: f64| {
+        let mut sim = porous_state_at(1e4, preconditioner, tolerance);
+        let mut iterations = 0;
+        for _ in 0..5 {
+            let report = sim.step().expect("step");
+            iterations += report.cg.iter().map(|(_, r)| r.iterations).sum::<usize>();
+        }
+        (iterations, sim.particles.dynamic.velocity.clone())
+    };
+    let distance = |a: &[Vector3<f64>], b: &[Vector3<f64>]| -> f64 {
+        a.iter()
+            .zip(b)
+            .map(|(a, b)| (a - b).norm_squared())
+            .sum::<f64>()
+            .sqrt()
+    };
+    let (block_jacobi, rigid) = (run("block-jacobi", 1e-4), run("rigid-bodies", 1e-4));
+    let (converged, rigid_converged) = (run("block-jacobi", 1e-9), run("rigid-bodies", 1e-9));
+    let scale = norm(&converged.1);
+    assert!(
+        distance(&rigid_converged.1, &converged.1) <= 1e-5 * scale,
+        "converged solutions differ"
+    );
+    assert!(
+        rigid_converged.0 < converged.0,
+        "{} vs {}",
+        rigid_converged.0,
+        converged.0
+    );
+    let (off_block_jacobi, off_rigid) = (
+        distance(&block_jacobi.1, &converged.1),
+        distance(&rigid.1, &converged.1),
+    );
+    assert!(
+        off_rigid < 0.2 * off_block_jacobi,
+        "at 1e-4: rigid-bodies {off_rigid}, block-Jacobi {off_block_jacobi} m/s off"
+    );
 }

@@ -25,7 +25,7 @@ use crate::scenes::{self, ResolvedScene};
 use anchors::Anchor;
 use sph_core::scene::SceneOverrides;
 use sph_core::world::SolveMode;
-use sph_solve::{CgSettings, Simulation, SimulationOptions};
+use sph_solve::{Simulation, SimulationOptions};
 use std::collections::HashSet;
 use std::io::Write as _;
 
@@ -106,7 +106,10 @@ pub fn bench(args: &BenchArgs) -> Result<(), CliError> {
             }
         }
         check_time_step(&loaded.world.settings.time_step)?;
-        let world = loaded.world;
+        let mut world = loaded.world;
+        if let Some(preconditioner) = args.preconditioner {
+            world.settings.cg_preconditioner = preconditioner.into();
+        }
         let warm_up = match args.from {
             BenchFrom::Auto => {
                 Stretch::UntilWork(world.settings.stop_at.unwrap_or(AUTO_FROM_LIMIT_S))
@@ -126,10 +129,6 @@ pub fn bench(args: &BenchArgs) -> Result<(), CliError> {
         }
         let options = SimulationOptions {
             neighbor_skin: args.neighbor_skin,
-            cg: CgSettings {
-                preconditioner: args.preconditioner.into(),
-                ..CgSettings::default()
-            },
             preconditioner_refresh: usize::try_from(args.preconditioner_refresh)
                 .unwrap_or(usize::MAX),
             neighbor_candidates_held_bytes: mib_to_bytes(args.neighbor_candidates_held_mib),

@@ -5,7 +5,7 @@
 use super::error::{quoted, SceneError};
 use super::json::{Notes, Obj};
 use crate::material::Materials;
-use crate::world::{Ren2021Params, Settings, SolveMode, TimeStepControl};
+use crate::world::{CgPreconditioner, Ren2021Params, Settings, SolveMode, TimeStepControl};
 use nalgebra::Vector3;
 use serde_json::{Map, Value};
 
@@ -36,6 +36,7 @@ const SOLVER_KEYS: &[&str] = &[
     "mode",
     "cgTolerance",
     "cgMaxIterations",
+    "preconditioner",
     "ren2021",
 ];
 
@@ -333,6 +334,18 @@ fn solver_block(s: &Obj, settings: &mut Settings, notes: &mut Notes) -> Result<(
             ))
         }
     };
+    let preconditioner = match s.string("preconditioner")? {
+        None => d.cg_preconditioner,
+        Some("block-jacobi") => CgPreconditioner::BlockJacobi,
+        Some("rigid-bodies") => CgPreconditioner::RigidBodies,
+        Some(other) => {
+            return Err(SceneError::invalid(
+                &s.key_path("preconditioner"),
+                quoted(other),
+                "must be \"block-jacobi\" or \"rigid-bodies\"",
+            ))
+        }
+    };
     let cg_tol = s.num_or("cgTolerance", d.cg_tolerance)?;
     s.ensure(cg_tol > 0.0, "cgTolerance", cg_tol, "must be positive")?;
     let cg_max = s.int_or("cgMaxIterations", d.cg_max_iterations as i64)?;
@@ -352,6 +365,7 @@ fn solver_block(s: &Obj, settings: &mut Settings, notes: &mut Notes) -> Result<(
     settings.mode = mode;
     settings.cg_tolerance = cg_tol;
     settings.cg_max_iterations = cg_max as usize;
+    settings.cg_preconditioner = preconditioner;
     Ok(())
 }
 

@@ -510,6 +510,7 @@ fn dynamic_viscosity_and_project_keys() {
     v["Configuration"]["PIISPH"]["mode"] = json!("split");
     v["Configuration"]["PIISPH"]["cgTolerance"] = json!(1e-6);
     v["Configuration"]["PIISPH"]["cgMaxIterations"] = json!(50);
+    v["Configuration"]["PIISPH"]["preconditioner"] = json!("rigid-bodies");
     v["Materials"][1]["PIISPH"]["fixedBoxMin"] = json!([-1, 0.5, -1]);
     v["Materials"][1]["PIISPH"]["fixedBoxMax"] = json!([1, 0.65, 1]);
     v["Materials"][1]["PIISPH"]["isCompressible"] = json!(true);
@@ -532,6 +533,10 @@ fn dynamic_viscosity_and_project_keys() {
     assert_eq!(s.world.settings.mode, SolveMode::Split);
     assert_eq!(s.world.settings.cg_tolerance, 1e-6);
     assert_eq!(s.world.settings.cg_max_iterations, 50);
+    assert_eq!(
+        s.world.settings.cg_preconditioner,
+        crate::world::CgPreconditioner::RigidBodies
+    );
     let MaterialKind::PorousSolid(p) = &s.world.materials.get(1).kind else {
         panic!("solid expected")
     };

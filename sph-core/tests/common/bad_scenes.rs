@@ -553,6 +553,12 @@ pub fn cases() -> Vec<Case> {
             "= \"implicit\"",
         ),
         mutate(
+            "preconditioner_unknown",
+            |v| v["Configuration"]["PIISPH"]["preconditioner"] = json!("multigrid"),
+            "Configuration.PIISPH.preconditioner",
+            "= \"multigrid\"",
+        ),
+        mutate(
             "mode_number",
             |v| v["Configuration"]["PIISPH"]["mode"] = json!(1),
             "Configuration.PIISPH.mode",
