@@ -334,12 +334,11 @@ pub struct PairRows<S: CoefficientScale = PairScale> {
     index: PairIndex,
     /// One coefficient's scalars per pair, in row order.
     pub scales: Vec<S>,
-    /// Positions of the row particles and of the column particles (by
-    /// local index; copies of this step's positions, shared between the
-    /// two sides when they are the same particles and with the transposed
-    /// rows).
-    row_position: Arc<[Vector3<f64>]>,
-    col_position: Arc<[Vector3<f64>]>,
+    /// Number of column particles.
+    cols: usize,
+    /// The step's positions by slot (rows and columns alike), shared by
+    /// every pair coupling of the step ([`crate::neighborhoods::Neighborhoods::positions`]).
+    positions: Arc<[Vector3<f64>]>,
 }
 
 /// Where the column indices of a pair coupling's rows are.
@@ -422,14 +421,15 @@ impl<S: CoefficientScale> PairRows<S> {
     /// The rows `rows` of `list` (slots `rows` of the unknowns; columns from
     /// `col_offset`, `cols` of them), keeping the pairs `(i, j)` for which
     /// `keep(i, j)`, with coefficients `scale(i, j, x_i - x_j)` (global
-    /// indices into `positions`), written in place
-    /// ([`NeighborList::select_pairs`]). Where each row keeps its first
-    /// pairs, they are read from `list` itself, which the rows then share.
+    /// indices into `positions`, the positions by slot, which the rows
+    /// share), written in place ([`NeighborList::select_pairs`]). Where
+    /// each row keeps its first pairs, they are read from `list` itself,
+    /// which the rows then share.
     pub fn build(
         rows: std::ops::Range<usize>,
         cols: std::ops::Range<usize>,
         list: &Arc<NeighborList>,
-        positions: &[Vector3<f64>],
+        positions: &Arc<[Vector3<f64>]>,
         keep: impl Fn(usize, usize) -> bool + Sync,
         scale: impl Fn(usize, usize, &Vector3<f64>) -> S + Sync,
     ) -> Self {
@@ -451,28 +451,21 @@ impl<S: CoefficientScale> PairRows<S> {
         debug_assert!((0..index.rows())
             .flat_map(|i| index.row(i).0)
             .all(|&j| (j as usize) < n_cols));
-        let row_position: Arc<[Vector3<f64>]> = Arc::from(&positions[rows.clone()]);
-        let col_position = if cols == rows {
-            Arc::clone(&row_position)
-        } else {
-            Arc::from(&positions[cols.clone()])
-        };
-        Self::with_index(rows, cols, index, scales, row_position, col_position)
+        Self::with_index(rows, cols, index, scales, Arc::clone(positions))
     }
 
     /// From a list whose row `k` is slot `rows.start + k` and whose column
     /// `j` is slot `cols.start + j`, with one scale per pair, and the
-    /// positions of the rows' and the columns' particles (by local index).
+    /// positions by slot.
     pub fn from_shared(
         rows: std::ops::Range<usize>,
         cols: std::ops::Range<usize>,
         list: NeighborList,
         scales: Vec<S>,
-        row_position: Arc<[Vector3<f64>]>,
-        col_position: Arc<[Vector3<f64>]>,
+        positions: Arc<[Vector3<f64>]>,
     ) -> Self {
         let index = PairIndex::Own(list);
-        Self::with_index(rows, cols, index, scales, row_position, col_position)
+        Self::with_index(rows, cols, index, scales, positions)
     }
 
     fn with_index(
@@ -480,20 +473,18 @@ impl<S: CoefficientScale> PairRows<S> {
         cols: std::ops::Range<usize>,
         index: PairIndex,
         scales: Vec<S>,
-        row_position: Arc<[Vector3<f64>]>,
-        col_position: Arc<[Vector3<f64>]>,
+        positions: Arc<[Vector3<f64>]>,
     ) -> Self {
         assert_eq!(index.rows(), rows.len());
         assert_eq!(index.pairs(), scales.len());
-        assert_eq!(row_position.len(), rows.len());
-        assert_eq!(col_position.len(), cols.len());
+        assert!(rows.end <= positions.len() && cols.end <= positions.len());
         Self {
             row_offset: rows.start,
             col_offset: cols.start,
             index,
             scales,
-            row_position,
-            col_position,
+            cols: cols.len(),
+            positions,
         }
     }
 
@@ -516,7 +507,7 @@ impl<S: CoefficientScale> PairRows<S> {
     /// The same pairs seen from the column set (`cols` particles): row `j`
     /// holds `K_ji = K_ij` for every `i` that had `j`.
     pub fn transposed(&self, cols: usize) -> Self {
-        assert_eq!(cols, self.col_position.len());
+        assert_eq!(cols, self.cols);
         let (list, source) = match &self.index {
             PairIndex::Own(list) => list.transpose(cols),
             shared => shared.to_list().transpose(cols),
@@ -527,8 +518,8 @@ impl<S: CoefficientScale> PairRows<S> {
             col_offset: self.row_offset,
             index: PairIndex::Own(list),
             scales,
-            row_position: Arc::clone(&self.col_position),
-            col_position: Arc::clone(&self.row_position),
+            cols: self.rows(),
+            positions: Arc::clone(&self.positions),
         }
     }
 
@@ -537,10 +528,11 @@ impl<S: CoefficientScale> PairRows<S> {
     #[inline]
     fn row_pairs(&self, i: usize) -> impl Iterator<Item = (usize, Vector3<f64>, &S)> + '_ {
         let (row, start) = self.index.row(i);
-        let xi = self.row_position[i];
+        let xi = self.positions[self.row_offset + i];
+        let columns = &self.positions[self.col_offset..self.col_offset + self.cols];
         row.iter()
             .zip(&self.scales[start..start + row.len()])
-            .map(move |(&j, s)| (j as usize, xi - self.col_position[j as usize], s))
+            .map(move |(&j, s)| (j as usize, xi - columns[j as usize], s))
     }
 
     /// The coefficients of row `i` with their column indices.
@@ -591,14 +583,9 @@ impl<S: CoefficientScale> PairRows<S> {
         }
     }
 
-    /// Bytes held, counting the shared positions in full and a shared list
-    /// not at all.
+    /// Bytes held, counting neither the shared positions nor a shared list.
     pub fn memory_bytes(&self) -> usize {
-        let shared = Arc::ptr_eq(&self.row_position, &self.col_position);
-        let positions = self.row_position.len() + if shared { 0 } else { self.col_position.len() };
-        self.index.memory_bytes()
-            + self.scales.capacity() * std::mem::size_of::<S>()
-            + positions * std::mem::size_of::<Vector3<f64>>()
+        self.index.memory_bytes() + self.scales.capacity() * std::mem::size_of::<S>()
     }
 }
 
@@ -657,7 +644,10 @@ mod tests {
 
     /// A chain of particles, each the neighbour of the next `reach` on
     /// either side, with velocities of no pattern.
-    fn chain(n: usize, reach: usize) -> (Arc<NeighborList>, Vec<Vector3<f64>>, Vec<Vector3<f64>>) {
+    fn chain(
+        n: usize,
+        reach: usize,
+    ) -> (Arc<NeighborList>, Arc<[Vector3<f64>]>, Vec<Vector3<f64>>) {
         let rows: Vec<Vec<u32>> = (0..n)
             .map(|i| {
                 (i.saturating_sub(reach)..(i + reach + 1).min(n))
@@ -687,15 +677,7 @@ mod tests {
         assert!(shared.shares_list());
         let (own_list, own_scales) =
             list.select(rows.clone(), keep, |i, j| scale(i, j, &(x[i] - x[j])));
-        let positions: Arc<[Vector3<f64>]> = Arc::from(&x[..30]);
-        let own = PairRows::from_shared(
-            rows,
-            cols,
-            own_list,
-            own_scales,
-            Arc::clone(&positions),
-            positions,
-        );
+        let own = PairRows::from_shared(rows, cols, own_list, own_scales, Arc::clone(&x));
         assert!(!own.shares_list());
         assert_eq!(shared.pairs(), own.pairs());
         let (mut a, mut b) = (vec![Vector3::zeros(); 40], vec![Vector3::zeros(); 40]);

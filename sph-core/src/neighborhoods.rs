@@ -2,16 +2,21 @@
 
 use crate::neighbors::{NeighborList, NeighborSearch, SkinnedSearch};
 use crate::particles::ParticleSystem;
+use nalgebra::Vector3;
 use std::sync::Arc;
 
 /// Neighbours within the support radius `h` of every dynamic particle:
 /// among dynamic particles (rows sorted, so fluid neighbours `j < n_fluid`
-/// come before solid ones) and among boundary particles. The dynamic list
-/// is shared with the blocks that read their pairs' indices from it.
+/// come before solid ones) and among boundary particles, with the dynamic
+/// positions they were found at. The dynamic list is shared with the
+/// blocks that read their pairs' indices from it, the positions with the
+/// blocks that read their pairs' directions from them: one copy per step
+/// for all of them, written over the last step's once no block holds it.
 #[derive(Clone, Debug, Default)]
 pub struct Neighborhoods {
     pub dynamic: Arc<NeighborList>,
     pub boundary: NeighborList,
+    pub positions: Arc<[Vector3<f64>]>,
 }
 
 impl Neighborhoods {
@@ -33,6 +38,7 @@ impl Neighborhoods {
         Self {
             dynamic: Arc::new(dynamic),
             boundary,
+            positions: Arc::from(&positions[..]),
         }
     }
 
@@ -70,6 +76,10 @@ impl Neighborhoods {
         } else {
             let boundary = Some(&particles.boundary.position[..]);
             boundary_lists.find_into(positions, boundary, h, &mut self.boundary);
+        }
+        match Arc::get_mut(&mut self.positions) {
+            Some(kept) if kept.len() == positions.len() => kept.copy_from_slice(positions),
+            _ => self.positions = Arc::from(&positions[..]),
         }
     }
 

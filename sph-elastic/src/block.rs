@@ -101,6 +101,45 @@ impl ElasticSolids {
         ctx: &StepContext,
         deformation: &[Matrix3<f64>],
     ) -> Option<ElasticityBlock> {
+        let mut stress = deformation.to_vec();
+        self.present_stresses(ctx, &mut stress);
+        self.block_of_stresses(ctx, &stress)
+    }
+
+    /// The weighted stresses `Z_i = V̄_i P_i K_i` of the present (corotated)
+    /// deformation, written over the deformation gradients `F_i` they are
+    /// made from (each reads only its own): with
+    /// `H_i = Σ_j ((x_j - x_i) - R_i x⁰_ji) ⊗ R_i c_ij = F_i R_iᵀ - R_i E_i R_iᵀ`,
+    /// `ε = sym(I + H) - I = sym(H)` and
+    /// `P_i = 2μ(S) ε + λ(S) tr(ε) I - λ β S_i I`.
+    pub fn present_stresses(&self, ctx: &StepContext, deformation: &mut [Matrix3<f64>]) {
+        let n = self.len();
+        assert_eq!(
+            ctx.particles.n_solid(),
+            n,
+            "the solid particles changed since the elastic rest state was built"
+        );
+        assert_eq!(deformation.len(), n, "one deformation gradient per solid");
+        let topology = &self.topology;
+        deformation.par_iter_mut().enumerate().for_each(|(i, f)| {
+            let r = self.rotation(i);
+            let displacement_gradient = (*f - r * topology.rest_frame(i)) * r.transpose();
+            let (mu, lambda, bloating) = self.law(ctx, i);
+            let p = isotropic_stress(&displacement_gradient, mu, lambda)
+                - Matrix3::identity() * bloating;
+            let frame = r * topology.correction(i);
+            *f = weighted_stress(&p, &frame, topology.volume[i]);
+        });
+    }
+
+    /// This step's block from the current rotations and the weighted
+    /// stresses of the present deformation ([`ElasticSolids::present_stresses`]),
+    /// materials and saturations. None when there is no solid pair.
+    pub fn block_of_stresses(
+        &self,
+        ctx: &StepContext,
+        stress: &[Matrix3<f64>],
+    ) -> Option<ElasticityBlock> {
         let n = self.len();
         let topology = &self.topology;
         if n == 0 || topology.list.pairs() == 0 {
@@ -112,30 +151,17 @@ impl ElasticSolids {
             n,
             "the solid particles changed since the elastic rest state was built"
         );
-        assert_eq!(deformation.len(), n, "one deformation gradient per solid");
-        let offset = particles.n_fluid;
-        let set = &particles.dynamic;
-
-        // Softened Lamé parameters and bloating of solid `s`, evaluated
-        // where they are used rather than stored per solid.
-        let law = |s: usize| {
-            let k = offset + s;
-            let saturation = ctx.porous.map_or(0.0, |p| p.saturation[k]);
-            match ctx.materials.get(set.material[k]).solid_params() {
-                Some(params) => saturated_lame(params, saturation),
-                None => (0.0, 0.0, 0.0),
-            }
-        };
+        assert_eq!(stress.len(), n, "one stress per solid");
         let (mu, lambda): (Vec<f64>, Vec<f64>) = (0..n)
             .into_par_iter()
             .map(|s| {
-                let (mu, lambda, _) = law(s);
+                let (mu, lambda, _) = self.law(ctx, s);
                 (mu, lambda)
             })
             .unzip();
         let mut block = ElasticityBlock {
             topology: Arc::clone(topology),
-            offset,
+            offset: particles.n_fluid,
             dt: ctx.dt,
             frame: (0..n)
                 .into_par_iter()
@@ -145,28 +171,34 @@ impl ElasticSolids {
             lambda,
             rhs: Vec::new(),
         };
-
-        // Right-hand side: stresses of the present (corotated) deformation,
-        // `H_i = Σ_j ((x_j - x_i) - R_i x⁰_ji) ⊗ R_i c_ij = F_i R_iᵀ - R_i E_i R_iᵀ`.
-        let stress: Vec<Matrix3<f64>> = (0..n)
-            .into_par_iter()
-            .map(|i| {
-                let r = self.rotation(i);
-                let f = deformation[i];
-                let displacement_gradient = (f - r * topology.rest_frame(i)) * r.transpose();
-                // ε = sym(I + H) - I = sym(H).
-                let (mu, lambda, bloating) = law(i);
-                let p = isotropic_stress(&displacement_gradient, mu, lambda)
-                    - Matrix3::identity() * bloating;
-                block.weighted_stress(i, &p)
-            })
-            .collect();
+        // Right-hand side: the forces of the present deformation's stresses.
         block.rhs = (0..n)
             .into_par_iter()
-            .map(|i| block.force(&stress, i))
+            .map(|i| block.force(stress, i))
             .collect();
         Some(block)
     }
+
+    /// Softened Lamé parameters and bloating of solid `s` ([`saturated_lame`]),
+    /// evaluated where they are used rather than stored per solid.
+    fn law(&self, ctx: &StepContext, s: usize) -> (f64, f64, f64) {
+        let k = ctx.particles.n_fluid + s;
+        let saturation = ctx.porous.map_or(0.0, |p| p.saturation[k]);
+        match ctx
+            .materials
+            .get(ctx.particles.dynamic.material[k])
+            .solid_params()
+        {
+            Some(params) => saturated_lame(params, saturation),
+            None => (0.0, 0.0, 0.0),
+        }
+    }
+}
+
+/// `Z = V̄ P K` of a stress `P` with the frame `K = R L` and rest volume `V̄`.
+#[inline]
+fn weighted_stress(p: &Matrix3<f64>, frame: &Matrix3<f64>, volume: f64) -> Matrix3<f64> {
+    p * frame * volume
 }
 
 impl ElasticityBlock {
@@ -197,7 +229,7 @@ impl ElasticityBlock {
     /// `Z_i = V̄_i P_i K_i` of a stress `P_i`.
     #[inline]
     fn weighted_stress(&self, i: usize, p: &Matrix3<f64>) -> Matrix3<f64> {
-        p * self.frame[i] * self.topology.volume[i]
+        weighted_stress(p, &self.frame[i], self.topology.volume[i])
     }
 
     /// `f_i = Σ_j V̄_i V̄_j (P_i g_ij - P_j g_ji) = Z_i σ_i + V̄_i Σ_j Z_j w_ij`

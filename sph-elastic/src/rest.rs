@@ -351,20 +351,32 @@ impl ElasticSolids {
     /// from, which [`ElasticSolids::block`] needs for the same positions:
     /// one pass over the rest pairs serves both.
     pub fn update_rotations(&mut self, particles: &ParticleSystem) -> Vec<Matrix3<f64>> {
+        let mut deformation = vec![Matrix3::zeros(); self.len()];
+        self.update_rotations_into(particles, &mut deformation);
+        deformation
+    }
+
+    /// [`ElasticSolids::update_rotations`] with the deformation gradients
+    /// written into `deformation` (one per solid).
+    pub fn update_rotations_into(
+        &mut self,
+        particles: &ParticleSystem,
+        deformation: &mut [Matrix3<f64>],
+    ) {
         self.check(particles);
+        assert_eq!(deformation.len(), self.len(), "one gradient per solid");
         let iterations = self.rotation_iterations;
         let mut rotation = std::mem::take(&mut self.rotation);
-        let deformation = rotation
+        rotation
             .par_iter_mut()
+            .zip(deformation.par_iter_mut())
             .enumerate()
-            .map(|(s, r)| {
+            .for_each(|(s, (r, out))| {
                 let f = self.deformation_gradient(particles, s);
                 extract_rotation(&f, r, iterations);
-                f
-            })
-            .collect();
+                *out = f;
+            });
         self.rotation = rotation;
-        deformation
     }
 
     /// Forget the rotations (all identity).

@@ -15,7 +15,7 @@ pub mod viscosity;
 pub use density::{densities, densities_into, DensityParams};
 pub use explicit_viscosity::ExplicitViscosity;
 pub use pressure::{PressureReport, PressureScratch, PressureSettings};
-pub use pressure_pairs::{PairData, PressurePairs};
+pub use pressure_pairs::{PairArrays, PairData, PairSlices, PressurePairs};
 pub use viscosity::{
     needs_viscosity, viscosity_blocks, viscous_blocks, viscous_forces, BoundaryViscosityBlock,
     ViscosityBlock,

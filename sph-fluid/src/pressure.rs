@@ -299,7 +299,7 @@ mod tests {
         let params = DensityParams::new(CubicKernel::for_particle_radius(0.01), 0.01, &materials);
         let pairs = PressurePairs {
             neighbors: &neighbors,
-            data: &data,
+            data: data.slices(),
             params: &params,
         };
         let (mut s, mut alpha, mut ap) = (vec![0.0; 2], vec![0.0; 2], vec![0.0; 2]);

@@ -11,15 +11,17 @@
 //! particles' materials, phases and objects, so the one pass that needs it
 //! looks it up ([`PressurePairs::back_factor`]) instead of storing it.
 //!
-//! Built by [`PairData::fill`] into arrays kept from the last step (cleared
-//! and refilled, grown only when a step has more pairs), either with the
-//! densities in one walk (one kernel evaluation per pair for both) or by a
-//! walk of its own.
+//! Built by [`PairArrays::fill`], either with the densities in one walk
+//! (one kernel evaluation per pair for both) or by a walk of its own, into
+//! arrays that outlive the step: a [`PairData`] kept from the last step
+//! (cleared and refilled, grown only when a step has more pairs), or the
+//! per-particle arrays on the scratch stack beside the pressure solve's
+//! vectors, where that memory is free while the solve runs.
 
 use crate::density::{row_boundary, row_pairs, seen_neighbors, DensityParams};
 use rayon::prelude::*;
 use sph_core::neighborhoods::Neighborhoods;
-use sph_core::neighbors::{offsets_of, NeighborList};
+use sph_core::neighbors::NeighborList;
 use sph_core::particles::ParticleSystem;
 use sph_core::Vector3;
 use std::mem::MaybeUninit;
@@ -42,13 +44,28 @@ pub struct PairData {
     pub(crate) boundary_flux: Vec<f64>,
 }
 
-/// Per-pair data of one pressure solve: [`PairData`] with the step's
-/// neighbour list among dynamic particles, whose rows' suffixes its pairs
-/// are, and the factors it was filled with.
+/// The arrays of the pressure pair data as slices, wherever they are held:
+/// in a [`PairData`], or the per-particle ones on a scratch stack beside a
+/// vector of the scales ([`PairArrays::fill`]).
+#[derive(Clone, Copy, Debug)]
+pub struct PairSlices<'n> {
+    /// Start of row `i`'s pairs in `scale` (`n + 1` entries).
+    pub offsets: &'n [u32],
+    /// `s_ij` per pair.
+    pub scale: &'n [f32],
+    /// `Σ_b V_b ∇W_ib` per dynamic particle.
+    pub boundary_grad: &'n [Vector3<f64>],
+    /// `Σ_b V_b v_b·∇W_ib` per dynamic particle.
+    pub boundary_flux: &'n [f64],
+}
+
+/// Per-pair data of one pressure solve: the arrays of [`PairData`] with
+/// the step's neighbour list among dynamic particles, whose rows' suffixes
+/// its pairs are, and the factors it was filled with.
 #[derive(Clone, Copy, Debug)]
 pub struct PressurePairs<'n> {
     pub(crate) neighbors: &'n NeighborList,
-    pub(crate) data: &'n PairData,
+    pub(crate) data: PairSlices<'n>,
     pub(crate) params: &'n DensityParams,
 }
 
@@ -59,7 +76,20 @@ impl<'n> PressurePairs<'n> {
         data: &'n PairData,
         params: &'n DensityParams,
     ) -> Self {
-        assert_eq!(data.offsets.len(), neighborhoods.dynamic.rows() + 1);
+        Self::from_slices(neighborhoods, data.slices(), params)
+    }
+
+    /// Arrays filled from `neighborhoods` with `params` ([`PairArrays::fill`]).
+    pub fn from_slices(
+        neighborhoods: &'n Neighborhoods,
+        data: PairSlices<'n>,
+        params: &'n DensityParams,
+    ) -> Self {
+        let rows = neighborhoods.dynamic.rows();
+        assert_eq!(data.offsets.len(), rows + 1);
+        assert_eq!(data.scale.len(), data.offsets[rows] as usize);
+        assert_eq!(data.boundary_grad.len(), rows);
+        assert_eq!(data.boundary_flux.len(), rows);
         Self {
             neighbors: &neighborhoods.dynamic,
             data,
@@ -126,9 +156,7 @@ impl<'n> PressurePairs<'n> {
 impl PairData {
     /// The pair data of `neighborhoods` at the current positions, and the
     /// densities (as [`crate::density::densities`]) into `density_hat` if
-    /// given, from one walk over the rows in parallel over chunks, every
-    /// row's pairs written straight into their place (no chunk buffers, no
-    /// copy, no zero fill), in the arrays kept from the last call.
+    /// given ([`PairArrays::fill`]), in the arrays kept from the last call.
     pub fn fill(
         &mut self,
         particles: &ParticleSystem,
@@ -138,26 +166,80 @@ impl PairData {
     ) {
         let n = particles.n_dynamic();
         self.offsets.clear();
-        self.offsets.extend(offsets_of(
-            (0..n).map(|i| seen_neighbors(particles, neighborhoods, i).len() as u32),
-        ));
-        let offsets = &self.offsets;
-        let pairs = offsets[n] as usize;
-        let scale = &mut self.scale;
-        scale.clear();
-        scale.reserve(pairs);
+        self.offsets.resize(n + 1, 0);
         self.boundary_grad.clear();
         self.boundary_grad.resize(n, Vector3::zeros());
         self.boundary_flux.clear();
         self.boundary_flux.resize(n, 0.0);
+        PairArrays {
+            offsets: &mut self.offsets,
+            scale: &mut self.scale,
+            boundary_grad: &mut self.boundary_grad,
+            boundary_flux: &mut self.boundary_flux,
+        }
+        .fill(particles, neighborhoods, params, density_hat);
+    }
+
+    /// The arrays as slices.
+    pub fn slices(&self) -> PairSlices<'_> {
+        PairSlices {
+            offsets: &self.offsets,
+            scale: &self.scale,
+            boundary_grad: &self.boundary_grad,
+            boundary_flux: &self.boundary_flux,
+        }
+    }
+}
+
+/// Where [`PairArrays::fill`] writes the pressure pair data: the
+/// per-particle arrays as slices of `n + 1` and `n` entries (a
+/// [`PairData`]'s, or taken from a scratch stack that the pressure solve's
+/// vectors leave room on), and the scales into a vector, cleared and
+/// refilled.
+pub struct PairArrays<'a> {
+    pub offsets: &'a mut [u32],
+    pub scale: &'a mut Vec<f32>,
+    pub boundary_grad: &'a mut [Vector3<f64>],
+    pub boundary_flux: &'a mut [f64],
+}
+
+impl PairArrays<'_> {
+    /// The pair data of `neighborhoods` at the current positions, and the
+    /// densities (as [`crate::density::densities`]) into `density_hat` if
+    /// given, from one walk over the rows in parallel over chunks, every
+    /// row's pairs written straight into their place (no chunk buffers, no
+    /// copy, no zero fill of the scales).
+    pub fn fill(
+        self,
+        particles: &ParticleSystem,
+        neighborhoods: &Neighborhoods,
+        params: &DensityParams,
+        density_hat: Option<&mut [f64]>,
+    ) {
+        let n = particles.n_dynamic();
+        assert_eq!(self.offsets.len(), n + 1);
+        assert_eq!(self.boundary_grad.len(), n);
+        assert_eq!(self.boundary_flux.len(), n);
+        let counts = (0..n).map(|i| seen_neighbors(particles, neighborhoods, i).len() as u32);
+        let mut total = 0u32;
+        self.offsets[0] = 0;
+        for (offset, count) in self.offsets[1..].iter_mut().zip(counts) {
+            total += count;
+            *offset = total;
+        }
+        let offsets = &*self.offsets;
+        let pairs = offsets[n] as usize;
+        let scale = self.scale;
+        scale.clear();
+        scale.reserve(pairs);
         {
             let mut tasks = Vec::with_capacity(n.div_ceil(ROWS_PER_CHUNK));
             let mut rest = RowsOut {
                 rows: 0..n,
                 first_pair: 0,
                 density: density_hat,
-                boundary_grad: &mut self.boundary_grad,
-                boundary_flux: &mut self.boundary_flux,
+                boundary_grad: self.boundary_grad,
+                boundary_flux: self.boundary_flux,
                 scale: &mut scale.spare_capacity_mut()[..pairs],
             };
             while !rest.rows.is_empty() {

@@ -36,13 +36,12 @@ impl ViscosityBlock {
     pub fn new(ctx: &StepContext, rows: Range<usize>, nu: &[f64]) -> Self {
         let viscous = ViscousPairs::new(ctx, rows.clone(), nu);
         // Columns are dynamic indices (the list's), so they start at 0; only
-        // those up to the rows' end can be kept, and only their positions
-        // are copied.
+        // those up to the rows' end can be kept.
         let pairs = PairRows::build(
             rows.clone(),
             0..rows.end,
             &ctx.neighborhoods.dynamic,
-            &ctx.particles.dynamic.position,
+            &ctx.neighborhoods.positions,
             |i, j| viscous.sees(i, j),
             |i, j, x| viscous.scale(i, j, x),
         );

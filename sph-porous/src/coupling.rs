@@ -61,7 +61,7 @@ impl CouplingRows {
             })
             .collect();
         drop(coefficients);
-        let (fluid, solid) = pairs.pair_rows(scales, &set.position);
+        let (fluid, solid) = pairs.pair_rows(scales, &ctx.neighborhoods.positions);
         Self {
             fluid,
             solid,

@@ -40,6 +40,30 @@ pub fn porous_fields(
     materials: &Materials,
     density_hat: &[f64],
 ) -> PorousFields {
+    let mut fields = PorousFields::default();
+    porous_fields_into(
+        particles,
+        neighborhoods,
+        kernel,
+        volume0,
+        materials,
+        density_hat,
+        &mut fields,
+    );
+    fields
+}
+
+/// [`porous_fields`] written over `fields` (the last step's: their arrays
+/// are reused).
+pub fn porous_fields_into(
+    particles: &ParticleSystem,
+    neighborhoods: &Neighborhoods,
+    kernel: CubicKernel,
+    volume0: f64,
+    materials: &Materials,
+    density_hat: &[f64],
+    fields: &mut PorousFields,
+) {
     let set = &particles.dynamic;
     let boundary = &particles.boundary;
     let n = particles.n_dynamic();
@@ -51,7 +75,12 @@ pub fn porous_fields(
     );
     let porosity0: Vec<f64> = materials.iter().map(|m| m.porosity0()).collect();
 
-    let mut porosity = vec![1.0; n];
+    let PorousFields {
+        porosity,
+        saturation,
+    } = fields;
+    porosity.clear();
+    porosity.resize(n, 1.0);
     porosity[..nf]
         .par_iter_mut()
         .enumerate()
@@ -72,7 +101,8 @@ pub fn porous_fields(
             *phi = (1.0 - occupied).clamp(POROSITY_FLOOR, 1.0);
         });
 
-    let mut saturation = vec![0.0; n];
+    saturation.clear();
+    saturation.resize(n, 0.0);
     saturation[nf..]
         .par_iter_mut()
         .enumerate()
@@ -105,11 +135,6 @@ pub fn porous_fields(
             norm *= volume0;
             *sat = (fluid / (phi0 * norm)).clamp(0.0, 1.0);
         });
-
-    PorousFields {
-        porosity,
-        saturation,
-    }
 }
 
 /// [`porous_fields`] on a step's context (its `porous` field is not read).
@@ -122,6 +147,19 @@ pub fn porous_fields_for(ctx: &StepContext) -> PorousFields {
         ctx.materials,
         ctx.density_hat,
     )
+}
+
+/// [`porous_fields_into`] on a step's context (its `porous` field is not read).
+pub fn porous_fields_into_for(ctx: &StepContext, fields: &mut PorousFields) {
+    porous_fields_into(
+        ctx.particles,
+        ctx.neighborhoods,
+        ctx.kernel,
+        ctx.volume0,
+        ctx.materials,
+        ctx.density_hat,
+        fields,
+    );
 }
 
 /// Whether a scene's step needs porosity and saturation: it has both fluid

@@ -29,7 +29,10 @@ pub mod ren2021;
 pub use buoyancy::BuoyancyForce;
 pub use coupling::CouplingBlock;
 pub use drag::DRAG_DIMENSION_FACTOR;
-pub use fields::{needs_porous_fields, porous_fields, porous_fields_for, POROSITY_FLOOR};
+pub use fields::{
+    needs_porous_fields, porous_fields, porous_fields_for, porous_fields_into,
+    porous_fields_into_for, POROSITY_FLOOR,
+};
 pub use pairs::FluidSolidPairs;
 pub use sph_core::context::PorousFields;
 

@@ -106,32 +106,28 @@ impl FluidSolidPairs {
     /// The fluid rows (slots `0..n_fluid`, columns the solid slots) and the
     /// solid rows (slots `n_fluid..`, columns the fluid slots) of a pair
     /// coupling with one coefficient per pair (fluid-row order).
-    /// `positions` are the dynamic particles' (the directions `x_is`).
+    /// `positions` are the dynamic particles' (the directions `x_is`), by
+    /// slot, shared by both directions.
     pub fn pair_rows(
         &self,
         scales: Vec<PairScale>,
-        positions: &[Vector3<f64>],
+        positions: &Arc<[Vector3<f64>]>,
     ) -> (PairRows, PairRows) {
         assert_eq!(scales.len(), self.len());
         let (fluid, solid) = (0..self.n_fluid, self.n_fluid..positions.len());
-        // One copy of each side's positions, shared by both directions.
-        let fluid_position: Arc<[Vector3<f64>]> = Arc::from(&positions[fluid.clone()]);
-        let solid_position: Arc<[Vector3<f64>]> = Arc::from(&positions[solid.clone()]);
         let solid_rows = PairRows::from_shared(
             solid.clone(),
             fluid.clone(),
             self.solid_rows.clone(),
             self.to_solid_order(&scales),
-            Arc::clone(&solid_position),
-            Arc::clone(&fluid_position),
+            Arc::clone(positions),
         );
         let fluid_rows = PairRows::from_shared(
             fluid,
             solid,
             self.fluid_rows.clone(),
             scales,
-            fluid_position,
-            solid_position,
+            Arc::clone(positions),
         );
         (fluid_rows, solid_rows)
     }

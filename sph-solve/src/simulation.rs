@@ -28,7 +28,7 @@ use sph_core::{Matrix3, Vector3};
 use sph_elastic::ElasticSolids;
 use sph_fluid::{densities, DensityParams, ExplicitViscosity, PressureScratch, PressureSettings};
 use sph_porous::ren2021::{ExchangeInputs, Ren2021State};
-use sph_porous::{needs_porous_fields, porous_fields_for};
+use sph_porous::{needs_porous_fields, porous_fields_for, porous_fields_into_for};
 
 /// Time constant in s of the soft start that removes initial compression.
 pub const SOFT_START_TIME: f64 = 0.05;
@@ -414,9 +414,8 @@ impl Simulation {
         );
         clock.lap(PhaseKind::Density);
 
-        let (porous, (cg, solve_seconds)) =
+        let (cg, solve_seconds) =
             self.nonpressure_phase(&neighborhoods, &density_hat, dt, &mut clock)?;
-        self.porous = porous;
 
         if self.settings.gravity_after_solve {
             self.apply_gravity(dt);
@@ -455,40 +454,64 @@ impl Simulation {
     }
 
     /// The porous fields and the non-pressure solve of a step (docs/model.md
-    /// §3): porosity, saturation and rotations where the scene has solids,
-    /// then the blocks it needs solved as one system (or one by one), and the
-    /// explicit solid viscosity after it. The deformation gradients live
-    /// only until the blocks are built.
+    /// §3): porosity and saturation (over the last step's arrays) and
+    /// rotations where the scene has solids, then the blocks it needs solved
+    /// as one system (or one by one), and the explicit solid viscosity after
+    /// it. The deformation gradients, and the elastic stresses made from them
+    /// in their place, live on the scratch stack, which the solve takes only
+    /// once the blocks are built.
     fn nonpressure_phase(
         &mut self,
         neighborhoods: &Neighborhoods,
         density_hat: &[f64],
         dt: f64,
         clock: &mut PhaseClock,
-    ) -> Result<(Option<PorousFields>, SolveReports), StepError> {
-        // Porosity, saturation and rotations only where the scene has solids;
-        // the deformation gradients go into the elastic block's construction.
-        let (porous, plan) = {
-            let (mut porous, deformation) = self.porous_fields(neighborhoods, density_hat, dt);
-            if let (Some(state), Some(fields)) = (self.ren2021.as_mut(), porous.as_mut()) {
-                state.record_strain(&deformation);
-                set_ren2021_saturation(state, fields, &self.particles, &self.materials);
-            }
-            let ctx = self.context(neighborhoods, density_hat, porous.as_ref(), dt);
+    ) -> Result<SolveReports, StepError> {
+        if needs_porous_fields(&self.particles) {
+            let mut fields = self.porous.take().unwrap_or_default();
+            let ctx = self.context(neighborhoods, density_hat, None, dt);
+            porous_fields_into_for(&ctx, &mut fields);
+            self.porous = Some(fields);
+        } else {
+            self.porous = None;
+        }
+        let solids = if self.elastic.is_some() {
+            self.particles.n_solid()
+        } else {
+            0
+        };
+        let mut scratch = self
+            .workspace
+            .lend_scratch(StackReq::new::<Matrix3<f64>>(solids));
+        let (mut gradients, _) =
+            MemStack::new(&mut scratch).make_with(solids, |_| Matrix3::zeros());
+        if let Some(elastic) = self.elastic.as_mut() {
+            elastic.update_rotations_into(&self.particles, &mut gradients);
+        }
+        if let (Some(state), Some(fields)) = (self.ren2021.as_mut(), self.porous.as_mut()) {
+            state.record_strain(&gradients);
+            set_ren2021_saturation(state, fields, &self.particles, &self.materials);
+        }
+        let plan = {
+            let ctx = self.context(neighborhoods, density_hat, self.porous.as_ref(), dt);
             clock.lap(PhaseKind::Porous);
+            if let Some(elastic) = &self.elastic {
+                elastic.present_stresses(&ctx, &mut gradients);
+            }
             let inputs = TermInputs {
                 step: &ctx,
-                elastic: self.elastic.as_ref().map(|e| (e, &deformation[..])),
+                elastic: self.elastic.as_ref().map(|e| (e, &gradients[..])),
                 ren2021: self.ren2021.as_ref(),
             };
-            let plan = SolvePlan::build(&inputs);
-            (porous, plan)
+            SolvePlan::build(&inputs)
         };
+        drop(gradients);
+        self.workspace.return_scratch(scratch);
         let reports = self.solve_nonpressure(plan, dt, !self.settings.gravity_after_solve)?;
         if let Some(explicit) = &self.explicit_viscosity {
             // Streamed from the neighbourhoods after the solve, at the solved
             // velocities.
-            let ctx = self.context(neighborhoods, density_hat, porous.as_ref(), dt);
+            let ctx = self.context(neighborhoods, density_hat, self.porous.as_ref(), dt);
             let change = explicit.velocity_change(&ctx);
             let solids = self.particles.solid_range();
             let velocity = &mut self.particles.dynamic.velocity[solids];
@@ -498,7 +521,7 @@ impl Simulation {
                 .for_each(|(v, dv)| *v += dv);
         }
         clock.lap(PhaseKind::NonPressure);
-        Ok((porous, reports))
+        Ok(reports)
     }
 
     /// The pressure solve of the step (docs/model.md §4) from the
@@ -646,9 +669,13 @@ impl Simulation {
         let density_hat = densities(&self.particles, &neighborhoods, &self.density_params);
         let (porous, deformation) = self.porous_fields(&neighborhoods, &density_hat, dt);
         let ctx = self.context(&neighborhoods, &density_hat, porous.as_ref(), dt);
+        let mut stress = deformation;
+        if let Some(elastic) = &self.elastic {
+            elastic.present_stresses(&ctx, &mut stress);
+        }
         let inputs = TermInputs {
             step: &ctx,
-            elastic: self.elastic.as_ref().map(|e| (e, &deformation[..])),
+            elastic: self.elastic.as_ref().map(|e| (e, &stress[..])),
             ren2021: self.ren2021.as_ref(),
         };
         step_terms(&inputs, None)

@@ -16,7 +16,8 @@ use sph_porous::ren2021::{Ren2021Forces, Ren2021State};
 use sph_porous::{buoyancy_force, coupling_blocks, needs_buoyancy, needs_coupling};
 
 /// What a term is built from: the step's state, and the elastic solids
-/// with this step's deformation gradients (None without elastic solids).
+/// with the weighted stresses of this step's deformation
+/// ([`ElasticSolids::present_stresses`]; None without elastic solids).
 #[derive(Clone, Copy)]
 pub struct TermInputs<'a> {
     pub step: &'a StepContext<'a>,
@@ -95,7 +96,7 @@ pub const TERM_BUILDERS: &[TermBuilder] = &[
         build: |t, terms| {
             let block = t
                 .elastic
-                .and_then(|(solids, deformation)| solids.block(t.step, deformation));
+                .and_then(|(solids, stress)| solids.block_of_stresses(t.step, stress));
             if let Some(block) = block {
                 terms.push_block(Box::new(block));
             }
