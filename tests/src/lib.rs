@@ -143,3 +143,12 @@ pub fn plate_scene(moving: bool, cfl: bool) -> serde_json::Value {
         ]
     })
 }
+
+/// `‖a - b‖` over all slots of two slot vectors.
+pub fn distance(a: &[sph_core::Vector3<f64>], b: &[sph_core::Vector3<f64>]) -> f64 {
+    a.iter()
+        .zip(b)
+        .map(|(a, b)| (a - b).norm_squared())
+        .sum::<f64>()
+        .sqrt()
+}

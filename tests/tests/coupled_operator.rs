@@ -11,7 +11,7 @@ use sph_solve::cg::{norm, solve_change, solve_change_with, solve_scratch, CgSett
 use sph_solve::precond::ForceDiagonal;
 use sph_solve::rigid_bodies::RigidBodies;
 use sph_solve::{PreconditionerKind, Simulation, SystemOperator};
-use sph_tests::{run_until, scene_json, scene_path, simulation_from_json};
+use sph_tests::{distance, run_until, scene_json, scene_path, simulation_from_json};
 
 /// The capillary scene at 8 cm (a few hundred particles) with strong drag
 /// and adhesion, advanced until fluid and solid overlap.
@@ -96,12 +96,7 @@ fn coupled_operator_is_symmetric_positive_definite_and_matches_its_matrix() {
             let mut free = vec![Vector3::zeros(); n];
             op.apply_slots(&x, &mut free);
             let assembled = multiply(&matrix, &x);
-            let diff: f64 = free
-                .iter()
-                .zip(&assembled)
-                .map(|(a, b)| (a - b).norm_squared())
-                .sum::<f64>()
-                .sqrt();
+            let diff = distance(&free, &assembled);
             assert!(diff <= 1e-10 * norm(&free), "product differs by {diff}");
             let quad: f64 = x.iter().zip(&free).map(|(a, b)| a.dot(b)).sum();
             assert!(quad > 0.0, "xᵀ(M - ΔtA)x = {quad} at Δt = {step_size}");
@@ -116,12 +111,7 @@ fn coupled_operator_is_symmetric_positive_definite_and_matches_its_matrix() {
         };
         let report = solve_change(&op, &rhs, &mut x, 1.0, &settings).expect("SPD");
         assert!(!report.hit_limit);
-        let err: f64 = x
-            .iter()
-            .zip(&exact)
-            .map(|(a, b)| (a - b).norm_squared())
-            .sum::<f64>()
-            .sqrt();
+        let err = distance(&x, &exact);
         assert!(err <= 1e-7 * norm(&exact), "CG vs direct: {err}");
     }
 }
@@ -242,12 +232,7 @@ fn rigid_body_coarse_correction_reaches_the_direct_solution_in_fewer_iterations(
         )
         .expect("SPD");
         assert!(!report.hit_limit, "{kind:?}");
-        let err: f64 = x
-            .iter()
-            .zip(&exact)
-            .map(|(a, b)| (a - b).norm_squared())
-            .sum::<f64>()
-            .sqrt();
+        let err = distance(&x, &exact);
         assert!(err <= 1e-6 * norm(&exact), "{kind:?}: CG vs direct {err}");
         iterations.push(report.iterations);
     }
@@ -272,13 +257,6 @@ fn rigid_bodies_key_solves_a_stiff_blocks_motion_that_block_jacobi_leaves() {
             iterations += report.cg.iter().map(|(_, r)| r.iterations).sum::<usize>();
         }
         (iterations, sim.particles.dynamic.velocity.clone())
-    };
-    let distance = |a: &[Vector3<f64>], b: &[Vector3<f64>]| -> f64 {
-        a.iter()
-            .zip(b)
-            .map(|(a, b)| (a - b).norm_squared())
-            .sum::<f64>()
-            .sqrt()
     };
     let (block_jacobi, rigid) = (run("block-jacobi", 1e-4), run("rigid-bodies", 1e-4));
     let (converged, rigid_converged) = (run("block-jacobi", 1e-9), run("rigid-bodies", 1e-9));

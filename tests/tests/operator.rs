@@ -20,6 +20,7 @@ use sph_solve::assemble::{assemble, asymmetry, direct_solve, multiply};
 use sph_solve::cg::{norm, solve_change, solve_change_with, solve_scratch, CgEngine, CgSettings};
 use sph_solve::precond::{ForceDiagonal, SymmetricBlock};
 use sph_solve::{PreconditionerKind, SystemOperator};
+use sph_tests::distance;
 
 const R: f64 = 0.02;
 
@@ -98,6 +99,12 @@ fn fixture_of(
     operator: ViscosityOperator,
 ) -> Fixture {
     let (particles, materials) = blob(seed, n, boundary_viscosity, operator);
+    fixture_for(particles, materials)
+}
+
+/// The neighbourhoods and densities of `particles` (a boundary searched
+/// where they have one).
+fn fixture_for(particles: ParticleSystem, materials: Materials) -> Fixture {
     let kernel = CubicKernel::for_particle_radius(R);
     let mut search = BruteForce::default();
     let mut boundary_search = BruteForce::default();
@@ -137,15 +144,6 @@ impl Fixture {
     fn blocks(&self) -> Vec<Box<dyn Block>> {
         viscosity_blocks(&self.context())
     }
-}
-
-/// `‖a - b‖` over all slots.
-fn distance(a: &[Vector3<f64>], b: &[Vector3<f64>]) -> f64 {
-    a.iter()
-        .zip(b)
-        .map(|(a, b)| (a - b).norm_squared())
-        .sum::<f64>()
-        .sqrt()
 }
 
 fn random_vectors(seed: u64, n: usize) -> Vec<Vector3<f64>> {
@@ -487,22 +485,7 @@ fn lattice_shear_is_seen_fully_by_morris_and_at_0_69_by_weiler() {
             }
         }
         let particles = ParticleSystem::new(fluid, ParticleSet::default(), BoundarySet::default());
-        let kernel = CubicKernel::for_particle_radius(R);
-        let mut search = BruteForce::default();
-        let neighborhoods = Neighborhoods::find(&particles, kernel.h(), &mut search, None);
-        let density_hat = densities(
-            &particles,
-            &neighborhoods,
-            &DensityParams::new(kernel, R, &materials),
-        );
-        let f = Fixture {
-            particles,
-            materials,
-            neighborhoods,
-            density_hat,
-            kernel,
-            settings: Settings::default(),
-        };
+        let f = fixture_for(particles, materials);
         let blocks = f.blocks();
         let v = &f.particles.dynamic.velocity;
         let mut force = vec![Vector3::zeros(); v.len()];
@@ -568,24 +551,7 @@ fn morris_wall_holds_a_shear_that_vanishes_on_the_wall() {
                 &mut BruteForce::default(),
             );
             let particles = ParticleSystem::new(fluid, ParticleSet::default(), boundary);
-            let mut search = BruteForce::default();
-            let mut boundary_search = BruteForce::default();
-            boundary_search.build(&particles.boundary.position, kernel.h());
-            let neighborhoods =
-                Neighborhoods::find(&particles, kernel.h(), &mut search, Some(&boundary_search));
-            let density_hat = densities(
-                &particles,
-                &neighborhoods,
-                &DensityParams::new(kernel, R, &materials),
-            );
-            let f = Fixture {
-                particles,
-                materials,
-                neighborhoods,
-                density_hat,
-                kernel,
-                settings: Settings::default(),
-            };
+            let f = fixture_for(particles, materials);
             let blocks = f.blocks();
             assert_eq!(blocks.len(), 2);
             let v = &f.particles.dynamic.velocity;
