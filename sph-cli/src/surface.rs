@@ -10,7 +10,7 @@
 use crate::cli::SurfaceArgs;
 use crate::error::CliError;
 use crate::output::surface::{write_mesh, Wrapped};
-use crate::output::{check_dir_writable, vtk, write_atomic};
+use crate::output::{check_dir_writable, frame_files, vtk, write_atomic};
 use crate::run::{on_pool, setup_threads};
 use splashsurf_lib::nalgebra::Vector3;
 use std::collections::BTreeMap;
@@ -24,45 +24,6 @@ struct Frame {
     /// The frame's simulated time (its `time` field); frames without one
     /// are dated by their number in the surfaces' collection.
     time: Option<f64>,
-}
-
-/// The frame files named by `paths`: files as given, directories as the
-/// `frame_NNNNN.vtk` in them, in order.
-fn frame_files(paths: &[PathBuf]) -> Result<Vec<PathBuf>, CliError> {
-    let mut files = Vec::new();
-    for path in paths {
-        if path.is_dir() {
-            let entries = std::fs::read_dir(path)
-                .map_err(|e| CliError::io("cannot read frames directory", path, &e))?;
-            let mut found: Vec<PathBuf> = entries
-                .flatten()
-                .map(|e| e.path())
-                .filter(|p| {
-                    p.file_name()
-                        .and_then(|n| n.to_str())
-                        .and_then(|n| n.strip_prefix("frame_"))
-                        .and_then(|n| n.strip_suffix(".vtk"))
-                        .is_some_and(|d| d.len() >= 5 && d.bytes().all(|b| b.is_ascii_digit()))
-                })
-                .collect();
-            if found.is_empty() {
-                return Err(CliError::input(format!(
-                    "{}: no VTK frames (frame_NNNNN.vtk) in it",
-                    path.display()
-                )));
-            }
-            found.sort();
-            files.extend(found);
-        } else if path.is_file() {
-            files.push(path.clone());
-        } else {
-            return Err(CliError::input(format!(
-                "{}: no such frame file or directory",
-                path.display()
-            )));
-        }
-    }
-    Ok(files)
 }
 
 /// Read one VTK frame of `sph run`: its points, `phase` and `time`.
@@ -125,7 +86,7 @@ fn frame_index(path: &Path) -> Result<usize, CliError> {
 
 pub fn surface(args: &SurfaceArgs) -> Result<(), CliError> {
     setup_threads(args.threads)?;
-    let files = frame_files(&args.frames)?;
+    let files = frame_files(&args.frames, "vtk")?;
     // Every frame is sound before anything is written.
     for file in &files {
         frame_index(file)?;

@@ -407,6 +407,54 @@ pub fn check_writable(path: &Path, what: &str) -> Result<(), CliError> {
     }
 }
 
+/// Whether `name` is a frame of `sph run` in `extension`:
+/// `frame_NNNNN.<extension>`, five or more digits.
+pub fn is_frame_name(name: &str, extension: &str) -> bool {
+    name.strip_prefix("frame_")
+        .and_then(|n| n.strip_suffix(extension))
+        .and_then(|n| n.strip_suffix('.'))
+        .is_some_and(|d| d.len() >= 5 && d.bytes().all(|b| b.is_ascii_digit()))
+}
+
+/// The frames in `extension` that `paths` name: files as given,
+/// directories as the frames in them (`frame_NNNNN.<extension>`), in name
+/// order. A directory without one, or a path that is neither, is an error.
+pub fn frame_files(paths: &[PathBuf], extension: &str) -> Result<Vec<PathBuf>, CliError> {
+    let mut files = Vec::new();
+    for path in paths {
+        if path.is_dir() {
+            let entries = fs::read_dir(path)
+                .map_err(|e| CliError::io("cannot read frames directory", path, &e))?;
+            let mut found: Vec<PathBuf> = entries
+                .flatten()
+                .filter(|e| e.file_type().is_ok_and(|t| t.is_file()))
+                .filter(|e| {
+                    e.file_name()
+                        .to_str()
+                        .is_some_and(|n| is_frame_name(n, extension))
+                })
+                .map(|e| e.path())
+                .collect();
+            if found.is_empty() {
+                return Err(CliError::input(format!(
+                    "{}: no frames (frame_NNNNN.{extension}) in it",
+                    path.display()
+                )));
+            }
+            found.sort();
+            files.extend(found);
+        } else if path.is_file() {
+            files.push(path.clone());
+        } else {
+            return Err(CliError::input(format!(
+                "{}: no such frame file or directory",
+                path.display()
+            )));
+        }
+    }
+    Ok(files)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -1,11 +1,12 @@
 //! `sph render FRAMES...`: one PNG per CSV frame of `sph run --format csv`.
 
-use super::frames::{expand, is_frame_name, read_frame};
+use super::frames::{expand, read_frame};
 use super::mesh::{read_surface, surface_beside};
 use super::{
     encode_png, estimate_spacing, render_with_surface, Axis, Bounds, RenderOptions, RenderParticle,
 };
 use crate::error::CliError;
+use crate::output::is_frame_name;
 use crate::output::{check_dir_writable_leaving_nothing, write_atomic};
 use clap::Args;
 use sph_core::particles::Phase;
@@ -132,7 +133,11 @@ impl BoundaryCache {
             let first = std::fs::read_dir(dir).ok().and_then(|entries| {
                 entries
                     .flatten()
-                    .filter(|e| e.file_name().to_str().is_some_and(is_frame_name))
+                    .filter(|e| {
+                        e.file_name()
+                            .to_str()
+                            .is_some_and(|n| is_frame_name(n, "csv"))
+                    })
                     .map(|e| e.path())
                     .min()
             });

@@ -6,6 +6,7 @@
 
 use super::RenderParticle;
 use crate::error::CliError;
+use crate::output::frame_files;
 use nalgebra::Vector3;
 use sph_core::particles::Phase;
 use std::path::{Path, PathBuf};
@@ -91,43 +92,16 @@ pub fn parse_frame(text: &str, path: &Path) -> Result<Vec<RenderParticle>, CliEr
     Ok(particles)
 }
 
-/// Is `name` a CSV frame name, `frame_*.csv`?
-pub fn is_frame_name(name: &str) -> bool {
-    name.starts_with("frame_") && name.ends_with(".csv") && name.len() > "frame_.csv".len()
-}
-
 /// The CSV frames `args` name: files as given, directories expanded to their
-/// `frame_*.csv` files in name order.
+/// `frame_NNNNN.csv` files in name order.
 pub fn expand(inputs: &[PathBuf]) -> Result<Vec<PathBuf>, CliError> {
-    let mut frames = Vec::new();
-    for input in inputs {
-        if input.is_dir() {
-            let entries = std::fs::read_dir(input)
-                .map_err(|e| CliError::io("cannot read directory", input, &e))?;
-            let mut found: Vec<PathBuf> = entries
-                .flatten()
-                .filter(|e| e.file_type().is_ok_and(|t| t.is_file()))
-                .filter(|e| e.file_name().to_str().is_some_and(is_frame_name))
-                .map(|e| e.path())
-                .collect();
-            if found.is_empty() {
-                return Err(CliError::input(format!(
-                    "no frame_*.csv files in {}",
-                    input.display()
-                )));
-            }
-            found.sort();
-            frames.extend(found);
-        } else {
-            frames.push(input.clone());
-        }
-    }
-    Ok(frames)
+    frame_files(inputs, "csv")
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::output::is_frame_name;
 
     const HEADER: &str = "phase,id,x,y,z,vx,vy,vz,density,pressure,saturation,porosity";
 
@@ -181,9 +155,10 @@ mod tests {
 
     #[test]
     fn frame_names() {
-        assert!(is_frame_name("frame_00000.csv"));
-        assert!(!is_frame_name("frame_.csv"));
-        assert!(!is_frame_name("frame_00000.vtk"));
-        assert!(!is_frame_name("summary.csv"));
+        assert!(is_frame_name("frame_00000.csv", "csv"));
+        assert!(!is_frame_name("frame_.csv", "csv"));
+        assert!(!is_frame_name("frame_00000.vtk", "csv"));
+        assert!(!is_frame_name("frame_00000csv", "csv"));
+        assert!(!is_frame_name("summary.csv", "csv"));
     }
 }
