@@ -649,6 +649,32 @@ fn bench_from_a_time_measures_from_it_and_warns_of_a_scene_at_rest() {
 }
 
 #[test]
+fn bench_names_the_preconditioner_it_was_given() {
+    let o = sph(&[
+        "bench",
+        "--scenes",
+        "capillary",
+        "--from",
+        "0",
+        "--steps",
+        "1",
+        "--threads",
+        "2",
+        "--preconditioner",
+        "rigid-bodies",
+        "-q",
+    ]);
+    assert_ok(&o);
+    let report = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        report.contains("Non-pressure CG preconditioner: rigid-bodies in every run"),
+        "{report}"
+    );
+    let bad = sph(&["bench", "--scenes", "capillary", "--preconditioner", "ilu"]);
+    assert!(!bad.status.success());
+}
+
+#[test]
 fn sweep_writes_csv_and_plot() {
     let (dir, scene) = tiny_scene("sweep");
     let out = dir.join("sweep");

@@ -24,7 +24,7 @@ use crate::scenes::check_time_step;
 use crate::scenes::{self, ResolvedScene};
 use anchors::Anchor;
 use sph_core::scene::SceneOverrides;
-use sph_core::world::SolveMode;
+use sph_core::world::{CgPreconditioner, SolveMode};
 use sph_solve::{Simulation, SimulationOptions};
 use std::collections::HashSet;
 use std::io::Write as _;
@@ -177,7 +177,15 @@ pub fn bench(args: &BenchArgs) -> Result<(), CliError> {
         });
     }
     let machine = report::Machine::this_one(threads);
-    let markdown = report::markdown(&rows, &machine, steps, args.from);
+    let mut markdown = report::markdown(&rows, &machine, steps, args.from);
+    if let Some(preconditioner) = args.preconditioner {
+        // After the machine's line: every run's non-pressure CG used it.
+        let name = CgPreconditioner::from(preconditioner).name();
+        let line =
+            format!("Non-pressure CG preconditioner: {name} in every run (`--preconditioner`).\n");
+        let at = markdown.find('\n').map_or(0, |k| k + 1);
+        markdown.insert_str(at, &line);
+    }
     let _ = std::io::stdout().lock().write_all(markdown.as_bytes());
     if let Some(path) = &args.out {
         write_atomic(path, markdown.as_bytes())?;
