@@ -2,7 +2,7 @@
 //! §5), gravity, end time, boundary method and the `PIISPH` solver block
 //! (§3, §4, §6). Absent keys take SPlisHSPlasH's defaults.
 
-use super::error::{quoted, SceneError};
+use super::error::SceneError;
 use super::json::{Notes, Obj};
 use crate::material::Materials;
 use crate::world::{CgPreconditioner, Ren2021Params, Settings, SolveMode, TimeStepControl};
@@ -321,31 +321,23 @@ fn solver_block(s: &Obj, settings: &mut Settings, notes: &mut Notes) -> Result<(
         "must be in [0, 1]",
     )?;
 
-    let mode = match s.string("mode")? {
-        None => d.mode,
-        Some("coupled") => SolveMode::Coupled,
-        Some("split") => SolveMode::Split,
-        Some("ren2021") => SolveMode::Ren2021,
-        Some(other) => {
-            return Err(SceneError::invalid(
-                &s.key_path("mode"),
-                quoted(other),
-                "must be \"coupled\", \"split\" or \"ren2021\"",
-            ))
-        }
-    };
-    let preconditioner = match s.string("preconditioner")? {
-        None => d.cg_preconditioner,
-        Some("block-jacobi") => CgPreconditioner::BlockJacobi,
-        Some("rigid-bodies") => CgPreconditioner::RigidBodies,
-        Some(other) => {
-            return Err(SceneError::invalid(
-                &s.key_path("preconditioner"),
-                quoted(other),
-                "must be \"block-jacobi\" or \"rigid-bodies\"",
-            ))
-        }
-    };
+    let mode = s.choice(
+        "mode",
+        &[
+            ("coupled", SolveMode::Coupled),
+            ("split", SolveMode::Split),
+            ("ren2021", SolveMode::Ren2021),
+        ],
+        d.mode,
+    )?;
+    let preconditioner = s.choice(
+        "preconditioner",
+        &[
+            ("block-jacobi", CgPreconditioner::BlockJacobi),
+            ("rigid-bodies", CgPreconditioner::RigidBodies),
+        ],
+        d.cg_preconditioner,
+    )?;
     let cg_tol = s.num_or("cgTolerance", d.cg_tolerance)?;
     s.ensure(cg_tol > 0.0, "cgTolerance", cg_tol, "must be positive")?;
     let cg_max = s.int_or("cgMaxIterations", d.cg_max_iterations as i64)?;

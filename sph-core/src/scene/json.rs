@@ -182,6 +182,29 @@ impl<'a> Obj<'a> {
         }
     }
 
+    /// The value of the string `key` among `choices` (name, value), or
+    /// `default` when the key is absent; another string is an error that
+    /// names the allowed ones.
+    pub fn choice<T: Copy>(&self, key: &str, choices: &[(&str, T)], default: T) -> Result<T> {
+        let Some(given) = self.string(key)? else {
+            return Ok(default);
+        };
+        if let Some(&(_, value)) = choices.iter().find(|(name, _)| *name == given) {
+            return Ok(value);
+        }
+        let names: Vec<String> = choices.iter().map(|(n, _)| format!("\"{n}\"")).collect();
+        let allowed = match names.split_last() {
+            Some((last, [])) => last.clone(),
+            Some((last, rest)) => format!("{} or {last}", rest.join(", ")),
+            None => String::new(),
+        };
+        Err(SceneError::invalid(
+            &self.key_path(key),
+            quoted(given),
+            &format!("must be {allowed}"),
+        ))
+    }
+
     pub fn req_string(&self, key: &str) -> Result<&'a str> {
         self.string(key)?
             .ok_or_else(|| SceneError::missing(&self.key_path(key)))

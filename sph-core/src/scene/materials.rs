@@ -199,18 +199,14 @@ fn fluid_params(p: &Obj, density0: f64, notes: &mut Notes) -> Result<FluidParams
         boundary_viscosity,
         "must not be negative",
     )?;
-    let viscosity_operator = match p.string("viscosityOperator")? {
-        None => ViscosityOperator::default(),
-        Some("weiler2018") => ViscosityOperator::Weiler2018,
-        Some("morris1997") => ViscosityOperator::Morris1997,
-        Some(other) => {
-            return Err(SceneError::invalid(
-                &p.key_path("viscosityOperator"),
-                quoted(other),
-                "must be \"weiler2018\" or \"morris1997\"",
-            ))
-        }
-    };
+    let viscosity_operator = p.choice(
+        "viscosityOperator",
+        &[
+            ("weiler2018", ViscosityOperator::Weiler2018),
+            ("morris1997", ViscosityOperator::Morris1997),
+        ],
+        ViscosityOperator::default(),
+    )?;
     Ok(FluidParams {
         viscosity,
         boundary_viscosity,

@@ -117,17 +117,11 @@ pub(crate) fn parse_shape(
     let turns = s
         .num("turns")?
         .ok_or_else(|| SceneError::missing(&s.key_path("turns")))?;
-    let keep = match s.string("keep")? {
-        None | Some("inside") => Keep::Inside,
-        Some("outside") => Keep::Outside,
-        Some(other) => {
-            return Err(SceneError::invalid(
-                &s.key_path("keep"),
-                quoted(other),
-                "must be \"inside\" or \"outside\"",
-            ))
-        }
-    };
+    let keep = s.choice(
+        "keep",
+        &[("inside", Keep::Inside), ("outside", Keep::Outside)],
+        Keep::Inside,
+    )?;
     let helix = Helix::new(
         center + translation,
         axis,
