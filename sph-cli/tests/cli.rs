@@ -573,6 +573,13 @@ fn column<'a>(header: &[String], row: &'a [String], name: &str) -> &'a str {
     &row[k]
 }
 
+/// `sph bench --scenes capillary --threads 2 -q` with `args` besides.
+fn bench_capillary(args: &[&str]) -> Output {
+    let mut all = vec!["bench", "--scenes", "capillary", "--threads", "2", "-q"];
+    all.extend_from_slice(args);
+    sph(&all)
+}
+
 #[test]
 fn bench_by_default_measures_the_capillary_scene_in_motion() {
     // As a newcomer runs it, with fewer steps. Capillary's pools and block
@@ -580,18 +587,7 @@ fn bench_by_default_measures_the_capillary_scene_in_motion() {
     // work.
     let dir = temp_dir("bench-auto");
     let csv = dir.join("b.csv");
-    let o = sph(&[
-        "bench",
-        "--scenes",
-        "capillary",
-        "--steps",
-        "2",
-        "--threads",
-        "2",
-        "--csv",
-        s(&csv),
-        "-q",
-    ]);
+    let o = bench_capillary(&["--steps", "2", "--csv", s(&csv)]);
     assert_ok(&o);
     let report = String::from_utf8_lossy(&o.stdout);
     assert!(
@@ -619,20 +615,7 @@ fn bench_by_default_measures_the_capillary_scene_in_motion() {
 fn bench_from_a_time_measures_from_it_and_warns_of_a_scene_at_rest() {
     let dir = temp_dir("bench-from");
     let csv = dir.join("b.csv");
-    let o = sph(&[
-        "bench",
-        "--scenes",
-        "capillary",
-        "--from",
-        "0",
-        "--steps",
-        "2",
-        "--threads",
-        "2",
-        "--csv",
-        s(&csv),
-        "-q",
-    ]);
+    let o = bench_capillary(&["--from", "0", "--steps", "2", "--csv", s(&csv)]);
     assert_ok(&o);
     let report = String::from_utf8_lossy(&o.stdout);
     assert!(report.contains("over 2 steps from t = 0 s,"), "{report}");
@@ -650,19 +633,13 @@ fn bench_from_a_time_measures_from_it_and_warns_of_a_scene_at_rest() {
 
 #[test]
 fn bench_names_the_preconditioner_it_was_given() {
-    let o = sph(&[
-        "bench",
-        "--scenes",
-        "capillary",
+    let o = bench_capillary(&[
         "--from",
         "0",
         "--steps",
         "1",
-        "--threads",
-        "2",
         "--preconditioner",
         "rigid-bodies",
-        "-q",
     ]);
     assert_ok(&o);
     let report = String::from_utf8_lossy(&o.stdout);
@@ -670,7 +647,7 @@ fn bench_names_the_preconditioner_it_was_given() {
         report.contains("Non-pressure CG preconditioner: rigid-bodies in every run"),
         "{report}"
     );
-    let bad = sph(&["bench", "--scenes", "capillary", "--preconditioner", "ilu"]);
+    let bad = bench_capillary(&["--preconditioner", "ilu"]);
     assert!(!bad.status.success());
 }
 
