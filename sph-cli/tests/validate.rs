@@ -2,29 +2,45 @@
 //! reaches there (docs/validation.md) pass every check, and the run writes
 //! its table, report and plots.
 
-use std::process::Command;
+use std::path::PathBuf;
+use std::process::{Command, Output};
 
-#[test]
-fn validation_cases_pass_at_ci_resolution() {
-    let out = std::env::temp_dir().join(format!("sph-validate-{}", std::process::id()));
+/// `sph validate CASES --threads 1 --out DIR` (one thread: the CI
+/// scenes are small enough that a second thread only adds
+/// synchronisation, and the tests of this file run side by side), with
+/// the rows of its `validation.csv`.
+fn validate(tag: &str, cases: &[&str], extra: &[&str]) -> (Output, PathBuf, Vec<String>) {
+    let out = std::env::temp_dir().join(format!("sph-validate-{tag}-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&out);
-    let cases = ["hydrostatic", "dam-break", "darcy", "cantilever"];
     let output = Command::new(env!("CARGO_BIN_EXE_sph"))
         .arg("validate")
         .args(cases)
-        .args(["--resolution", "ci", "--threads", "2", "--out"])
+        .args(extra)
+        .args(["--threads", "1", "--out"])
         .arg(&out)
         .output()
         .expect("run sph validate");
+    let csv = std::fs::read_to_string(out.join("validation.csv")).unwrap_or_else(|e| {
+        panic!(
+            "validation.csv: {e}\n{}",
+            String::from_utf8_lossy(&output.stderr)
+        )
+    });
+    let rows = csv.lines().skip(1).map(str::to_string).collect();
+    (output, out, rows)
+}
+
+/// The cases whose figures the method reaches at the CI resolution pass
+/// every check, and the run writes its table, report and a plot per case.
+fn cases_pass_at_ci_resolution(tag: &str, cases: &[&str], min_rows: usize) {
+    let (output, out, rows) = validate(tag, cases, &["--resolution", "ci"]);
     let stdout = String::from_utf8_lossy(&output.stdout);
     assert!(
         output.status.success(),
         "{stdout}\n{}",
         String::from_utf8_lossy(&output.stderr)
     );
-    let csv = std::fs::read_to_string(out.join("validation.csv")).expect("validation.csv");
-    let rows: Vec<&str> = csv.lines().skip(1).collect();
-    assert!(rows.len() >= 12, "{csv}");
+    assert!(rows.len() >= min_rows, "{rows:#?}");
     for case in cases {
         assert!(
             rows.iter().any(|r| r.starts_with(&format!("{case},"))),
@@ -35,9 +51,19 @@ fn validation_cases_pass_at_ci_resolution() {
             "{case}: no plot"
         );
     }
-    assert!(rows.iter().all(|r| r.ends_with(",true")), "{csv}");
+    assert!(rows.iter().all(|r| r.ends_with(",true")), "{rows:#?}");
     assert!(stdout.contains(" passed, 0 failed"), "{stdout}");
     let _ = std::fs::remove_dir_all(&out);
+}
+
+#[test]
+fn hydrostatic_tank_passes_at_ci_resolution() {
+    cases_pass_at_ci_resolution("hydrostatic", &["hydrostatic"], 4);
+}
+
+#[test]
+fn dam_break_darcy_and_cantilever_pass_at_ci_resolution() {
+    cases_pass_at_ci_resolution("flows", &["dam-break", "darcy", "cantilever"], 8);
 }
 
 /// The viscosity cases (docs/validation.md): each operator's shear-wave
@@ -48,15 +74,9 @@ fn validation_cases_pass_at_ci_resolution() {
 /// values are the documented limit (exit 1).
 #[test]
 fn viscosity_operators_decay_at_their_lattice_rate_and_morris_reaches_the_exact_flows() {
-    let out = std::env::temp_dir().join(format!("sph-validate-viscous-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&out);
-    let output = Command::new(env!("CARGO_BIN_EXE_sph"))
-        .args(["validate", "shear-wave", "duct", "--threads", "2", "--out"])
-        .arg(&out)
-        .output()
-        .expect("run sph validate");
-    let csv = std::fs::read_to_string(out.join("validation.csv")).expect("validation.csv");
-    let rows: Vec<&str> = csv.lines().skip(1).collect();
+    let (output, out, rows) = validate("viscous", &["shear-wave", "duct"], &[]);
+    let csv = rows.join("\n");
+    let rows: Vec<&str> = rows.iter().map(String::as_str).collect();
     assert_eq!(rows.len(), 10, "{csv}");
     let passes = |r: &&str| r.ends_with(",true");
     let lattice: Vec<&&str> = rows.iter().filter(|r| r.contains("lattice")).collect();

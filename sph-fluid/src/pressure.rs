@@ -109,6 +109,7 @@ impl PressureScratch<'_> {
         let velocity = &set.velocity;
         let position = &set.position;
         let allowance = &set.compression_allowance;
+        let fixed = &set.fixed;
         let dt2 = dt * dt;
 
         // Advected density and diagonal (docs/model.md §4).
@@ -123,11 +124,26 @@ impl PressureScratch<'_> {
                 let mut sum_sq = 0.0;
                 let boundary_grad = pairs.boundary_grad(i);
                 let mut sum = boundary_grad;
+                let mut moves = !fixed[i];
                 for (j, x, s) in pairs.terms(i, position) {
                     let g = x * s;
                     div += g.dot(&(vi - velocity[j]));
                     sum_sq += g.norm_squared();
                     sum += g;
+                    moves |= s != 0.0 && !fixed[j];
+                }
+                *gradient_sum = sum;
+                if !moves {
+                    // A fixed particle whose neighbours in its density are
+                    // all fixed: no pressure can change its density, and its
+                    // own pressure moves nobody (it pushes solids only, and
+                    // those are fixed). Its row of `A` is zero, so it is no
+                    // unknown: `α_i = 0` keeps `p̃_i = 0`, and its density,
+                    // however compressed the sampling left it against a
+                    // wall, is no error the solve could remove.
+                    *s = 0.0;
+                    *alpha = 0.0;
+                    return;
                 }
                 // Σ_b V_b (v_i - v_b)·∇W_ib = v_i·Σ_b V_b ∇W_ib - Σ_b V_b v_b·∇W_ib
                 let boundary_div = vi.dot(&boundary_grad) - pairs.boundary_flux(i);
@@ -136,18 +152,28 @@ impl PressureScratch<'_> {
                 // its own column of the diagonal scales with it.
                 let denom = dt2 * (sum_sq + set.free_fraction_of(i) * sum.norm_squared());
                 *alpha = if denom > 0.0 { 1.0 / denom } else { 0.0 };
-                *gradient_sum = sum;
             });
 
+        let (fixed, alpha) = (&particles.dynamic.fixed, &*self.alpha);
+        let held = |i: usize| fixed[i] && alpha[i] == 0.0;
         particles
             .dynamic
             .pressure
             .par_iter_mut()
-            .for_each(|p| *p *= settings.warm_start);
+            .enumerate()
+            .for_each(|(i, p)| {
+                *p = if held(i) {
+                    0.0
+                } else {
+                    *p * settings.warm_start
+                }
+            });
         let mut report = PressureReport::default();
         let mut per_material = vec![([0.0f64; 2], 0usize); material_count];
-        for m in particles.dynamic.material.iter() {
-            per_material[*m as usize].1 += 1;
+        for (i, m) in particles.dynamic.material.iter().enumerate() {
+            if !held(i) {
+                per_material[*m as usize].1 += 1;
+            }
         }
         loop {
             pressure_acceleration(particles, pairs, self.gradient_sum, self.acceleration);
@@ -178,6 +204,9 @@ impl PressureScratch<'_> {
                             gathered += x.component_mul(&acc[j]) * s;
                         }
                         *ap = dt2 * (acc[i].dot(&gradient_sum[i]) - gathered.sum());
+                        if held(i) {
+                            continue;
+                        }
                         let deviation = *ap - source[i];
                         let err = deviation.max(0.0);
                         let sum = &mut sums[material[i] as usize];
@@ -273,17 +302,20 @@ mod tests {
     use sph_core::neighbors::NeighborList;
     use sph_core::particles::{BoundarySet, ParticleSet};
 
-    /// Two fluid particles at rest and at rest density, one pair with
-    /// `f V⁰ ∇W_01 = s x_01 = g`, and a start with pressure only on particle 0: it
-    /// pushes both apart, `(A p)_0 = (A p)_1 = -2 p̃ Δt² |g|²`, so nothing
-    /// is compressed, and particle 0 (p > 0) is predicted `2 p̃ Δt² |g|²`
-    /// below its target: the over-pressure, averaged over both, is
-    /// `p̃ Δt² |g|²`.
-    #[test]
-    fn over_pressure_of_a_pushing_start_is_exact_and_invisible_to_the_compression_error() {
+    /// Two particles at rest, `fixed` as given, one pair with
+    /// `f V⁰ ∇W_01 = s x_01 = g`: one pressure solve of `settings` from the
+    /// start `pressure` (warm start 1) at densities `density_hat`, its
+    /// report and final `p̃`, with `g` and `Δt`.
+    fn solve_pair(
+        pressure: [f64; 2],
+        fixed: [bool; 2],
+        density_hat: [f64; 2],
+        settings: &PressureSettings,
+    ) -> (PressureReport, Vec<f64>, Vector3<f64>, f64) {
         let mut fluid = ParticleSet::default();
         fluid.push(0, 0, Vector3::zeros(), 1.0);
         fluid.push(0, 0, Vector3::new(0.01, -0.002, -0.001), 1.0);
+        fluid.fixed = fixed.to_vec();
         let mut particles =
             ParticleSystem::new(fluid, ParticleSet::default(), BoundarySet::default());
         let scale = -300.0f32;
@@ -312,16 +344,29 @@ mod tests {
             gradient_sum: &mut gradient_sum,
             acceleration: &mut acceleration,
         };
-        let density_hat = [1.0, 1.0];
-        let (dt, start) = (1e-3, 40.0);
-        particles.dynamic.pressure = vec![start, 0.0];
+        let dt = 1e-3;
+        particles.dynamic.pressure = pressure.to_vec();
+        let report = scratch.solve(&mut particles, &pairs, &density_hat, dt, settings, 1);
+        (report, particles.dynamic.pressure, g, dt)
+    }
+
+    /// Two fluid particles at rest and at rest density, one pair with
+    /// `f V⁰ ∇W_01 = s x_01 = g`, and a start with pressure only on particle 0: it
+    /// pushes both apart, `(A p)_0 = (A p)_1 = -2 p̃ Δt² |g|²`, so nothing
+    /// is compressed, and particle 0 (p > 0) is predicted `2 p̃ Δt² |g|²`
+    /// below its target: the over-pressure, averaged over both, is
+    /// `p̃ Δt² |g|²`.
+    #[test]
+    fn over_pressure_of_a_pushing_start_is_exact_and_invisible_to_the_compression_error() {
         let settings = PressureSettings {
             min_iterations: 0,
             max_iterations: 0,
             max_error_percent: 0.05,
             warm_start: 1.0,
         };
-        let report = scratch.solve(&mut particles, &pairs, &density_hat, dt, &settings, 1);
+        let start = 40.0;
+        let free = [false; 2];
+        let (report, _, g, dt) = solve_pair([start, 0.0], free, [1.0; 2], &settings);
         let expected = 100.0 * start * dt * dt * g.norm_squared();
         assert_eq!(report.density_error_avg_percent, 0.0);
         assert!(
@@ -331,8 +376,31 @@ mod tests {
         );
         // Pressure on both: each pushes the pair apart, `(A p)_i = -4 p̃ Δt²
         // |g|²` for both, and both have p > 0: four times the above.
-        particles.dynamic.pressure = vec![start, start];
-        let report = scratch.solve(&mut particles, &pairs, &density_hat, dt, &settings, 1);
+        let (report, _, _, _) = solve_pair([start; 2], free, [1.0; 2], &settings);
         assert!((report.over_pressure_avg_percent - 4.0 * expected).abs() <= 1e-12 * expected);
+    }
+
+    /// Two fixed particles sampled 30 % over their rest density: no
+    /// pressure can change their densities, so they are no unknowns. The
+    /// solve stops at its minimum with no error and zero pressure instead
+    /// of running to its limit against a compression of 30 %. With one of
+    /// them free, both are unknowns again: the compression is an error, and
+    /// the fixed one builds pressure that pushes the free one away.
+    #[test]
+    fn fixed_particles_compressed_among_fixed_ones_are_no_unknowns() {
+        let settings = PressureSettings {
+            min_iterations: 2,
+            max_iterations: 50,
+            max_error_percent: 0.05,
+            warm_start: 0.6,
+        };
+        let (report, pressure, _, _) = solve_pair([5.0; 2], [true; 2], [1.3; 2], &settings);
+        assert_eq!(report.iterations, 2);
+        assert!(!report.hit_limit);
+        assert_eq!(report.density_error_avg_percent, 0.0);
+        assert_eq!(pressure, vec![0.0; 2]);
+        let (report, pressure, _, _) = solve_pair([0.0; 2], [true, false], [1.3; 2], &settings);
+        assert!(report.iterations > 2, "{report:?}");
+        assert!(pressure[0] > 0.0 && pressure[1] > 0.0, "{pressure:?}");
     }
 }
