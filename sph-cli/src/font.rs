@@ -156,6 +156,9 @@ fn glyph(c: char) -> [&'static str; 7] {
         '_' => [
             ".....", ".....", ".....", ".....", ".....", ".....", "#####",
         ],
+        '\'' => [
+            "..#..", "..#..", ".#...", ".....", ".....", ".....", ".....",
+        ],
         _ => [
             "#####", "#...#", "#...#", "#...#", "#...#", "#...#", "#####",
         ],
@@ -276,7 +279,7 @@ mod tests {
 
     #[test]
     fn every_glyph_is_five_by_seven() {
-        let chars = " 0123456789ABCDEFGHIJKLMNOPQRSTUVWXYZ.,:-+=/%()<>_?";
+        let chars = " 0123456789ABCDEFGHIJKLMNOPQRSTUVWXYZ.,:-+=/%()<>_?'";
         for c in chars.chars() {
             for row in glyph(c) {
                 assert_eq!(row.len(), GLYPH_WIDTH, "{c:?}");
@@ -285,7 +288,7 @@ mod tests {
         }
         // Distinct glyphs for the characters a plot needs.
         let mut seen = std::collections::HashSet::new();
-        for c in "0123456789ABCDEFGHIJKLMNOPQRSTUVWXYZ.-+%()/=".chars() {
+        for c in "0123456789ABCDEFGHIJKLMNOPQRSTUVWXYZ.-+%()/='".chars() {
             assert!(seen.insert(glyph(c)), "{c:?} duplicates another glyph");
         }
     }

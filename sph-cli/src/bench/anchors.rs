@@ -10,7 +10,10 @@
 //!   run on its three shipped scene files (`tests/data/reference-scenes/`)
 //!   on a 2-core machine of the kind `sph bench` is run on here, with 2
 //!   threads, over the first 0.3 s (1 s for Float): these are comparable
-//!   directly.
+//!   directly. On the water-only dam break (`dam_break`, the same 16,128
+//!   particles at r = 1 cm) it was run with its IISPH ("PIISPH") and with
+//!   DFSPH, whose ms per step are all that were taken, and its
+//!   CompactNSearch's neighbour search.
 
 /// One published row.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -21,10 +24,11 @@ pub struct Anchor {
     pub solid: f64,
     pub dt_ms: f64,
     pub step_ms: f64,
-    pub nonpressure_ms: f64,
-    pub cg_iterations: f64,
-    pub pressure_ms: f64,
-    pub pressure_iterations: f64,
+    /// The phases' ms and iterations per step, where they were taken.
+    pub nonpressure_ms: Option<f64>,
+    pub cg_iterations: Option<f64>,
+    pub pressure_ms: Option<f64>,
+    pub pressure_iterations: Option<f64>,
     /// Neighbour search ms per step, where it was published.
     pub neighbor_ms: Option<f64>,
     /// Measured on a machine like this one (absolute times comparable).
@@ -56,10 +60,10 @@ const fn paper(
         solid: solid_k * 1e3,
         dt_ms,
         step_ms,
-        nonpressure_ms,
-        cg_iterations,
-        pressure_ms,
-        pressure_iterations,
+        nonpressure_ms: Some(nonpressure_ms),
+        cg_iterations: Some(cg_iterations),
+        pressure_ms: Some(pressure_ms),
+        pressure_iterations: Some(pressure_iterations),
         neighbor_ms: None,
         same_machine: false,
     }
@@ -194,11 +198,30 @@ const fn reference(
         solid,
         dt_ms: 1.0,
         step_ms,
-        nonpressure_ms,
-        cg_iterations,
-        pressure_ms,
-        pressure_iterations,
+        nonpressure_ms: Some(nonpressure_ms),
+        cg_iterations: Some(cg_iterations),
+        pressure_ms: Some(pressure_ms),
+        pressure_iterations: Some(pressure_iterations),
         neighbor_ms: Some(neighbor_ms),
+        same_machine: true,
+    }
+}
+
+/// A reference run of the water-only dam break (16,128 fluid particles,
+/// Δt 1 ms) of which only the ms per step (the mean of the runs taken) and
+/// the neighbour search were taken.
+const fn reference_dam_break(source: &'static str, step_ms: f64) -> Anchor {
+    Anchor {
+        source,
+        fluid: 16_128.0,
+        solid: 0.0,
+        dt_ms: 1.0,
+        step_ms,
+        nonpressure_ms: None,
+        cg_iterations: None,
+        pressure_ms: None,
+        pressure_iterations: None,
+        neighbor_ms: Some(10.3),
         same_machine: true,
     }
 }
@@ -218,6 +241,26 @@ const REFERENCE_ROWS: &[(&str, Anchor)] = &[
     (
         "Porous_Float",
         reference(6_156.0, 1_089.0, 23.0, 8.5, 2.1, 5.0, 3.5, 4.1),
+    ),
+    // Two runs each over the first 0.2 s: IISPH 46.0 and 52.9 ms, DFSPH
+    // 25.3 and 32.0 ms; DFSPH over the whole 2 s: 25.4 ms.
+    (
+        "dam_break",
+        reference_dam_break(
+            "reference implementation IISPH, 2 cores, first 0.2 s",
+            49.45,
+        ),
+    ),
+    (
+        "dam_break",
+        reference_dam_break(
+            "reference implementation DFSPH, 2 cores, first 0.2 s",
+            28.65,
+        ),
+    ),
+    (
+        "dam_break",
+        reference_dam_break("reference implementation DFSPH, 2 cores, 0-2 s", 25.4),
     ),
 ];
 
@@ -264,15 +307,21 @@ pub fn table2_rows(family: &str, ren2021: bool) -> Option<Vec<&'static str>> {
     (!rows.is_empty()).then_some(rows)
 }
 
-/// The published row for a scene name (a catalogue name or a reference
-/// file's stem), if there is one.
-pub fn anchor_for(name: &str) -> Option<Anchor> {
+/// The published rows for a scene name (a catalogue name or a reference
+/// file's stem): none, one, or one per method the reference ran it with.
+pub fn anchors_for(name: &str) -> Vec<Anchor> {
     let key = catalogue_key(name);
     PAPER_ROWS
         .iter()
         .chain(REFERENCE_ROWS)
-        .find(|(k, _)| *k == key)
+        .filter(|(k, _)| *k == key)
         .map(|(_, a)| *a)
+        .collect()
+}
+
+/// The first published row for a scene name, if there is one.
+pub fn anchor_for(name: &str) -> Option<Anchor> {
+    anchors_for(name).into_iter().next()
 }
 
 #[cfg(test)]
@@ -287,11 +336,14 @@ mod tests {
         assert_eq!(catalogue_key("dam/paper"), "dam");
         assert_eq!(catalogue_key("buoyancy/heavy"), "buoyancy/heavy");
         let a = anchor_for("capillary").unwrap();
-        assert_eq!((a.step_ms, a.pressure_iterations), (187.3, 3.0));
+        assert_eq!((a.step_ms, a.pressure_iterations), (187.3, Some(3.0)));
         assert!(anchor_for("wall").is_none());
         assert!(anchor_for("Porous_Seep").unwrap().same_machine);
         let ren = anchor_for("dam/ren-gravity").unwrap();
-        assert_eq!((ren.step_ms, ren.pressure_iterations), (41.0, 7.0));
+        assert_eq!((ren.step_ms, ren.pressure_iterations), (41.0, Some(7.0)));
+        let dam: Vec<f64> = anchors_for("dam_break").iter().map(|a| a.step_ms).collect();
+        assert_eq!(dam, [49.45, 28.65, 25.4]);
+        assert_eq!(anchors_for("Porous_Seep").len(), 1);
     }
 
     #[test]
@@ -322,10 +374,8 @@ mod tests {
     fn every_row_is_consistent() {
         for (key, a) in PAPER_ROWS.iter().chain(REFERENCE_ROWS) {
             // The phases are part of the step.
-            assert!(
-                a.nonpressure_ms + a.pressure_ms <= a.step_ms,
-                "{key}: phases exceed the step"
-            );
+            let phases = a.nonpressure_ms.unwrap_or(0.0) + a.pressure_ms.unwrap_or(0.0);
+            assert!(phases <= a.step_ms, "{key}: phases exceed the step");
             assert!(a.fluid > 0.0 && a.dt_ms > 0.0, "{key}");
         }
     }

@@ -41,7 +41,8 @@ pub struct BenchRow {
     /// Simulated time (s) at which the measured steps start.
     pub from: f64,
     pub measured: Measured,
-    pub anchor: Option<Anchor>,
+    /// The published rows it is set beside.
+    pub anchors: Vec<Anchor>,
 }
 
 /// How long `--from auto` waits for a scene's solves to do work: the
@@ -173,7 +174,7 @@ pub fn bench(args: &BenchArgs) -> Result<(), CliError> {
             boundary: sim.particles.boundary.len(),
             from,
             measured,
-            anchor: anchors::anchor_for(&scene.name),
+            anchors: anchors::anchors_for(&scene.name),
         });
     }
     let machine = report::Machine::this_one(threads);

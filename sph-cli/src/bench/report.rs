@@ -87,7 +87,8 @@ pub fn ratios(row: &BenchRow, a: &Anchor) -> Option<Ratios> {
     }
     let (nonpressure_ms, cg_iterations) = nonpressure(row);
     let n = (row.fluid + row.solid) as f64;
-    let per_iteration = |ours_ms: f64, ours_it: f64, ms: f64, it: f64| {
+    let per_iteration = |ours_ms: f64, ours_it: f64, ms: Option<f64>, it: Option<f64>| {
+        let (ms, it) = (ms?, it?);
         (ours_it > 0.0 && it > 0.0).then(|| (ours_ms / (n * ours_it)) / (ms / (a.particles() * it)))
     };
     let same_counts = (row.fluid as f64 - a.fluid).abs() <= 0.01 * a.fluid
@@ -200,19 +201,19 @@ pub fn markdown(rows: &[BenchRow], machine: &Machine, steps: usize, from: BenchF
             );
         }
         let _ = writeln!(s);
-        if let Some(a) = &r.anchor {
+        for a in &r.anchors {
             let _ = writeln!(
                 s,
-                "| ↳ {} | | | {} | {} | | {:.2} | {:.1} | {:.1} | {:.1} | {:.1} | {:.1} | {} | | | |",
+                "| ↳ {} | | | {} | {} | | {:.2} | {:.1} | {} | {} | {} | {} | {} | | | |",
                 a.source,
                 thousands(a.fluid),
                 thousands(a.solid),
                 a.dt_ms,
                 a.step_ms,
-                a.nonpressure_ms,
-                a.cg_iterations,
-                a.pressure_ms,
-                a.pressure_iterations,
+                opt(a.nonpressure_ms, 1),
+                opt(a.cg_iterations, 1),
+                opt(a.pressure_ms, 1),
+                opt(a.pressure_iterations, 1),
                 opt(a.neighbor_ms, 1),
             );
             match ratios(r, a) {
@@ -294,14 +295,14 @@ fn ren_pairs(s: &mut String, rows: &[BenchRow]) {
             };
             let (ma, mb) = (&a.measured, &b.measured);
             lines.push(format!(
-                "| {ren} / {ours} | {} | {:.2} | {:.2} | {:.1} vs {:.1} | {:.1} vs {:.1} |",
+                "| {ren} / {ours} | {} | {:.2} | {:.2} | {:.1} vs {:.1} | {} vs {} |",
                 a.radius,
                 ma.step_ms() / mb.step_ms(),
                 pa.step_ms / pb.step_ms,
                 ma.pressure_iterations_per_step(),
                 mb.pressure_iterations_per_step(),
-                pa.pressure_iterations,
-                pb.pressure_iterations,
+                opt(pa.pressure_iterations, 1),
+                opt(pb.pressure_iterations, 1),
             ));
         }
     }
@@ -327,14 +328,17 @@ fn ren_pairs(s: &mut String, rows: &[BenchRow]) {
 
 const CSV_HEADER: &str = "scene,mode,radius,fluid,solid,boundary,steps,from_s,at_rest,dt_ms,step_ms,neighbor_ms,density_ms,porous_ms,nonpressure_ms,cg_iterations,pressure_ms,pressure_iterations,integration_ms,density_error_avg_percent,density_error_max_percent,over_pressure_avg_percent,cg_force_residual_max,cg_momentum_residual_max,neighbor_searches,anchor,anchor_fluid,anchor_solid,anchor_dt_ms,anchor_step_ms,anchor_nonpressure_ms,anchor_cg_iterations,anchor_pressure_ms,anchor_pressure_iterations,ratio_step_per_particle,ratio_nonpressure_per_particle_iteration,ratio_pressure_per_particle_iteration,ratio_step_direct,error";
 
+/// One line per run and published row it is set beside (one line for a
+/// run with none): the run's columns repeat on each of its lines.
 pub fn csv(rows: &[BenchRow]) -> String {
     let mut s = String::new();
     let _ = writeln!(s, "{CSV_HEADER}");
     let field = |v: Option<f64>| v.map_or(String::new(), |v| format!("{v}"));
     for r in rows {
         let m = &r.measured;
+        let mut run = String::new();
         let _ = write!(
-            s,
+            run,
             "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
             csv_text(&r.scene),
             r.mode.name(),
@@ -362,30 +366,30 @@ pub fn csv(rows: &[BenchRow]) -> String {
             m.momentum_residual_max,
             m.neighbor_searches,
         );
-        match &r.anchor {
-            Some(a) => {
-                let q = ratios(r, a);
-                let _ = write!(
-                    s,
-                    ",{},{},{},{},{},{},{},{},{},{},{},{},{}",
-                    csv_text(a.source),
-                    a.fluid,
-                    a.solid,
-                    a.dt_ms,
-                    a.step_ms,
-                    a.nonpressure_ms,
-                    a.cg_iterations,
-                    a.pressure_ms,
-                    a.pressure_iterations,
-                    field(q.map(|q| q.step_per_particle)),
-                    field(q.and_then(|q| q.nonpressure_per_particle_iteration)),
-                    field(q.and_then(|q| q.pressure_per_particle_iteration)),
-                    field(q.and_then(|q| q.step_direct)),
-                );
-            }
-            None => s.push_str(",,,,,,,,,,,,,"),
+        let error = csv_text(m.error.as_deref().unwrap_or(""));
+        if r.anchors.is_empty() {
+            let _ = writeln!(s, "{run},,,,,,,,,,,,,,{error}");
         }
-        let _ = writeln!(s, ",{}", csv_text(m.error.as_deref().unwrap_or("")));
+        for a in &r.anchors {
+            let q = ratios(r, a);
+            let _ = writeln!(
+                s,
+                "{run},{},{},{},{},{},{},{},{},{},{},{},{},{},{error}",
+                csv_text(a.source),
+                a.fluid,
+                a.solid,
+                a.dt_ms,
+                a.step_ms,
+                field(a.nonpressure_ms),
+                field(a.cg_iterations),
+                field(a.pressure_ms),
+                field(a.pressure_iterations),
+                field(q.map(|q| q.step_per_particle)),
+                field(q.and_then(|q| q.nonpressure_per_particle_iteration)),
+                field(q.and_then(|q| q.pressure_per_particle_iteration)),
+                field(q.and_then(|q| q.step_direct)),
+            );
+        }
     }
     s
 }
@@ -406,6 +410,7 @@ mod tests {
     use sph_core::world::SolveMode;
 
     fn row(anchor: Option<Anchor>) -> BenchRow {
+        let anchors = anchor.into_iter().collect();
         BenchRow {
             scene: "capillary".into(),
             mode: SolveMode::Coupled,
@@ -415,16 +420,22 @@ mod tests {
             boundary: 10,
             from: 0.0,
             measured: Measured::default(),
-            anchor,
+            anchors,
         }
     }
 
     #[test]
     fn csv_has_one_field_per_header_column() {
         let header = CSV_HEADER.split(',').count();
+        // The dam break is set beside three reference runs: a line each.
+        let dam_break = BenchRow {
+            anchors: super::super::anchors::anchors_for("dam_break"),
+            ..row(None)
+        };
         let rows = [
             row(super::super::anchors::anchor_for("capillary")),
             row(None),
+            dam_break,
         ];
         let text = csv(&rows);
         // Separators outside quotes.
@@ -441,7 +452,9 @@ mod tests {
         for line in text.lines() {
             assert_eq!(fields(line), header, "{line}");
         }
-        assert_eq!(text.lines().count(), 3);
+        assert_eq!(text.lines().count(), 6);
+        let dfsph = text.lines().filter(|l| l.contains("DFSPH")).count();
+        assert_eq!(dfsph, 2, "{text}");
     }
 
     fn machine() -> Machine {
@@ -532,15 +545,16 @@ mod tests {
         };
         let steps = 10;
         let mut seconds = [0.0; 6];
-        seconds[PhaseKind::NonPressure as usize] = 1e-3 * a.nonpressure_ms * steps as f64;
-        seconds[PhaseKind::Pressure as usize] = 1e-3 * a.pressure_ms * steps as f64;
+        let (nonpressure_ms, pressure_ms) = (a.nonpressure_ms.unwrap(), a.pressure_ms.unwrap());
+        seconds[PhaseKind::NonPressure as usize] = 1e-3 * nonpressure_ms * steps as f64;
+        seconds[PhaseKind::Pressure as usize] = 1e-3 * pressure_ms * steps as f64;
         seconds[PhaseKind::Neighbors as usize] =
-            1e-3 * (a.step_ms - a.nonpressure_ms - a.pressure_ms) * steps as f64;
+            1e-3 * (a.step_ms - nonpressure_ms - pressure_ms) * steps as f64;
         same.measured = Measured::synthetic(
             steps,
             seconds,
-            (a.cg_iterations * steps as f64) as usize,
-            (a.pressure_iterations * steps as f64).round() as usize,
+            (a.cg_iterations.unwrap() * steps as f64) as usize,
+            (a.pressure_iterations.unwrap() * steps as f64).round() as usize,
         );
         let q = ratios(&same, &a).unwrap();
         assert!((q.step_per_particle - 1.0).abs() < 1e-12);
