@@ -136,8 +136,9 @@ impl PressureScratch<'_> {
                 if !moves {
                     // A fixed particle whose neighbours in its density are
                     // all fixed: no pressure can change its density, and its
-                    // own pressure moves nobody (it pushes solids only, and
-                    // those are fixed). Its row of `A` is zero, so it is no
+                    // own pressure moves nobody (it pushes only the
+                    // particles its density counts, through the back
+                    // factor, and those are fixed). Its row of `A` is zero, so it is no
                     // unknown: `α_i = 0` keeps `p̃_i = 0`, and its density,
                     // however compressed the sampling left it against a
                     // wall, is no error the solve could remove.
