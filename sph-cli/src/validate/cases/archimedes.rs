@@ -233,10 +233,10 @@ pub fn run(ctx: &CaseContext) -> Result<CaseOutcome, CliError> {
     ];
     notes.push(
         "aim 0.02 at fine, not reached: the block settles over seconds, so within the run \
-         the two starts bracket the floating position rather than meet. Measured with the \
-         mirrored walls (start 0.35 / 0.65, mean over t ≥ 1 s of 1.5 s): r = 0.012 m \
-         0.403 / 0.511, r = 0.0075 m 0.348 / 0.537: the start from above comes close to \
-         the continuum value; why the start from below stays low is not found yet"
+         the two starts bracket the floating position rather than meet (start 0.35 / 0.65, \
+         mean over t ≥ 1 s of 1.5 s): r = 0.012 m 0.400 / 0.490, r = 0.0075 m 0.323 / \
+         0.520: the start from above comes close to the continuum value; the start from \
+         below floats high (docs/validation.md, the Archimedes case)"
             .into(),
     );
     for (f0, run) in STARTS.iter().zip(&runs) {
