@@ -29,32 +29,9 @@ pub const POROSITY_FLOOR: f64 = 1e-3;
 const DENSITY_HAT_FLOOR: f64 = 1e-9;
 
 /// Porosity of every fluid particle and saturation of every solid particle,
-/// indexed by dynamic particle (docs/model.md §2).
-///
-/// `density_hat` is the step's normalised density `ρ̂` per dynamic particle.
-pub fn porous_fields(
-    particles: &ParticleSystem,
-    neighborhoods: &Neighborhoods,
-    kernel: CubicKernel,
-    volume0: f64,
-    materials: &Materials,
-    density_hat: &[f64],
-) -> PorousFields {
-    let mut fields = PorousFields::default();
-    porous_fields_into(
-        particles,
-        neighborhoods,
-        kernel,
-        volume0,
-        materials,
-        density_hat,
-        &mut fields,
-    );
-    fields
-}
-
-/// [`porous_fields`] written over `fields` (the last step's: their arrays
-/// are reused).
+/// indexed by dynamic particle (docs/model.md §2), written over `fields`
+/// (the last step's: their arrays are reused). `density_hat` is the step's
+/// normalised density `ρ̂` per dynamic particle.
 pub fn porous_fields_into(
     particles: &ParticleSystem,
     neighborhoods: &Neighborhoods,
@@ -137,16 +114,12 @@ pub fn porous_fields_into(
         });
 }
 
-/// [`porous_fields`] on a step's context (its `porous` field is not read).
+/// The porous fields of a step's context in new arrays
+/// ([`porous_fields_into_for`]).
 pub fn porous_fields_for(ctx: &StepContext) -> PorousFields {
-    porous_fields(
-        ctx.particles,
-        ctx.neighborhoods,
-        ctx.kernel,
-        ctx.volume0,
-        ctx.materials,
-        ctx.density_hat,
-    )
+    let mut fields = PorousFields::default();
+    porous_fields_into_for(ctx, &mut fields);
+    fields
 }
 
 /// [`porous_fields_into`] on a step's context (its `porous` field is not read).

@@ -9,7 +9,7 @@
 //! Depends only on `sph-core`; the volume factors it relies on are material
 //! data there. Never on the fluid, elastic or solver crates.
 //!
-//! Per step: [`porous_fields`] (after the densities) gives the
+//! Per step: [`porous_fields_into`] (after the densities) gives the
 //! [`PorousFields`] that go into `StepContext::porous`; then
 //! [`porous_terms`] gives every porous term the scene needs (coupled mode),
 //! or [`coupling_blocks`] (drag and capillary, for the split mode's explicit
@@ -30,8 +30,8 @@ pub use buoyancy::BuoyancyForce;
 pub use coupling::CouplingBlock;
 pub use drag::DRAG_DIMENSION_FACTOR;
 pub use fields::{
-    needs_porous_fields, porous_fields, porous_fields_for, porous_fields_into,
-    porous_fields_into_for, POROSITY_FLOOR,
+    needs_porous_fields, porous_fields_for, porous_fields_into, porous_fields_into_for,
+    POROSITY_FLOOR,
 };
 pub use pairs::FluidSolidPairs;
 pub use sph_core::context::PorousFields;

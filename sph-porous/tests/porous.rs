@@ -136,13 +136,15 @@ impl Fixture {
                 }
             })
             .collect();
-        let fields = porous_fields(
+        let mut fields = PorousFields::default();
+        porous_fields_into(
             &particles,
             &neighborhoods,
             kernel,
             v0(),
             &materials,
             &density_hat,
+            &mut fields,
         );
         let settings = Settings {
             drag: 1.0,
@@ -922,13 +924,14 @@ fn timing_at_scale() {
     };
     let mut fields = PorousFields::default();
     time("porous_fields", &mut || {
-        fields = porous_fields(
+        porous_fields_into(
             &particles,
             &neighborhoods,
             kernel,
             v0(),
             &materials,
             &density_hat,
+            &mut fields,
         )
     });
     let ctx = StepContext {

@@ -208,9 +208,13 @@ const fn reference(
 }
 
 /// A reference run of the water-only dam break (16,128 fluid particles,
-/// Δt 1 ms) of which only the ms per step (the mean of the runs taken) and
-/// the neighbour search were taken.
-const fn reference_dam_break(source: &'static str, step_ms: f64) -> Anchor {
+/// Δt 1 ms) of which only the ms per step (the mean of the runs taken) and,
+/// over the first 0.2 s, the neighbour search were taken.
+const fn reference_dam_break(
+    source: &'static str,
+    step_ms: f64,
+    neighbor_ms: Option<f64>,
+) -> Anchor {
     Anchor {
         source,
         fluid: 16_128.0,
@@ -221,7 +225,7 @@ const fn reference_dam_break(source: &'static str, step_ms: f64) -> Anchor {
         cg_iterations: None,
         pressure_ms: None,
         pressure_iterations: None,
-        neighbor_ms: Some(10.3),
+        neighbor_ms,
         same_machine: true,
     }
 }
@@ -243,12 +247,14 @@ const REFERENCE_ROWS: &[(&str, Anchor)] = &[
         reference(6_156.0, 1_089.0, 23.0, 8.5, 2.1, 5.0, 3.5, 4.1),
     ),
     // Two runs each over the first 0.2 s: IISPH 46.0 and 52.9 ms, DFSPH
-    // 25.3 and 32.0 ms; DFSPH over the whole 2 s: 25.4 ms.
+    // 25.3 and 32.0 ms, the neighbour search 10.3 ms; DFSPH over the whole
+    // 2 s: 25.4 ms.
     (
         "dam_break",
         reference_dam_break(
             "reference implementation IISPH, 2 cores, first 0.2 s",
             49.45,
+            Some(10.3),
         ),
     ),
     (
@@ -256,11 +262,12 @@ const REFERENCE_ROWS: &[(&str, Anchor)] = &[
         reference_dam_break(
             "reference implementation DFSPH, 2 cores, first 0.2 s",
             28.65,
+            Some(10.3),
         ),
     ),
     (
         "dam_break",
-        reference_dam_break("reference implementation DFSPH, 2 cores, 0-2 s", 25.4),
+        reference_dam_break("reference implementation DFSPH, 2 cores, 0-2 s", 25.4, None),
     ),
 ];
 
