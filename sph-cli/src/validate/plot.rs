@@ -13,13 +13,20 @@ const MARGIN_TOP: i32 = 60;
 const MARGIN_BOTTOM: i32 = 70;
 const TEXT: [u8; 3] = [20, 20, 20];
 const SCALE: usize = 2;
-const COLORS: [RGBColor; 5] = [
+const COLORS: [RGBColor; 8] = [
     RGBColor(31, 119, 180),
     RGBColor(214, 39, 40),
     RGBColor(44, 160, 44),
     RGBColor(148, 103, 189),
     RGBColor(255, 127, 14),
+    RGBColor(140, 86, 75),
+    RGBColor(23, 190, 207),
+    RGBColor(127, 127, 127),
 ];
+/// The legend's first row (pixels from the top) and the distance between
+/// rows: entries wrap when a row is full, and the plot moves down.
+const LEGEND_TOP: i32 = 40;
+const LEGEND_ROW: i32 = 24;
 
 /// How a series is drawn.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -103,6 +110,22 @@ fn tick_text(v: f64, step: f64) -> String {
 }
 
 impl Plot {
+    /// Where each series' legend entry starts (its mark's left end and
+    /// middle height), row after row within the plot's width.
+    fn legend_places(&self) -> Vec<(i32, i32)> {
+        let (mut x, mut y) = (MARGIN_LEFT, LEGEND_TOP);
+        let mut places = Vec::with_capacity(self.series.len());
+        for series in &self.series {
+            let width = 38 + text_width(&series.label.to_uppercase(), SCALE) as i32;
+            if x > MARGIN_LEFT && x + width > WIDTH as i32 - MARGIN_RIGHT {
+                (x, y) = (MARGIN_LEFT, y + LEGEND_ROW);
+            }
+            places.push((x, y));
+            x += width + 30;
+        }
+        places
+    }
+
     /// The plot as PNG bytes.
     pub fn draw(&self) -> Result<Vec<u8>, String> {
         let all = || self.series.iter().flat_map(|s| s.points.iter());
@@ -111,6 +134,10 @@ impl Plot {
         let fail = |e: DrawingAreaErrorKind<_>| format!("plot: {e}");
         let mut buffer = vec![255u8; 3 * WIDTH * HEIGHT];
         let mut labels: Vec<Label> = Vec::new();
+        let legend = self.legend_places();
+        let legend_rows = legend
+            .last()
+            .map_or(1, |&(_, y)| (y - LEGEND_TOP) / LEGEND_ROW + 1);
         let label = |x: i64, y: i64, text: String, vertical: bool| Label {
             x,
             y,
@@ -125,7 +152,7 @@ impl Plot {
             let mut chart = ChartBuilder::on(&root)
                 .margin_left(MARGIN_LEFT as u32)
                 .margin_right(MARGIN_RIGHT as u32)
-                .margin_top(MARGIN_TOP as u32)
+                .margin_top((MARGIN_TOP + LEGEND_ROW * (legend_rows - 1)) as u32)
                 .margin_bottom(MARGIN_BOTTOM as u32)
                 .build_cartesian_2d(x_range.0..x_range.1, y_range.0..y_range.1)
                 .map_err(fail)?;
@@ -158,8 +185,8 @@ impl Plot {
                     BLACK.stroke_width(1),
                 )))
                 .map_err(fail)?;
-            let mut legend_x = MARGIN_LEFT;
-            for (k, series) in self.series.iter().enumerate() {
+            for (k, (series, &(legend_x, legend_y))) in self.series.iter().zip(&legend).enumerate()
+            {
                 let color = COLORS[k % COLORS.len()];
                 let pts = series
                     .points
@@ -172,7 +199,7 @@ impl Plot {
                             .draw_series(LineSeries::new(pts, color.stroke_width(2)))
                             .map_err(fail)?;
                         root.draw(&PathElement::new(
-                            vec![(legend_x, 40), (legend_x + 30, 40)],
+                            vec![(legend_x, legend_y), (legend_x + 30, legend_y)],
                             color.stroke_width(2),
                         ))
                         .map_err(|e| format!("plot: {e}"))?;
@@ -181,13 +208,17 @@ impl Plot {
                         chart
                             .draw_series(pts.map(|p| Circle::new(p, 4, color.filled())))
                             .map_err(fail)?;
-                        root.draw(&Circle::new((legend_x + 15, 40), 4, color.filled()))
+                        root.draw(&Circle::new((legend_x + 15, legend_y), 4, color.filled()))
                             .map_err(|e| format!("plot: {e}"))?;
                     }
                 }
                 let text = series.label.to_uppercase();
-                labels.push(label(legend_x as i64 + 38, 34, text.clone(), false));
-                legend_x += 38 + text_width(&text, SCALE) as i32 + 30;
+                labels.push(label(
+                    legend_x as i64 + 38,
+                    legend_y as i64 - 6,
+                    text,
+                    false,
+                ));
             }
             root.present().map_err(|e| format!("plot: {e}"))?;
         }
@@ -248,6 +279,36 @@ mod tests {
         let png = plot.draw().unwrap();
         let img = image::load_from_memory(&png).unwrap().to_rgb8();
         for c in &COLORS[..2] {
+            assert!(img.pixels().any(|p| p.0 == [c.0, c.1, c.2]));
+        }
+    }
+
+    #[test]
+    fn a_long_legend_wraps_inside_the_plot_and_every_label_is_drawn() {
+        let series: Vec<Series> = (0..6)
+            .map(|k| {
+                Series::line(
+                    format!("series number {k} with a long name"),
+                    vec![(0.0, k as f64)],
+                )
+            })
+            .collect();
+        let plot = Plot {
+            title: "t".into(),
+            x_label: "x".into(),
+            y_label: "y".into(),
+            series,
+        };
+        let places = plot.legend_places();
+        assert_eq!(places.len(), 6);
+        assert!(places.last().unwrap().1 > LEGEND_TOP, "one row: {places:?}");
+        for (series, &(x, _)) in plot.series.iter().zip(&places) {
+            let end = x + 38 + text_width(&series.label.to_uppercase(), SCALE) as i32;
+            assert!(end <= WIDTH as i32 - MARGIN_RIGHT, "{places:?}");
+        }
+        let png = plot.draw().unwrap();
+        let img = image::load_from_memory(&png).unwrap().to_rgb8();
+        for c in &COLORS[..6] {
             assert!(img.pixels().any(|p| p.0 == [c.0, c.1, c.2]));
         }
     }

@@ -24,6 +24,7 @@ use sph_solve::Simulation;
 use std::collections::HashSet;
 
 const RHO_W: f64 = 1000.0;
+const G: f64 = 9.81;
 /// Volume-averaged density of the block (kg/m³).
 const RHO_S: f64 = 300.0;
 const POROSITY: f64 = 0.4;
@@ -37,12 +38,68 @@ const WATER: f64 = 0.2;
 /// block's upper end at t = 0, below and above the expected equilibrium.
 const STARTS: [f64; 2] = [0.35, 0.65];
 
-/// The block's bottom and top (its lowest and highest layer at t = 0,
-/// followed by id, mean height ∓ r) and the water surface away from it.
+/// One sample of a floating run: the block's outline (its outermost
+/// particle centres ± r in x and z; the mean height of its lowest and
+/// highest layer of t = 0, followed by id, ∓ r in y), the water surface away
+/// from it and the water inside the outline.
 struct Levels {
     bottom: f64,
     top: f64,
     surface: f64,
+    /// The outline's horizontal area (m²).
+    footprint: f64,
+    /// Water particles inside the outline below and above the surface.
+    pore_water_below: usize,
+    pore_water_above: usize,
+    /// Mean pressure (Pa) of the water inside the outline within 2r of its
+    /// bottom.
+    bottom_pore_pressure: f64,
+}
+
+impl Levels {
+    /// The submerged fraction of the height.
+    fn fraction(&self) -> f64 {
+        (self.surface - self.bottom) / (self.top - self.bottom)
+    }
+
+    /// The water inside the outline as a fraction of the outline's volume
+    /// below the surface (flooded pores: `φ`).
+    fn water_below_fraction(&self, v0: f64) -> f64 {
+        self.pore_water_below as f64 * v0 / (self.footprint * (self.surface - self.bottom))
+    }
+
+    /// The same above the surface (drained pores: 0).
+    fn water_above_fraction(&self, v0: f64) -> f64 {
+        self.pore_water_above as f64 * v0 / (self.footprint * (self.top - self.surface))
+    }
+
+    /// The weight (N) of the block and of the water inside its outline.
+    fn weight(&self, v0: f64, solid: usize) -> f64 {
+        let water = (self.pore_water_below + self.pore_water_above) as f64 * v0;
+        (RHO_S * v0 * solid as f64 + RHO_W * water) * G
+    }
+
+    /// The submerged fraction at which the water the outline displaces
+    /// weighs as much as the block and the water inside it: Archimedes for
+    /// the block with the water its pores hold. With the pores below the
+    /// surface holding `φ` of their volume and those above dry it is
+    /// `ρ⁰_s / ((1 - φ) ρ_w)`.
+    fn balance(&self, v0: f64, solid: usize) -> f64 {
+        self.weight(v0, solid) / (RHO_W * G * self.footprint * (self.top - self.bottom))
+    }
+
+    /// The block's and its pore water's weight over the weight of the water
+    /// the outline displaces below the surface: the lift of the water around
+    /// them, at rest, in units of Archimedes' (1 in the continuum).
+    fn lift_ratio(&self, v0: f64, solid: usize) -> f64 {
+        self.balance(v0, solid) / self.fraction()
+    }
+
+    /// [`Levels::bottom_pore_pressure`] over `ρ_w g d` at the bottom's depth
+    /// (the model's static balance in flooded pores: `1/φ`).
+    fn bottom_pore_pressure_ratio(&self) -> f64 {
+        self.bottom_pore_pressure / (RHO_W * G * (self.surface - self.bottom))
+    }
 }
 
 fn levels(sim: &Simulation, bottom_ids: &HashSet<u32>, top_ids: &HashSet<u32>) -> Levels {
@@ -70,20 +127,62 @@ fn levels(sim: &Simulation, bottom_ids: &HashSet<u32>, top_ids: &HashSet<u32>) -
         let top = columns.entry(key).or_insert(f64::MIN);
         *top = top.max(x.y);
     }
+    let (bottom, top) = (mean_y(bottom_ids) - r, mean_y(top_ids) + r);
+    let surface = columns.values().sum::<f64>() / columns.len() as f64 + r;
+    let span = |axis: usize| {
+        set.position[nf..]
+            .iter()
+            .map(|p| p[axis])
+            .fold((f64::MAX, f64::MIN), |(a, b), v| (a.min(v), b.max(v)))
+    };
+    let ((x0, x1), (z0, z1)) = (span(0), span(2));
+    let inside = |k: &usize| {
+        let p = &set.position[*k];
+        p.x > x0 - r && p.x < x1 + r && p.z > z0 - r && p.z < z1 + r && p.y > bottom && p.y < top
+    };
+    let pore: Vec<usize> = (0..nf).filter(inside).collect();
+    let below = pore
+        .iter()
+        .filter(|&&k| set.position[k].y < surface)
+        .count();
+    let at_bottom: Vec<f64> = pore
+        .iter()
+        .filter(|&&k| set.position[k].y < bottom + 2.0 * r)
+        .map(|&k| sim.pressure_pa(k))
+        .collect();
     Levels {
-        bottom: mean_y(bottom_ids) - r,
-        top: mean_y(top_ids) + r,
-        surface: columns.values().sum::<f64>() / columns.len() as f64 + r,
+        bottom,
+        top,
+        surface,
+        footprint: (x1 - x0 + 2.0 * r) * (z1 - z0 + 2.0 * r),
+        pore_water_below: below,
+        pore_water_above: pore.len() - below,
+        bottom_pore_pressure: at_bottom.iter().sum::<f64>() / at_bottom.len().max(1) as f64,
     }
 }
 
-/// One floating run: the submerged fraction every 0.05 s, the particle
-/// counts and the last levels.
+/// One floating run: its samples every 0.05 s and the particle counts.
 struct Float {
-    history: Vec<(f64, f64)>,
+    samples: Vec<(f64, Levels)>,
     fluid: usize,
     solid: usize,
-    last: Levels,
+}
+
+impl Float {
+    /// The mean of `f` over the samples from `from` s on.
+    fn mean_from(&self, from: f64, f: impl Fn(&Levels) -> f64) -> f64 {
+        let late: Vec<f64> = self
+            .samples
+            .iter()
+            .filter(|(t, _)| *t >= from - 1e-9)
+            .map(|(_, l)| f(l))
+            .collect();
+        late.iter().sum::<f64>() / late.len() as f64
+    }
+
+    fn series(&self, f: impl Fn(&Levels) -> f64) -> Vec<(f64, f64)> {
+        self.samples.iter().map(|(t, l)| (*t, f(l))).collect()
+    }
 }
 
 fn float(r: f64, dt: f64, f0: f64, end: f64) -> Result<Float, CliError> {
@@ -139,20 +238,18 @@ fn float(r: f64, dt: f64, f0: f64, end: f64) -> Result<Float, CliError> {
     let (lo, hi) = ys.fold((f64::MAX, f64::MIN), |(a, b), y| (a.min(y), b.max(y)));
     let (bottom_ids, top_ids) = (layer(lo), layer(hi));
     let solid = set.len() - nf;
-    let mut history: Vec<(f64, f64)> = Vec::new();
+    let mut samples = Vec::new();
     let mut next = 0.05;
     advance(&mut sim, end, |sim| {
         if sim.time >= next - 1e-9 {
             next += 0.05;
-            let l = levels(sim, &bottom_ids, &top_ids);
-            history.push((sim.time, (l.surface - l.bottom) / (l.top - l.bottom)));
+            samples.push((sim.time, levels(sim, &bottom_ids, &top_ids)));
         }
     })?;
     Ok(Float {
-        history,
+        samples,
         fluid: nf,
         solid,
-        last: levels(&sim, &bottom_ids, &top_ids),
     })
 }
 
@@ -165,25 +262,15 @@ pub fn run(ctx: &CaseContext) -> Result<CaseOutcome, CliError> {
         .map(|&f0| float(r, dt, f0, end))
         .collect::<Result<_, _>>()?;
     let exact = RHO_S / ((1.0 - POROSITY) * RHO_W);
-    let mean = |run: &Float| {
-        let late: Vec<f64> = run
-            .history
-            .iter()
-            .filter(|h| h.0 >= end - window)
-            .map(|h| h.1)
-            .collect();
-        late.iter().sum::<f64>() / late.len() as f64
-    };
+    let from = end - window;
+    let v0 = (2.0 * r).powi(3);
     let checks: Vec<Check> = STARTS
         .iter()
         .zip(&runs)
         .map(|(f0, run)| {
             Check::new(
-                format!(
-                    "submerged fraction from a start at {f0}, mean over t ≥ {} s",
-                    end - window
-                ),
-                mean(run),
+                format!("submerged fraction from a start at {f0}, mean over t ≥ {from} s"),
+                run.mean_from(from, Levels::fraction),
                 exact,
                 Tolerance::Absolute(0.02),
                 "",
@@ -193,8 +280,14 @@ pub fn run(ctx: &CaseContext) -> Result<CaseOutcome, CliError> {
     let mut series: Vec<Series> = STARTS
         .iter()
         .zip(&runs)
-        .map(|(f0, run)| Series::line(format!("start {f0}"), run.history.clone()))
+        .map(|(f0, run)| Series::line(format!("start {f0}"), run.series(Levels::fraction)))
         .collect();
+    for (f0, run) in STARTS.iter().zip(&runs) {
+        series.push(Series::points(
+            format!("{f0}: with its pore water"),
+            run.series(|l| l.balance(v0, run.solid)),
+        ));
+    }
     series.push(Series::line(
         "rho_s / ((1 - phi) rho_w)",
         vec![(0.0, exact), (end, exact)],
@@ -232,17 +325,30 @@ pub fn run(ctx: &CaseContext) -> Result<CaseOutcome, CliError> {
         ),
     ];
     notes.push(
-        "aim 0.02 at fine, not reached: the block settles over seconds, so within the run \
-         the two starts bracket the floating position rather than meet (start 0.35 / 0.65, \
-         mean over t ≥ 1 s of 1.5 s): r = 0.012 m 0.400 / 0.490, r = 0.0075 m 0.323 / \
-         0.520: the start from above comes close to the continuum value; the start from \
-         below floats high (docs/validation.md, the Archimedes case)"
+        "the dots: the fraction at which the water the block's outline displaces would weigh \
+         as much as the block and the water inside the outline (Archimedes for the block with \
+         the water its pores hold); the block rests at that fraction divided by the lift \
+         ratio below, the lift of the water around it in units of Archimedes' \
+         (docs/validation.md, the Archimedes case)"
             .into(),
     );
     for (f0, run) in STARTS.iter().zip(&runs) {
+        let last = &run.samples.last().expect("a run of 1.5 s has samples").1;
         notes.push(format!(
-            "start {f0}: at {end} s bottom {:.4} m, top {:.4} m, surface {:.4} m",
-            run.last.bottom, run.last.top, run.last.surface
+            "start {f0}, means over t ≥ {from} s: water inside the outline {:.3} of its \
+             submerged volume (φ {POROSITY}) and {:.3} of the part above; fraction with that \
+             water {:.3}; lift ratio {:.3}; pressure of the pore water within 2r of the bottom \
+             {:.2} ρ_w g d (the static balance 1/φ = {:.1}); at {end} s bottom {:.4} m, top \
+             {:.4} m, surface {:.4} m",
+            run.mean_from(from, |l| l.water_below_fraction(v0)),
+            run.mean_from(from, |l| l.water_above_fraction(v0)),
+            run.mean_from(from, |l| l.balance(v0, run.solid)),
+            run.mean_from(from, |l| l.lift_ratio(v0, run.solid)),
+            run.mean_from(from, Levels::bottom_pore_pressure_ratio),
+            1.0 / POROSITY,
+            last.bottom,
+            last.top,
+            last.surface
         ));
     }
     Ok(CaseOutcome {
