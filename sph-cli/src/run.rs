@@ -788,8 +788,13 @@ mod tests {
                 "scale": [1, 1, 1], "isWall": true, "mapInvert": true } ],
             "FluidBlocks": [ { "id": "water", "start": [-0.3, 0.0, -0.3], "end": [0.3, 0.4, 0.3] } ]
         }"#;
-        let loaded =
-            sph_core::scene::load_scene_str(scene, "water.json", &Default::default()).unwrap();
+        let loaded = sph_core::scene::load_scene_str(
+            scene,
+            "water.json",
+            &Default::default(),
+            &sph_solve::terms::scene_keys(),
+        )
+        .unwrap();
         let mut sim = Simulation::new(loaded.world, SimulationOptions::default());
         sim.step().unwrap();
         sim

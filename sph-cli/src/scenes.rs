@@ -125,8 +125,8 @@ fn builtin_name(arg: &str) -> Option<String> {
 
 /// Load a resolved scene; the world is named after the resolved name.
 pub fn load(scene: &ResolvedScene, overrides: &SceneOverrides) -> Result<LoadedScene, CliError> {
-    let mut loaded =
-        load_scene_file(&scene.path, overrides).map_err(|e| CliError::input(e.to_string()))?;
+    let mut loaded = load_scene_file(&scene.path, overrides, &sph_solve::terms::scene_keys())
+        .map_err(|e| CliError::input(e.to_string()))?;
     loaded.world.name = scene.name.clone();
     Ok(loaded)
 }

@@ -769,7 +769,7 @@ fn library_rows(steps: usize, threads: usize) -> Vec<String> {
         ..Default::default()
     };
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../scenes/capillary.json");
-    let world = load_scene_file(&path, &overrides)
+    let world = load_scene_file(&path, &overrides, &sph_solve::terms::scene_keys())
         .expect("scene loads")
         .world;
     let pool = rayon::ThreadPoolBuilder::new()

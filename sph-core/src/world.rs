@@ -1,6 +1,7 @@
 //! A scene turned into particles: what the solver starts from.
 
 use crate::material::{Aabb, Materials};
+use crate::params::TermParams;
 use crate::particles::{BoundarySet, ParticleSet};
 use nalgebra::Vector3;
 
@@ -51,67 +52,6 @@ impl CgPreconditioner {
     }
 }
 
-/// Parameters of the porous model of Ren, Xu, Li 2021 (docs/ren2021.md),
-/// in SI units (`Configuration.PIISPH.ren2021`); read only in
-/// [`SolveMode::Ren2021`].
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Ren2021Params {
-    /// Permeability κ in m².
-    pub permeability: f64,
-    /// Dynamic viscosity μ in Pa s of the fluid in Darcy's law.
-    pub fluid_viscosity: f64,
-    /// Absorption rate `c_abs` (dimensionless; the original's "capillary").
-    pub absorption_rate: f64,
-    /// Pressure ratio π: free fluid is held at `π φ⁰ M` (caps the fluid content).
-    pub pressure_ratio: f64,
-    /// Drained bulk modulus of the porous skeleton `K_porous` in Pa.
-    pub porous_bulk_modulus: f64,
-    /// Bulk modulus of the grains `K_grain` in Pa.
-    pub grain_bulk_modulus: f64,
-    /// Bulk modulus of the solid `K_s` in Biot's modulus, Pa.
-    pub solid_bulk_modulus: f64,
-    /// Bulk modulus of the pore fluid `K_f` in Pa.
-    pub fluid_bulk_modulus: f64,
-    /// Capillary attraction `c_cap` in m²/s².
-    pub capillary_force: f64,
-    /// Deformation coupling `b`: the solid's stress gets `- b α_B p I`.
-    pub deformation_coupling: f64,
-    /// Gravity drives the Darcy flow inside the solid (`ρ_f g` beside `∇p`).
-    pub darcy_gravity: bool,
-}
-
-impl Default for Ren2021Params {
-    fn default() -> Self {
-        Self {
-            permeability: 1e-10,
-            fluid_viscosity: 1e-3,
-            absorption_rate: 10.0,
-            pressure_ratio: 1.0,
-            porous_bulk_modulus: 2e5,
-            grain_bulk_modulus: 1e6,
-            solid_bulk_modulus: 1e6,
-            fluid_bulk_modulus: 1e6,
-            capillary_force: 0.0,
-            deformation_coupling: 0.0,
-            darcy_gravity: false,
-        }
-    }
-}
-
-impl Ren2021Params {
-    /// Biot's coefficient `α_B = 1 - K_porous/K_grain` (REN2021 step 3).
-    pub fn biot_coefficient(&self) -> f64 {
-        1.0 - self.porous_bulk_modulus / self.grain_bulk_modulus
-    }
-
-    /// Biot's modulus `M = K_s K_f / ((α_B - φ⁰) K_f + φ⁰ K_s)` in Pa for
-    /// rest porosity `phi0` (REN2021 step 3).
-    pub fn biot_modulus(&self, phi0: f64) -> f64 {
-        let (ks, kf) = (self.solid_bulk_modulus, self.fluid_bulk_modulus);
-        ks * kf / ((self.biot_coefficient() - phi0) * kf + phi0 * ks)
-    }
-}
-
 /// Time step control (docs/model.md §5).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum TimeStepControl {
@@ -158,14 +98,9 @@ pub struct Settings {
     /// Non-pressure CG: the preconditioner (`preconditioner`).
     pub cg_preconditioner: CgPreconditioner,
     pub mode: SolveMode,
-    /// Porous viscosity (drag) coefficient μ_por in Pa s.
-    pub drag: f64,
-    /// Capillary coefficient C in N/m.
-    pub adhesion: f64,
-    /// Capillary falloff η with saturation.
-    pub adhesion_falloff: f64,
-    /// The parameters of [`SolveMode::Ren2021`].
-    pub ren2021: Ren2021Params,
+    /// The values of the scene keys the physics terms declare
+    /// ([`crate::params`]), e.g. the porous coupling's coefficients.
+    pub params: TermParams,
 }
 
 impl Default for Settings {
@@ -186,10 +121,7 @@ impl Default for Settings {
             cg_max_iterations: 1000,
             cg_preconditioner: CgPreconditioner::BlockJacobi,
             mode: SolveMode::Coupled,
-            drag: 0.0,
-            adhesion: 0.0,
-            adhesion_falloff: 0.0,
-            ren2021: Ren2021Params::default(),
+            params: TermParams::default(),
         }
     }
 }

@@ -392,7 +392,7 @@ fn check(test: &'static str, text: &str) -> Result<(), TestCaseError> {
         mode: None,
     };
     let result = catch_unwind(AssertUnwindSafe(|| {
-        load_scene_str(text, "fuzz.json", &overrides)
+        load_scene_str(text, "fuzz.json", &overrides, &[])
     }));
     match result {
         Err(payload) => {

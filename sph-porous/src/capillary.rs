@@ -18,8 +18,30 @@
 
 use sph_core::context::{PorousFields, StepContext};
 use sph_core::kernel::CubicKernel;
+use sph_core::params::{ParamRange, ParamSpec, ParamValue};
 use sph_core::particles::ParticleSet;
 use sph_core::Vector3;
+
+/// `Configuration.PIISPH.adhesion`: the capillary coefficient C.
+pub const ADHESION: ParamSpec = ParamSpec {
+    section: "PIISPH",
+    key: "adhesion",
+    default: ParamValue::Number(0.0),
+    unit: "N/m",
+    range: ParamRange::NonNegative,
+    doc: "capillary coefficient C",
+};
+
+/// `Configuration.PIISPH.adhesionFalloff`: the capillary falloff η with
+/// the solid's saturation.
+pub const ADHESION_FALLOFF: ParamSpec = ParamSpec {
+    section: "PIISPH",
+    key: "adhesionFalloff",
+    default: ParamValue::Number(0.0),
+    unit: "",
+    range: ParamRange::UnitInterval,
+    doc: "capillary falloff η with the solid's saturation",
+};
 
 /// What the capillary strength `c_is` of one pair reads.
 pub(crate) struct CapillaryTerm<'a> {
@@ -42,8 +64,8 @@ impl<'a> CapillaryTerm<'a> {
             porosity: &fields.porosity,
             saturation: &fields.saturation,
             kernel: ctx.kernel,
-            coefficient: ctx.settings.adhesion,
-            falloff: ctx.settings.adhesion_falloff,
+            coefficient: ctx.settings.params.number(&ADHESION),
+            falloff: ctx.settings.params.number(&ADHESION_FALLOFF),
         }
     }
 

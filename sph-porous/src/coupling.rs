@@ -114,14 +114,14 @@ pub struct CouplingBlock {
 }
 
 impl CouplingBlock {
-    /// Drag with the scene's `μ_por` (`ctx.settings.drag`) over `pairs`.
+    /// Drag with the scene's `μ_por` ([`crate::DRAG`]) over `pairs`.
     pub fn drag(ctx: &StepContext, fields: &PorousFields, pairs: &FluidSolidPairs) -> Self {
         let drag = DragTerm::new(ctx, fields);
         Self::build("drag", ctx, pairs, Some(&drag), None)
     }
 
-    /// Capillary action with the scene's `C` (`ctx.settings.adhesion`) and
-    /// `η` (`ctx.settings.adhesion_falloff`) at this step's `Δt`, over `pairs`.
+    /// Capillary action with the scene's `C` ([`crate::ADHESION`]) and `η`
+    /// ([`crate::ADHESION_FALLOFF`]) at this step's `Δt`, over `pairs`.
     pub fn capillary(ctx: &StepContext, fields: &PorousFields, pairs: &FluidSolidPairs) -> Self {
         let capillary = CapillaryTerm::new(ctx, fields);
         Self::build("capillary", ctx, pairs, None, Some(&capillary))

@@ -13,11 +13,22 @@
 
 use sph_core::context::{PorousFields, StepContext};
 use sph_core::kernel::CubicKernel;
+use sph_core::params::{ParamRange, ParamSpec, ParamValue};
 use sph_core::particles::ParticleSet;
 use sph_core::Vector3;
 
 /// `d` of the Weiler et al. 2018 kernel form in 3D (as for viscosity).
 pub const DRAG_DIMENSION_FACTOR: f64 = 10.0;
+
+/// `Configuration.PIISPH.drag`: the porous viscosity (drag) coefficient μ_por.
+pub const DRAG: ParamSpec = ParamSpec {
+    section: "PIISPH",
+    key: "drag",
+    default: ParamValue::Number(0.0),
+    unit: "Pa s",
+    range: ParamRange::NonNegative,
+    doc: "porous viscosity (drag) coefficient μ_por",
+};
 
 /// What the drag coefficient of one pair reads.
 pub(crate) struct DragTerm<'a> {
@@ -38,7 +49,7 @@ impl<'a> DragTerm<'a> {
             density_hat: ctx.density_hat,
             porosity: &fields.porosity,
             kernel: ctx.kernel,
-            scale: DRAG_DIMENSION_FACTOR * ctx.settings.drag,
+            scale: DRAG_DIMENSION_FACTOR * ctx.settings.params.number(&DRAG),
         }
     }
 

@@ -6,6 +6,11 @@
 //! against (free and absorbed fractions, Biot pore pressure, Darcy flow,
 //! explicit drag, absorption and emission).
 //!
+//! Each term declares its scene keys beside it as `sph_core::params`
+//! specs: [`DRAG`] in [`drag`], [`ADHESION`] and [`ADHESION_FALLOFF`] in
+//! [`capillary`] (together [`COUPLING_PARAMS`]), and the ren2021 model's in
+//! [`ren2021::params`]; the solver hands them to the scene loader.
+//!
 //! Depends only on `sph-core`; the volume factors it relies on are material
 //! data there. Never on the fluid, elastic or solver crates.
 //!
@@ -27,8 +32,9 @@ pub mod pairs;
 pub mod ren2021;
 
 pub use buoyancy::BuoyancyForce;
+pub use capillary::{ADHESION, ADHESION_FALLOFF};
 pub use coupling::CouplingBlock;
-pub use drag::DRAG_DIMENSION_FACTOR;
+pub use drag::{DRAG, DRAG_DIMENSION_FACTOR};
 pub use fields::{
     needs_porous_fields, porous_fields_for, porous_fields_into, porous_fields_into_for,
     POROSITY_FLOOR,
@@ -38,6 +44,11 @@ pub use sph_core::context::PorousFields;
 
 use sph_core::block::{Block, KnownForce, Terms};
 use sph_core::context::StepContext;
+use sph_core::params::ParamSpec;
+
+/// The scene keys of the drag and capillary blocks (`Configuration.PIISPH`,
+/// docs/model.md §3), read by the coupled and split modes.
+pub const COUPLING_PARAMS: &[ParamSpec] = &[DRAG, ADHESION, ADHESION_FALLOFF];
 
 /// Whether the scene has both phases that porous coupling joins.
 fn has_both_phases(ctx: &StepContext) -> bool {
@@ -150,9 +161,9 @@ pub fn buoyancy_force(ctx: &StepContext) -> Option<Box<dyn KnownForce>> {
 }
 
 fn needs_drag(ctx: &StepContext) -> bool {
-    ctx.settings.drag > 0.0
+    ctx.settings.params.number(&DRAG) > 0.0
 }
 
 fn needs_capillary(ctx: &StepContext) -> bool {
-    ctx.settings.adhesion > 0.0
+    ctx.settings.params.number(&ADHESION) > 0.0
 }

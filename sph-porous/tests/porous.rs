@@ -13,10 +13,27 @@ use sph_core::kernel::CubicKernel;
 use sph_core::material::{Material, MaterialKind, Materials, SolidParams};
 use sph_core::neighborhoods::Neighborhoods;
 use sph_core::neighbors::{BruteForce, NeighborSearch};
+use sph_core::params::ParamSpec;
 use sph_core::particles::{BoundarySet, ParticleSet, ParticleSystem};
 use sph_core::world::Settings;
 use sph_core::{Matrix3, Vector3};
 use sph_porous::*;
+
+/// Settings with the coupling coefficients μ_por, C and η.
+fn coupling_settings(drag: f64, adhesion: f64, falloff: f64) -> Settings {
+    let mut s = Settings::default();
+    s.params.set_number(&DRAG, drag);
+    s.params.set_number(&ADHESION, adhesion);
+    s.params.set_number(&ADHESION_FALLOFF, falloff);
+    s
+}
+
+/// `settings` with the term key `spec` set to `v`.
+fn with(settings: &Settings, spec: &ParamSpec, v: f64) -> Settings {
+    let mut s = settings.clone();
+    s.params.set_number(spec, v);
+    s
+}
 
 const R: f64 = 0.02;
 const D: f64 = 2.0 * R;
@@ -146,12 +163,7 @@ impl Fixture {
             &density_hat,
             &mut fields,
         );
-        let settings = Settings {
-            drag: 1.0,
-            adhesion: 500.0,
-            adhesion_falloff: 0.5,
-            ..Settings::default()
-        };
+        let settings = coupling_settings(1.0, 500.0, 0.5);
         Self {
             particles,
             materials,
@@ -478,7 +490,7 @@ fn drag_opposes_relative_velocity() {
     let uniform = vec![Vector3::new(0.3, -1.0, 2.0); f.n()];
     assert!(magnitude(&product(&drag, &uniform)) <= 1e-12 * magnitude(&force));
     // Linear in μ_por.
-    f.settings.drag = 3.0;
+    f.settings.params.set_number(&DRAG, 3.0);
     let tripled = product(&f.drag(), &v);
     for (a, b) in tripled.iter().zip(&force) {
         assert!((a - b * 3.0).norm() <= 1e-12 * magnitude(&force));
@@ -525,10 +537,7 @@ fn capillary_falls_off_with_saturation() {
         for s in &mut fields.saturation[nf..] {
             *s = saturation;
         }
-        let settings = Settings {
-            adhesion_falloff: falloff,
-            ..f.settings.clone()
-        };
+        let settings = with(&f.settings, &ADHESION_FALLOFF, falloff);
         let block =
             CouplingBlock::capillary(&f.ctx_with(&settings, Some(&fields)), &fields, &pairs);
         (
@@ -737,19 +746,9 @@ fn blocks_a_scene_does_not_need_are_not_built() {
         porous_terms(&f.ctx_with(settings, porous)).names()
     };
     let all = f.settings.clone();
-    let no_drag = Settings {
-        drag: 0.0,
-        ..all.clone()
-    };
-    let no_capillary = Settings {
-        adhesion: 0.0,
-        ..all.clone()
-    };
-    let neither = Settings {
-        drag: 0.0,
-        adhesion: 0.0,
-        ..all.clone()
-    };
+    let no_drag = with(&all, &DRAG, 0.0);
+    let no_capillary = with(&all, &ADHESION, 0.0);
+    let neither = with(&no_drag, &ADHESION, 0.0);
     assert_eq!(names(&all, Some(&f.fields)), ["drag+capillary", "buoyancy"]);
     assert_eq!(names(&no_drag, Some(&f.fields)), ["capillary", "buoyancy"]);
     assert_eq!(names(&no_capillary, Some(&f.fields)), ["drag", "buoyancy"]);
@@ -905,12 +904,7 @@ fn timing_at_scale() {
     let mut search = UniformGrid::default();
     let neighborhoods = Neighborhoods::find(&particles, kernel.h(), &mut search, None);
     let density_hat = vec![1.0; particles.n_dynamic()];
-    let settings = Settings {
-        drag: 1.0,
-        adhesion: 500.0,
-        adhesion_falloff: 0.5,
-        ..Settings::default()
-    };
+    let settings = coupling_settings(1.0, 500.0, 0.5);
     let time = |label: &str, f: &mut dyn FnMut()| {
         let start = Instant::now();
         let reps = 10;
@@ -993,7 +987,7 @@ fn ren2021_darcy_velocity_follows_the_pore_pressure_gradient() {
     state.pore_pressure = solid.iter().map(|x| g.dot(x)).collect();
     let ctx = f.ctx();
     let forces = Ren2021Forces::new(&ctx, &state);
-    let p = &ctx.settings.ren2021;
+    let p = &sph_porous::ren2021::Ren2021Params::from_params(&ctx.settings.params);
     let expected = -g * (p.permeability / (p.fluid_viscosity * PHI0));
     let centre = 4 * 81 + 4 * 9 + 4;
     let got = forces.darcy_velocity()[centre];

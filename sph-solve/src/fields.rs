@@ -634,7 +634,13 @@ mod tests {
             mode,
             ..Default::default()
         };
-        let loaded = sph_core::scene::load_scene_str(scene, "soak.json", &overrides).unwrap();
+        let loaded = sph_core::scene::load_scene_str(
+            scene,
+            "soak.json",
+            &overrides,
+            &crate::terms::scene_keys(),
+        )
+        .unwrap();
         Simulation::new(loaded.world, SimulationOptions::default())
     }
 

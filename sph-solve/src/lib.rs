@@ -1,7 +1,8 @@
 //! The solver: sums whatever blocks a scene needs into one operator
 //! (docs/model.md §3, Eq. 5), from one list of the system's terms
 //! (`terms`: which system each belongs to, whether a scene needs it, how
-//! it is built), solves it with a matrix-free block-Jacobi PCG
+//! it is built, the scene keys its physics crate declares for it; callers
+//! hand `terms::scene_keys()` to the scene loader), solves it with a matrix-free block-Jacobi PCG
 //! (`cg`: ours, fused and parallel; faer's CG as the cross-check), and runs the
 //! coupled (Algorithm 2) and split (Algorithm 1) time steps with the
 //! pressure solve of `sph-fluid` (§4, §5), and the ren2021 step (the

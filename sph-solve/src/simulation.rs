@@ -31,7 +31,7 @@ use sph_core::world::{CgPreconditioner, Settings, SolveMode, TimeStepControl, Wo
 use sph_core::{Matrix3, Vector3};
 use sph_elastic::ElasticSolids;
 use sph_fluid::{densities, DensityParams, ExplicitViscosity, PressureScratch, PressureSettings};
-use sph_porous::ren2021::{ExchangeInputs, Ren2021State};
+use sph_porous::ren2021::{ExchangeInputs, Ren2021Params, Ren2021State};
 use sph_porous::{needs_porous_fields, porous_fields_for, porous_fields_into_for};
 
 /// Time constant in s of the soft start that removes initial compression.
@@ -625,12 +625,13 @@ impl Simulation {
         let Some(state) = self.ren2021.as_mut() else {
             return;
         };
+        let params = Ren2021Params::from_params(&self.settings.params);
         let inputs = ExchangeInputs {
             neighborhoods,
             kernel: self.kernel,
             volume0: self.density_params.volume0,
             materials: &self.materials,
-            params: &self.settings.ren2021,
+            params: &params,
             dt,
         };
         state.exchange(&mut self.particles, &inputs);

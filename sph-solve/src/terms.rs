@@ -4,16 +4,22 @@
 //! time step asks the list for the terms of a scene ([`step_terms`]); a new
 //! term is one entry here and its physics crate's constructor. Each entry
 //! also says which porous model it belongs to: this paper's coupling
-//! (coupled and split modes) or Ren et al. 2021 (the ren2021 mode).
+//! (coupled and split modes) or Ren et al. 2021 (the ren2021 mode), and
+//! carries the scene keys its physics crate declares for it, with their
+//! checks: [`scene_keys`] is what the scene loader is handed.
 
 use sph_core::block::Terms;
 use sph_core::context::StepContext;
+use sph_core::params::{MaterialsCheck, ParamSpec, ParamsCheck, TermKeys};
 use sph_core::world::SolveMode;
 use sph_core::Matrix3;
 use sph_elastic::ElasticSolids;
 use sph_fluid::{needs_viscosity, viscosity_blocks};
-use sph_porous::ren2021::{Ren2021Forces, Ren2021State};
-use sph_porous::{buoyancy_force, coupling_blocks, needs_buoyancy, needs_coupling};
+use sph_porous::ren2021::params::{check_biot_modulus, check_moduli};
+use sph_porous::ren2021::{Ren2021Forces, Ren2021State, REN2021_PARAMS};
+use sph_porous::{
+    buoyancy_force, coupling_blocks, needs_buoyancy, needs_coupling, COUPLING_PARAMS,
+};
 
 /// What a term is built from: the step's state, and the elastic solids
 /// with the weighted stresses of this step's deformation
@@ -40,10 +46,15 @@ pub enum PorousModel {
 impl PorousModel {
     /// Whether a step in `mode` uses terms of this model.
     pub fn in_mode(self, mode: SolveMode) -> bool {
+        self.modes().contains(&mode)
+    }
+
+    /// The modes that use terms of this model.
+    pub fn modes(self) -> &'static [SolveMode] {
         match self {
-            PorousModel::Any => true,
-            PorousModel::Coupling => mode != SolveMode::Ren2021,
-            PorousModel::Ren2021 => mode == SolveMode::Ren2021,
+            PorousModel::Any => &[SolveMode::Coupled, SolveMode::Split, SolveMode::Ren2021],
+            PorousModel::Coupling => &[SolveMode::Coupled, SolveMode::Split],
+            PorousModel::Ren2021 => &[SolveMode::Ren2021],
         }
     }
 }
@@ -72,6 +83,31 @@ pub struct TermBuilder {
     pub needed: fn(&TermInputs) -> bool,
     /// Push the term's blocks and known forces.
     pub build: fn(&TermInputs, &mut Terms),
+    /// The scene keys the term reads (declared in its physics crate).
+    pub params: &'static [ParamSpec],
+    /// A check of the keys' values against each other, when they are read.
+    pub check: Option<ParamsCheck>,
+    /// A check of the keys' values against the materials, in the term's modes.
+    pub check_materials: Option<MaterialsCheck>,
+}
+
+impl TermBuilder {
+    /// The term's scene keys as the scene loader reads them.
+    pub fn keys(&self) -> TermKeys {
+        TermKeys {
+            term: self.name,
+            params: self.params,
+            modes: self.model.modes(),
+            check: self.check,
+            check_materials: self.check_materials,
+        }
+    }
+}
+
+/// The scene keys of every term, for the scene loader
+/// (`sph_core::scene::load_scene_file`).
+pub fn scene_keys() -> Vec<TermKeys> {
+    TERM_BUILDERS.iter().map(TermBuilder::keys).collect()
 }
 
 /// Every term, in the order the operator sums their products and the
@@ -87,6 +123,9 @@ pub const TERM_BUILDERS: &[TermBuilder] = &[
                 terms.push_block(block);
             }
         },
+        params: &[],
+        check: None,
+        check_materials: None,
     },
     TermBuilder {
         name: "elasticity",
@@ -101,6 +140,9 @@ pub const TERM_BUILDERS: &[TermBuilder] = &[
                 terms.push_block(Box::new(block));
             }
         },
+        params: &[],
+        check: None,
+        check_materials: None,
     },
     TermBuilder {
         name: "buoyancy",
@@ -112,6 +154,9 @@ pub const TERM_BUILDERS: &[TermBuilder] = &[
                 terms.push_force(force);
             }
         },
+        params: &[],
+        check: None,
+        check_materials: None,
     },
     TermBuilder {
         name: "drag and capillary",
@@ -123,6 +168,9 @@ pub const TERM_BUILDERS: &[TermBuilder] = &[
                 terms.push_block(block);
             }
         },
+        params: COUPLING_PARAMS,
+        check: None,
+        check_materials: None,
     },
     TermBuilder {
         name: "ren2021 drag, capillary and Biot stress",
@@ -134,6 +182,9 @@ pub const TERM_BUILDERS: &[TermBuilder] = &[
                 terms.push_force(Box::new(Ren2021Forces::new(t.step, state)));
             }
         },
+        params: REN2021_PARAMS,
+        check: Some(check_moduli),
+        check_materials: Some(check_biot_modulus),
     },
 ];
 

@@ -12,7 +12,12 @@ fn average_cg_iterations(scene: &str, radius: f64, until: f64, warm: bool) -> (f
         particle_radius: Some(radius),
         ..Default::default()
     };
-    let loaded = sph_core::scene::load_scene_file(&scene_path(scene), &overrides).expect("scene");
+    let loaded = sph_core::scene::load_scene_file(
+        &scene_path(scene),
+        &overrides,
+        &sph_solve::terms::scene_keys(),
+    )
+    .expect("scene");
     let options = SimulationOptions {
         cg_warm_start: warm,
         ..Default::default()

@@ -40,9 +40,13 @@ fn main() {
         particle_radius: radius,
         ..Default::default()
     };
-    let world = sph_core::scene::load_scene_file(std::path::Path::new(scene), &overrides)
-        .unwrap_or_else(|e| panic!("{e}"))
-        .world;
+    let world = sph_core::scene::load_scene_file(
+        std::path::Path::new(scene),
+        &overrides,
+        &sph_solve::terms::scene_keys(),
+    )
+    .unwrap_or_else(|e| panic!("{e}"))
+    .world;
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(threads)
         .build()

@@ -39,7 +39,8 @@ pub fn simulation_with(name: &str, overrides: SceneOverrides) -> Simulation {
     } else {
         scene_path(name)
     };
-    let loaded = load_scene_file(&path, &overrides).unwrap_or_else(|e| panic!("{e}"));
+    let loaded = load_scene_file(&path, &overrides, &sph_solve::terms::scene_keys())
+        .unwrap_or_else(|e| panic!("{e}"));
     Simulation::new(loaded.world, SimulationOptions::default())
 }
 
@@ -65,9 +66,13 @@ pub fn simulation_from_json_with_options(
     overrides: SceneOverrides,
     options: SimulationOptions,
 ) -> Simulation {
-    let loaded =
-        sph_core::scene::load_scene_str(&scene.to_string(), &format!("{name}.json"), &overrides)
-            .unwrap_or_else(|e| panic!("{e}"));
+    let loaded = sph_core::scene::load_scene_str(
+        &scene.to_string(),
+        &format!("{name}.json"),
+        &overrides,
+        &sph_solve::terms::scene_keys(),
+    )
+    .unwrap_or_else(|e| panic!("{e}"));
     Simulation::new(loaded.world, options)
 }
 

@@ -15,6 +15,7 @@ use serde_json::Value;
 use sph_core::material::MaterialKind;
 use sph_core::scene::{load_scene_file, LoadedScene, SceneOverrides};
 use sph_core::world::{SolveMode, TimeStepControl};
+use sph_porous::{ADHESION, ADHESION_FALLOFF, DRAG};
 use std::collections::{HashMap, HashSet};
 use std::path::{Path, PathBuf};
 use std::sync::OnceLock;
@@ -155,8 +156,12 @@ fn loaded() -> &'static Vec<(String, Value, LoadedScene)> {
             .into_iter()
             .map(|(name, path)| {
                 let json = read_json(&path);
-                let scene = load_scene_file(&path, &SceneOverrides::default())
-                    .unwrap_or_else(|e| panic!("{e}"));
+                let scene = load_scene_file(
+                    &path,
+                    &SceneOverrides::default(),
+                    &sph_solve::terms::scene_keys(),
+                )
+                .unwrap_or_else(|e| panic!("{e}"));
                 (name, json, scene)
             })
             .collect()
@@ -536,19 +541,20 @@ fn every_variant_carries_table_1_parameters() {
             "{}",
             what("kinematic bodies")
         );
+        let (drag, adhesion, falloff) = (
+            s.params.number(&DRAG),
+            s.params.number(&ADHESION),
+            s.params.number(&ADHESION_FALLOFF),
+        );
         assert!(
-            close(s.drag, t.drag),
+            close(drag, t.drag),
             "{}: {} vs {}",
             what("drag"),
-            s.drag,
+            drag,
             t.drag
         );
-        assert!(close(s.adhesion, t.adhesion), "{}", what("adhesion"));
-        assert!(
-            close(s.adhesion_falloff, t.falloff),
-            "{}",
-            what("adhesionFalloff")
-        );
+        assert!(close(adhesion, t.adhesion), "{}", what("adhesion"));
+        assert!(close(falloff, t.falloff), "{}", what("adhesionFalloff"));
         assert_eq!(
             (s.pressure_min_iterations, s.pressure_max_iterations),
             (2, 100),

@@ -32,8 +32,12 @@ fn json_files(dir: &Path, out: &mut Vec<PathBuf>) {
 /// The radius at which a scene has about `SMOKE_PARTICLES` dynamic particles
 /// (never finer than its own).
 fn smoke_radius(path: &Path) -> f64 {
-    let loaded = load_scene_file(path, &SceneOverrides::default())
-        .unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    let loaded = load_scene_file(
+        path,
+        &SceneOverrides::default(),
+        &sph_solve::terms::scene_keys(),
+    )
+    .unwrap_or_else(|e| panic!("{}: {e}", path.display()));
     let w = &loaded.world;
     let n = (w.fluid.len() + w.solid.len()) as f64;
     w.particle_radius * (n / SMOKE_PARTICLES).cbrt().max(1.0)
@@ -53,7 +57,7 @@ fn every_scene_file_runs_a_few_steps_at_a_coarse_radius() {
             particle_radius: Some(radius),
             ..Default::default()
         };
-        let loaded = load_scene_file(path, &overrides)
+        let loaded = load_scene_file(path, &overrides, &sph_solve::terms::scene_keys())
             .unwrap_or_else(|e| panic!("{name} at r = {radius}: {e}"));
         let mut sim = Simulation::new(loaded.world, SimulationOptions::default());
         let n = sim.particles.n_dynamic();
@@ -102,7 +106,7 @@ fn every_scene_with_a_porous_solid_runs_in_the_ren2021_mode() {
             particle_radius: Some(radius),
             mode: Some(SolveMode::Ren2021),
         };
-        let loaded = load_scene_file(path, &overrides)
+        let loaded = load_scene_file(path, &overrides, &sph_solve::terms::scene_keys())
             .unwrap_or_else(|e| panic!("{name} at r = {radius}: {e}"));
         if loaded.world.solid.is_empty() {
             continue;

@@ -53,8 +53,13 @@ pub fn centred_block(id: &str, c: [f64; 3], n: [usize; 3], r: f64) -> Value {
 
 /// The world of a scene given as JSON.
 pub fn world(name: &str, scene: &Value) -> Result<World, CliError> {
-    let loaded = load_scene_str(&scene.to_string(), name, &SceneOverrides::default())
-        .map_err(|e| CliError::Simulation(format!("validation scene {name}: {e}")))?;
+    let loaded = load_scene_str(
+        &scene.to_string(),
+        name,
+        &SceneOverrides::default(),
+        &sph_solve::terms::scene_keys(),
+    )
+    .map_err(|e| CliError::Simulation(format!("validation scene {name}: {e}")))?;
     let mut world = loaded.world;
     world.name = name.to_string();
     Ok(world)

@@ -1,11 +1,13 @@
 //! The `Configuration` block: particle radius, time step control (docs/model.md
 //! §5), gravity, end time, boundary method and the `PIISPH` solver block
-//! (§3, §4, §6). Absent keys take SPlisHSPlasH's defaults.
+//! (§3, §4), and the keys the physics terms declare ([`TermKeys`]) in
+//! whichever block they sit. Absent keys take SPlisHSPlasH's defaults (a
+//! term key its spec's default).
 
 use super::error::SceneError;
 use super::json::{Notes, Obj};
-use crate::material::Materials;
-use crate::world::{CgPreconditioner, Ren2021Params, Settings, SolveMode, TimeStepControl};
+use crate::params::{ParamAt, ParamError, ParamValue, TermKeys, TermParams};
+use crate::world::{CgPreconditioner, Settings, SolveMode, TimeStepControl};
 use nalgebra::Vector3;
 use serde_json::{Map, Value};
 
@@ -30,34 +32,15 @@ const SOLVER_KEYS: &[&str] = &[
     "minIterations",
     "maxIterations",
     "maxError",
-    "drag",
-    "adhesion",
-    "adhesionFalloff",
     "mode",
     "cgTolerance",
     "cgMaxIterations",
     "preconditioner",
-    "ren2021",
 ];
 
-/// The keys of `Configuration.PIISPH` that only the coupled and split modes
-/// read (this paper's porous coupling).
-const COUPLING_KEYS: &[&str] = &["drag", "adhesion", "adhesionFalloff"];
-
-/// The keys of `Configuration.PIISPH.ren2021` (docs/ren2021.md).
-const REN2021_KEYS: &[&str] = &[
-    "permeability",
-    "fluidViscosity",
-    "absorptionRate",
-    "pressureRatio",
-    "porousBulkModulus",
-    "grainBulkModulus",
-    "solidBulkModulus",
-    "fluidBulkModulus",
-    "capillaryForce",
-    "deformationCoupling",
-    "darcyGravity",
-];
+/// The modes that read `Configuration.pressureInSolve`: the ren2021 mode
+/// applies the pressure after its solves, as the original.
+const PRESSURE_IN_SOLVE_MODES: &[SolveMode] = &[SolveMode::Coupled, SolveMode::Split];
 
 /// SPlisHSPlasH defaults.
 const DEFAULT_RADIUS: f64 = 0.025;
@@ -105,38 +88,198 @@ const DEFAULT_CFL_METHOD: i64 = 1;
 pub(crate) struct Config {
     pub particle_radius: f64,
     pub settings: Settings,
-    /// Paths of the porous model keys the scene gives, by the modes that
-    /// read them: the coupled and split modes', and ren2021's.
-    pub coupling_keys: Vec<String>,
-    pub ren2021_keys: Vec<String>,
+    /// Paths of the mode-specific keys the scene gives, with the modes
+    /// that read them.
+    pub mode_keys: Vec<(String, &'static [SolveMode])>,
 }
 
 impl Config {
-    /// One line naming the keys of the other porous model that `mode`
-    /// ignores, if the scene gives any.
-    pub fn ignored_by_mode(&self, mode: SolveMode) -> Option<String> {
-        let (keys, readers) = match mode {
-            SolveMode::Ren2021 => (&self.coupling_keys, "the coupled and split modes"),
-            SolveMode::Coupled | SolveMode::Split => (&self.ren2021_keys, "the ren2021 mode"),
-        };
-        (!keys.is_empty()).then(|| {
-            format!(
-                "mode {} ignores {} (parameters of {readers})",
-                mode.name(),
-                keys.join(", ")
-            )
-        })
+    /// One line for each set of modes naming the keys the scene gives that
+    /// `mode` ignores and those modes read, if any.
+    pub fn ignored_by_mode(&self, mode: SolveMode) -> Vec<String> {
+        let mut groups: Vec<(&[SolveMode], Vec<&str>)> = Vec::new();
+        for (path, modes) in &self.mode_keys {
+            if modes.contains(&mode) {
+                continue;
+            }
+            match groups.iter_mut().find(|(m, _)| m == modes) {
+                Some((_, paths)) => paths.push(path),
+                None => groups.push((modes, vec![path])),
+            }
+        }
+        groups
+            .into_iter()
+            .map(|(modes, paths)| {
+                format!(
+                    "mode {} ignores {} (parameters of {})",
+                    mode.name(),
+                    paths.join(", "),
+                    readers(modes)
+                )
+            })
+            .collect()
     }
 }
 
-/// Parse `Configuration` of `root` (all defaults if it is absent).
-pub(crate) fn parse_configuration(root: &Obj, notes: &mut Notes) -> Result<Config> {
+/// "the coupled and split modes", "the ren2021 mode".
+fn readers(modes: &[SolveMode]) -> String {
+    let names: Vec<&str> = modes.iter().map(|m| m.name()).collect();
+    let list = match names.split_last() {
+        Some((last, [])) => last.to_string(),
+        Some((last, rest)) => format!("{} and {last}", rest.join(", ")),
+        None => String::new(),
+    };
+    let noun = if names.len() == 1 { "mode" } else { "modes" };
+    format!("the {list} {noun}")
+}
+
+/// The names of the objects directly inside `section` (a dotted path below
+/// `Configuration`, "" for `Configuration` itself) that hold term keys.
+fn term_sections_in<'k>(section: &str, keys: &'k [TermKeys]) -> Vec<&'k str> {
+    let mut names = Vec::new();
+    for spec in keys.iter().flat_map(|t| t.params) {
+        let rest = if section.is_empty() {
+            Some(spec.section)
+        } else {
+            spec.section
+                .strip_prefix(section)
+                .and_then(|r| r.strip_prefix('.'))
+        };
+        if let Some(name) = rest.and_then(|r| r.split('.').next()) {
+            if !names.contains(&name) {
+                names.push(name);
+            }
+        }
+    }
+    names
+}
+
+/// The keys `obj` (at `section`) may hold: `own`, the term keys of the
+/// section and the objects holding term keys further in.
+fn known_keys<'k>(own: &[&'k str], section: &str, keys: &'k [TermKeys]) -> Vec<&'k str> {
+    let mut known = own.to_vec();
+    for spec in keys.iter().flat_map(|t| t.params) {
+        if spec.section == section && !known.contains(&spec.key) {
+            known.push(spec.key);
+        }
+    }
+    for name in term_sections_in(section, keys) {
+        if !known.contains(&name) {
+            known.push(name);
+        }
+    }
+    known
+}
+
+/// Read the term keys that sit in `obj` (at `section`): each a number in
+/// its spec's range or a flag, its spec's default where absent.
+fn read_term_keys(
+    obj: &Obj,
+    section: &str,
+    keys: &[TermKeys],
+    params: &mut TermParams,
+    mode_keys: &mut Vec<(String, &'static [SolveMode])>,
+) -> Result<()> {
+    for term in keys {
+        for spec in term.params.iter().filter(|s| s.section == section) {
+            let value = match spec.default {
+                ParamValue::Number(default) => {
+                    let v = obj.num_or(spec.key, default)?;
+                    if let Some(problem) = spec.range.problem(v) {
+                        obj.ensure(false, spec.key, v, problem)?;
+                    }
+                    ParamValue::Number(v)
+                }
+                ParamValue::Flag(default) => ParamValue::Flag(obj.boolean_or(spec.key, default)?),
+            };
+            params.set(spec, value);
+            if obj.has(spec.key) {
+                mode_keys.push((obj.key_path(spec.key), term.modes));
+            }
+        }
+    }
+    Ok(())
+}
+
+/// The object at `section` (a dotted path below `Configuration`) of
+/// `Configuration` `c`, if the scene gives it.
+fn section_obj<'a>(c: &Obj<'a>, section: &str) -> Result<Option<Obj<'a>>> {
+    let mut parts = section.split('.');
+    let Some(first) = parts.next() else {
+        return Ok(None);
+    };
+    let mut obj = c.object(first)?;
+    for part in parts {
+        obj = match obj {
+            Some(o) => o.object(part)?,
+            None => return Ok(None),
+        };
+    }
+    Ok(obj)
+}
+
+/// Read the term keys of the objects below `Configuration` other than
+/// `PIISPH` (which [`solver_block`] reads), outer objects before inner.
+fn read_term_sections(
+    c: &Obj,
+    keys: &[TermKeys],
+    params: &mut TermParams,
+    mode_keys: &mut Vec<(String, &'static [SolveMode])>,
+    notes: &mut Notes,
+) -> Result<()> {
+    let mut sections: Vec<String> = Vec::new();
+    for spec in keys.iter().flat_map(|t| t.params) {
+        let mut prefix = String::new();
+        for part in spec.section.split('.') {
+            if !prefix.is_empty() {
+                prefix.push('.');
+            }
+            prefix.push_str(part);
+            if !sections.contains(&prefix) {
+                sections.push(prefix.clone());
+            }
+        }
+    }
+    for section in sections.iter().filter(|s| *s != "PIISPH") {
+        if let Some(obj) = section_obj(c, section)? {
+            notes.unused.note(&obj, &known_keys(&[], section, keys));
+            read_term_keys(&obj, section, keys, params, mode_keys)?;
+        }
+    }
+    Ok(())
+}
+
+/// The scene error for a term check's error `e`; `c` is `Configuration`
+/// if the scene gives it.
+pub(crate) fn param_error(c: Option<&Obj>, e: ParamError) -> SceneError {
+    match e.at {
+        ParamAt::Path(path) => SceneError::invalid(&path, e.value, &e.message),
+        ParamAt::Key(section, key) => match c.map(|c| section_obj(c, section)) {
+            Some(Ok(Some(o))) => o
+                .ensure(false, key, e.value, &e.message)
+                .expect_err("ensure(false) is an error"),
+            _ => SceneError::invalid(
+                &format!("Configuration.{section}.{key}"),
+                e.value,
+                &e.message,
+            ),
+        },
+    }
+}
+
+/// Parse `Configuration` of `root` (all defaults if it is absent), with the
+/// term keys `keys`.
+pub(crate) fn parse_configuration(
+    root: &Obj,
+    keys: &[TermKeys],
+    notes: &mut Notes,
+) -> Result<Config> {
     let empty = Value::Object(Map::new());
     let c = match root.object("Configuration")? {
         Some(c) => c,
         None => Obj::new(&empty, "Configuration".to_string())?,
     };
-    notes.unused.note(&c, CONFIG_KEYS);
+    notes.unused.note(&c, &known_keys(CONFIG_KEYS, "", keys));
 
     let r = c.num_or("particleRadius", DEFAULT_RADIUS)?;
     if let Some(problem) = radius_problem(r) {
@@ -214,32 +357,21 @@ pub(crate) fn parse_configuration(root: &Obj, notes: &mut Notes) -> Result<Confi
         stop_at,
         ..Settings::default()
     };
-    let (mut coupling_keys, mut ren2021_keys) = (Vec::new(), Vec::new());
+    let mut mode_keys = Vec::new();
     if let Some(s) = c.object("PIISPH")? {
-        solver_block(&s, &mut settings, notes)?;
-        coupling_keys = COUPLING_KEYS
-            .iter()
-            .filter(|k| s.has(k))
-            .map(|k| s.key_path(k))
-            .collect();
-        if let Some(ren) = s.object("ren2021")? {
-            settings.ren2021 = ren2021_block(&ren, notes)?;
-            ren2021_keys = REN2021_KEYS
-                .iter()
-                .filter(|k| ren.has(k))
-                .map(|k| ren.key_path(k))
-                .collect();
-        }
+        solver_block(&s, keys, &mut settings, &mut mode_keys, notes)?;
     }
-    // The ren2021 mode applies the pressure after its solves, as the original.
+    read_term_sections(&c, keys, &mut settings.params, &mut mode_keys, notes)?;
+    for check in keys.iter().filter_map(|t| t.check) {
+        check(&settings.params).map_err(|e| param_error(Some(&c), e))?;
+    }
     if c.has("pressureInSolve") {
-        coupling_keys.push(c.key_path("pressureInSolve"));
+        mode_keys.push((c.key_path("pressureInSolve"), PRESSURE_IN_SOLVE_MODES));
     }
     Ok(Config {
         particle_radius: r,
         settings,
-        coupling_keys,
-        ren2021_keys,
+        mode_keys,
     })
 }
 
@@ -269,11 +401,19 @@ fn boundary_method(c: &Obj, notes: &mut Notes) -> Result<()> {
     Ok(())
 }
 
-/// `Configuration.PIISPH`: pressure solve bounds, porous coupling
-/// coefficients (docs/model.md §6) and this project's `mode`, `cgTolerance`,
-/// `cgMaxIterations`.
-fn solver_block(s: &Obj, settings: &mut Settings, notes: &mut Notes) -> Result<()> {
-    notes.unused.note(s, SOLVER_KEYS);
+/// `Configuration.PIISPH`: pressure solve bounds, the term keys that sit
+/// in it (e.g. the porous coupling coefficients, docs/model.md §6) and this
+/// project's `mode`, `cgTolerance`, `cgMaxIterations`.
+fn solver_block(
+    s: &Obj,
+    keys: &[TermKeys],
+    settings: &mut Settings,
+    mode_keys: &mut Vec<(String, &'static [SolveMode])>,
+    notes: &mut Notes,
+) -> Result<()> {
+    notes
+        .unused
+        .note(s, &known_keys(SOLVER_KEYS, "PIISPH", keys));
     let d = Settings::default();
 
     let min_it = s.int_or("minIterations", d.pressure_min_iterations as i64)?;
@@ -304,22 +444,7 @@ fn solver_block(s: &Obj, settings: &mut Settings, notes: &mut Notes) -> Result<(
         "must be positive (percent)",
     )?;
 
-    let drag = s.num_or("drag", d.drag)?;
-    s.ensure(drag >= 0.0, "drag", drag, "must not be negative")?;
-    let adhesion = s.num_or("adhesion", d.adhesion)?;
-    s.ensure(
-        adhesion >= 0.0,
-        "adhesion",
-        adhesion,
-        "must not be negative",
-    )?;
-    let falloff = s.num_or("adhesionFalloff", d.adhesion_falloff)?;
-    s.ensure(
-        (0.0..=1.0).contains(&falloff),
-        "adhesionFalloff",
-        falloff,
-        "must be in [0, 1]",
-    )?;
+    read_term_keys(s, "PIISPH", keys, &mut settings.params, mode_keys)?;
 
     let mode = s.choice(
         "mode",
@@ -351,71 +476,9 @@ fn solver_block(s: &Obj, settings: &mut Settings, notes: &mut Notes) -> Result<(
     settings.pressure_min_iterations = min_it as usize;
     settings.pressure_max_iterations = max_it as usize;
     settings.pressure_max_error_percent = max_error;
-    settings.drag = drag;
-    settings.adhesion = adhesion;
-    settings.adhesion_falloff = falloff;
     settings.mode = mode;
     settings.cg_tolerance = cg_tol;
     settings.cg_max_iterations = cg_max as usize;
     settings.cg_preconditioner = preconditioner;
-    Ok(())
-}
-
-/// `Configuration.PIISPH.ren2021`: the parameters of the porous model of
-/// Ren et al. 2021 in SI units (docs/ren2021.md), defaults for absent keys.
-fn ren2021_block(s: &Obj, notes: &mut Notes) -> Result<Ren2021Params> {
-    notes.unused.note(s, REN2021_KEYS);
-    let d = Ren2021Params::default();
-    let positive = |key: &str, default: f64| -> Result<f64> {
-        let v = s.num_or(key, default)?;
-        s.ensure(v > 0.0, key, v, "must be positive")?;
-        Ok(v)
-    };
-    let non_negative = |key: &str, default: f64| -> Result<f64> {
-        let v = s.num_or(key, default)?;
-        s.ensure(v >= 0.0, key, v, "must not be negative")?;
-        Ok(v)
-    };
-    let p = Ren2021Params {
-        permeability: positive("permeability", d.permeability)?,
-        fluid_viscosity: positive("fluidViscosity", d.fluid_viscosity)?,
-        absorption_rate: non_negative("absorptionRate", d.absorption_rate)?,
-        pressure_ratio: non_negative("pressureRatio", d.pressure_ratio)?,
-        porous_bulk_modulus: positive("porousBulkModulus", d.porous_bulk_modulus)?,
-        grain_bulk_modulus: positive("grainBulkModulus", d.grain_bulk_modulus)?,
-        solid_bulk_modulus: positive("solidBulkModulus", d.solid_bulk_modulus)?,
-        fluid_bulk_modulus: positive("fluidBulkModulus", d.fluid_bulk_modulus)?,
-        capillary_force: non_negative("capillaryForce", d.capillary_force)?,
-        deformation_coupling: non_negative("deformationCoupling", d.deformation_coupling)?,
-        darcy_gravity: s.boolean_or("darcyGravity", d.darcy_gravity)?,
-    };
-    s.ensure(
-        p.porous_bulk_modulus < p.grain_bulk_modulus,
-        "porousBulkModulus",
-        p.porous_bulk_modulus,
-        "must be below grainBulkModulus (Biot's coefficient 1 - K_porous/K_grain must be positive)",
-    )?;
-    Ok(p)
-}
-
-/// Biot's modulus `M` (REN2021 step 3) must be positive and finite for
-/// every porous material: `(α_B - φ⁰) K_f + φ⁰ K_s > 0`.
-pub(crate) fn check_biot_modulus(p: &Ren2021Params, materials: &Materials) -> Result<()> {
-    for (k, m) in materials.iter().enumerate() {
-        if m.solid_params().is_none() {
-            continue;
-        }
-        let modulus = p.biot_modulus(m.porosity0());
-        if !(modulus.is_finite() && modulus > 0.0) {
-            return Err(SceneError::invalid(
-                &format!("Materials[{k}].PIISPH.porosity"),
-                m.porosity0(),
-                &format!(
-                    "gives Biot modulus M = {modulus} Pa with Configuration.PIISPH.ren2021's \
-                     bulk moduli; M = K_s K_f / ((α_B - φ⁰) K_f + φ⁰ K_s) must be positive"
-                ),
-            ));
-        }
-    }
     Ok(())
 }

@@ -4,7 +4,9 @@
 //! sampled as docs/model.md §1 says (optionally cut to a procedural `shape`, a
 //! twisted helix), `RigidBodies` (boxes, static or kinematic with a
 //! prescribed `motion`) sampled with Akinci boundary particles (§1), and an
-//! optional one-line `Description`.
+//! optional one-line `Description`. The keys of the physics terms are the
+//! caller's: the loader reads the [`TermKeys`] it is handed into
+//! [`Settings::params`](crate::world::Settings::params) and runs their checks.
 //!
 //! Parsing walks `serde_json::Value`s so that every error names the file,
 //! the JSON path of the key and its value, on one line ([`SceneError`]).
@@ -28,6 +30,7 @@ pub use error::{SceneError, SceneErrorKind};
 use crate::boundary::{build_boundary_set, Shape};
 use crate::material::{Aabb, MaterialKind};
 use crate::neighbors::SearchKind;
+use crate::params::TermKeys;
 use crate::particles::ParticleSet;
 use crate::world::{SolveMode, World};
 use json::{Notes, Obj};
@@ -75,11 +78,16 @@ const UNSUPPORTED_BLOCKS: &[&str] = &[
 /// scenes are a few KB).
 pub const MAX_SCENE_FILE_BYTES: u64 = 64 << 20;
 
-/// Read and load a scene file.
-pub fn load_scene_file(path: &Path, overrides: &SceneOverrides) -> Result<LoadedScene, SceneError> {
+/// Read and load a scene file, with the term keys `keys` (those of every
+/// term the caller may run: a key no entry declares is warned about as unused).
+pub fn load_scene_file(
+    path: &Path,
+    overrides: &SceneOverrides,
+    keys: &[TermKeys],
+) -> Result<LoadedScene, SceneError> {
     let origin = path.display().to_string();
     let text = read_scene_text(path).map_err(|e| e.in_origin(&origin))?;
-    load_scene_str(&text, &origin, overrides)
+    load_scene_str(&text, &origin, overrides, keys)
 }
 
 /// The text of a scene file: a regular file of at most
@@ -134,15 +142,16 @@ fn read_scene_text(path: &Path) -> Result<String, SceneError> {
 }
 
 /// Load a scene from JSON text; `origin` names it in messages (a file name)
-/// and its file stem becomes the world's name.
+/// and its file stem becomes the world's name; `keys` as for [`load_scene_file`].
 pub fn load_scene_str(
     text: &str,
     origin: &str,
     overrides: &SceneOverrides,
+    keys: &[TermKeys],
 ) -> Result<LoadedScene, SceneError> {
     // A byte order mark (as some Windows editors write) is not an error.
     let text = text.strip_prefix('\u{feff}').unwrap_or(text);
-    load(text, origin, overrides).map_err(|e| e.in_origin(origin))
+    load(text, origin, overrides, keys).map_err(|e| e.in_origin(origin))
 }
 
 /// A hash of the positions of a block, bit for bit.
@@ -174,7 +183,12 @@ fn parse_json(text: &str) -> Result<(Value, Vec<String>), SceneError> {
     })
 }
 
-fn load(text: &str, origin: &str, overrides: &SceneOverrides) -> Result<LoadedScene, SceneError> {
+fn load(
+    text: &str,
+    origin: &str,
+    overrides: &SceneOverrides,
+    keys: &[TermKeys],
+) -> Result<LoadedScene, SceneError> {
     let (value, duplicates) = parse_json(text)?;
     let root = Obj::new(&value, String::new())?;
     let mut notes = Notes::default();
@@ -207,7 +221,7 @@ fn load(text: &str, origin: &str, overrides: &SceneOverrides) -> Result<LoadedSc
         .string("Description")?
         .map(|d| d.split_whitespace().collect::<Vec<_>>().join(" "));
 
-    let config = config::parse_configuration(&root, &mut notes)?;
+    let config = config::parse_configuration(&root, keys, &mut notes)?;
     let mut settings = config.settings.clone();
     let r = match overrides.particle_radius {
         Some(r) => {
@@ -221,13 +235,15 @@ fn load(text: &str, origin: &str, overrides: &SceneOverrides) -> Result<LoadedSc
     if let Some(mode) = overrides.mode {
         settings.mode = mode;
     }
-    if let Some(line) = config.ignored_by_mode(settings.mode) {
-        notes.warnings.push(line);
-    }
+    notes.warnings.extend(config.ignored_by_mode(settings.mode));
 
     let materials = materials::parse_materials(&root, &mut notes)?;
-    if settings.mode == SolveMode::Ren2021 {
-        config::check_biot_modulus(&settings.ren2021, &materials)?;
+    for term in keys.iter().filter(|t| t.modes.contains(&settings.mode)) {
+        if let Some(check) = term.check_materials {
+            check(&settings.params, &materials).map_err(|e| {
+                config::param_error(root.object("Configuration").ok().flatten().as_ref(), e)
+            })?;
+        }
     }
     let blocks = blocks::parse_blocks(&root, &materials, &mut notes)?;
     let bodies = bodies::parse_bodies(&root, &mut notes)?;

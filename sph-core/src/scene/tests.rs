@@ -15,7 +15,7 @@ const BUILTIN: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../scenes/");
 
 fn reference(name: &str, overrides: &SceneOverrides) -> LoadedScene {
     let path = format!("{REFERENCE}{name}");
-    match load_scene_file(Path::new(&path), overrides) {
+    match load_scene_file(Path::new(&path), overrides, &[]) {
         Ok(s) => s,
         Err(e) => panic!("{e}"),
     }
@@ -23,7 +23,7 @@ fn reference(name: &str, overrides: &SceneOverrides) -> LoadedScene {
 
 fn builtin(name: &str) -> LoadedScene {
     let path = format!("{BUILTIN}{name}");
-    match load_scene_file(Path::new(&path), &SceneOverrides::default()) {
+    match load_scene_file(Path::new(&path), &SceneOverrides::default(), &[]) {
         Ok(s) => s,
         Err(e) => panic!("{e}"),
     }
@@ -52,9 +52,6 @@ fn porous_climb_counts_and_settings() {
     assert!(w.fluid.object.iter().all(|&o| o == 0));
     assert!(w.solid.fixed.iter().all(|&f| !f));
     assert_eq!(w.settings.time_step, TimeStepControl::Fixed(0.001));
-    assert_eq!(w.settings.drag, 1.0);
-    assert_eq!(w.settings.adhesion, 500.0);
-    assert_eq!(w.settings.adhesion_falloff, 0.5);
     assert_eq!(w.settings.mode, SolveMode::Coupled);
     let solid = w.materials.get(w.solid.material[0]);
     let params = solid.solid_params().expect("solid");
@@ -106,7 +103,6 @@ fn porous_seep_counts() {
         .expect("Standard viscosity");
     assert_eq!(ev.viscosity, 0.01);
     assert_eq!(ev.boundary_viscosity, 0.1);
-    assert_eq!(s.world.settings.drag, 5.0);
 }
 
 #[test]
@@ -188,8 +184,7 @@ fn small() -> Value {
         "Configuration": {
             "particleRadius": 0.05,
             "timeStepSize": 0.001,
-            "cflMethod": 0,
-            "PIISPH": { "drag": 1.0, "adhesion": 10.0, "adhesionFalloff": 0.5 }
+            "cflMethod": 0
         },
         "Materials": [
             { "id": "water", "density0": 1000, "PIISPH": { "viscosity": 0.01 } },
@@ -208,7 +203,7 @@ fn small() -> Value {
 }
 
 fn load_value(v: &Value) -> Result<LoadedScene, SceneError> {
-    load_scene_str(&v.to_string(), "test.json", &SceneOverrides::default())
+    load_scene_str(&v.to_string(), "test.json", &SceneOverrides::default(), &[])
 }
 
 /// Load `v`, expect an error of `kind` at `path` whose one-line message
@@ -245,6 +240,7 @@ fn syntax_errors_give_line_and_column() {
         "{\n  \"Configuration\": ,\n}",
         "bad.json",
         &SceneOverrides::default(),
+        &[],
     )
     .unwrap_err();
     assert_eq!(e.kind, SceneErrorKind::Syntax);
@@ -256,17 +252,22 @@ fn syntax_errors_give_line_and_column() {
         "{\"Configuration\": {\"particleRadius\": NaN}}",
         "n.json",
         &SceneOverrides::default(),
+        &[],
     )
     .unwrap_err();
     assert_eq!(e.kind, SceneErrorKind::Syntax);
-    let e = load_scene_str("[1, 2]", "a.json", &SceneOverrides::default()).unwrap_err();
+    let e = load_scene_str("[1, 2]", "a.json", &SceneOverrides::default(), &[]).unwrap_err();
     assert_eq!(e.kind, SceneErrorKind::Type);
 }
 
 #[test]
 fn missing_file_is_an_io_error() {
-    let e =
-        load_scene_file(Path::new("/nonexistent/x.json"), &SceneOverrides::default()).unwrap_err();
+    let e = load_scene_file(
+        Path::new("/nonexistent/x.json"),
+        &SceneOverrides::default(),
+        &[],
+    )
+    .unwrap_err();
     assert_eq!(e.kind, SceneErrorKind::Io);
     assert!(e.to_string().contains("/nonexistent/x.json"));
 }
@@ -397,6 +398,7 @@ fn invalid_radius_and_time_step() {
             particle_radius: Some(f64::NAN),
             mode: None,
         },
+        &[],
     )
     .unwrap_err();
     assert!(e.to_string().contains("NaN"), "{e}");
@@ -487,9 +489,6 @@ fn invalid_material_parameters() {
 #[test]
 fn invalid_solver_parameters() {
     for (key, value, shown) in [
-        ("drag", json!(-1), "-1"),
-        ("adhesion", json!(-5.0), "-5.0"),
-        ("adhesionFalloff", json!(1.5), "1.5"),
         ("mode", json!("implicit"), "\"implicit\""),
         ("cgTolerance", json!(0), "0"),
         ("maxIterations", json!(1), "1"),
@@ -611,6 +610,7 @@ fn huge_blocks_are_refused_up_front() {
             particle_radius: Some(2e-4),
             mode: None,
         },
+        &[],
     )
     .unwrap_err();
     assert_eq!(e.kind, SceneErrorKind::TooLarge);
@@ -1193,91 +1193,154 @@ fn helix_estimates_cut_off_shapes_and_bad_keys() {
     assert!(unused_line(&s).contains("colour"));
 }
 
-/// `Configuration.PIISPH.ren2021`: values read in SI units, defaults for
-/// absent keys, bad values refused naming the key and value, and Biot's
-/// modulus checked against the materials' porosity in the ren2021 mode.
+/// Term keys as the loader is handed them: read where their specs put them
+/// (also in objects `Configuration` does not name), defaults where absent,
+/// ranges and checks refused naming the key and value, declared keys not
+/// warned about as unused, and keys of another mode named once.
 #[test]
-fn ren2021_parameters() {
-    use crate::world::Ren2021Params;
-    let mut v = small();
-    v["Configuration"]["PIISPH"] = json!({
-        "mode": "ren2021",
-        "ren2021": { "permeability": 2e-10, "absorptionRate": 5.0, "darcyGravity": true }
-    });
-    let s = load_value(&v).expect("valid");
-    let p = s.world.settings.ren2021;
-    assert_eq!(s.world.settings.mode, SolveMode::Ren2021);
-    assert_eq!(p.permeability, 2e-10);
-    assert_eq!(p.absorption_rate, 5.0);
-    assert!(p.darcy_gravity);
-    assert_eq!(p.pressure_ratio, Ren2021Params::default().pressure_ratio);
-    for (key, value, shown) in [
-        ("permeability", json!(0.0), "0"),
-        ("fluidViscosity", json!(-1e-3), "-0.001"),
-        ("absorptionRate", json!(-1), "-1"),
-        ("pressureRatio", json!(-0.5), "-0.5"),
-        ("fluidBulkModulus", json!(0), "0"),
-        ("porousBulkModulus", json!(2e6), "2000000"),
-        ("capillaryForce", json!(-2.0), "-2"),
-        ("deformationCoupling", json!(-1.0), "-1"),
-    ] {
-        let mut v = small();
-        v["Configuration"]["PIISPH"]["ren2021"] = json!({ key: value });
-        let path = format!("Configuration.PIISPH.ren2021.{key}");
-        expect_err(&v, SceneErrorKind::Invalid, &path, shown);
+fn term_keys_are_read_where_their_specs_put_them() {
+    use crate::params::{ParamError, ParamRange, ParamSpec, ParamValue, TermKeys, TermParams};
+    const COEFFICIENT: ParamSpec = ParamSpec {
+        section: "PIISPH",
+        key: "testCoefficient",
+        default: ParamValue::Number(1.0),
+        unit: "1/s",
+        range: ParamRange::NonNegative,
+        doc: "a coefficient",
+    };
+    const RATIO: ParamSpec = ParamSpec {
+        section: "Extra.inner",
+        key: "ratio",
+        default: ParamValue::Number(0.25),
+        unit: "",
+        range: ParamRange::UnitInterval,
+        doc: "a ratio",
+    };
+    const ON: ParamSpec = ParamSpec {
+        section: "Extra.inner",
+        key: "on",
+        default: ParamValue::Flag(false),
+        unit: "",
+        range: ParamRange::Any,
+        doc: "a flag",
+    };
+    fn below_coefficient(p: &TermParams) -> Result<(), ParamError> {
+        let ratio = p.number(&RATIO);
+        match ratio < p.number(&COEFFICIENT) {
+            true => Ok(()),
+            false => Err(ParamError::key(
+                &RATIO,
+                ratio,
+                "must be below testCoefficient",
+            )),
+        }
     }
-    // K_s small against K_f with α_B < φ⁰: M < 0 at porosity 0.6.
-    let mut v = small();
-    v["Configuration"]["PIISPH"] = json!({
-        "mode": "ren2021",
-        "ren2021": { "porousBulkModulus": 9e5, "solidBulkModulus": 1e3, "fluidBulkModulus": 1e9 }
-    });
-    expect_err(
-        &v,
-        SceneErrorKind::Invalid,
-        "Materials[1].PIISPH.porosity",
-        "0.6",
-    );
-}
+    fn not_with_two_materials(
+        p: &TermParams,
+        materials: &crate::material::Materials,
+    ) -> Result<(), ParamError> {
+        match p.flag(&ON) && materials.len() > 1 {
+            false => Ok(()),
+            true => Err(ParamError::path(
+                "Materials[1].id",
+                1.0,
+                "not with the flag",
+            )),
+        }
+    }
+    let keys = [TermKeys {
+        term: "test",
+        params: &[COEFFICIENT, RATIO, ON],
+        modes: &[SolveMode::Split],
+        check: Some(below_coefficient),
+        check_materials: Some(not_with_two_materials),
+    }];
+    let load = |v: &Value, mode: Option<SolveMode>| {
+        let overrides = SceneOverrides {
+            mode,
+            ..Default::default()
+        };
+        load_scene_str(&v.to_string(), "test.json", &overrides, &keys)
+    };
+    let split = Some(SolveMode::Split);
 
-/// A scene with both models' keys: one warning naming the keys its mode
-/// ignores, in either direction (also when `--mode` picks the mode).
-#[test]
-fn keys_of_the_other_porous_model_are_named_once() {
+    let s = load(&small(), split).expect("valid");
+    assert!(s.warnings.is_empty(), "{:?}", s.warnings);
+    let p = &s.world.settings.params;
+    assert_eq!(
+        (p.number(&COEFFICIENT), p.number(&RATIO), p.flag(&ON)),
+        (1.0, 0.25, false)
+    );
+
     let mut v = small();
-    v["Configuration"]["PIISPH"]["ren2021"] = json!({ "permeability": 1e-10 });
-    let coupled = load_value(&v).expect("valid");
-    let line = coupled
-        .warnings
-        .iter()
-        .find(|w| w.contains("ignores"))
-        .expect("a warning for ren2021 keys");
+    v["Configuration"]["PIISPH"]["testCoefficient"] = json!(2.5);
+    v["Configuration"]["Extra"] = json!({ "inner": { "ratio": 0.5, "rati": 1 }, "other": 0 });
+    let s = load(&v, split).expect("valid");
+    let p = &s.world.settings.params;
+    assert_eq!((p.number(&COEFFICIENT), p.number(&RATIO)), (2.5, 0.5));
+    let line = unused_line(&s);
+    assert!(line.contains("rati,") || line.ends_with("rati"), "{line}");
+    assert!(line.contains("other") && !line.contains("ratio"), "{line}");
     assert!(
-        line.contains("Configuration.PIISPH.ren2021.permeability") && line.contains("coupled"),
+        !line.contains("inner") && !line.contains("testCoefficient"),
         "{line}"
     );
-    let ren = load_scene_str(
-        &v.to_string(),
-        "test.json",
-        &SceneOverrides {
-            mode: Some(SolveMode::Ren2021),
-            ..Default::default()
-        },
-    )
-    .expect("valid");
-    let line = ren
+
+    let coupled = load(&v, None).expect("valid");
+    let ignored: Vec<_> = coupled
         .warnings
         .iter()
-        .find(|w| w.contains("ignores"))
-        .expect("a warning for the coupling keys");
-    for key in ["drag", "adhesion", "adhesionFalloff"] {
+        .filter(|w| w.contains("ignores"))
+        .collect();
+    assert_eq!(
+        ignored,
+        [
+            "mode coupled ignores Configuration.PIISPH.testCoefficient, \
+             Configuration.Extra.inner.ratio (parameters of the split mode)"
+        ]
+    );
+
+    for (path, value, message) in [
+        (
+            "PIISPH.testCoefficient",
+            json!(-1.5),
+            "must not be negative",
+        ),
+        ("Extra.inner.ratio", json!(1.5), "must be in [0, 1]"),
+        (
+            "Extra.inner.ratio",
+            json!(1),
+            "must be below testCoefficient",
+        ),
+    ] {
+        let mut v = small();
+        let (section, key) = path.rsplit_once('.').unwrap();
+        let mut obj = &mut v["Configuration"];
+        for part in section.split('.') {
+            obj = &mut obj[part];
+        }
+        obj[key] = value.clone();
+        let e = load(&v, split).expect_err(path);
+        let text = e.to_string();
+        assert_eq!(e.path, format!("Configuration.{path}"), "{text}");
         assert!(
-            line.contains(&format!("Configuration.PIISPH.{key}")),
-            "{line}"
+            text.contains(&value.to_string()) && text.contains(message),
+            "{text}"
+        );
+        assert!(
+            text.starts_with("test.json: ") && !text.contains('\n'),
+            "{text}"
         );
     }
-    assert!(!line.contains("permeability"), "{line}");
-    // A scene with only its mode's keys: no such warning.
-    let plain = load_value(&small()).expect("valid");
-    assert!(plain.warnings.iter().all(|w| !w.contains("ignores")));
+    let mut v = small();
+    v["Configuration"]["Extra"] = json!({ "inner": 3 });
+    assert_eq!(load(&v, split).unwrap_err().kind, SceneErrorKind::Type);
+
+    // The materials check runs in the term's modes only.
+    let mut v = small();
+    v["Configuration"]["Extra"] = json!({ "inner": { "on": true } });
+    assert!(load(&v, None).is_ok());
+    let e = load(&v, split).unwrap_err();
+    assert_eq!(e.path, "Materials[1].id", "{e}");
+    assert!(e.to_string().contains("not with the flag"), "{e}");
 }

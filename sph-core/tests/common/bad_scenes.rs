@@ -1,6 +1,8 @@
-//! The table of malformed scene files, shared by the loader's tests
-//! (`sph-core/tests/bad_input.rs`) and the `sph` binary's
-//! (`sph-cli/tests/bad_input.rs`, which includes this file by path).
+//! The table of malformed scene files, shared by the loader's tests with
+//! every term's scene keys (`tests/tests/scene_bad_input.rs`) and the `sph`
+//! binary's (`sph-cli/tests/bad_input.rs`), which include this file by path;
+//! the loader's fuzz test (`sph-core/tests/fuzz_scene.rs`) starts from
+//! [`VALID_SCENE`].
 //!
 //! Each case is a scene file's text, or a mutation of [`VALID_SCENE`], with
 //! a substring of the key path the error must name and a substring of the

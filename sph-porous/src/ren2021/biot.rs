@@ -1,9 +1,9 @@
 //! REN2021 step 3: the pore pressure of Biot's theory and the reference
 //! pressure of the free fluid.
 
+use super::Ren2021Params;
 use sph_core::material::Materials;
 use sph_core::particles::ParticleSystem;
-use sph_core::world::Ren2021Params;
 
 /// `p_s = M (ζ_s - α_B ε_v,s)` in Pa per solid particle, with Biot's
 /// coefficient `α_B` and modulus `M` of the particle's rest porosity

@@ -2,7 +2,7 @@
 //! forces of a step, from the start-of-step state, as one known force
 //! (a right-hand side of the non-pressure solves).
 
-use super::Ren2021State;
+use super::{Ren2021Params, Ren2021State};
 use rayon::prelude::*;
 use sph_core::block::KnownForce;
 use sph_core::context::StepContext;
@@ -23,7 +23,7 @@ impl Ren2021Forces {
         let particles = ctx.particles;
         let set = &particles.dynamic;
         let nf = particles.n_fluid;
-        let p = &ctx.settings.ren2021;
+        let p = &Ren2021Params::from_params(&ctx.settings.params);
         let (kernel, v0) = (ctx.kernel, ctx.volume0);
         let x = &set.position;
         let pressure = &state.pore_pressure;

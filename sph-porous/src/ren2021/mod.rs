@@ -10,6 +10,7 @@
 //! The steps of docs/ren2021.md live here, one group per file:
 //!
 //! - [`content`]: step 1 (emission reset), step 2 (fluid content `ζ`);
+//! - [`params`]: the model's scene keys and their checks;
 //! - [`biot`]: step 3 (Biot pore pressure, the free fluid's reference pressure);
 //! - [`exchange`]: step 8 (absorption and emission flux, the fractions' floor);
 //! - [`forces`]: step 6 (Darcy velocity), step 7 (drag toward the porous
@@ -20,14 +21,15 @@ pub mod biot;
 pub mod content;
 pub mod exchange;
 pub mod forces;
+pub mod params;
 
 pub use forces::Ren2021Forces;
+pub use params::{Ren2021Params, REN2021_PARAMS};
 
 use sph_core::kernel::CubicKernel;
 use sph_core::material::Materials;
 use sph_core::neighborhoods::Neighborhoods;
 use sph_core::particles::ParticleSystem;
-use sph_core::world::Ren2021Params;
 use sph_core::Matrix3;
 
 /// The per-particle state of the model besides the free fractions `α`.

@@ -1,16 +1,23 @@
-//! Bad input to the scene loader: every malformed scene of the shared table
-//! (`common/bad_scenes.rs`) is an `Err` whose one line names the file, the
+//! Bad input to the scene loader, with the keys of every term
+//! ([`sph_solve::terms::scene_keys`]): every malformed scene of the shared
+//! table (`sph-core/tests/common/bad_scenes.rs`) is an `Err` whose one line
+//! names the file, the
 //! key path and the value; nothing panics; absurd scenes are refused up
 //! front and fast; unreadable files are errors too.
 
-mod common;
+#[path = "../../sph-core/tests/common/bad_scenes.rs"]
+mod bad_scenes;
 
-use common::bad_scenes::{cases, VALID_SCENE};
+use bad_scenes::{cases, VALID_SCENE};
 use sph_core::scene::{
     load_scene_file, load_scene_str, SceneErrorKind, SceneOverrides, MAX_SCENE_FILE_BYTES,
 };
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
+
+fn keys() -> Vec<sph_core::params::TermKeys> {
+    sph_solve::terms::scene_keys()
+}
 
 fn no_overrides() -> SceneOverrides {
     SceneOverrides::default()
@@ -25,7 +32,8 @@ fn temp_dir(tag: &str) -> PathBuf {
 
 #[test]
 fn the_valid_scene_loads() {
-    let s = load_scene_str(VALID_SCENE, "valid.json", &no_overrides()).expect("valid scene");
+    let s =
+        load_scene_str(VALID_SCENE, "valid.json", &no_overrides(), &keys()).expect("valid scene");
     assert_eq!(s.world.fluid.len(), 7 * 3 * 7);
     assert_eq!(s.world.solid.len(), 3 * 2 * 3);
     assert!(s.warnings.is_empty(), "{:?}", s.warnings);
@@ -37,7 +45,7 @@ fn repeated_keys_and_repeated_blocks_are_warned_about() {
     // The water block twice: two particles on every site.
     let water = scene["FluidBlocks"][0].clone();
     scene["FluidBlocks"].as_array_mut().unwrap().push(water);
-    let s = load_scene_str(&scene.to_string(), "twice.json", &no_overrides()).unwrap();
+    let s = load_scene_str(&scene.to_string(), "twice.json", &no_overrides(), &keys()).unwrap();
     assert_eq!(s.world.fluid.len(), 2 * 7 * 3 * 7);
     assert!(
         s.warnings
@@ -51,7 +59,7 @@ fn repeated_keys_and_repeated_blocks_are_warned_about() {
         "\"timeStepSize\": 0.001,",
         "\"timeStepSize\": 0.001, \"timeStepSize\": 0.002,",
     );
-    let s = load_scene_str(&text, "repeated.json", &no_overrides()).unwrap();
+    let s = load_scene_str(&text, "repeated.json", &no_overrides(), &keys()).unwrap();
     assert!(
         s.warnings
             .iter()
@@ -75,7 +83,8 @@ fn every_malformed_scene_is_a_one_line_error() {
         assert!(names.insert(case.name), "duplicate case name {}", case.name);
         let text = case.text();
         let file = case.file_name();
-        let result = std::panic::catch_unwind(|| load_scene_str(&text, &file, &no_overrides()));
+        let result =
+            std::panic::catch_unwind(|| load_scene_str(&text, &file, &no_overrides(), &keys()));
         match result {
             Err(_) => failures.push(format!("{}: panicked", case.name)),
             Ok(Ok(_)) => failures.push(format!("{}: loaded without an error", case.name)),
@@ -121,7 +130,7 @@ fn bad_radius_overrides_are_errors() {
             particle_radius: Some(r),
             mode: None,
         };
-        let e = load_scene_str(VALID_SCENE, "o.json", &overrides).unwrap_err();
+        let e = load_scene_str(VALID_SCENE, "o.json", &overrides, &keys()).unwrap_err();
         let line = e.to_string();
         assert_eq!(e.kind, SceneErrorKind::Invalid, "{line}");
         assert!(
@@ -147,7 +156,7 @@ fn absurd_sizes_are_refused_up_front_and_fast() {
     };
     for (text, overrides) in [(block.as_str(), no_overrides()), (VALID_SCENE, fine)] {
         let started = Instant::now();
-        let e = load_scene_str(text, "huge.json", &overrides).unwrap_err();
+        let e = load_scene_str(text, "huge.json", &overrides, &keys()).unwrap_err();
         let took = started.elapsed();
         assert!(took < Duration::from_millis(500), "took {took:?}");
         assert_eq!(e.kind, SceneErrorKind::TooLarge, "{e}");
@@ -162,7 +171,7 @@ fn absurd_sizes_are_refused_up_front_and_fast() {
 fn unreadable_files_are_io_errors_naming_the_file() {
     let dir = temp_dir("io");
     // A directory given as the scene.
-    let e = load_scene_file(&dir, &no_overrides()).unwrap_err();
+    let e = load_scene_file(&dir, &no_overrides(), &keys()).unwrap_err();
     assert_eq!(e.kind, SceneErrorKind::Io);
     let line = e.to_string();
     assert!(
@@ -171,24 +180,24 @@ fn unreadable_files_are_io_errors_naming_the_file() {
     );
     // A missing file and a dangling symbolic link.
     let missing = dir.join("missing.json");
-    let e = load_scene_file(&missing, &no_overrides()).unwrap_err();
+    let e = load_scene_file(&missing, &no_overrides(), &keys()).unwrap_err();
     assert_eq!(e.kind, SceneErrorKind::Io);
     assert!(e.to_string().contains("missing.json"), "{e}");
     #[cfg(unix)]
     {
         let link = dir.join("dangling.json");
         std::os::unix::fs::symlink(dir.join("nowhere.json"), &link).unwrap();
-        let e = load_scene_file(&link, &no_overrides()).unwrap_err();
+        let e = load_scene_file(&link, &no_overrides(), &keys()).unwrap_err();
         assert_eq!(e.kind, SceneErrorKind::Io);
         assert!(e.to_string().contains("dangling.json"), "{e}");
         // Not a regular file.
-        let e = load_scene_file(Path::new("/dev/null"), &no_overrides()).unwrap_err();
+        let e = load_scene_file(Path::new("/dev/null"), &no_overrides(), &keys()).unwrap_err();
         assert!(e.to_string().contains("not a regular file"), "{e}");
     }
     // Not UTF-8: the position of the first bad byte.
     let junk = dir.join("junk.json");
     std::fs::write(&junk, b"{\n  \"Description\": \"caf\xe9\"\n}").unwrap();
-    let e = load_scene_file(&junk, &no_overrides()).unwrap_err();
+    let e = load_scene_file(&junk, &no_overrides(), &keys()).unwrap_err();
     assert_eq!(e.kind, SceneErrorKind::Syntax);
     let line = e.to_string();
     assert!(
@@ -200,7 +209,7 @@ fn unreadable_files_are_io_errors_naming_the_file() {
     let big = dir.join("big.json");
     let f = std::fs::File::create(&big).unwrap();
     f.set_len(MAX_SCENE_FILE_BYTES + 1).unwrap();
-    let e = load_scene_file(&big, &no_overrides()).unwrap_err();
+    let e = load_scene_file(&big, &no_overrides(), &keys()).unwrap_err();
     assert!(
         e.to_string().contains("big.json") && e.to_string().contains("MiB"),
         "{e}"
@@ -211,5 +220,5 @@ fn unreadable_files_are_io_errors_naming_the_file() {
 #[test]
 fn a_byte_order_mark_is_not_an_error() {
     let text = format!("\u{feff}{VALID_SCENE}");
-    assert!(load_scene_str(&text, "bom.json", &no_overrides()).is_ok());
+    assert!(load_scene_str(&text, "bom.json", &no_overrides(), &keys()).is_ok());
 }

@@ -1,0 +1,262 @@
+//! The scene keys the physics terms declare (`sph_core::params` specs in
+//! `sph-porous`, handed to the loader by [`sph_solve::terms::scene_keys`]):
+//! the reference scenes' coupling coefficients, bad values refused naming
+//! file, key and value, the ren2021 model's keys and checks, and the
+//! warning for keys that a scene's mode ignores.
+
+use serde_json::{json, Value};
+use sph_core::scene::{
+    load_scene_file, load_scene_str, LoadedScene, SceneError, SceneErrorKind, SceneOverrides,
+};
+use sph_core::world::SolveMode;
+use sph_porous::ren2021::Ren2021Params;
+use sph_porous::{ADHESION, ADHESION_FALLOFF, DRAG};
+use sph_solve::terms::scene_keys;
+use std::path::Path;
+
+const REFERENCE: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/data/reference-scenes/");
+
+fn reference(name: &str) -> LoadedScene {
+    let path = format!("{REFERENCE}{name}");
+    load_scene_file(Path::new(&path), &SceneOverrides::default(), &scene_keys())
+        .unwrap_or_else(|e| panic!("{e}"))
+}
+
+/// A small valid scene (r = 5 cm): fluid pool and a porous block in a 1 m box.
+fn small() -> Value {
+    json!({
+        "Description": "small test scene",
+        "Configuration": {
+            "particleRadius": 0.05,
+            "timeStepSize": 0.001,
+            "cflMethod": 0,
+            "PIISPH": { "drag": 1.0, "adhesion": 10.0, "adhesionFalloff": 0.5 }
+        },
+        "Materials": [
+            { "id": "water", "density0": 1000, "PIISPH": { "viscosity": 0.01 } },
+            { "id": "sponge", "density0": 400, "PIISPH": {
+                "isFluid": false, "porosity": 0.6, "youngsModulus": 1e5, "poissonsRatio": 0.3 } }
+        ],
+        "RigidBodies": [
+            { "geometryFile": "../models/UnitBox.obj", "translation": [0, 0.5, 0],
+              "scale": [1, 1, 1], "isWall": true, "mapInvert": true }
+        ],
+        "FluidBlocks": [
+            { "id": "water", "start": [-0.4, 0.0, -0.4], "end": [0.4, 0.4, 0.4] },
+            { "id": "sponge", "start": [-0.2, 0.5, -0.2], "end": [0.2, 0.8, 0.2] }
+        ]
+    })
+}
+
+fn load_value(v: &Value) -> Result<LoadedScene, SceneError> {
+    load_scene_str(
+        &v.to_string(),
+        "test.json",
+        &SceneOverrides::default(),
+        &scene_keys(),
+    )
+}
+
+/// Load `v`, expect an error of `kind` at `path` whose one-line message
+/// names the file, the path and shows `value`.
+fn expect_err(v: &Value, kind: SceneErrorKind, path: &str, value: &str) -> SceneError {
+    let e = match load_value(v) {
+        Ok(_) => panic!("expected an error at {path}"),
+        Err(e) => e,
+    };
+    let text = e.to_string();
+    assert_eq!(e.kind, kind, "{text}");
+    assert_eq!(e.path, path, "{text}");
+    assert!(text.starts_with("test.json: "), "{text}");
+    assert!(text.contains(path), "{text}");
+    assert!(text.contains(value), "{text} lacks {value}");
+    assert!(!text.contains('\n'), "{text}");
+    e
+}
+
+#[test]
+fn reference_scenes_coupling_coefficients() {
+    let s = reference("Porous_Climb.json");
+    let p = &s.world.settings.params;
+    assert_eq!(p.number(&DRAG), 1.0);
+    assert_eq!(p.number(&ADHESION), 500.0);
+    assert_eq!(p.number(&ADHESION_FALLOFF), 0.5);
+    let s = reference("Porous_Seep.json");
+    assert_eq!(s.world.settings.params.number(&DRAG), 5.0);
+}
+
+#[test]
+fn small_scene_loads_without_warnings() {
+    let s = load_value(&small()).expect("valid");
+    assert!(s.warnings.is_empty(), "{:?}", s.warnings);
+    let p = &s.world.settings.params;
+    assert_eq!(
+        (
+            p.number(&DRAG),
+            p.number(&ADHESION),
+            p.number(&ADHESION_FALLOFF)
+        ),
+        (1.0, 10.0, 0.5)
+    );
+}
+
+#[test]
+fn invalid_coupling_parameters() {
+    for (key, value, shown) in [
+        ("drag", json!(-1), "-1"),
+        ("adhesion", json!(-5.0), "-5.0"),
+        ("adhesionFalloff", json!(1.5), "1.5"),
+    ] {
+        let mut v = small();
+        v["Configuration"]["PIISPH"]["minIterations"] = json!(2);
+        v["Configuration"]["PIISPH"][key] = value;
+        let path = format!("Configuration.PIISPH.{key}");
+        expect_err(&v, SceneErrorKind::Invalid, &path, shown);
+    }
+}
+
+/// A misspelt term key is warned about as unused; the declared ones are not.
+#[test]
+fn misspelt_term_keys_are_warned_about() {
+    let mut v = small();
+    v["Configuration"]["PIISPH"]["dragg"] = json!(1.0);
+    v["Configuration"]["PIISPH"]["ren2021"] = json!({ "permeabilty": 1e-10 });
+    let s = load_value(&v).expect("valid");
+    let line = s
+        .warnings
+        .iter()
+        .find(|w| w.starts_with("ignored keys"))
+        .expect("an unused-keys warning");
+    assert!(
+        line.contains("dragg") && line.contains("permeabilty"),
+        "{line}"
+    );
+    assert!(!line.contains("adhesion"), "{line}");
+}
+
+/// `Configuration.PIISPH.ren2021`: values read in SI units, defaults for
+/// absent keys, bad values refused naming the key and value, and Biot's
+/// modulus checked against the materials' porosity in the ren2021 mode.
+#[test]
+fn ren2021_parameters() {
+    let mut v = small();
+    v["Configuration"]["PIISPH"] = json!({
+        "mode": "ren2021",
+        "ren2021": { "permeability": 2e-10, "absorptionRate": 5.0, "darcyGravity": true }
+    });
+    let s = load_value(&v).expect("valid");
+    let p = Ren2021Params::from_params(&s.world.settings.params);
+    assert_eq!(s.world.settings.mode, SolveMode::Ren2021);
+    assert_eq!(p.permeability, 2e-10);
+    assert_eq!(p.absorption_rate, 5.0);
+    assert!(p.darcy_gravity);
+    assert_eq!(p.pressure_ratio, Ren2021Params::default().pressure_ratio);
+    for (key, value, shown) in [
+        ("permeability", json!(0.0), "0"),
+        ("fluidViscosity", json!(-1e-3), "-0.001"),
+        ("absorptionRate", json!(-1), "-1"),
+        ("pressureRatio", json!(-0.5), "-0.5"),
+        ("fluidBulkModulus", json!(0), "0"),
+        ("porousBulkModulus", json!(2e6), "2000000"),
+        ("capillaryForce", json!(-2.0), "-2"),
+        ("deformationCoupling", json!(-1.0), "-1"),
+    ] {
+        let mut v = small();
+        v["Configuration"]["PIISPH"]["ren2021"] = json!({ key: value });
+        let path = format!("Configuration.PIISPH.ren2021.{key}");
+        expect_err(&v, SceneErrorKind::Invalid, &path, shown);
+    }
+    // K_s small against K_f with α_B < φ⁰: M < 0 at porosity 0.6.
+    let mut v = small();
+    v["Configuration"]["PIISPH"] = json!({
+        "mode": "ren2021",
+        "ren2021": { "porousBulkModulus": 9e5, "solidBulkModulus": 1e3, "fluidBulkModulus": 1e9 }
+    });
+    expect_err(
+        &v,
+        SceneErrorKind::Invalid,
+        "Materials[1].PIISPH.porosity",
+        "0.6",
+    );
+}
+
+/// A scene with both models' keys: one warning naming the keys its mode
+/// ignores, in either direction (also when `--mode` picks the mode).
+#[test]
+fn keys_of_the_other_porous_model_are_named_once() {
+    let mut v = small();
+    v["Configuration"]["PIISPH"]["ren2021"] = json!({ "permeability": 1e-10 });
+    let coupled = load_value(&v).expect("valid");
+    let line = coupled
+        .warnings
+        .iter()
+        .find(|w| w.contains("ignores"))
+        .expect("a warning for ren2021 keys");
+    assert!(
+        line.contains("Configuration.PIISPH.ren2021.permeability") && line.contains("coupled"),
+        "{line}"
+    );
+    let ren = load_scene_str(
+        &v.to_string(),
+        "test.json",
+        &SceneOverrides {
+            mode: Some(SolveMode::Ren2021),
+            ..Default::default()
+        },
+        &scene_keys(),
+    )
+    .expect("valid");
+    let line = ren
+        .warnings
+        .iter()
+        .find(|w| w.contains("ignores"))
+        .expect("a warning for the coupling keys");
+    assert_eq!(
+        line,
+        "mode ren2021 ignores Configuration.PIISPH.drag, Configuration.PIISPH.adhesion, \
+         Configuration.PIISPH.adhesionFalloff (parameters of the coupled and split modes)"
+    );
+    for key in ["drag", "adhesion", "adhesionFalloff"] {
+        assert!(
+            line.contains(&format!("Configuration.PIISPH.{key}")),
+            "{line}"
+        );
+    }
+    assert!(!line.contains("permeability"), "{line}");
+    // A scene with only its mode's keys: no such warning.
+    let plain = load_value(&small()).expect("valid");
+    assert!(plain.warnings.iter().all(|w| !w.contains("ignores")));
+}
+
+/// The README's key tables list every declared term key with its unit.
+#[test]
+fn readme_lists_every_term_key_with_its_unit() {
+    let readme = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/../README.md"))
+        .expect("README.md");
+    for spec in scene_keys().iter().flat_map(|t| t.params) {
+        let (plain, dotted) = (format!("`{}`", spec.key), format!(".{}`", spec.key));
+        let line = readme
+            .lines()
+            .filter(|l| l.starts_with("| `"))
+            .find(|l| l.contains(&plain) || l.contains(&dotted))
+            .unwrap_or_else(|| panic!("README.md lists no {}", spec.path()));
+        assert!(line.contains(spec.unit), "{}: {line}", spec.path());
+    }
+}
+
+/// Every key is declared once, by one term, with a default in its range.
+#[test]
+fn each_term_key_is_declared_once_with_a_default_in_its_range() {
+    let keys = scene_keys();
+    let specs: Vec<_> = keys.iter().flat_map(|t| t.params).collect();
+    for (i, a) in specs.iter().enumerate() {
+        assert!(
+            specs[i + 1..].iter().all(|b| b.path() != a.path()),
+            "{} declared twice",
+            a.path()
+        );
+        if let sph_core::params::ParamValue::Number(v) = a.default {
+            assert_eq!(a.range.problem(v), None, "{}", a.path());
+        }
+    }
+}
