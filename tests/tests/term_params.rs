@@ -14,6 +14,10 @@ use sph_porous::{ADHESION, ADHESION_FALLOFF, DRAG};
 use sph_solve::terms::scene_keys;
 use std::path::Path;
 
+#[allow(dead_code)]
+#[path = "../../sph-core/tests/common/bad_scenes.rs"]
+mod bad_scenes;
+
 const REFERENCE: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/data/reference-scenes/");
 
 fn reference(name: &str) -> LoadedScene {
@@ -22,30 +26,10 @@ fn reference(name: &str) -> LoadedScene {
         .unwrap_or_else(|e| panic!("{e}"))
 }
 
-/// A small valid scene (r = 5 cm): fluid pool and a porous block in a 1 m box.
+/// A small valid scene (r = 5 cm): a fluid pool and a porous block in a
+/// 1 m box, with the coupling keys set (the bad-input suite's scene).
 fn small() -> Value {
-    json!({
-        "Description": "small test scene",
-        "Configuration": {
-            "particleRadius": 0.05,
-            "timeStepSize": 0.001,
-            "cflMethod": 0,
-            "PIISPH": { "drag": 1.0, "adhesion": 10.0, "adhesionFalloff": 0.5 }
-        },
-        "Materials": [
-            { "id": "water", "density0": 1000, "PIISPH": { "viscosity": 0.01 } },
-            { "id": "sponge", "density0": 400, "PIISPH": {
-                "isFluid": false, "porosity": 0.6, "youngsModulus": 1e5, "poissonsRatio": 0.3 } }
-        ],
-        "RigidBodies": [
-            { "geometryFile": "../models/UnitBox.obj", "translation": [0, 0.5, 0],
-              "scale": [1, 1, 1], "isWall": true, "mapInvert": true }
-        ],
-        "FluidBlocks": [
-            { "id": "water", "start": [-0.4, 0.0, -0.4], "end": [0.4, 0.4, 0.4] },
-            { "id": "sponge", "start": [-0.2, 0.5, -0.2], "end": [0.2, 0.8, 0.2] }
-        ]
-    })
+    serde_json::from_str(bad_scenes::VALID_SCENE).expect("the bad-input suite's scene is JSON")
 }
 
 fn load_value(v: &Value) -> Result<LoadedScene, SceneError> {
