@@ -6,7 +6,7 @@
 //! one; special output files are written through, never replaced.
 
 use std::os::unix::process::ExitStatusExt;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::process::{Command, Output};
 
 mod common;

@@ -2,7 +2,6 @@
 //! with the same frames and summary as an uninterrupted one, and Ctrl-C
 //! stops after the current step with frame, checkpoint and summary (exit 130).
 
-use std::path::{Path, PathBuf};
 use std::process::Command;
 
 mod common;

@@ -612,12 +612,8 @@ mod tests {
 
     use crate::SimulationOptions;
 
-    /// Water beside a porous block, no walls: every kind of field in use.
-    fn soak() -> Simulation {
-        soak_in(None)
-    }
-
-    /// [`soak`] in another mode.
+    /// Water beside a porous block, no walls: every kind of field in use,
+    /// in the scene's mode (split) or `mode`.
     fn soak_in(mode: Option<sph_core::world::SolveMode>) -> Simulation {
         let scene = r#"{
             "Configuration": { "particleRadius": 0.025, "timeStepSize": 0.002, "cflMethod": 0, "mode": "split",
