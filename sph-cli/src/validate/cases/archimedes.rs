@@ -357,3 +357,40 @@ pub fn run(ctx: &CaseContext) -> Result<CaseOutcome, CliError> {
         notes,
     })
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A 0.2 × 0.1 × 0.2 m block of 500 particles (r = 1 cm) half under
+    /// water, its pores below the surface holding `φ` of their volume and
+    /// those above dry: the continuum's floating state, so the fraction
+    /// with its pore water is Archimedes' and the lift ratio 1.
+    #[test]
+    fn flooded_pores_below_dry_above_float_at_the_solid_phases_density_ratio() {
+        let v0 = 0.02f64.powi(3);
+        let (footprint, height) = (0.04, 0.1);
+        let solid = (footprint * height / v0).round() as usize;
+        let flooded = (POROSITY * footprint * 0.5 * height / v0).round() as usize;
+        let l = Levels {
+            bottom: 0.2,
+            top: 0.2 + height,
+            surface: 0.2 + 0.5 * height,
+            footprint,
+            pore_water_below: flooded,
+            pore_water_above: 0,
+            bottom_pore_pressure: RHO_W * G * 0.5 * height / POROSITY,
+        };
+        let exact = RHO_S / ((1.0 - POROSITY) * RHO_W);
+        assert!((l.fraction() - 0.5).abs() < 1e-12);
+        assert!((l.water_below_fraction(v0) - POROSITY).abs() < 1e-12);
+        assert_eq!(l.water_above_fraction(v0), 0.0);
+        assert!(
+            (l.balance(v0, solid) - exact).abs() < 1e-12,
+            "{}",
+            l.balance(v0, solid)
+        );
+        assert!((l.lift_ratio(v0, solid) - 1.0).abs() < 1e-12);
+        assert!((l.bottom_pore_pressure_ratio() - 1.0 / POROSITY).abs() < 1e-12);
+    }
+}
