@@ -8,7 +8,8 @@
 //!
 //! Depends on no other crate of the workspace; physics crates and the solver
 //! depend on it. It names no physics term's parameters: the scene loader
-//! reads the keys it is handed ([`params::TermKeys`]).
+//! reads the keys it is handed ([`params::TermKeys`]), below
+//! `Configuration` and in each porous solid material.
 
 pub mod block;
 pub mod boundary;

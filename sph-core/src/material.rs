@@ -1,5 +1,6 @@
 //! Materials and their volume factors (docs/model.md §2, §6).
 
+use crate::params::TermParams;
 use nalgebra::Vector3;
 
 /// Index of a material in [`Materials`].
@@ -81,43 +82,22 @@ impl ViscosityOperator {
     }
 }
 
-/// Parameters of a porous elastic solid material (docs/model.md §3, §6).
-#[derive(Clone, Debug, PartialEq)]
+/// Parameters of a porous elastic solid material (docs/model.md §2, §6).
+/// The keys the physics terms read for it (e.g. the elasticity's Young's
+/// modulus and Poisson's ratio) are the terms' own, in `params`.
+#[derive(Clone, Debug, PartialEq, Default)]
 pub struct SolidParams {
     /// Rest porosity φ⁰ in [0, 1).
     pub porosity: f64,
-    /// Young's modulus E in Pa.
-    pub youngs_modulus: f64,
-    /// Poisson's ratio ν in (-1, 0.5).
-    pub poissons_ratio: f64,
     /// Pores may collapse: only the solid phase is incompressible (Eq. 20).
     pub compressible: bool,
-    /// Stress-free volumetric strain at full saturation.
-    pub bloating: f64,
-    /// Relative change of the shear modulus at full saturation.
-    pub softening_shear: f64,
-    /// Relative change of the volume modulus at full saturation.
-    pub softening_volume: f64,
     /// Particles inside any of these boxes are fixed.
     pub fixed_boxes: Vec<Aabb>,
     /// Explicit extra viscosity, if the scene asks for it.
     pub explicit_viscosity: Option<ExplicitViscosity>,
-}
-
-impl Default for SolidParams {
-    fn default() -> Self {
-        Self {
-            porosity: 0.0,
-            youngs_modulus: 1e5,
-            poissons_ratio: 0.3,
-            compressible: false,
-            bloating: 0.0,
-            softening_shear: 0.0,
-            softening_volume: 0.0,
-            fixed_boxes: Vec::new(),
-            explicit_viscosity: None,
-        }
-    }
+    /// The values of the material keys the terms declare
+    /// ([`TermKeys::material_params`](crate::params::TermKeys::material_params)).
+    pub params: TermParams,
 }
 
 /// What a material is.

@@ -1,12 +1,14 @@
 //! Scene keys that a physics term declares for itself: [`ParamSpec`] (where
-//! the key sits under `Configuration`, its default, unit, allowed range and
-//! a one-line description), [`TermKeys`] (the keys of one term, the modes
-//! that read them and the term's cross-key checks) and [`TermParams`] (the
-//! values a scene gives, read back through the specs). The scene loader
-//! reads whatever keys it is handed; this crate names no term's keys.
+//! the key sits under `Configuration` or in a material, its default, unit,
+//! allowed range and a one-line description), [`TermKeys`] (the keys of one
+//! term, the modes that read them and the term's cross-key checks) and
+//! [`TermParams`] (the values a scene gives, read back through the specs).
+//! The scene loader reads whatever keys it is handed; this crate names no
+//! term's keys.
 
 use crate::material::Materials;
 use crate::world::SolveMode;
+use std::ops::Bound;
 
 /// A key's value: a number (in the spec's unit) or a flag.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -16,7 +18,7 @@ pub enum ParamValue {
 }
 
 /// The values a number key may take; outside them a scene is refused.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, PartialEq)]
 pub enum ParamRange {
     Any,
     /// `v ≥ 0`.
@@ -25,6 +27,14 @@ pub enum ParamRange {
     Positive,
     /// `0 ≤ v ≤ 1`.
     UnitInterval,
+    /// Between `min` and `max` (each open, closed or absent), with the
+    /// message for a value below `min` and the one for a value above `max`.
+    Within {
+        min: Bound<f64>,
+        max: Bound<f64>,
+        below: &'static str,
+        above: &'static str,
+    },
 }
 
 impl ParamRange {
@@ -35,6 +45,28 @@ impl ParamRange {
             ParamRange::NonNegative => (v >= 0.0, "must not be negative"),
             ParamRange::Positive => (v > 0.0, "must be positive"),
             ParamRange::UnitInterval => ((0.0..=1.0).contains(&v), "must be in [0, 1]"),
+            ParamRange::Within {
+                min,
+                max,
+                below,
+                above,
+            } => {
+                let above_min = match min {
+                    Bound::Included(m) => v >= m,
+                    Bound::Excluded(m) => v > m,
+                    Bound::Unbounded => true,
+                };
+                let below_max = match max {
+                    Bound::Included(m) => v <= m,
+                    Bound::Excluded(m) => v < m,
+                    Bound::Unbounded => true,
+                };
+                match (above_min, below_max) {
+                    (false, _) => (false, below),
+                    (true, false) => (false, above),
+                    (true, true) => (true, ""),
+                }
+            }
         };
         (!ok).then_some(message)
     }
@@ -44,7 +76,9 @@ impl ParamRange {
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ParamSpec {
     /// The object the key sits in, as a dotted path below `Configuration`
-    /// (e.g. `PIISPH` or `PIISPH.ren2021`).
+    /// (e.g. `PIISPH` or `PIISPH.ren2021`), or, for a key of a material
+    /// ([`TermKeys::material_params`]), below the material's object (e.g.
+    /// `PIISPH`).
     pub section: &'static str,
     pub key: &'static str,
     /// The value when the scene does not give the key; its variant is the
@@ -59,9 +93,14 @@ pub struct ParamSpec {
 }
 
 impl ParamSpec {
-    /// The key's JSON path in a scene file.
+    /// The key's JSON path in a scene file, for a key below `Configuration`.
     pub fn path(&self) -> String {
         format!("Configuration.{}.{}", self.section, self.key)
+    }
+
+    /// The key's JSON path in a scene file, for a key of the materials.
+    pub fn material_path(&self) -> String {
+        format!("Materials[].{}.{}", self.section, self.key)
     }
 
     fn is(&self, section: &str, key: &str) -> bool {
@@ -69,8 +108,8 @@ impl ParamSpec {
     }
 }
 
-/// The term parameters of a scene, by the specs that declare them; a key
-/// the scene did not give reads as its spec's default.
+/// The term parameters of a scene (or of one material), by the specs that
+/// declare them; a key the scene did not give reads as its spec's default.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct TermParams {
     values: Vec<(&'static str, &'static str, ParamValue)>,
@@ -92,7 +131,7 @@ impl TermParams {
     pub fn number(&self, spec: &ParamSpec) -> f64 {
         match self.value(spec) {
             ParamValue::Number(v) => v,
-            ParamValue::Flag(_) => panic!("{} is a flag, not a number", spec.path()),
+            ParamValue::Flag(_) => panic!("{}.{} is a flag, not a number", spec.section, spec.key),
         }
     }
 
@@ -103,7 +142,9 @@ impl TermParams {
     pub fn flag(&self, spec: &ParamSpec) -> bool {
         match self.value(spec) {
             ParamValue::Flag(b) => b,
-            ParamValue::Number(_) => panic!("{} is a number, not a flag", spec.path()),
+            ParamValue::Number(_) => {
+                panic!("{}.{} is a number, not a flag", spec.section, spec.key)
+            }
         }
     }
 
@@ -169,7 +210,11 @@ pub type MaterialsCheck = fn(&TermParams, &Materials) -> Result<(), ParamError>;
 pub struct TermKeys {
     /// The term's name.
     pub term: &'static str,
+    /// Keys below `Configuration`, read into `Settings::params`.
     pub params: &'static [ParamSpec],
+    /// Keys of each porous solid material, sections relative to the
+    /// material's object, read into that material's `SolidParams::params`.
+    pub material_params: &'static [ParamSpec],
     /// The modes that read the keys; a scene in another mode that gives
     /// them is warned that its mode ignores them.
     pub modes: &'static [SolveMode],
@@ -219,5 +264,25 @@ mod tests {
         );
         assert_eq!(ParamRange::UnitInterval.problem(1.0), None);
         assert_eq!(ParamRange::Any.problem(-1.0), None);
+        let open = ParamRange::Within {
+            min: Bound::Excluded(-1.0),
+            max: Bound::Excluded(0.5),
+            below: "low",
+            above: "high",
+        };
+        assert_eq!(open.problem(-1.0), Some("low"));
+        assert_eq!(open.problem(0.5), Some("high"));
+        assert_eq!(open.problem(f64::NAN), Some("low"));
+        assert_eq!(open.problem(0.0), None);
+        let closed = ParamRange::Within {
+            min: Bound::Unbounded,
+            max: Bound::Included(2.0),
+            below: "low",
+            above: "high",
+        };
+        assert_eq!(closed.problem(2.0), None);
+        assert_eq!(closed.problem(-1e300), None);
+        assert_eq!(closed.problem(2.5), Some("high"));
+        assert_eq!(F.material_path(), "Materials[].PIISPH.sub.f");
     }
 }

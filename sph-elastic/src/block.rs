@@ -27,12 +27,12 @@
 //!
 //! Fixed particles need nothing here: the solver masks their slots.
 
+use crate::params::ElasticParams;
 use crate::rest::{ElasticSolids, RestTopology};
 use nalgebra::{Matrix3, SMatrix, Vector3};
 use rayon::prelude::*;
 use sph_core::block::{Block, BlockEntry, MemStack, StackReq, SymmetricSum};
 use sph_core::context::StepContext;
-use sph_core::material::SolidParams;
 use std::sync::Arc;
 
 /// Softened moduli never drop below this fraction of the dry ones.
@@ -49,7 +49,7 @@ pub fn lame(youngs_modulus: f64, poissons_ratio: f64) -> (f64, f64) {
 
 /// The material law of a solid at saturation `s`: softened `(μ(S), λ(S))`
 /// and the bloating stress `λ β S` (dry `λ`).
-pub fn saturated_lame(params: &SolidParams, saturation: f64) -> (f64, f64, f64) {
+pub fn saturated_lame(params: &ElasticParams, saturation: f64) -> (f64, f64, f64) {
     let (mu, lambda) = lame(params.youngs_modulus, params.poissons_ratio);
     let shear = (1.0 + saturation * params.softening_shear).max(MIN_SOFTENING_FACTOR);
     let volume = (1.0 + saturation * params.softening_volume).max(MIN_SOFTENING_FACTOR);
@@ -121,10 +121,11 @@ impl ElasticSolids {
         );
         assert_eq!(deformation.len(), n, "one deformation gradient per solid");
         let topology = &self.topology;
+        let laws = material_laws(ctx);
         deformation.par_iter_mut().enumerate().for_each(|(i, f)| {
             let r = self.rotation(i);
             let displacement_gradient = (*f - r * topology.rest_frame(i)) * r.transpose();
-            let (mu, lambda, bloating) = self.law(ctx, i);
+            let (mu, lambda, bloating) = self.law(ctx, &laws, i);
             let p = isotropic_stress(&displacement_gradient, mu, lambda)
                 - Matrix3::identity() * bloating;
             let frame = r * topology.correction(i);
@@ -152,10 +153,11 @@ impl ElasticSolids {
             "the solid particles changed since the elastic rest state was built"
         );
         assert_eq!(stress.len(), n, "one stress per solid");
+        let laws = material_laws(ctx);
         let (mu, lambda): (Vec<f64>, Vec<f64>) = (0..n)
             .into_par_iter()
             .map(|s| {
-                let (mu, lambda, _) = self.law(ctx, s);
+                let (mu, lambda, _) = self.law(ctx, &laws, s);
                 (mu, lambda)
             })
             .unzip();
@@ -179,20 +181,25 @@ impl ElasticSolids {
         Some(block)
     }
 
-    /// Softened Lamé parameters and bloating of solid `s` ([`saturated_lame`]),
+    /// Softened Lamé parameters and bloating of solid `s` ([`saturated_lame`])
+    /// with the elastic laws of the materials (`laws`, [`material_laws`]),
     /// evaluated where they are used rather than stored per solid.
-    fn law(&self, ctx: &StepContext, s: usize) -> (f64, f64, f64) {
+    fn law(&self, ctx: &StepContext, laws: &[Option<ElasticParams>], s: usize) -> (f64, f64, f64) {
         let k = ctx.particles.n_fluid + s;
         let saturation = ctx.porous.map_or(0.0, |p| p.saturation[k]);
-        match ctx
-            .materials
-            .get(ctx.particles.dynamic.material[k])
-            .solid_params()
-        {
+        match &laws[ctx.particles.dynamic.material[k] as usize] {
             Some(params) => saturated_lame(params, saturation),
             None => (0.0, 0.0, 0.0),
         }
     }
+}
+
+/// The elastic law of each material of the step (None for fluids).
+fn material_laws(ctx: &StepContext) -> Vec<Option<ElasticParams>> {
+    ctx.materials
+        .iter()
+        .map(|m| m.solid_params().map(|s| ElasticParams::of(&s.params)))
+        .collect()
 }
 
 /// `Z = V̄ P K` of a stress `P` with the frame `K = R L` and rest volume `V̄`.

@@ -3,7 +3,9 @@
 //! kernel correction `L`, rotations extracted each step (Müller et al. 2016,
 //! warm-started), the velocity part in the operator and the present
 //! deformation in the right-hand side, with saturation-dependent softening
-//! and bloating; fixed particles leave the system.
+//! and bloating; fixed particles leave the system. The material keys it
+//! reads (Young's modulus, Poisson's ratio, bloating, softening) are
+//! declared here ([`params`]).
 //!
 //! Depends only on `sph-core` (the block trait, particles, materials); never
 //! on the fluid, porous or solver crates.
@@ -17,9 +19,11 @@ pub mod block;
 mod frames;
 mod gradients;
 mod palette;
+pub mod params;
 pub mod rest;
 pub mod rotation;
 
 pub use block::{lame, saturated_lame, ElasticityBlock};
+pub use params::{ElasticParams, ELASTIC_MATERIAL_PARAMS};
 pub use rest::ElasticSolids;
 pub use rotation::extract_rotation;

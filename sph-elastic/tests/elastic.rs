@@ -14,7 +14,7 @@ use sph_core::material::{Material, MaterialKind, Materials, SolidParams};
 use sph_core::neighborhoods::Neighborhoods;
 use sph_core::particles::{BoundarySet, ParticleSet, ParticleSystem};
 use sph_core::world::Settings;
-use sph_elastic::{lame, ElasticSolids, ElasticityBlock};
+use sph_elastic::{lame, ElasticParams, ElasticSolids, ElasticityBlock};
 
 const R: f64 = 0.02;
 const SPACING: f64 = 2.0 * R;
@@ -31,6 +31,14 @@ struct Scene {
     /// Lattice index of each solid (for surface tests).
     lattice: Vec<[usize; 3]>,
     n: usize,
+}
+
+/// A solid material of the elastic law `e` (no porosity, no fixed boxes).
+fn elastic(e: ElasticParams) -> SolidParams {
+    SolidParams {
+        params: e.params(),
+        ..Default::default()
+    }
 }
 
 /// `objects` cubes of `n³` solid particles side by side along x (gap of 1.5
@@ -260,12 +268,12 @@ fn rotated_softened_scene(seed: u64) -> (Scene, ElasticSolids, PorousFields) {
 /// As [`rotated_softened_scene`] with a non-affine wiggle of `wiggle` spacings.
 fn rotated_scene(seed: u64, wiggle: f64) -> (Scene, ElasticSolids, PorousFields) {
     let mut sc = default_scene(seed);
-    sc.set_params(SolidParams {
+    sc.set_params(elastic(ElasticParams {
         softening_shear: -0.4,
         softening_volume: 0.3,
         bloating: 0.05,
         ..Default::default()
-    });
+    }));
     let mut solids = sc.solids();
     let q = Rotation3::from_scaled_axis(Vector3::new(0.3, -0.5, 0.2));
     // Rigid motion plus a small non-affine wiggle.
@@ -649,11 +657,11 @@ fn stretched_block_pulls_back_and_compressed_block_pushes_out() {
 
 /// rhs and product of a uniform compression of one regular block with `ν`.
 fn volumetric_response(poissons_ratio: f64) -> (f64, f64) {
-    let params = SolidParams {
+    let params = elastic(ElasticParams {
         youngs_modulus: 1e5,
         poissons_ratio,
         ..Default::default()
-    };
+    });
     let mut sc = scene(13, 5, 1, 0.2, params);
     let mut solids = sc.solids();
     let c0 = solids.rest_positions().iter().sum::<Vector3<f64>>() / solids.len() as f64;
@@ -729,24 +737,24 @@ fn shear_response(params: SolidParams, saturation: f64) -> (Vec<Vector3<f64>>, V
 fn shear_softening_halves_the_shear_response() {
     let dry = shear_response(SolidParams::default(), 1.0);
     let soft = shear_response(
-        SolidParams {
+        elastic(ElasticParams {
             softening_shear: -0.5,
             ..Default::default()
-        },
+        }),
         1.0,
     );
     let soft_volume = shear_response(
-        SolidParams {
+        elastic(ElasticParams {
             softening_volume: -0.5,
             ..Default::default()
-        },
+        }),
         1.0,
     );
     let unsaturated = shear_response(
-        SolidParams {
+        elastic(ElasticParams {
             softening_shear: -0.5,
             ..Default::default()
-        },
+        }),
         0.0,
     );
     let scale = norm(&dry.0);
@@ -769,7 +777,7 @@ fn shear_softening_halves_the_shear_response() {
 #[test]
 fn softening_is_bounded_below() {
     let (mu, lambda) = lame(1e5, 0.3);
-    let params = SolidParams {
+    let params = ElasticParams {
         softening_shear: -3.0,
         softening_volume: -0.5,
         ..Default::default()
@@ -782,11 +790,11 @@ fn softening_is_bounded_below() {
 
 #[test]
 fn bloating_pushes_the_surface_outward_when_saturated() {
-    let params = SolidParams {
+    let params = elastic(ElasticParams {
         bloating: 0.1,
         softening_volume: -0.5,
         ..Default::default()
-    };
+    });
     let mut sc = scene(15, 5, 1, 0.2, params);
     let mut solids = sc.solids();
     solids.update_rotations(&sc.particles);

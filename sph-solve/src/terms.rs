@@ -5,15 +5,16 @@
 //! term is one entry here and its physics crate's constructor. Each entry
 //! also says which porous model it belongs to: this paper's coupling
 //! (coupled and split modes) or Ren et al. 2021 (the ren2021 mode), and
-//! carries the scene keys its physics crate declares for it, with their
-//! checks: [`scene_keys`] is what the scene loader is handed.
+//! carries the scene keys its physics crate declares for it (below
+//! `Configuration` and in each porous solid material), with their checks:
+//! [`scene_keys`] is what the scene loader is handed.
 
 use sph_core::block::Terms;
 use sph_core::context::StepContext;
 use sph_core::params::{MaterialsCheck, ParamSpec, ParamsCheck, TermKeys};
 use sph_core::world::SolveMode;
 use sph_core::Matrix3;
-use sph_elastic::ElasticSolids;
+use sph_elastic::{ElasticSolids, ELASTIC_MATERIAL_PARAMS};
 use sph_fluid::{needs_viscosity, viscosity_blocks};
 use sph_porous::ren2021::params::{check_biot_modulus, check_moduli};
 use sph_porous::ren2021::{Ren2021Forces, Ren2021State, REN2021_PARAMS};
@@ -83,8 +84,12 @@ pub struct TermBuilder {
     pub needed: fn(&TermInputs) -> bool,
     /// Push the term's blocks and known forces.
     pub build: fn(&TermInputs, &mut Terms),
-    /// The scene keys the term reads (declared in its physics crate).
+    /// The scene keys below `Configuration` the term reads (declared in its
+    /// physics crate).
     pub params: &'static [ParamSpec],
+    /// The keys of each porous solid material the term reads (declared in
+    /// its physics crate; sections relative to the material's object).
+    pub material_params: &'static [ParamSpec],
     /// A check of the keys' values against each other, when they are read.
     pub check: Option<ParamsCheck>,
     /// A check of the keys' values against the materials, in the term's modes.
@@ -97,6 +102,7 @@ impl TermBuilder {
         TermKeys {
             term: self.name,
             params: self.params,
+            material_params: self.material_params,
             modes: self.model.modes(),
             check: self.check,
             check_materials: self.check_materials,
@@ -124,6 +130,7 @@ pub const TERM_BUILDERS: &[TermBuilder] = &[
             }
         },
         params: &[],
+        material_params: &[],
         check: None,
         check_materials: None,
     },
@@ -141,6 +148,7 @@ pub const TERM_BUILDERS: &[TermBuilder] = &[
             }
         },
         params: &[],
+        material_params: ELASTIC_MATERIAL_PARAMS,
         check: None,
         check_materials: None,
     },
@@ -155,6 +163,7 @@ pub const TERM_BUILDERS: &[TermBuilder] = &[
             }
         },
         params: &[],
+        material_params: &[],
         check: None,
         check_materials: None,
     },
@@ -169,6 +178,7 @@ pub const TERM_BUILDERS: &[TermBuilder] = &[
             }
         },
         params: COUPLING_PARAMS,
+        material_params: &[],
         check: None,
         check_materials: None,
     },
@@ -183,6 +193,7 @@ pub const TERM_BUILDERS: &[TermBuilder] = &[
             }
         },
         params: REN2021_PARAMS,
+        material_params: &[],
         check: Some(check_moduli),
         check_materials: Some(check_biot_modulus),
     },

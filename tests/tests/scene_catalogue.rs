@@ -15,6 +15,7 @@ use serde_json::Value;
 use sph_core::material::MaterialKind;
 use sph_core::scene::{load_scene_file, LoadedScene, SceneOverrides};
 use sph_core::world::{SolveMode, TimeStepControl};
+use sph_elastic::ElasticParams;
 use sph_porous::{ADHESION, ADHESION_FALLOFF, DRAG};
 use std::collections::{HashMap, HashSet};
 use std::path::{Path, PathBuf};
@@ -596,8 +597,9 @@ fn every_variant_carries_table_1_parameters() {
                         what("solid density0")
                     );
                     assert!(close(p.porosity, t.porosity), "{}", what("porosity"));
-                    assert!(close(p.youngs_modulus, t.youngs_modulus), "{}", what("E"));
-                    assert!(close(p.poissons_ratio, t.poissons_ratio), "{}", what("ν"));
+                    let e = ElasticParams::of(&p.params);
+                    assert!(close(e.youngs_modulus, t.youngs_modulus), "{}", what("E"));
+                    assert!(close(e.poissons_ratio, t.poissons_ratio), "{}", what("ν"));
                     assert_eq!(p.compressible, t.compressible, "{}", what("isCompressible"));
                 }
             }

@@ -1,14 +1,16 @@
 //! The scene keys the physics terms declare (`sph_core::params` specs in
-//! `sph-porous`, handed to the loader by [`sph_solve::terms::scene_keys`]):
-//! the reference scenes' coupling coefficients, bad values refused naming
-//! file, key and value, the ren2021 model's keys and checks, and the
-//! warning for keys that a scene's mode ignores.
+//! `sph-porous` and `sph-elastic`, handed to the loader by
+//! [`sph_solve::terms::scene_keys`]): the reference scenes' coupling
+//! coefficients and elastic moduli, bad values refused naming file, key and
+//! value, the ren2021 model's keys and checks, the materials' elastic keys,
+//! and the warning for keys that a scene's mode ignores.
 
 use serde_json::{json, Value};
 use sph_core::scene::{
     load_scene_file, load_scene_str, LoadedScene, SceneError, SceneErrorKind, SceneOverrides,
 };
 use sph_core::world::SolveMode;
+use sph_elastic::ElasticParams;
 use sph_porous::ren2021::Ren2021Params;
 use sph_porous::{ADHESION, ADHESION_FALLOFF, DRAG};
 use sph_solve::terms::scene_keys;
@@ -65,8 +67,73 @@ fn reference_scenes_coupling_coefficients() {
     assert_eq!(p.number(&DRAG), 1.0);
     assert_eq!(p.number(&ADHESION), 500.0);
     assert_eq!(p.number(&ADHESION_FALLOFF), 0.5);
+    let solid = s.world.materials.get(s.world.solid.material[0]);
+    let e = ElasticParams::of(&solid.solid_params().expect("solid").params);
+    assert_eq!(e.youngs_modulus, 250_000.0);
+    assert_eq!(e.poissons_ratio, 0.33);
     let s = reference("Porous_Seep.json");
     assert_eq!(s.world.settings.params.number(&DRAG), 5.0);
+}
+
+#[test]
+fn invalid_elastic_material_parameters() {
+    for (key, value, shown) in [
+        ("poissonsRatio", json!(0.5), "0.5"),
+        ("poissonsRatio", json!(-1.0), "-1.0"),
+        ("youngsModulus", json!(0), "0"),
+        ("youngsModulus", json!("nan"), "\"nan\""),
+    ] {
+        let mut v = small();
+        v["Materials"][1]["PIISPH"][key] = value;
+        let path = format!("Materials[1].PIISPH.{key}");
+        expect_err(&v, SceneErrorKind::Invalid, &path, shown);
+    }
+}
+
+/// A solid's elastic keys: read where given, the defaults where not; in a
+/// fluid they are ignored and said to be; a misspelt one is warned about.
+#[test]
+fn elastic_material_parameters() {
+    let mut v = small();
+    v["Materials"][1]["PIISPH"]["bloating"] = json!(0.1);
+    v["Materials"][1]["PIISPH"]["softeningShear"] = json!(-0.5);
+    v["Materials"][1]["PIISPH"]["youngsModulu"] = json!(1e6);
+    v["Materials"][0]["PIISPH"]["softeningVolume"] = json!(0.2);
+    let s = load_value(&v).expect("valid");
+    let solid = s.world.materials.get(1).solid_params().expect("solid");
+    let e = ElasticParams::of(&solid.params);
+    assert_eq!(
+        e,
+        ElasticParams {
+            youngs_modulus: 1e5,
+            poissons_ratio: 0.3,
+            bloating: 0.1,
+            softening_shear: -0.5,
+            softening_volume: 0.0,
+        }
+    );
+    let line = s
+        .warnings
+        .iter()
+        .find(|w| w.starts_with("ignored keys"))
+        .expect("an unused-keys warning");
+    assert!(line.contains("youngsModulu"), "{line}");
+    for declared in [
+        "bloating",
+        "softeningShear",
+        "youngsModulus,",
+        "poissonsRatio",
+    ] {
+        assert!(!line.contains(declared), "{line}");
+    }
+    assert!(
+        s.warnings.iter().any(|w| {
+            w
+            == "Materials[0].PIISPH: softeningVolume apply to solid materials only and are ignored"
+        }),
+        "{:?}",
+        s.warnings
+    );
 }
 
 #[test]
@@ -217,14 +284,20 @@ fn keys_of_the_other_porous_model_are_named_once() {
 fn readme_lists_every_term_key_with_its_unit() {
     let readme = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/../README.md"))
         .expect("README.md");
-    for spec in scene_keys().iter().flat_map(|t| t.params) {
+    let keys = scene_keys();
+    let configuration = keys.iter().flat_map(|t| t.params).map(|s| (s, s.path()));
+    let materials = keys
+        .iter()
+        .flat_map(|t| t.material_params)
+        .map(|s| (s, s.material_path()));
+    for (spec, path) in configuration.chain(materials) {
         let (plain, dotted) = (format!("`{}`", spec.key), format!(".{}`", spec.key));
         let line = readme
             .lines()
             .filter(|l| l.starts_with("| `"))
             .find(|l| l.contains(&plain) || l.contains(&dotted))
-            .unwrap_or_else(|| panic!("README.md lists no {}", spec.path()));
-        assert!(line.contains(spec.unit), "{}: {line}", spec.path());
+            .unwrap_or_else(|| panic!("README.md lists no {path}"));
+        assert!(line.contains(spec.unit), "{path}: {line}");
     }
 }
 
@@ -232,15 +305,19 @@ fn readme_lists_every_term_key_with_its_unit() {
 #[test]
 fn each_term_key_is_declared_once_with_a_default_in_its_range() {
     let keys = scene_keys();
-    let specs: Vec<_> = keys.iter().flat_map(|t| t.params).collect();
-    for (i, a) in specs.iter().enumerate() {
+    let configuration = keys.iter().flat_map(|t| t.params).map(|s| (s, s.path()));
+    let materials = keys
+        .iter()
+        .flat_map(|t| t.material_params)
+        .map(|s| (s, s.material_path()));
+    let specs: Vec<_> = configuration.chain(materials).collect();
+    for (i, (a, path)) in specs.iter().enumerate() {
         assert!(
-            specs[i + 1..].iter().all(|b| b.path() != a.path()),
-            "{} declared twice",
-            a.path()
+            specs[i + 1..].iter().all(|(_, other)| other != path),
+            "{path} declared twice"
         );
         if let sph_core::params::ParamValue::Number(v) = a.default {
-            assert_eq!(a.range.problem(v), None, "{}", a.path());
+            assert_eq!(a.range.problem(v), None, "{path}");
         }
     }
 }

@@ -6,7 +6,10 @@
 
 use super::error::SceneError;
 use super::json::{Notes, Obj};
-use crate::params::{ParamAt, ParamError, ParamValue, TermKeys, TermParams};
+use super::term_keys::{
+    ignored_by_mode, known_keys, read_term_keys, read_term_sections, section_obj, Level, ModeKeys,
+};
+use crate::params::{ParamAt, ParamError, TermKeys};
 use crate::world::{CgPreconditioner, Settings, SolveMode, TimeStepControl};
 use nalgebra::Vector3;
 use serde_json::{Map, Value};
@@ -65,8 +68,6 @@ pub mod limits {
     pub const MAX_DENSITY: f64 = 1e6;
     /// Largest kinematic viscosity in m²/s (a dynamic one is divided by ρ⁰).
     pub const MAX_VISCOSITY: f64 = 1e6;
-    /// Largest Young's modulus in Pa.
-    pub const MAX_YOUNGS_MODULUS: f64 = 1e13;
 }
 
 /// The error message for a radius outside the range, or None.
@@ -90,163 +91,15 @@ pub(crate) struct Config {
     pub settings: Settings,
     /// Paths of the mode-specific keys the scene gives, with the modes
     /// that read them.
-    pub mode_keys: Vec<(String, &'static [SolveMode])>,
+    pub mode_keys: ModeKeys,
 }
 
 impl Config {
     /// One line for each set of modes naming the keys the scene gives that
     /// `mode` ignores and those modes read, if any.
     pub fn ignored_by_mode(&self, mode: SolveMode) -> Vec<String> {
-        let mut groups: Vec<(&[SolveMode], Vec<&str>)> = Vec::new();
-        for (path, modes) in &self.mode_keys {
-            if modes.contains(&mode) {
-                continue;
-            }
-            match groups.iter_mut().find(|(m, _)| m == modes) {
-                Some((_, paths)) => paths.push(path),
-                None => groups.push((modes, vec![path])),
-            }
-        }
-        groups
-            .into_iter()
-            .map(|(modes, paths)| {
-                format!(
-                    "mode {} ignores {} (parameters of {})",
-                    mode.name(),
-                    paths.join(", "),
-                    readers(modes)
-                )
-            })
-            .collect()
+        ignored_by_mode(&self.mode_keys, mode)
     }
-}
-
-/// "the coupled and split modes", "the ren2021 mode".
-fn readers(modes: &[SolveMode]) -> String {
-    let names: Vec<&str> = modes.iter().map(|m| m.name()).collect();
-    let list = match names.split_last() {
-        Some((last, [])) => last.to_string(),
-        Some((last, rest)) => format!("{} and {last}", rest.join(", ")),
-        None => String::new(),
-    };
-    let noun = if names.len() == 1 { "mode" } else { "modes" };
-    format!("the {list} {noun}")
-}
-
-/// The names of the objects directly inside `section` (a dotted path below
-/// `Configuration`, "" for `Configuration` itself) that hold term keys.
-fn term_sections_in<'k>(section: &str, keys: &'k [TermKeys]) -> Vec<&'k str> {
-    let mut names = Vec::new();
-    for spec in keys.iter().flat_map(|t| t.params) {
-        let rest = if section.is_empty() {
-            Some(spec.section)
-        } else {
-            spec.section
-                .strip_prefix(section)
-                .and_then(|r| r.strip_prefix('.'))
-        };
-        if let Some(name) = rest.and_then(|r| r.split('.').next()) {
-            if !names.contains(&name) {
-                names.push(name);
-            }
-        }
-    }
-    names
-}
-
-/// The keys `obj` (at `section`) may hold: `own`, the term keys of the
-/// section and the objects holding term keys further in.
-fn known_keys<'k>(own: &[&'k str], section: &str, keys: &'k [TermKeys]) -> Vec<&'k str> {
-    let mut known = own.to_vec();
-    for spec in keys.iter().flat_map(|t| t.params) {
-        if spec.section == section && !known.contains(&spec.key) {
-            known.push(spec.key);
-        }
-    }
-    for name in term_sections_in(section, keys) {
-        if !known.contains(&name) {
-            known.push(name);
-        }
-    }
-    known
-}
-
-/// Read the term keys that sit in `obj` (at `section`): each a number in
-/// its spec's range or a flag, its spec's default where absent.
-fn read_term_keys(
-    obj: &Obj,
-    section: &str,
-    keys: &[TermKeys],
-    params: &mut TermParams,
-    mode_keys: &mut Vec<(String, &'static [SolveMode])>,
-) -> Result<()> {
-    for term in keys {
-        for spec in term.params.iter().filter(|s| s.section == section) {
-            let value = match spec.default {
-                ParamValue::Number(default) => {
-                    let v = obj.num_or(spec.key, default)?;
-                    if let Some(problem) = spec.range.problem(v) {
-                        obj.ensure(false, spec.key, v, problem)?;
-                    }
-                    ParamValue::Number(v)
-                }
-                ParamValue::Flag(default) => ParamValue::Flag(obj.boolean_or(spec.key, default)?),
-            };
-            params.set(spec, value);
-            if obj.has(spec.key) {
-                mode_keys.push((obj.key_path(spec.key), term.modes));
-            }
-        }
-    }
-    Ok(())
-}
-
-/// The object at `section` (a dotted path below `Configuration`) of
-/// `Configuration` `c`, if the scene gives it.
-fn section_obj<'a>(c: &Obj<'a>, section: &str) -> Result<Option<Obj<'a>>> {
-    let mut parts = section.split('.');
-    let Some(first) = parts.next() else {
-        return Ok(None);
-    };
-    let mut obj = c.object(first)?;
-    for part in parts {
-        obj = match obj {
-            Some(o) => o.object(part)?,
-            None => return Ok(None),
-        };
-    }
-    Ok(obj)
-}
-
-/// Read the term keys of the objects below `Configuration` other than
-/// `PIISPH` (which [`solver_block`] reads), outer objects before inner.
-fn read_term_sections(
-    c: &Obj,
-    keys: &[TermKeys],
-    params: &mut TermParams,
-    mode_keys: &mut Vec<(String, &'static [SolveMode])>,
-    notes: &mut Notes,
-) -> Result<()> {
-    let mut sections: Vec<String> = Vec::new();
-    for spec in keys.iter().flat_map(|t| t.params) {
-        let mut prefix = String::new();
-        for part in spec.section.split('.') {
-            if !prefix.is_empty() {
-                prefix.push('.');
-            }
-            prefix.push_str(part);
-            if !sections.contains(&prefix) {
-                sections.push(prefix.clone());
-            }
-        }
-    }
-    for section in sections.iter().filter(|s| *s != "PIISPH") {
-        if let Some(obj) = section_obj(c, section)? {
-            notes.unused.note(&obj, &known_keys(&[], section, keys));
-            read_term_keys(&obj, section, keys, params, mode_keys)?;
-        }
-    }
-    Ok(())
 }
 
 /// The scene error for a term check's error `e`; `c` is `Configuration`
@@ -279,7 +132,9 @@ pub(crate) fn parse_configuration(
         Some(c) => c,
         None => Obj::new(&empty, "Configuration".to_string())?,
     };
-    notes.unused.note(&c, &known_keys(CONFIG_KEYS, "", keys));
+    notes
+        .unused
+        .note(&c, &known_keys(CONFIG_KEYS, "", Level::Configuration, keys));
 
     let r = c.num_or("particleRadius", DEFAULT_RADIUS)?;
     if let Some(problem) = radius_problem(r) {
@@ -361,7 +216,15 @@ pub(crate) fn parse_configuration(
     if let Some(s) = c.object("PIISPH")? {
         solver_block(&s, keys, &mut settings, &mut mode_keys, notes)?;
     }
-    read_term_sections(&c, keys, &mut settings.params, &mut mode_keys, notes)?;
+    read_term_sections(
+        &c,
+        "PIISPH",
+        Level::Configuration,
+        keys,
+        &mut settings.params,
+        &mut mode_keys,
+        notes,
+    )?;
     for check in keys.iter().filter_map(|t| t.check) {
         check(&settings.params).map_err(|e| param_error(Some(&c), e))?;
     }
@@ -408,12 +271,13 @@ fn solver_block(
     s: &Obj,
     keys: &[TermKeys],
     settings: &mut Settings,
-    mode_keys: &mut Vec<(String, &'static [SolveMode])>,
+    mode_keys: &mut ModeKeys,
     notes: &mut Notes,
 ) -> Result<()> {
-    notes
-        .unused
-        .note(s, &known_keys(SOLVER_KEYS, "PIISPH", keys));
+    notes.unused.note(
+        s,
+        &known_keys(SOLVER_KEYS, "PIISPH", Level::Configuration, keys),
+    );
     let d = Settings::default();
 
     let min_it = s.int_or("minIterations", d.pressure_min_iterations as i64)?;
@@ -444,7 +308,14 @@ fn solver_block(
         "must be positive (percent)",
     )?;
 
-    read_term_keys(s, "PIISPH", keys, &mut settings.params, mode_keys)?;
+    read_term_keys(
+        s,
+        "PIISPH",
+        Level::Configuration,
+        keys,
+        &mut settings.params,
+        mode_keys,
+    )?;
 
     let mode = s.choice(
         "mode",

@@ -1,14 +1,17 @@
 //! The `Materials` array: fluids (kinematic or dynamic viscosity, docs/model.md
-//! §3) and porous elastic solids (porosity, Young's modulus, Poisson's ratio,
-//! saturation effects, fixed boxes, explicit `Standard viscosity`; §3, §6).
+//! §3) and porous elastic solids (porosity, compressible pores, fixed boxes,
+//! explicit `Standard viscosity`; §2, §3, §6, and the material keys the
+//! physics terms declare, e.g. the elasticity's moduli: [`TermKeys`]).
 
 use super::config::limits;
 use super::error::{quoted, SceneError, SceneErrorKind};
 use super::json::{Notes, Obj};
+use super::term_keys::{known_keys, read_term_keys, read_term_sections, Level, ModeKeys};
 use crate::material::{
     Aabb, ExplicitViscosity, FluidParams, Material, MaterialKind, Materials, SolidParams,
     ViscosityOperator,
 };
+use crate::params::TermKeys;
 
 type Result<T> = std::result::Result<T, SceneError>;
 
@@ -26,15 +29,11 @@ const FLUID_KEYS: &[&str] = &[
     "boundaryViscosity",
     "viscosityOperator",
 ];
+/// A solid's own keys in `PIISPH`; the terms' material keys add to them.
 const SOLID_KEYS: &[&str] = &[
     "isFluid",
     "porosity",
-    "youngsModulus",
-    "poissonsRatio",
     "isCompressible",
-    "bloating",
-    "softeningVolume",
-    "softeningShear",
     "fixedBoxMin",
     "fixedBoxMax",
 ];
@@ -43,8 +42,14 @@ const STANDARD_VISCOSITY_KEYS: &[&str] = &["viscosity", "viscosityBoundary"];
 /// SPlisHSPlasH's default rest density.
 const DEFAULT_DENSITY: f64 = 1000.0;
 
-/// Parse every material of `root` (none if `Materials` is absent).
-pub(crate) fn parse_materials(root: &Obj, notes: &mut Notes) -> Result<Materials> {
+/// Parse every material of `root` (none if `Materials` is absent), a solid
+/// with the material keys of `keys`; also the paths of the material keys
+/// the scene gives, with the modes that read them.
+pub(crate) fn parse_materials(
+    root: &Obj,
+    keys: &[TermKeys],
+    notes: &mut Notes,
+) -> Result<(Materials, ModeKeys)> {
     let items = root.array("Materials")?;
     if items.len() >= u16::MAX as usize {
         return Err(SceneError::unsupported(
@@ -54,9 +59,10 @@ pub(crate) fn parse_materials(root: &Obj, notes: &mut Notes) -> Result<Materials
         ));
     }
     let mut list: Vec<Material> = Vec::with_capacity(items.len());
+    let mut mode_keys = ModeKeys::new();
     for item in items {
         let m = item.obj()?;
-        let material = parse_material(&m, notes)?;
+        let material = parse_material(&m, keys, &mut mode_keys, notes)?;
         if list.iter().any(|o| o.name == material.name) {
             return Err(SceneError::new(
                 SceneErrorKind::Invalid,
@@ -67,11 +73,19 @@ pub(crate) fn parse_materials(root: &Obj, notes: &mut Notes) -> Result<Materials
         }
         list.push(material);
     }
-    Ok(Materials::new(list))
+    Ok((Materials::new(list), mode_keys))
 }
 
-fn parse_material(m: &Obj, notes: &mut Notes) -> Result<Material> {
-    notes.unused.note(m, MATERIAL_KEYS);
+fn parse_material(
+    m: &Obj,
+    keys: &[TermKeys],
+    mode_keys: &mut ModeKeys,
+    notes: &mut Notes,
+) -> Result<Material> {
+    notes
+        .unused
+        .note(m, &known_keys(MATERIAL_KEYS, "", Level::Material, keys));
+    let solid_keys = known_keys(SOLID_KEYS, "PIISPH", Level::Material, keys);
     let name = m.req_string("id")?.to_string();
     if name.trim().is_empty() {
         return Err(SceneError::invalid(
@@ -114,14 +128,23 @@ fn parse_material(m: &Obj, notes: &mut Notes) -> Result<Material> {
             ));
         }
         MaterialKind::Fluid(match &piisph {
-            Some(p) => fluid_params(p, density0, notes)?,
+            Some(p) => fluid_params(p, density0, &solid_keys, notes)?,
             None => FluidParams::default(),
         })
     } else {
         let mut solid = match &piisph {
-            Some(p) => solid_params(p, notes)?,
+            Some(p) => solid_params(p, &solid_keys, keys, mode_keys, notes)?,
             None => SolidParams::default(),
         };
+        read_term_sections(
+            m,
+            "PIISPH",
+            Level::Material,
+            keys,
+            &mut solid.params,
+            mode_keys,
+            notes,
+        )?;
         solid.explicit_viscosity = explicit_viscosity(m, viscosity_method, notes)?;
         MaterialKind::PorousSolid(solid)
     };
@@ -152,9 +175,15 @@ fn note_other_kind(p: &Obj, own: &[&str], other: &[&str], what: &str, notes: &mu
 
 /// Fluid: kinematic `viscosity` or dynamic `dynamicViscosity` (ν = μ/ρ⁰,
 /// docs/model.md §3, §6), optional `boundaryViscosity` (kinematic) and the
-/// `viscosityOperator` both are applied with.
-fn fluid_params(p: &Obj, density0: f64, notes: &mut Notes) -> Result<FluidParams> {
-    note_other_kind(p, FLUID_KEYS, SOLID_KEYS, "solid materials", notes);
+/// `viscosityOperator` both are applied with; `solid_keys` are those a
+/// solid's `PIISPH` may hold.
+fn fluid_params(
+    p: &Obj,
+    density0: f64,
+    solid_keys: &[&str],
+    notes: &mut Notes,
+) -> Result<FluidParams> {
+    note_other_kind(p, FLUID_KEYS, solid_keys, "solid materials", notes);
     let kinematic = p.num("viscosity")?;
     let dynamic = p.num("dynamicViscosity")?;
     let viscosity = match (kinematic, dynamic) {
@@ -214,9 +243,17 @@ fn fluid_params(p: &Obj, density0: f64, notes: &mut Notes) -> Result<FluidParams
     })
 }
 
-/// Porous elastic solid (docs/model.md §3, §6).
-fn solid_params(p: &Obj, notes: &mut Notes) -> Result<SolidParams> {
-    note_other_kind(p, SOLID_KEYS, FLUID_KEYS, "fluid materials", notes);
+/// Porous elastic solid (docs/model.md §2, §6): porosity, compressible
+/// pores, fixed boxes and the material keys of `keys` that sit in `PIISPH`
+/// (`solid_keys` are all the keys it may hold).
+fn solid_params(
+    p: &Obj,
+    solid_keys: &[&str],
+    keys: &[TermKeys],
+    mode_keys: &mut ModeKeys,
+    notes: &mut Notes,
+) -> Result<SolidParams> {
+    note_other_kind(p, solid_keys, FLUID_KEYS, "fluid materials", notes);
     let d = SolidParams::default();
     let porosity = p.num_or("porosity", d.porosity)?;
     p.ensure(
@@ -225,26 +262,8 @@ fn solid_params(p: &Obj, notes: &mut Notes) -> Result<SolidParams> {
         porosity,
         "must be in [0, 1)",
     )?;
-    let youngs_modulus = p.num_or("youngsModulus", d.youngs_modulus)?;
-    p.ensure(
-        youngs_modulus > 0.0,
-        "youngsModulus",
-        youngs_modulus,
-        "must be positive (Pa)",
-    )?;
-    p.ensure(
-        youngs_modulus <= limits::MAX_YOUNGS_MODULUS,
-        "youngsModulus",
-        youngs_modulus,
-        &format!("must be at most {} Pa", limits::MAX_YOUNGS_MODULUS),
-    )?;
-    let poissons_ratio = p.num_or("poissonsRatio", d.poissons_ratio)?;
-    p.ensure(
-        poissons_ratio > -1.0 && poissons_ratio < 0.5,
-        "poissonsRatio",
-        poissons_ratio,
-        "must be in (-1, 0.5)",
-    )?;
+    let mut params = d.params;
+    read_term_keys(p, "PIISPH", Level::Material, keys, &mut params, mode_keys)?;
     let fixed_boxes = match (p.vec3("fixedBoxMin")?, p.vec3("fixedBoxMax")?) {
         (None, None) => Vec::new(),
         (Some(min), Some(max)) => {
@@ -262,14 +281,10 @@ fn solid_params(p: &Obj, notes: &mut Notes) -> Result<SolidParams> {
     };
     Ok(SolidParams {
         porosity,
-        youngs_modulus,
-        poissons_ratio,
         compressible: p.boolean_or("isCompressible", d.compressible)?,
-        bloating: p.num_or("bloating", d.bloating)?,
-        softening_shear: p.num_or("softeningShear", d.softening_shear)?,
-        softening_volume: p.num_or("softeningVolume", d.softening_volume)?,
         fixed_boxes,
         explicit_viscosity: None,
+        params,
     })
 }
 

@@ -6,7 +6,10 @@
 //! prescribed `motion`) sampled with Akinci boundary particles (§1), and an
 //! optional one-line `Description`. The keys of the physics terms are the
 //! caller's: the loader reads the [`TermKeys`] it is handed into
-//! [`Settings::params`](crate::world::Settings::params) and runs their checks.
+//! [`Settings::params`](crate::world::Settings::params) (keys below
+//! `Configuration`) and each porous solid's
+//! [`SolidParams::params`](crate::material::SolidParams::params) (keys of a
+//! material), and runs their checks.
 //!
 //! Parsing walks `serde_json::Value`s so that every error names the file,
 //! the JSON path of the key and its value, on one line ([`SceneError`]).
@@ -22,6 +25,7 @@ mod materials;
 mod placement;
 mod sample;
 mod shape;
+mod term_keys;
 #[cfg(test)]
 mod tests;
 
@@ -237,7 +241,11 @@ fn load(
     }
     notes.warnings.extend(config.ignored_by_mode(settings.mode));
 
-    let materials = materials::parse_materials(&root, &mut notes)?;
+    let (materials, material_mode_keys) = materials::parse_materials(&root, keys, &mut notes)?;
+    notes.warnings.extend(term_keys::ignored_by_mode(
+        &material_mode_keys,
+        settings.mode,
+    ));
     for term in keys.iter().filter(|t| t.modes.contains(&settings.mode)) {
         if let Some(check) = term.check_materials {
             check(&settings.params, &materials).map_err(|e| {

@@ -56,8 +56,6 @@ fn porous_climb_counts_and_settings() {
     let solid = w.materials.get(w.solid.material[0]);
     let params = solid.solid_params().expect("solid");
     assert_eq!(params.porosity, 0.6);
-    assert_eq!(params.youngs_modulus, 250_000.0);
-    assert_eq!(params.poissons_ratio, 0.33);
     assert!(params.explicit_viscosity.is_none());
     let fluid = w.materials.get(w.fluid.material[0]);
     assert_eq!(fluid.fluid_params().expect("fluid").viscosity, 0.02);
@@ -189,7 +187,7 @@ fn small() -> Value {
         "Materials": [
             { "id": "water", "density0": 1000, "PIISPH": { "viscosity": 0.01 } },
             { "id": "sponge", "density0": 400, "PIISPH": {
-                "isFluid": false, "porosity": 0.6, "youngsModulus": 1e5, "poissonsRatio": 0.3 } }
+                "isFluid": false, "porosity": 0.6 } }
         ],
         "RigidBodies": [
             { "geometryFile": "../models/UnitBox.obj", "translation": [0, 0.5, 0],
@@ -419,30 +417,6 @@ fn invalid_material_parameters() {
             "Materials[1].PIISPH.porosity",
             "-0.1",
         ),
-        (
-            "poissonsRatio",
-            json!(0.5),
-            "Materials[1].PIISPH.poissonsRatio",
-            "0.5",
-        ),
-        (
-            "poissonsRatio",
-            json!(-1.0),
-            "Materials[1].PIISPH.poissonsRatio",
-            "-1.0",
-        ),
-        (
-            "youngsModulus",
-            json!(0),
-            "Materials[1].PIISPH.youngsModulus",
-            "0",
-        ),
-        (
-            "youngsModulus",
-            json!("nan"),
-            "Materials[1].PIISPH.youngsModulus",
-            "\"nan\"",
-        ),
     ];
     for (key, value, path, shown) in cases {
         let mut v = small();
@@ -513,7 +487,6 @@ fn dynamic_viscosity_and_project_keys() {
     v["Materials"][1]["PIISPH"]["fixedBoxMin"] = json!([-1, 0.5, -1]);
     v["Materials"][1]["PIISPH"]["fixedBoxMax"] = json!([1, 0.65, 1]);
     v["Materials"][1]["PIISPH"]["isCompressible"] = json!(true);
-    v["Materials"][1]["PIISPH"]["bloating"] = json!(0.1);
     v["Materials"][1]["viscosityMethod"] = json!(1);
     let s = load_value(&v).expect("valid");
     let f = s
@@ -540,7 +513,6 @@ fn dynamic_viscosity_and_project_keys() {
         panic!("solid expected")
     };
     assert!(p.compressible);
-    assert_eq!(p.bloating, 0.1);
     assert_eq!(
         p.explicit_viscosity,
         Some(crate::material::ExplicitViscosity {
@@ -1005,7 +977,8 @@ fn helix_particles_are_the_block_lattice_points_inside_the_helix() {
     let s = load_value(&helix_scene(3, r)).expect("valid");
     let v = helix_scene(3, r);
     let root = json::Obj::new(&v, String::new()).unwrap();
-    let materials = materials::parse_materials(&root, &mut json::Notes::default()).unwrap();
+    let (materials, _) =
+        materials::parse_materials(&root, &[], &mut json::Notes::default()).unwrap();
     let blocks = blocks::parse_blocks(&root, &materials, &mut json::Notes::default()).unwrap();
     let helix = blocks[1].shape.clone().expect("shape").helix;
     // The block's plain lattice, every point of it.
@@ -1251,6 +1224,7 @@ fn term_keys_are_read_where_their_specs_put_them() {
     let keys = [TermKeys {
         term: "test",
         params: &[COEFFICIENT, RATIO, ON],
+        material_params: &[],
         modes: &[SolveMode::Split],
         check: Some(below_coefficient),
         check_materials: Some(not_with_two_materials),
@@ -1343,4 +1317,116 @@ fn term_keys_are_read_where_their_specs_put_them() {
     let e = load(&v, split).unwrap_err();
     assert_eq!(e.path, "Materials[1].id", "{e}");
     assert!(e.to_string().contains("not with the flag"), "{e}");
+}
+
+#[test]
+fn material_term_keys_are_read_in_each_solid() {
+    use crate::params::{ParamRange, ParamSpec, ParamValue, TermKeys};
+    use std::ops::Bound;
+    const STIFFNESS: ParamSpec = ParamSpec {
+        section: "PIISPH",
+        key: "testStiffness",
+        default: ParamValue::Number(2.0),
+        unit: "Pa",
+        range: ParamRange::Within {
+            min: Bound::Excluded(0.0),
+            max: Bound::Included(10.0),
+            below: "must be positive (Pa)",
+            above: "must be at most 10 Pa",
+        },
+        doc: "a stiffness",
+    };
+    const LAYER: ParamSpec = ParamSpec {
+        section: "Extra",
+        key: "layer",
+        default: ParamValue::Number(0.5),
+        unit: "",
+        range: ParamRange::UnitInterval,
+        doc: "a fraction in an object of the material",
+    };
+    let keys = [TermKeys {
+        term: "test",
+        params: &[],
+        material_params: &[STIFFNESS, LAYER],
+        modes: &[SolveMode::Split],
+        check: None,
+        check_materials: None,
+    }];
+    let load = |v: &Value, mode: Option<SolveMode>| {
+        let overrides = SceneOverrides {
+            mode,
+            ..Default::default()
+        };
+        load_scene_str(&v.to_string(), "test.json", &overrides, &keys)
+    };
+    let split = Some(SolveMode::Split);
+    let solid = |s: &LoadedScene| s.world.materials.get(1).solid_params().cloned().unwrap();
+
+    // Absent: the defaults.
+    let s = load(&small(), split).expect("valid");
+    assert!(s.warnings.is_empty(), "{:?}", s.warnings);
+    let p = solid(&s).params;
+    assert_eq!((p.number(&STIFFNESS), p.number(&LAYER)), (2.0, 0.5));
+
+    // Given: read, known to the unused-key warning, a misspelt one not.
+    let mut v = small();
+    v["Materials"][1]["PIISPH"]["testStiffness"] = json!(7.5);
+    v["Materials"][1]["PIISPH"]["testStifness"] = json!(1);
+    v["Materials"][1]["Extra"] = json!({ "layer": 0.25, "layr": 0 });
+    let s = load(&v, split).expect("valid");
+    let p = solid(&s).params;
+    assert_eq!((p.number(&STIFFNESS), p.number(&LAYER)), (7.5, 0.25));
+    let line = unused_line(&s);
+    assert!(
+        line.contains("testStifness") && line.contains("layr"),
+        "{line}"
+    );
+    assert!(
+        !line.contains("testStiffness") && !line.contains("layer") && !line.contains("Extra,"),
+        "{line}"
+    );
+    // A mode that does not read the term says so.
+    let coupled = load(&v, None).expect("valid");
+    assert!(
+        coupled.warnings.iter().any(|w| w
+            == "mode coupled ignores Materials[1].PIISPH.testStiffness, \
+                Materials[1].Extra.layer (parameters of the split mode)"),
+        "{:?}",
+        coupled.warnings
+    );
+
+    // In a fluid: the key of solids is ignored, and said to be.
+    let mut v = small();
+    v["Materials"][0]["PIISPH"]["testStiffness"] = json!(7.5);
+    let s = load(&v, split).expect("valid");
+    assert!(
+        s.warnings.iter().any(|w| w
+            == "Materials[0].PIISPH: testStiffness apply to solid materials only and are ignored"),
+        "{:?}",
+        s.warnings
+    );
+
+    // Out of range: one line naming file, key path, value and the range's message.
+    for (key, value, message) in [
+        ("testStiffness", json!(0), "must be positive (Pa)"),
+        ("testStiffness", json!(12.5), "must be at most 10 Pa"),
+    ] {
+        let mut v = small();
+        v["Materials"][1]["PIISPH"][key] = value.clone();
+        let e = load(&v, split).expect_err(key);
+        let text = e.to_string();
+        assert_eq!(e.kind, SceneErrorKind::Invalid, "{text}");
+        assert_eq!(e.path, format!("Materials[1].PIISPH.{key}"), "{text}");
+        assert!(
+            text.starts_with("test.json: ")
+                && text.contains(&format!("= {value}"))
+                && text.contains(message)
+                && !text.contains('\n'),
+            "{text}"
+        );
+    }
+    let mut v = small();
+    v["Materials"][1]["Extra"] = json!({ "layer": 2 });
+    let e = load(&v, split).unwrap_err();
+    assert_eq!(e.path, "Materials[1].Extra.layer", "{e}");
 }
