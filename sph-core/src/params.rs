@@ -93,6 +93,25 @@ pub struct ParamSpec {
 }
 
 impl ParamSpec {
+    /// A number key of `section`.
+    pub const fn number(
+        section: &'static str,
+        key: &'static str,
+        default: f64,
+        unit: &'static str,
+        range: ParamRange,
+        doc: &'static str,
+    ) -> Self {
+        Self {
+            section,
+            key,
+            default: ParamValue::Number(default),
+            unit,
+            range,
+            doc,
+        }
+    }
+
     /// The key's JSON path in a scene file, for a key below `Configuration`.
     pub fn path(&self) -> String {
         format!("Configuration.{}.{}", self.section, self.key)

@@ -3,7 +3,7 @@
 //! ratio and the saturation effects (bloating, softening of the shear and
 //! volume moduli). [`ElasticParams`] holds a material's values.
 
-use sph_core::params::{ParamRange, ParamSpec, ParamValue, TermParams};
+use sph_core::params::{ParamRange, ParamSpec, TermParams};
 use std::ops::Bound;
 
 /// The object of a material the keys sit in.
@@ -12,25 +12,9 @@ const SECTION: &str = "PIISPH";
 /// Largest Young's modulus in Pa.
 pub const MAX_YOUNGS_MODULUS: f64 = 1e13;
 
-const fn number(
-    key: &'static str,
-    default: f64,
-    unit: &'static str,
-    range: ParamRange,
-    doc: &'static str,
-) -> ParamSpec {
-    ParamSpec {
-        section: SECTION,
-        key,
-        default: ParamValue::Number(default),
-        unit,
-        range,
-        doc,
-    }
-}
-
 /// `0 < E ≤` [`MAX_YOUNGS_MODULUS`].
-pub const YOUNGS_MODULUS: ParamSpec = number(
+pub const YOUNGS_MODULUS: ParamSpec = ParamSpec::number(
+    SECTION,
     "youngsModulus",
     1e5,
     "Pa",
@@ -43,7 +27,8 @@ pub const YOUNGS_MODULUS: ParamSpec = number(
     "Young's modulus E",
 );
 /// `-1 < ν < 0.5`: both Lamé parameters finite and `μ > 0`.
-pub const POISSONS_RATIO: ParamSpec = number(
+pub const POISSONS_RATIO: ParamSpec = ParamSpec::number(
+    SECTION,
     "poissonsRatio",
     0.3,
     "",
@@ -55,21 +40,24 @@ pub const POISSONS_RATIO: ParamSpec = number(
     },
     "Poisson's ratio ν",
 );
-pub const BLOATING: ParamSpec = number(
+pub const BLOATING: ParamSpec = ParamSpec::number(
+    SECTION,
     "bloating",
     0.0,
     "",
     ParamRange::Any,
     "β: the stress-free volumetric strain at full saturation",
 );
-pub const SOFTENING_SHEAR: ParamSpec = number(
+pub const SOFTENING_SHEAR: ParamSpec = ParamSpec::number(
+    SECTION,
     "softeningShear",
     0.0,
     "",
     ParamRange::Any,
     "σ_shear: the relative change of the shear modulus at full saturation",
 );
-pub const SOFTENING_VOLUME: ParamSpec = number(
+pub const SOFTENING_VOLUME: ParamSpec = ParamSpec::number(
+    SECTION,
     "softeningVolume",
     0.0,
     "",

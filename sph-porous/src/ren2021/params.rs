@@ -9,87 +9,80 @@ use sph_core::params::{ParamError, ParamRange, ParamSpec, ParamValue, TermParams
 
 const SECTION: &str = "PIISPH.ren2021";
 
-const fn number(
-    key: &'static str,
-    default: f64,
-    unit: &'static str,
-    range: ParamRange,
-    doc: &'static str,
-) -> ParamSpec {
-    ParamSpec {
-        section: SECTION,
-        key,
-        default: ParamValue::Number(default),
-        unit,
-        range,
-        doc,
-    }
-}
-
-pub const PERMEABILITY: ParamSpec = number(
+pub const PERMEABILITY: ParamSpec = ParamSpec::number(
+    SECTION,
     "permeability",
     1e-10,
     "m²",
     ParamRange::Positive,
     "permeability κ",
 );
-pub const FLUID_VISCOSITY: ParamSpec = number(
+pub const FLUID_VISCOSITY: ParamSpec = ParamSpec::number(
+    SECTION,
     "fluidViscosity",
     1e-3,
     "Pa s",
     ParamRange::Positive,
     "the fluid's dynamic viscosity μ in Darcy's law",
 );
-pub const ABSORPTION_RATE: ParamSpec = number(
+pub const ABSORPTION_RATE: ParamSpec = ParamSpec::number(
+    SECTION,
     "absorptionRate",
     10.0,
     "",
     ParamRange::NonNegative,
     "absorption rate c_abs (the original's \"capillary\")",
 );
-pub const PRESSURE_RATIO: ParamSpec = number(
+pub const PRESSURE_RATIO: ParamSpec = ParamSpec::number(
+    SECTION,
     "pressureRatio",
     1.0,
     "",
     ParamRange::NonNegative,
     "π: free fluid is held at π φ⁰ M (caps the fluid content)",
 );
-pub const POROUS_BULK_MODULUS: ParamSpec = number(
+pub const POROUS_BULK_MODULUS: ParamSpec = ParamSpec::number(
+    SECTION,
     "porousBulkModulus",
     2e5,
     "Pa",
     ParamRange::Positive,
     "drained bulk modulus of the porous skeleton K_porous",
 );
-pub const GRAIN_BULK_MODULUS: ParamSpec = number(
+pub const GRAIN_BULK_MODULUS: ParamSpec = ParamSpec::number(
+    SECTION,
     "grainBulkModulus",
     1e6,
     "Pa",
     ParamRange::Positive,
     "bulk modulus of the grains K_grain",
 );
-pub const SOLID_BULK_MODULUS: ParamSpec = number(
+pub const SOLID_BULK_MODULUS: ParamSpec = ParamSpec::number(
+    SECTION,
     "solidBulkModulus",
     1e6,
     "Pa",
     ParamRange::Positive,
     "bulk modulus of the solid K_s in Biot's modulus",
 );
-pub const FLUID_BULK_MODULUS: ParamSpec = number(
+pub const FLUID_BULK_MODULUS: ParamSpec = ParamSpec::number(
+    SECTION,
     "fluidBulkModulus",
     1e6,
     "Pa",
     ParamRange::Positive,
     "bulk modulus of the pore fluid K_f",
 );
-pub const CAPILLARY_FORCE: ParamSpec = number(
+pub const CAPILLARY_FORCE: ParamSpec = ParamSpec::number(
+    SECTION,
     "capillaryForce",
     0.0,
     "m²/s²",
     ParamRange::NonNegative,
     "capillary attraction c_cap of absorbed fluid toward the solid",
 );
-pub const DEFORMATION_COUPLING: ParamSpec = number(
+pub const DEFORMATION_COUPLING: ParamSpec = ParamSpec::number(
+    SECTION,
     "deformationCoupling",
     0.0,
     "",
