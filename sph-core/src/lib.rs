@@ -9,7 +9,7 @@
 //! Depends on no other crate of the workspace; physics crates and the solver
 //! depend on it. It names no physics term's parameters: the scene loader
 //! reads the keys it is handed ([`params::TermKeys`]), below
-//! `Configuration` and in each porous solid material.
+//! `Configuration` and in each porous solid or fluid material.
 
 pub mod block;
 pub mod boundary;

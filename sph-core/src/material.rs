@@ -42,44 +42,14 @@ pub struct ExplicitViscosity {
     pub boundary_viscosity: f64,
 }
 
-/// Parameters of a fluid material.
+/// Parameters of a fluid material: the keys the physics terms read for
+/// it (e.g. the viscosity's kinematic viscosity and operator) are the
+/// terms' own, in `params`.
 #[derive(Clone, Debug, PartialEq, Default)]
 pub struct FluidParams {
-    /// Kinematic viscosity ν in m²/s (`μ = ν ρ⁰`, docs/model.md §3).
-    pub viscosity: f64,
-    /// Kinematic viscosity against boundaries in m²/s (0: free slip).
-    pub boundary_viscosity: f64,
-    /// The discrete operator both viscosities are applied with.
-    pub viscosity_operator: ViscosityOperator,
-}
-
-/// The discrete viscosity operator of a fluid (docs/model.md §3). Both are
-/// exact for the continuum; on particles they differ in what they conserve
-/// and in how sharply they see a shear between lattice planes.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
-pub enum ViscosityOperator {
-    /// Weiler et al. 2018: pair forces along `x_ij`, so angular momentum
-    /// is conserved; a shear between the planes of the sampling lattice
-    /// sees only 0.69 of `ν`, because the operator weighs each pair by the
-    /// fourth moment of the neighbour set, which a cubic lattice within
-    /// two spacings holds unevenly.
-    #[default]
-    Weiler2018,
-    /// Morris et al. 1997: the SPH Laplacian of each velocity component,
-    /// which weighs a pair by the second moment of the neighbour set alone
-    /// and so sees 0.98 of `ν` on the lattice in every direction; its pair
-    /// forces lie along `v_ij`, so angular momentum is not conserved.
-    Morris1997,
-}
-
-impl ViscosityOperator {
-    /// The scene key's value.
-    pub fn name(self) -> &'static str {
-        match self {
-            ViscosityOperator::Weiler2018 => "weiler2018",
-            ViscosityOperator::Morris1997 => "morris1997",
-        }
-    }
+    /// The values of the fluid material keys the terms declare
+    /// ([`TermKeys::fluid_material_params`](crate::params::TermKeys::fluid_material_params)).
+    pub params: TermParams,
 }
 
 /// Parameters of a porous elastic solid material (docs/model.md §2, §6).
@@ -119,14 +89,12 @@ pub struct Material {
 }
 
 impl Material {
-    pub fn fluid(name: &str, density0: f64, viscosity: f64) -> Self {
+    /// A fluid with the values `params` of the terms' fluid material keys.
+    pub fn fluid(name: &str, density0: f64, params: TermParams) -> Self {
         Self {
             name: name.to_string(),
             density0,
-            kind: MaterialKind::Fluid(FluidParams {
-                viscosity,
-                ..FluidParams::default()
-            }),
+            kind: MaterialKind::Fluid(FluidParams { params }),
         }
     }
 

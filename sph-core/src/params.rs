@@ -10,11 +10,15 @@ use crate::material::Materials;
 use crate::world::SolveMode;
 use std::ops::Bound;
 
-/// A key's value: a number (in the spec's unit) or a flag.
+/// A key's value: a number (in the spec's unit), a number the scene may
+/// leave out (no default), a flag, or one of the names its spec's
+/// [`ParamRange::OneOf`] allows.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum ParamValue {
     Number(f64),
+    OptionalNumber(Option<f64>),
     Flag(bool),
+    Choice(&'static str),
 }
 
 /// The values a number key may take; outside them a scene is refused.
@@ -35,13 +39,15 @@ pub enum ParamRange {
         below: &'static str,
         above: &'static str,
     },
+    /// The names a choice key may take (numbers: any).
+    OneOf(&'static [&'static str]),
 }
 
 impl ParamRange {
     /// The error message for `v` outside the range, or None.
     pub fn problem(self, v: f64) -> Option<&'static str> {
         let (ok, message) = match self {
-            ParamRange::Any => (true, ""),
+            ParamRange::Any | ParamRange::OneOf(_) => (true, ""),
             ParamRange::NonNegative => (v >= 0.0, "must not be negative"),
             ParamRange::Positive => (v > 0.0, "must be positive"),
             ParamRange::UnitInterval => ((0.0..=1.0).contains(&v), "must be in [0, 1]"),
@@ -86,7 +92,8 @@ pub struct ParamSpec {
     pub default: ParamValue,
     /// SI unit of a number ("" for dimensionless numbers and flags).
     pub unit: &'static str,
-    /// Allowed values of a number (flags: [`ParamRange::Any`]).
+    /// Allowed values of a number or names of a choice (flags:
+    /// [`ParamRange::Any`]).
     pub range: ParamRange,
     /// What the key sets, in one line.
     pub doc: &'static str,
@@ -108,6 +115,42 @@ impl ParamSpec {
             default: ParamValue::Number(default),
             unit,
             range,
+            doc,
+        }
+    }
+
+    /// A number key of `section` with no default: the scene may leave it out.
+    pub const fn optional_number(
+        section: &'static str,
+        key: &'static str,
+        unit: &'static str,
+        range: ParamRange,
+        doc: &'static str,
+    ) -> Self {
+        Self {
+            section,
+            key,
+            default: ParamValue::OptionalNumber(None),
+            unit,
+            range,
+            doc,
+        }
+    }
+
+    /// A choice key of `section`: one of `names`, `default` where absent.
+    pub const fn choice(
+        section: &'static str,
+        key: &'static str,
+        default: &'static str,
+        names: &'static [&'static str],
+        doc: &'static str,
+    ) -> Self {
+        Self {
+            section,
+            key,
+            default: ParamValue::Choice(default),
+            unit: "",
+            range: ParamRange::OneOf(names),
             doc,
         }
     }
@@ -146,24 +189,44 @@ impl TermParams {
     /// The value of the number key `spec`.
     ///
     /// # Panics
-    /// If `spec` declares a flag.
+    /// If `spec` declares no number with a default.
     pub fn number(&self, spec: &ParamSpec) -> f64 {
         match self.value(spec) {
             ParamValue::Number(v) => v,
-            ParamValue::Flag(_) => panic!("{}.{} is a flag, not a number", spec.section, spec.key),
+            _ => panic!("{}.{} is not a number", spec.section, spec.key),
+        }
+    }
+
+    /// The value of the optional number key `spec`, if the scene gives it.
+    ///
+    /// # Panics
+    /// If `spec` declares no optional number.
+    pub fn optional_number(&self, spec: &ParamSpec) -> Option<f64> {
+        match self.value(spec) {
+            ParamValue::OptionalNumber(v) => v,
+            _ => panic!("{}.{} is not an optional number", spec.section, spec.key),
         }
     }
 
     /// The value of the flag key `spec`.
     ///
     /// # Panics
-    /// If `spec` declares a number.
+    /// If `spec` declares no flag.
     pub fn flag(&self, spec: &ParamSpec) -> bool {
         match self.value(spec) {
             ParamValue::Flag(b) => b,
-            ParamValue::Number(_) => {
-                panic!("{}.{} is a number, not a flag", spec.section, spec.key)
-            }
+            _ => panic!("{}.{} is not a flag", spec.section, spec.key),
+        }
+    }
+
+    /// The name the choice key `spec` takes.
+    ///
+    /// # Panics
+    /// If `spec` declares no choice.
+    pub fn choice(&self, spec: &ParamSpec) -> &'static str {
+        match self.value(spec) {
+            ParamValue::Choice(name) => name,
+            _ => panic!("{}.{} is not a choice", spec.section, spec.key),
         }
     }
 
@@ -220,6 +283,10 @@ impl ParamError {
 
 /// A check of a term's values against each other, run when they are read.
 pub type ParamsCheck = fn(&TermParams) -> Result<(), ParamError>;
+/// A check of the values of one fluid material's keys against each other
+/// and its rest density (kg/m³), run when they are read; a
+/// [`ParamAt::Key`] is a key of the material.
+pub type FluidMaterialCheck = fn(&TermParams, f64) -> Result<(), ParamError>;
 /// A check of a term's values against the scene's materials, run after
 /// `Materials` is read in the modes that read the term.
 pub type MaterialsCheck = fn(&TermParams, &Materials) -> Result<(), ParamError>;
@@ -234,11 +301,15 @@ pub struct TermKeys {
     /// Keys of each porous solid material, sections relative to the
     /// material's object, read into that material's `SolidParams::params`.
     pub material_params: &'static [ParamSpec],
+    /// Keys of each fluid material, sections relative to the material's
+    /// object, read into that material's `FluidParams::params`.
+    pub fluid_material_params: &'static [ParamSpec],
     /// The modes that read the keys; a scene in another mode that gives
     /// them is warned that its mode ignores them.
     pub modes: &'static [SolveMode],
     pub check: Option<ParamsCheck>,
     pub check_materials: Option<MaterialsCheck>,
+    pub check_fluid_material: Option<FluidMaterialCheck>,
 }
 
 #[cfg(test)]
@@ -303,5 +374,13 @@ mod tests {
         assert_eq!(closed.problem(-1e300), None);
         assert_eq!(closed.problem(2.5), Some("high"));
         assert_eq!(F.material_path(), "Materials[].PIISPH.sub.f");
+        const O: ParamSpec =
+            ParamSpec::optional_number("PIISPH", "o", "m", ParamRange::Any, "an optional number");
+        const C: ParamSpec = ParamSpec::choice("PIISPH", "c", "a", &["a", "b"], "a choice");
+        assert_eq!((p.optional_number(&O), p.choice(&C)), (None, "a"));
+        p.set(&O, ParamValue::OptionalNumber(Some(1.5)));
+        p.set(&C, ParamValue::Choice("b"));
+        assert_eq!((p.optional_number(&O), p.choice(&C)), (Some(1.5), "b"));
+        assert_eq!(C.range.problem(-1.0), None);
     }
 }

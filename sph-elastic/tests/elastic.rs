@@ -47,7 +47,7 @@ fn elastic(e: ElasticParams) -> SolidParams {
 fn scene(seed: u64, n: usize, objects: usize, jitter: f64, params: SolidParams) -> Scene {
     let mut rng = StdRng::seed_from_u64(seed);
     let materials = Materials::new(vec![
-        Material::fluid("water", 1000.0, 0.0),
+        Material::fluid("water", 1000.0, sph_core::params::TermParams::default()),
         Material {
             name: "sponge".into(),
             density0: 600.0,
@@ -143,7 +143,7 @@ impl Scene {
 
     fn set_params(&mut self, params: SolidParams) {
         self.materials = Materials::new(vec![
-            Material::fluid("water", 1000.0, 0.0),
+            Material::fluid("water", 1000.0, sph_core::params::TermParams::default()),
             Material {
                 name: "sponge".into(),
                 density0: 600.0,
@@ -851,7 +851,11 @@ fn no_solids_no_block() {
     let kernel = CubicKernel::for_particle_radius(R);
     let solids = ElasticSolids::new(&particles, kernel);
     assert!(solids.is_empty());
-    let materials = Materials::new(vec![Material::fluid("water", 1000.0, 0.0)]);
+    let materials = Materials::new(vec![Material::fluid(
+        "water",
+        1000.0,
+        sph_core::params::TermParams::default(),
+    )]);
     let neighborhoods = Neighborhoods::default();
     let settings = Settings::default();
     let ctx = StepContext {

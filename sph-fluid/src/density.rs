@@ -212,7 +212,7 @@ pub(crate) mod tests {
             }),
         };
         Materials::new(vec![
-            Material::fluid("water", 1000.0, 0.0),
+            Material::fluid("water", 1000.0, sph_core::params::TermParams::default()),
             solid(0.4, true),
             solid(1.0, false),
         ])

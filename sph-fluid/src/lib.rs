@@ -1,5 +1,6 @@
 //! Fluid physics: densities with porous volume factors (docs/model.md §2), the
-//! implicit viscosity blocks of Weiler et al. 2018 and Morris et al. 1997 (§3) and the porosity-aware
+//! implicit viscosity blocks of Weiler et al. 2018 and Morris et al. 1997 (§3)
+//! with the fluid material keys they read ([`params`]) and the porosity-aware
 //! IISPH pressure solver (§4); both read a fluid particle's free fraction
 //! `α` where the particles have one (the ren2021 mode, docs/ren2021.md).
 //!
@@ -8,12 +9,14 @@
 
 pub mod density;
 pub mod explicit_viscosity;
+pub mod params;
 pub mod pressure;
 pub mod pressure_pairs;
 pub mod viscosity;
 
 pub use density::{densities, densities_into, DensityParams};
 pub use explicit_viscosity::ExplicitViscosity;
+pub use params::{FluidViscosity, ViscosityOperator, FLUID_MATERIAL_PARAMS};
 pub use pressure::{PressureReport, PressureScratch, PressureSettings};
 pub use pressure_pairs::{PairArrays, PairData, PairSlices, PressurePairs};
 pub use viscosity::{

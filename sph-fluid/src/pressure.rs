@@ -328,7 +328,11 @@ mod tests {
             boundary_grad: vec![Vector3::zeros(); 2],
             boundary_flux: vec![0.0; 2],
         };
-        let materials = Materials::new(vec![Material::fluid("water", 1000.0, 0.0)]);
+        let materials = Materials::new(vec![Material::fluid(
+            "water",
+            1000.0,
+            sph_core::params::TermParams::default(),
+        )]);
         let params = DensityParams::new(CubicKernel::for_particle_radius(0.01), 0.01, &materials);
         let pairs = PressurePairs {
             neighbors: &neighbors,

@@ -18,6 +18,7 @@
 //! `Standard viscosity` of solids (solid rows, Weiler 2018, see
 //! [`crate::explicit_viscosity`]).
 
+use crate::params::{FluidViscosity, ViscosityOperator};
 use rayon::prelude::*;
 use sph_core::block::{
     add_streamed_product, AnisoScale, Block, BlockEntry, CoefficientScale, IsoScale, MemStack,
@@ -25,7 +26,6 @@ use sph_core::block::{
 };
 use sph_core::context::StepContext;
 use sph_core::kernel::CubicKernel;
-use sph_core::material::ViscosityOperator;
 use sph_core::{Matrix3, Vector3};
 use std::marker::PhantomData;
 use std::ops::Range;
@@ -387,7 +387,7 @@ pub fn needs_viscosity(ctx: &StepContext) -> bool {
     let boundary = !ctx.particles.boundary.is_empty();
     ctx.particles.n_fluid > 0
         && ctx.materials.iter().any(|m| {
-            m.fluid_params()
+            FluidViscosity::of(m)
                 .is_some_and(|f| f.viscosity > 0.0 || (boundary && f.boundary_viscosity > 0.0))
         })
 }
@@ -414,13 +414,13 @@ fn viscosity_blocks_of<F: ViscousForm>(
     rows: Range<usize>,
     operator: ViscosityOperator,
 ) -> Vec<Box<dyn Block>> {
-    let table = |value: fn(&sph_core::material::FluidParams) -> f64| -> Vec<f64> {
+    let table = |value: fn(&FluidViscosity) -> f64| -> Vec<f64> {
         ctx.materials
             .iter()
             .map(|m| {
-                m.fluid_params()
-                    .filter(|f| f.viscosity_operator == operator)
-                    .map_or(0.0, value)
+                FluidViscosity::of(m)
+                    .filter(|f| f.operator == operator)
+                    .map_or(0.0, |f| value(&f))
             })
             .collect()
     };

@@ -48,7 +48,7 @@ fn v0() -> f64 {
 
 fn materials(solid_porosity: f64) -> Materials {
     Materials::new(vec![
-        Material::fluid("water", RHO_F, 0.01),
+        Material::fluid("water", RHO_F, sph_core::params::TermParams::default()),
         Material {
             name: "sponge".into(),
             density0: RHO_S,

@@ -37,5 +37,8 @@ pub use simulation::{
     Simulation, SimulationOptions, StepError, DEFAULT_NEIGHBOR_SKIN,
     DEFAULT_PRECONDITIONER_REFRESH, DEFAULT_PRESSURE_PAIRS_HELD_BYTES,
 };
+/// The fluid's viscosity operators (a fluid material's `viscosityOperator`),
+/// for front ends that name them.
+pub use sph_fluid::ViscosityOperator;
 pub use stats::{RunStats, StepReport};
 pub use timers::{PhaseKind, PhaseTimes};

@@ -11,11 +11,12 @@
 
 use sph_core::block::Terms;
 use sph_core::context::StepContext;
-use sph_core::params::{MaterialsCheck, ParamSpec, ParamsCheck, TermKeys};
+use sph_core::params::{FluidMaterialCheck, MaterialsCheck, ParamSpec, ParamsCheck, TermKeys};
 use sph_core::world::SolveMode;
 use sph_core::Matrix3;
 use sph_elastic::{ElasticSolids, ELASTIC_MATERIAL_PARAMS};
-use sph_fluid::{needs_viscosity, viscosity_blocks};
+use sph_fluid::params::check_fluid_viscosity;
+use sph_fluid::{needs_viscosity, viscosity_blocks, FLUID_MATERIAL_PARAMS};
 use sph_porous::ren2021::params::{check_biot_modulus, check_moduli};
 use sph_porous::ren2021::{Ren2021Forces, Ren2021State, REN2021_PARAMS};
 use sph_porous::{
@@ -90,10 +91,16 @@ pub struct TermBuilder {
     /// The keys of each porous solid material the term reads (declared in
     /// its physics crate; sections relative to the material's object).
     pub material_params: &'static [ParamSpec],
+    /// The keys of each fluid material the term reads (declared in its
+    /// physics crate; sections relative to the material's object).
+    pub fluid_material_params: &'static [ParamSpec],
     /// A check of the keys' values against each other, when they are read.
     pub check: Option<ParamsCheck>,
     /// A check of the keys' values against the materials, in the term's modes.
     pub check_materials: Option<MaterialsCheck>,
+    /// A check of one fluid material's key values against each other and
+    /// its rest density, when they are read.
+    pub check_fluid_material: Option<FluidMaterialCheck>,
 }
 
 impl TermBuilder {
@@ -103,9 +110,11 @@ impl TermBuilder {
             term: self.name,
             params: self.params,
             material_params: self.material_params,
+            fluid_material_params: self.fluid_material_params,
             modes: self.model.modes(),
             check: self.check,
             check_materials: self.check_materials,
+            check_fluid_material: self.check_fluid_material,
         }
     }
 }
@@ -131,8 +140,10 @@ pub const TERM_BUILDERS: &[TermBuilder] = &[
         },
         params: &[],
         material_params: &[],
+        fluid_material_params: FLUID_MATERIAL_PARAMS,
         check: None,
         check_materials: None,
+        check_fluid_material: Some(check_fluid_viscosity),
     },
     TermBuilder {
         name: "elasticity",
@@ -149,8 +160,10 @@ pub const TERM_BUILDERS: &[TermBuilder] = &[
         },
         params: &[],
         material_params: ELASTIC_MATERIAL_PARAMS,
+        fluid_material_params: &[],
         check: None,
         check_materials: None,
+        check_fluid_material: None,
     },
     TermBuilder {
         name: "buoyancy",
@@ -164,8 +177,10 @@ pub const TERM_BUILDERS: &[TermBuilder] = &[
         },
         params: &[],
         material_params: &[],
+        fluid_material_params: &[],
         check: None,
         check_materials: None,
+        check_fluid_material: None,
     },
     TermBuilder {
         name: "drag and capillary",
@@ -179,8 +194,10 @@ pub const TERM_BUILDERS: &[TermBuilder] = &[
         },
         params: COUPLING_PARAMS,
         material_params: &[],
+        fluid_material_params: &[],
         check: None,
         check_materials: None,
+        check_fluid_material: None,
     },
     TermBuilder {
         name: "ren2021 drag, capillary and Biot stress",
@@ -194,8 +211,10 @@ pub const TERM_BUILDERS: &[TermBuilder] = &[
         },
         params: REN2021_PARAMS,
         material_params: &[],
+        fluid_material_params: &[],
         check: Some(check_moduli),
         check_materials: Some(check_biot_modulus),
+        check_fluid_material: None,
     },
 ];
 

@@ -7,14 +7,15 @@ use rand::{Rng, SeedableRng};
 use sph_core::block::{Block, MemBuffer, MemStack};
 use sph_core::context::StepContext;
 use sph_core::kernel::CubicKernel;
-use sph_core::material::{Material, MaterialKind, Materials, ViscosityOperator};
+use sph_core::material::Materials;
 use sph_core::neighborhoods::Neighborhoods;
 use sph_core::neighbors::{BruteForce, NeighborSearch};
 use sph_core::particles::{BoundarySet, ParticleSet, ParticleSystem};
 use sph_core::world::Settings;
 use sph_core::{Matrix3, Vector3};
 use sph_fluid::{
-    densities, viscosity_blocks, viscous_forces, DensityParams, Morris1997, ViscousForm, Weiler2018,
+    densities, viscosity_blocks, viscous_forces, DensityParams, FluidViscosity, Morris1997,
+    ViscosityOperator, ViscousForm, Weiler2018,
 };
 use sph_solve::assemble::{assemble, asymmetry, direct_solve, multiply};
 use sph_solve::cg::{norm, solve_change, solve_change_with, solve_scratch, CgEngine, CgSettings};
@@ -35,11 +36,12 @@ fn blob(
     operator: ViscosityOperator,
 ) -> (ParticleSystem, Materials) {
     let mut rng = StdRng::seed_from_u64(seed);
-    let mut fluid_material = Material::fluid("water", 1000.0, 0.05);
-    if let MaterialKind::Fluid(f) = &mut fluid_material.kind {
-        f.boundary_viscosity = boundary_viscosity;
-        f.viscosity_operator = operator;
+    let fluid_material = FluidViscosity {
+        viscosity: 0.05,
+        boundary_viscosity,
+        operator,
     }
+    .material("water", 1000.0);
     let materials = Materials::new(vec![fluid_material]);
     let mut fluid = ParticleSet::default();
     let mass = 1000.0 * (2.0 * R).powi(3);
@@ -203,7 +205,7 @@ fn streamed_forces_equal_stored<F: ViscousForm>(operator: ViscosityOperator) {
         let nu: Vec<f64> = f
             .materials
             .iter()
-            .map(|m| m.fluid_params().map_or(0.0, |p| p.viscosity))
+            .map(|m| FluidViscosity::of(m).map_or(0.0, |p| p.viscosity))
             .collect();
         let nu_b = vec![boundary_viscosity; nu.len()];
         let streamed = viscous_forces::<F>(&ctx, rows.clone(), &nu, &nu_b, v);
@@ -491,7 +493,7 @@ fn lattice_shear_is_seen_fully_by_morris_and_at_0_69_by_weiler() {
         let mut force = vec![Vector3::zeros(); v.len()];
         blocks[0].add_product(v, &mut force);
         let middle = (n / 2) * n * n + (n / 2) * n + n / 2;
-        let nu = f.materials.get(0).fluid_params().unwrap().viscosity;
+        let nu = FluidViscosity::of(f.materials.get(0)).unwrap().viscosity;
         // f_i = m_i ν ∇²v_i.
         let seen = force[middle] / (mass * nu);
         assert!(

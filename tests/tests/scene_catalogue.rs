@@ -16,6 +16,7 @@ use sph_core::material::MaterialKind;
 use sph_core::scene::{load_scene_file, LoadedScene, SceneOverrides};
 use sph_core::world::{SolveMode, TimeStepControl};
 use sph_elastic::ElasticParams;
+use sph_fluid::FluidViscosity;
 use sph_porous::{ADHESION, ADHESION_FALLOFF, DRAG};
 use std::collections::{HashMap, HashSet};
 use std::path::{Path, PathBuf};
@@ -584,7 +585,10 @@ fn every_variant_carries_table_1_parameters() {
                     assert!(close(m.density0, 1000.0), "{}", what("fluid density0"));
                     // μ^f 20 Pa s (sponge 50) at 1000 kg/m³.
                     assert!(
-                        close(f.viscosity, t.fluid_viscosity),
+                        close(
+                            FluidViscosity::from_params(&f.params, m.density0).viscosity,
+                            t.fluid_viscosity
+                        ),
                         "{}",
                         what("fluid viscosity")
                     );

@@ -1,9 +1,10 @@
 //! The scene keys the physics terms declare (`sph_core::params` specs in
-//! `sph-porous` and `sph-elastic`, handed to the loader by
+//! `sph-porous`, `sph-elastic` and `sph-fluid`, handed to the loader by
 //! [`sph_solve::terms::scene_keys`]): the reference scenes' coupling
-//! coefficients and elastic moduli, bad values refused naming file, key and
-//! value, the ren2021 model's keys and checks, the materials' elastic keys,
-//! and the warning for keys that a scene's mode ignores.
+//! coefficients, elastic moduli and fluid viscosities, bad values refused
+//! naming file, key and value, the ren2021 model's keys and checks, the
+//! materials' elastic and viscosity keys, and the warning for keys that a
+//! scene's mode ignores.
 
 use serde_json::{json, Value};
 use sph_core::scene::{
@@ -11,6 +12,7 @@ use sph_core::scene::{
 };
 use sph_core::world::SolveMode;
 use sph_elastic::ElasticParams;
+use sph_fluid::{FluidViscosity, ViscosityOperator};
 use sph_porous::ren2021::Ren2021Params;
 use sph_porous::{ADHESION, ADHESION_FALLOFF, DRAG};
 use sph_solve::terms::scene_keys;
@@ -21,6 +23,7 @@ use std::path::Path;
 mod bad_scenes;
 
 const REFERENCE: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/data/reference-scenes/");
+const BUILTIN: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../scenes/");
 
 fn reference(name: &str) -> LoadedScene {
     let path = format!("{REFERENCE}{name}");
@@ -73,6 +76,100 @@ fn reference_scenes_coupling_coefficients() {
     assert_eq!(e.poissons_ratio, 0.33);
     let s = reference("Porous_Seep.json");
     assert_eq!(s.world.settings.params.number(&DRAG), 5.0);
+}
+
+/// The viscosity of material `id` of `s`.
+fn viscosity_of(s: &LoadedScene, id: u16) -> FluidViscosity {
+    FluidViscosity::of(s.world.materials.get(id)).expect("a fluid")
+}
+
+/// The fluids' viscosity keys in the reference and built-in scenes, which
+/// load without warnings.
+#[test]
+fn scenes_fluid_viscosities() {
+    let climb = reference("Porous_Climb.json");
+    let fluid = climb.world.fluid.material[0];
+    assert_eq!(viscosity_of(&climb, fluid).viscosity, 0.02);
+    for name in ["dam_break.json", "tank.json"] {
+        let path = format!("{BUILTIN}{name}");
+        let s = load_scene_file(Path::new(&path), &SceneOverrides::default(), &scene_keys())
+            .unwrap_or_else(|e| panic!("{e}"));
+        assert!(s.warnings.is_empty(), "{name}: {:?}", s.warnings);
+        if name == "dam_break.json" {
+            assert_eq!(viscosity_of(&s, 0).viscosity, 0.01);
+        }
+    }
+}
+
+/// A fluid's viscosity keys: dynamic viscosity divided by ρ⁰, the boundary
+/// viscosity and the operator read; in a solid they are ignored and said
+/// to be.
+#[test]
+fn fluid_material_parameters() {
+    let mut v = small();
+    v["Materials"][0]["PIISPH"] = json!({ "dynamicViscosity": 20.0, "boundaryViscosity": 0.5,
+        "viscosityOperator": "morris1997" });
+    v["Materials"][1]["PIISPH"]["boundaryViscosity"] = json!(0.1);
+    let s = load_value(&v).expect("valid");
+    let f = viscosity_of(&s, 0);
+    assert!((f.viscosity - 0.02).abs() < 1e-15);
+    assert_eq!(f.boundary_viscosity, 0.5);
+    assert_eq!(f.operator, ViscosityOperator::Morris1997);
+    assert!(
+        s.warnings.iter().any(|w| {
+            w == "Materials[1].PIISPH: boundaryViscosity apply to fluid materials only and are ignored"
+        }),
+        "{:?}",
+        s.warnings
+    );
+    let mut v = small();
+    v["Materials"][0]["PIISPH"] = json!({});
+    let d = viscosity_of(&load_value(&v).expect("valid"), 0);
+    assert_eq!(d, FluidViscosity::default());
+    assert_eq!(d.operator, ViscosityOperator::Weiler2018);
+}
+
+#[test]
+fn invalid_fluid_material_parameters() {
+    let mut v = small();
+    v["Materials"][0]["PIISPH"]["viscosity"] = json!(-0.01);
+    expect_err(
+        &v,
+        SceneErrorKind::Invalid,
+        "Materials[0].PIISPH.viscosity",
+        "-0.01",
+    );
+    let mut v = small();
+    v["Materials"][0]["PIISPH"]["dynamicViscosity"] = json!(20);
+    let e = expect_err(
+        &v,
+        SceneErrorKind::Invalid,
+        "Materials[0].PIISPH.dynamicViscosity",
+        "20",
+    );
+    assert!(e.to_string().contains("not both"), "{e}");
+    let mut v = small();
+    v["Materials"][0]["PIISPH"] = json!({ "dynamicViscosity": 2e9 });
+    let e = expect_err(
+        &v,
+        SceneErrorKind::Invalid,
+        "Materials[0].PIISPH.dynamicViscosity",
+        "2000000000",
+    );
+    assert!(e.to_string().contains("ν = μ/ρ⁰"), "{e}");
+    let mut v = small();
+    v["Materials"][0]["PIISPH"]["viscosityOperator"] = json!("xsph");
+    let e = expect_err(
+        &v,
+        SceneErrorKind::Invalid,
+        "Materials[0].PIISPH.viscosityOperator",
+        "\"xsph\"",
+    );
+    assert!(
+        e.to_string()
+            .contains("must be \"weiler2018\" or \"morris1997\""),
+        "{e}"
+    );
 }
 
 #[test]
@@ -288,7 +385,7 @@ fn readme_lists_every_term_key_with_its_unit() {
     let configuration = keys.iter().flat_map(|t| t.params).map(|s| (s, s.path()));
     let materials = keys
         .iter()
-        .flat_map(|t| t.material_params)
+        .flat_map(|t| t.material_params.iter().chain(t.fluid_material_params))
         .map(|s| (s, s.material_path()));
     for (spec, path) in configuration.chain(materials) {
         let (plain, dotted) = (format!("`{}`", spec.key), format!(".{}`", spec.key));
@@ -308,7 +405,7 @@ fn each_term_key_is_declared_once_with_a_default_in_its_range() {
     let configuration = keys.iter().flat_map(|t| t.params).map(|s| (s, s.path()));
     let materials = keys
         .iter()
-        .flat_map(|t| t.material_params)
+        .flat_map(|t| t.material_params.iter().chain(t.fluid_material_params))
         .map(|s| (s, s.material_path()));
     let specs: Vec<_> = configuration.chain(materials).collect();
     for (i, (a, path)) in specs.iter().enumerate() {
@@ -316,8 +413,16 @@ fn each_term_key_is_declared_once_with_a_default_in_its_range() {
             specs[i + 1..].iter().all(|(_, other)| other != path),
             "{path} declared twice"
         );
-        if let sph_core::params::ParamValue::Number(v) = a.default {
-            assert_eq!(a.range.problem(v), None, "{path}");
+        match (a.default, a.range) {
+            (sph_core::params::ParamValue::Number(v), _) => {
+                assert_eq!(a.range.problem(v), None, "{path}")
+            }
+            (
+                sph_core::params::ParamValue::Choice(name),
+                sph_core::params::ParamRange::OneOf(names),
+            ) => assert!(names.contains(&name), "{path}"),
+            (sph_core::params::ParamValue::Choice(_), _) => panic!("{path}: no names"),
+            _ => {}
         }
     }
 }

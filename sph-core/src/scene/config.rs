@@ -66,8 +66,6 @@ pub mod limits {
     /// Rest densities in kg/m³.
     pub const MIN_DENSITY: f64 = 1e-3;
     pub const MAX_DENSITY: f64 = 1e6;
-    /// Largest kinematic viscosity in m²/s (a dynamic one is divided by ρ⁰).
-    pub const MAX_VISCOSITY: f64 = 1e6;
 }
 
 /// The error message for a radius outside the range, or None.

@@ -1,17 +1,19 @@
-//! The `Materials` array: fluids (kinematic or dynamic viscosity, docs/model.md
-//! §3) and porous elastic solids (porosity, compressible pores, fixed boxes,
-//! explicit `Standard viscosity`; §2, §3, §6, and the material keys the
-//! physics terms declare, e.g. the elasticity's moduli: [`TermKeys`]).
+//! The `Materials` array: fluids and porous elastic solids (porosity,
+//! compressible pores, fixed boxes, explicit `Standard viscosity`;
+//! docs/model.md §2, §3, §6), each with the material keys the physics
+//! terms declare for its kind (e.g. a fluid's viscosity, a solid's elastic
+//! moduli: [`TermKeys`]).
 
 use super::config::limits;
 use super::error::{quoted, SceneError, SceneErrorKind};
 use super::json::{Notes, Obj};
-use super::term_keys::{known_keys, read_term_keys, read_term_sections, Level, ModeKeys};
+use super::term_keys::{
+    known_keys, read_term_keys, read_term_sections, section_obj, Level, ModeKeys,
+};
 use crate::material::{
     Aabb, ExplicitViscosity, FluidParams, Material, MaterialKind, Materials, SolidParams,
-    ViscosityOperator,
 };
-use crate::params::TermKeys;
+use crate::params::{ParamAt, ParamError, TermKeys};
 
 type Result<T> = std::result::Result<T, SceneError>;
 
@@ -22,13 +24,8 @@ const MATERIAL_KEYS: &[&str] = &[
     "Standard viscosity",
     "PIISPH",
 ];
-const FLUID_KEYS: &[&str] = &[
-    "isFluid",
-    "viscosity",
-    "dynamicViscosity",
-    "boundaryViscosity",
-    "viscosityOperator",
-];
+/// A fluid's own keys in `PIISPH`; the terms' fluid material keys add to them.
+const FLUID_KEYS: &[&str] = &["isFluid"];
 /// A solid's own keys in `PIISPH`; the terms' material keys add to them.
 const SOLID_KEYS: &[&str] = &[
     "isFluid",
@@ -42,8 +39,8 @@ const STANDARD_VISCOSITY_KEYS: &[&str] = &["viscosity", "viscosityBoundary"];
 /// SPlisHSPlasH's default rest density.
 const DEFAULT_DENSITY: f64 = 1000.0;
 
-/// Parse every material of `root` (none if `Materials` is absent), a solid
-/// with the material keys of `keys`; also the paths of the material keys
+/// Parse every material of `root` (none if `Materials` is absent), each
+/// with the material keys of `keys` for its kind; also the paths of the material keys
 /// the scene gives, with the modes that read them.
 pub(crate) fn parse_materials(
     root: &Obj,
@@ -82,10 +79,15 @@ fn parse_material(
     mode_keys: &mut ModeKeys,
     notes: &mut Notes,
 ) -> Result<Material> {
-    notes
-        .unused
-        .note(m, &known_keys(MATERIAL_KEYS, "", Level::Material, keys));
+    let mut material_keys = known_keys(MATERIAL_KEYS, "", Level::Material, keys);
+    for key in known_keys(&[], "", Level::FluidMaterial, keys) {
+        if !material_keys.contains(&key) {
+            material_keys.push(key);
+        }
+    }
+    notes.unused.note(m, &material_keys);
     let solid_keys = known_keys(SOLID_KEYS, "PIISPH", Level::Material, keys);
+    let fluid_keys = known_keys(FLUID_KEYS, "PIISPH", Level::FluidMaterial, keys);
     let name = m.req_string("id")?.to_string();
     if name.trim().is_empty() {
         return Err(SceneError::invalid(
@@ -127,13 +129,34 @@ fn parse_material(
                 m.path()
             ));
         }
-        MaterialKind::Fluid(match &piisph {
-            Some(p) => fluid_params(p, density0, &solid_keys, notes)?,
-            None => FluidParams::default(),
-        })
+        let mut fluid = FluidParams::default();
+        if let Some(p) = &piisph {
+            note_other_kind(p, &fluid_keys, &solid_keys, "solid materials", notes);
+            read_term_keys(
+                p,
+                "PIISPH",
+                Level::FluidMaterial,
+                keys,
+                &mut fluid.params,
+                mode_keys,
+            )?;
+        }
+        read_term_sections(
+            m,
+            "PIISPH",
+            Level::FluidMaterial,
+            keys,
+            &mut fluid.params,
+            mode_keys,
+            notes,
+        )?;
+        for check in keys.iter().filter_map(|t| t.check_fluid_material) {
+            check(&fluid.params, density0).map_err(|e| material_param_error(m, e))?;
+        }
+        MaterialKind::Fluid(fluid)
     } else {
         let mut solid = match &piisph {
-            Some(p) => solid_params(p, &solid_keys, keys, mode_keys, notes)?,
+            Some(p) => solid_params(p, &solid_keys, &fluid_keys, keys, mode_keys, notes)?,
             None => SolidParams::default(),
         };
         read_term_sections(
@@ -173,87 +196,37 @@ fn note_other_kind(p: &Obj, own: &[&str], other: &[&str], what: &str, notes: &mu
     notes.unused.note(p, &all);
 }
 
-/// Fluid: kinematic `viscosity` or dynamic `dynamicViscosity` (ν = μ/ρ⁰,
-/// docs/model.md §3, §6), optional `boundaryViscosity` (kinematic) and the
-/// `viscosityOperator` both are applied with; `solid_keys` are those a
-/// solid's `PIISPH` may hold.
-fn fluid_params(
-    p: &Obj,
-    density0: f64,
-    solid_keys: &[&str],
-    notes: &mut Notes,
-) -> Result<FluidParams> {
-    note_other_kind(p, FLUID_KEYS, solid_keys, "solid materials", notes);
-    let kinematic = p.num("viscosity")?;
-    let dynamic = p.num("dynamicViscosity")?;
-    let viscosity = match (kinematic, dynamic) {
-        (Some(_), Some(mu)) => {
-            return Err(SceneError::invalid(
-                &p.key_path("dynamicViscosity"),
-                mu,
-                "give either viscosity (kinematic) or dynamicViscosity, not both",
-            ))
-        }
-        (Some(nu), None) => {
-            p.ensure(nu >= 0.0, "viscosity", nu, "must not be negative")?;
-            nu
-        }
-        (None, Some(mu)) => {
-            p.ensure(mu >= 0.0, "dynamicViscosity", mu, "must not be negative")?;
-            mu / density0
-        }
-        (None, None) => 0.0,
-    };
-    let key = if dynamic.is_some() {
-        "dynamicViscosity"
-    } else {
-        "viscosity"
-    };
-    let too_viscous = format!(
-        "must be at most {} m²/s as kinematic viscosity (ν = μ/ρ⁰)",
-        limits::MAX_VISCOSITY
-    );
-    let raw = dynamic.or(kinematic).unwrap_or(0.0);
-    p.ensure(viscosity <= limits::MAX_VISCOSITY, key, raw, &too_viscous)?;
-    let boundary_viscosity = p.num_or("boundaryViscosity", 0.0)?;
-    p.ensure(
-        boundary_viscosity <= limits::MAX_VISCOSITY,
-        "boundaryViscosity",
-        boundary_viscosity,
-        &too_viscous,
-    )?;
-    p.ensure(
-        boundary_viscosity >= 0.0,
-        "boundaryViscosity",
-        boundary_viscosity,
-        "must not be negative",
-    )?;
-    let viscosity_operator = p.choice(
-        "viscosityOperator",
-        &[
-            ("weiler2018", ViscosityOperator::Weiler2018),
-            ("morris1997", ViscosityOperator::Morris1997),
-        ],
-        ViscosityOperator::default(),
-    )?;
-    Ok(FluidParams {
-        viscosity,
-        boundary_viscosity,
-        viscosity_operator,
-    })
+/// The scene error for a fluid material check's error `e`; `m` is the
+/// material's object.
+fn material_param_error(m: &Obj, e: ParamError) -> SceneError {
+    match e.at {
+        ParamAt::Path(path) => SceneError::invalid(&path, e.value, &e.message),
+        ParamAt::Key(section, key) => match section_obj(m, section) {
+            Ok(Some(o)) => o
+                .ensure(false, key, e.value, &e.message)
+                .expect_err("ensure(false) is an error"),
+            _ => SceneError::invalid(
+                &format!("{}.{section}.{key}", m.path()),
+                e.value,
+                &e.message,
+            ),
+        },
+    }
 }
 
 /// Porous elastic solid (docs/model.md §2, §6): porosity, compressible
 /// pores, fixed boxes and the material keys of `keys` that sit in `PIISPH`
-/// (`solid_keys` are all the keys it may hold).
+/// (`solid_keys` are all the keys it may hold, `fluid_keys` those of a
+/// fluid's `PIISPH`).
 fn solid_params(
     p: &Obj,
     solid_keys: &[&str],
+    fluid_keys: &[&str],
     keys: &[TermKeys],
     mode_keys: &mut ModeKeys,
     notes: &mut Notes,
 ) -> Result<SolidParams> {
-    note_other_kind(p, solid_keys, FLUID_KEYS, "fluid materials", notes);
+    note_other_kind(p, solid_keys, fluid_keys, "fluid materials", notes);
     let d = SolidParams::default();
     let porosity = p.num_or("porosity", d.porosity)?;
     p.ensure(

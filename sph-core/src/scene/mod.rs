@@ -7,9 +7,10 @@
 //! optional one-line `Description`. The keys of the physics terms are the
 //! caller's: the loader reads the [`TermKeys`] it is handed into
 //! [`Settings::params`](crate::world::Settings::params) (keys below
-//! `Configuration`) and each porous solid's
-//! [`SolidParams::params`](crate::material::SolidParams::params) (keys of a
-//! material), and runs their checks.
+//! `Configuration`), each porous solid's
+//! [`SolidParams::params`](crate::material::SolidParams::params) and each
+//! fluid's [`FluidParams::params`](crate::material::FluidParams::params)
+//! (keys of a material), and runs their checks.
 //!
 //! Parsing walks `serde_json::Value`s so that every error names the file,
 //! the JSON path of the key and its value, on one line ([`SceneError`]).

@@ -1,12 +1,14 @@
 //! Reading the keys the physics terms declare ([`TermKeys`]) out of the
 //! objects their sections name: below `Configuration` ([`Level::Configuration`])
-//! or below a porous solid material's object ([`Level::Material`]). Each
-//! key is a number in its spec's range or a flag, its spec's default where
-//! absent; the objects know the declared keys for the unused-key warning.
+//! or below a porous solid's or a fluid's material object
+//! ([`Level::Material`], [`Level::FluidMaterial`]). Each key is a number
+//! in its spec's range, a flag or one of its spec's names, its spec's
+//! default where absent; the objects know the declared keys for the
+//! unused-key warning.
 
 use super::error::SceneError;
 use super::json::{Notes, Obj};
-use crate::params::{ParamSpec, ParamValue, TermKeys, TermParams};
+use crate::params::{ParamRange, ParamSpec, ParamValue, TermKeys, TermParams};
 use crate::world::SolveMode;
 
 type Result<T> = std::result::Result<T, SceneError>;
@@ -19,8 +21,12 @@ pub(crate) type ModeKeys = Vec<(String, &'static [SolveMode])>;
 pub(crate) enum Level {
     /// [`TermKeys::params`], sections below `Configuration`.
     Configuration,
-    /// [`TermKeys::material_params`], sections below a material's object.
+    /// [`TermKeys::material_params`], sections below a porous solid
+    /// material's object.
     Material,
+    /// [`TermKeys::fluid_material_params`], sections below a fluid
+    /// material's object.
+    FluidMaterial,
 }
 
 impl Level {
@@ -28,6 +34,7 @@ impl Level {
         match self {
             Level::Configuration => term.params,
             Level::Material => term.material_params,
+            Level::FluidMaterial => term.fluid_material_params,
         }
     }
 
@@ -85,7 +92,8 @@ pub(crate) fn known_keys<'k>(
 }
 
 /// Read the term keys that sit in `obj` (at `section`): each a number in
-/// its spec's range or a flag, its spec's default where absent.
+/// its spec's range, a flag or one of its spec's names, its spec's default
+/// where absent (an optional number stays unset).
 pub(crate) fn read_term_keys(
     obj: &Obj,
     section: &str,
@@ -104,7 +112,25 @@ pub(crate) fn read_term_keys(
                     }
                     ParamValue::Number(v)
                 }
+                ParamValue::OptionalNumber(_) => match obj.num(spec.key)? {
+                    Some(v) => {
+                        if let Some(problem) = spec.range.problem(v) {
+                            obj.ensure(false, spec.key, v, problem)?;
+                        }
+                        ParamValue::OptionalNumber(Some(v))
+                    }
+                    None => ParamValue::OptionalNumber(None),
+                },
                 ParamValue::Flag(default) => ParamValue::Flag(obj.boolean_or(spec.key, default)?),
+                ParamValue::Choice(default) => {
+                    let names = match spec.range {
+                        ParamRange::OneOf(names) => names,
+                        _ => &[],
+                    };
+                    let choices: Vec<(&str, &'static str)> =
+                        names.iter().map(|&n| (n, n)).collect();
+                    ParamValue::Choice(obj.choice(spec.key, &choices, default)?)
+                }
             };
             params.set(spec, value);
             if obj.has(spec.key) {

@@ -58,7 +58,7 @@ fn porous_climb_counts_and_settings() {
     assert_eq!(params.porosity, 0.6);
     assert!(params.explicit_viscosity.is_none());
     let fluid = w.materials.get(w.fluid.material[0]);
-    assert_eq!(fluid.fluid_params().expect("fluid").viscosity, 0.02);
+    assert!(fluid.is_fluid());
     // m = ρ⁰ (2r)³.
     assert!((w.fluid.mass[0] - 1000.0 * 8e-6).abs() < 1e-15);
     // Boundary: the 3 × 4 × 1 m container, volumes positive.
@@ -145,28 +145,19 @@ fn builtin_dam_break_and_tank() {
     let dam = builtin("dam_break.json");
     assert_eq!(dam.world.fluid.len(), 16_128);
     assert!(dam.world.solid.is_empty());
-    assert!(dam.warnings.is_empty(), "{:?}", dam.warnings);
     assert!(dam
         .description
         .as_deref()
         .is_some_and(|d| !d.contains('\n')));
     assert_eq!(dam.world.settings.stop_at, Some(2.0));
     assert_eq!(dam.world.settings.time_step, TimeStepControl::Fixed(0.001));
-    let water = dam
-        .world
-        .materials
-        .get(0)
-        .fluid_params()
-        .expect("fluid")
-        .viscosity;
-    assert_eq!(water, 0.01);
+    assert!(dam.world.materials.get(0).is_fluid());
     // The column stands in the corner at x = -0.8, y = 0, 3r from each wall.
     let min = crate::material::Aabb::of_points(&dam.world.fluid.position).expect("particles");
     assert!((min.min - Vector3::new(-0.77, 0.03, -0.27)).norm() < 1e-9);
 
     let tank = builtin("tank.json");
     assert_eq!(tank.world.fluid.len(), 8 * 7 * 8);
-    assert!(tank.warnings.is_empty(), "{:?}", tank.warnings);
     assert_eq!(tank.world.settings.stop_at, Some(1.5));
     // Symmetric: the pool covers the floor with the same gap (3r) to every
     // wall, so no particle starts compressed by the boundary.
@@ -185,7 +176,7 @@ fn small() -> Value {
             "cflMethod": 0
         },
         "Materials": [
-            { "id": "water", "density0": 1000, "PIISPH": { "viscosity": 0.01 } },
+            { "id": "water", "density0": 1000, "PIISPH": {} },
             { "id": "sponge", "density0": 400, "PIISPH": {
                 "isFluid": false, "porosity": 0.6 } }
         ],
@@ -432,22 +423,6 @@ fn invalid_material_parameters() {
         "-1000",
     );
     let mut v = small();
-    v["Materials"][0]["PIISPH"]["viscosity"] = json!(-0.01);
-    expect_err(
-        &v,
-        SceneErrorKind::Invalid,
-        "Materials[0].PIISPH.viscosity",
-        "-0.01",
-    );
-    let mut v = small();
-    v["Materials"][0]["PIISPH"]["dynamicViscosity"] = json!(20);
-    expect_err(
-        &v,
-        SceneErrorKind::Invalid,
-        "Materials[0].PIISPH.dynamicViscosity",
-        "20",
-    );
-    let mut v = small();
     v["Materials"][1]["PIISPH"]["fixedBoxMin"] = json!([0, 0, 0]);
     expect_err(
         &v,
@@ -476,10 +451,8 @@ fn invalid_solver_parameters() {
 }
 
 #[test]
-fn dynamic_viscosity_and_project_keys() {
+fn solver_and_solid_project_keys() {
     let mut v = small();
-    v["Materials"][0]["PIISPH"] = json!({ "dynamicViscosity": 20.0, "boundaryViscosity": 0.5,
-        "viscosityOperator": "morris1997" });
     v["Configuration"]["PIISPH"]["mode"] = json!("split");
     v["Configuration"]["PIISPH"]["cgTolerance"] = json!(1e-6);
     v["Configuration"]["PIISPH"]["cgMaxIterations"] = json!(50);
@@ -489,19 +462,6 @@ fn dynamic_viscosity_and_project_keys() {
     v["Materials"][1]["PIISPH"]["isCompressible"] = json!(true);
     v["Materials"][1]["viscosityMethod"] = json!(1);
     let s = load_value(&v).expect("valid");
-    let f = s
-        .world
-        .materials
-        .get(0)
-        .fluid_params()
-        .cloned()
-        .expect("fluid");
-    assert!((f.viscosity - 0.02).abs() < 1e-15);
-    assert_eq!(f.boundary_viscosity, 0.5);
-    assert_eq!(
-        f.viscosity_operator,
-        crate::material::ViscosityOperator::Morris1997
-    );
     assert_eq!(s.world.settings.mode, SolveMode::Split);
     assert_eq!(s.world.settings.cg_tolerance, 1e-6);
     assert_eq!(s.world.settings.cg_max_iterations, 50);
@@ -1225,9 +1185,11 @@ fn term_keys_are_read_where_their_specs_put_them() {
         term: "test",
         params: &[COEFFICIENT, RATIO, ON],
         material_params: &[],
+        fluid_material_params: &[],
         modes: &[SolveMode::Split],
         check: Some(below_coefficient),
         check_materials: Some(not_with_two_materials),
+        check_fluid_material: None,
     }];
     let load = |v: &Value, mode: Option<SolveMode>| {
         let overrides = SceneOverrides {
@@ -1348,9 +1310,11 @@ fn material_term_keys_are_read_in_each_solid() {
         term: "test",
         params: &[],
         material_params: &[STIFFNESS, LAYER],
+        fluid_material_params: &[],
         modes: &[SolveMode::Split],
         check: None,
         check_materials: None,
+        check_fluid_material: None,
     }];
     let load = |v: &Value, mode: Option<SolveMode>| {
         let overrides = SceneOverrides {

@@ -15,7 +15,7 @@ use super::super::{CaseContext, CaseOutcome, Check, Plot, Series, Tolerance};
 use super::shear_wave;
 use crate::error::CliError;
 use serde_json::json;
-use sph_core::material::ViscosityOperator;
+use sph_solve::ViscosityOperator;
 
 const NU: f64 = 0.05;
 const G: f64 = 9.81;

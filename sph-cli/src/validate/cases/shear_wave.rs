@@ -17,8 +17,8 @@ use crate::error::CliError;
 use nalgebra::Vector3;
 use serde_json::json;
 use sph_core::kernel::CubicKernel;
-use sph_core::material::ViscosityOperator;
 use sph_solve::Simulation;
+use sph_solve::ViscosityOperator;
 
 const NU: f64 = 0.01;
 /// The block's length in x (m): one wavelength.
