@@ -100,6 +100,25 @@ pub struct ParamSpec {
 }
 
 impl ParamSpec {
+    /// A key of `section` of the type and default of `default`.
+    pub const fn new(
+        section: &'static str,
+        key: &'static str,
+        default: ParamValue,
+        unit: &'static str,
+        range: ParamRange,
+        doc: &'static str,
+    ) -> Self {
+        Self {
+            section,
+            key,
+            default,
+            unit,
+            range,
+            doc,
+        }
+    }
+
     /// A number key of `section`.
     pub const fn number(
         section: &'static str,
@@ -109,14 +128,7 @@ impl ParamSpec {
         range: ParamRange,
         doc: &'static str,
     ) -> Self {
-        Self {
-            section,
-            key,
-            default: ParamValue::Number(default),
-            unit,
-            range,
-            doc,
-        }
+        Self::new(section, key, ParamValue::Number(default), unit, range, doc)
     }
 
     /// A number key of `section` with no default: the scene may leave it out.
@@ -127,14 +139,14 @@ impl ParamSpec {
         range: ParamRange,
         doc: &'static str,
     ) -> Self {
-        Self {
+        Self::new(
             section,
             key,
-            default: ParamValue::OptionalNumber(None),
+            ParamValue::OptionalNumber(None),
             unit,
             range,
             doc,
-        }
+        )
     }
 
     /// A choice key of `section`: one of `names`, `default` where absent.
@@ -145,14 +157,8 @@ impl ParamSpec {
         names: &'static [&'static str],
         doc: &'static str,
     ) -> Self {
-        Self {
-            section,
-            key,
-            default: ParamValue::Choice(default),
-            unit: "",
-            range: ParamRange::OneOf(names),
-            doc,
-        }
+        let range = ParamRange::OneOf(names);
+        Self::new(section, key, ParamValue::Choice(default), "", range, doc)
     }
 
     /// The key's JSON path in a scene file, for a key below `Configuration`.

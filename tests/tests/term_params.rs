@@ -46,6 +46,15 @@ fn load_value(v: &Value) -> Result<LoadedScene, SceneError> {
     )
 }
 
+/// The warning of `scene` that contains `text` (`what` names it if none does).
+fn warning<'a>(scene: &'a LoadedScene, text: &str, what: &str) -> &'a str {
+    scene
+        .warnings
+        .iter()
+        .find(|w| w.contains(text))
+        .unwrap_or_else(|| panic!("{what}: none among {:?}", scene.warnings))
+}
+
 /// Load `v`, expect an error of `kind` at `path` whose one-line message
 /// names the file, the path and shows `value`.
 fn expect_err(v: &Value, kind: SceneErrorKind, path: &str, value: &str) -> SceneError {
@@ -209,11 +218,8 @@ fn elastic_material_parameters() {
             softening_volume: 0.0,
         }
     );
-    let line = s
-        .warnings
-        .iter()
-        .find(|w| w.starts_with("ignored keys"))
-        .expect("an unused-keys warning");
+    let line = warning(&s, "ignored keys", "an unused-keys warning");
+    assert!(line.starts_with("ignored keys"), "{line}");
     assert!(line.contains("youngsModulu"), "{line}");
     for declared in [
         "bloating",
@@ -270,11 +276,8 @@ fn misspelt_term_keys_are_warned_about() {
     v["Configuration"]["PIISPH"]["dragg"] = json!(1.0);
     v["Configuration"]["PIISPH"]["ren2021"] = json!({ "permeabilty": 1e-10 });
     let s = load_value(&v).expect("valid");
-    let line = s
-        .warnings
-        .iter()
-        .find(|w| w.starts_with("ignored keys"))
-        .expect("an unused-keys warning");
+    let line = warning(&s, "ignored keys", "an unused-keys warning");
+    assert!(line.starts_with("ignored keys"), "{line}");
     assert!(
         line.contains("dragg") && line.contains("permeabilty"),
         "{line}"
@@ -335,11 +338,7 @@ fn keys_of_the_other_porous_model_are_named_once() {
     let mut v = small();
     v["Configuration"]["PIISPH"]["ren2021"] = json!({ "permeability": 1e-10 });
     let coupled = load_value(&v).expect("valid");
-    let line = coupled
-        .warnings
-        .iter()
-        .find(|w| w.contains("ignores"))
-        .expect("a warning for ren2021 keys");
+    let line = warning(&coupled, "ignores", "a warning for ren2021 keys");
     assert!(
         line.contains("Configuration.PIISPH.ren2021.permeability") && line.contains("coupled"),
         "{line}"
@@ -354,11 +353,7 @@ fn keys_of_the_other_porous_model_are_named_once() {
         &scene_keys(),
     )
     .expect("valid");
-    let line = ren
-        .warnings
-        .iter()
-        .find(|w| w.contains("ignores"))
-        .expect("a warning for the coupling keys");
+    let line = warning(&ren, "ignores", "a warning for the coupling keys");
     assert_eq!(
         line,
         "mode ren2021 ignores Configuration.PIISPH.drag, Configuration.PIISPH.adhesion, \

@@ -191,6 +191,19 @@ fn small() -> Value {
     })
 }
 
+/// Load `v` with the term keys `keys`, in `mode` if given.
+fn load_in_mode(
+    v: &Value,
+    mode: Option<SolveMode>,
+    keys: &[crate::params::TermKeys],
+) -> Result<LoadedScene, SceneError> {
+    let overrides = SceneOverrides {
+        mode,
+        ..Default::default()
+    };
+    load_scene_str(&v.to_string(), "test.json", &overrides, keys)
+}
+
 fn load_value(v: &Value) -> Result<LoadedScene, SceneError> {
     load_scene_str(&v.to_string(), "test.json", &SceneOverrides::default(), &[])
 }
@@ -1191,13 +1204,7 @@ fn term_keys_are_read_where_their_specs_put_them() {
         check_materials: Some(not_with_two_materials),
         check_fluid_material: None,
     }];
-    let load = |v: &Value, mode: Option<SolveMode>| {
-        let overrides = SceneOverrides {
-            mode,
-            ..Default::default()
-        };
-        load_scene_str(&v.to_string(), "test.json", &overrides, &keys)
-    };
+    let load = |v: &Value, mode: Option<SolveMode>| load_in_mode(v, mode, &keys);
     let split = Some(SolveMode::Split);
 
     let s = load(&small(), split).expect("valid");
@@ -1316,13 +1323,7 @@ fn material_term_keys_are_read_in_each_solid() {
         check_materials: None,
         check_fluid_material: None,
     }];
-    let load = |v: &Value, mode: Option<SolveMode>| {
-        let overrides = SceneOverrides {
-            mode,
-            ..Default::default()
-        };
-        load_scene_str(&v.to_string(), "test.json", &overrides, &keys)
-    };
+    let load = |v: &Value, mode: Option<SolveMode>| load_in_mode(v, mode, &keys);
     let split = Some(SolveMode::Split);
     let solid = |s: &LoadedScene| s.world.materials.get(1).solid_params().cloned().unwrap();
 
