@@ -9,6 +9,7 @@
 //! A force without an operator part is a [`KnownForce`]; [`Terms`] holds a
 //! system's blocks and known forces together.
 
+use crate::arena::{Lent, StepArena};
 use crate::neighbors::{NeighborList, SelectedPairs};
 pub use dyn_stack::{MemBuffer, MemStack, StackReq};
 use nalgebra::{Matrix3, Vector3};
@@ -112,26 +113,37 @@ enum TermIndex {
 /// sums, and the known forces, which only the right-hand side sees. Both
 /// right-hand sides are summed in the order the terms were pushed, so that
 /// a force placed between two blocks is added between them.
-#[derive(Default)]
-pub struct Terms {
-    blocks: Vec<Box<dyn Block>>,
-    forces: Vec<Box<dyn KnownForce>>,
+///
+/// A block may hold arrays lent by a [`crate::arena::StepArena`] for `'a`.
+pub struct Terms<'a> {
+    blocks: Vec<Box<dyn Block + 'a>>,
+    forces: Vec<Box<dyn KnownForce + 'a>>,
     order: Vec<TermIndex>,
 }
 
-impl Terms {
-    pub fn push_block(&mut self, block: Box<dyn Block>) {
+impl Default for Terms<'_> {
+    fn default() -> Self {
+        Self {
+            blocks: Vec::new(),
+            forces: Vec::new(),
+            order: Vec::new(),
+        }
+    }
+}
+
+impl<'a> Terms<'a> {
+    pub fn push_block(&mut self, block: Box<dyn Block + 'a>) {
         self.order.push(TermIndex::Block(self.blocks.len()));
         self.blocks.push(block);
     }
 
-    pub fn push_force(&mut self, force: Box<dyn KnownForce>) {
+    pub fn push_force(&mut self, force: Box<dyn KnownForce + 'a>) {
         self.order.push(TermIndex::Force(self.forces.len()));
         self.forces.push(force);
     }
 
     /// Append the terms of `other` after these.
-    pub fn append(&mut self, other: Terms) {
+    pub fn append(&mut self, other: Terms<'a>) {
         let (blocks, forces) = (self.blocks.len(), self.forces.len());
         self.order.extend(other.order.into_iter().map(|t| match t {
             TermIndex::Block(i) => TermIndex::Block(blocks + i),
@@ -142,12 +154,12 @@ impl Terms {
     }
 
     /// The blocks, in the order they were pushed.
-    pub fn blocks(&self) -> &[Box<dyn Block>] {
+    pub fn blocks(&self) -> &[Box<dyn Block + 'a>] {
         &self.blocks
     }
 
     /// The known forces, in the order they were pushed.
-    pub fn forces(&self) -> &[Box<dyn KnownForce>] {
+    pub fn forces(&self) -> &[Box<dyn KnownForce + 'a>] {
         &self.forces
     }
 
@@ -354,8 +366,10 @@ impl CoefficientScale for IsoScale {
 /// once per direction from the same per-pair values ([`PairRows::transposed`]),
 /// so the assembled operator is exactly symmetric and momentum-conserving
 /// (`x_ji = -x_ij` bit for bit, and `K` is even in `x`).
-#[derive(Clone, Debug, Default)]
-pub struct PairRows<S: CoefficientScale = PairScale> {
+///
+/// The coefficients may be lent by a [`StepArena`] for `'a`.
+#[derive(Debug, Default)]
+pub struct PairRows<'a, S: CoefficientScale = PairScale> {
     /// Slot of this set's first particle in the global unknowns.
     pub row_offset: usize,
     /// Slot of the column set's first particle.
@@ -363,7 +377,7 @@ pub struct PairRows<S: CoefficientScale = PairScale> {
     /// The column indices of each row's pairs.
     index: PairIndex,
     /// One coefficient's scalars per pair, in row order.
-    pub scales: Vec<S>,
+    pub scales: Lent<'a, S>,
     /// Number of column particles.
     cols: usize,
     /// The step's positions by slot (rows and columns alike), shared by
@@ -447,14 +461,14 @@ impl PairIndex {
     }
 }
 
-impl<S: CoefficientScale> PairRows<S> {
+impl<'a, S: CoefficientScale> PairRows<'a, S> {
     /// The rows `rows` of `list` (slots `rows` of the unknowns; columns from
     /// `col_offset`, `cols` of them), keeping the pairs `(i, j)` for which
     /// `keep(i, j)`, with coefficients `scale(i, j, x_i - x_j)` (global
     /// indices into `positions`, the positions by slot, which the rows
     /// share), written in place ([`NeighborList::select_pairs`]). Where
     /// each row keeps its first pairs, they are read from `list` itself,
-    /// which the rows then share.
+    /// which the rows then share. The coefficients are taken from `arena`.
     pub fn build(
         rows: std::ops::Range<usize>,
         cols: std::ops::Range<usize>,
@@ -462,13 +476,15 @@ impl<S: CoefficientScale> PairRows<S> {
         positions: &Arc<[Vector3<f64>]>,
         keep: impl Fn(usize, usize) -> bool + Sync,
         scale: impl Fn(usize, usize, &Vector3<f64>) -> S + Sync,
+        arena: &mut StepArena<'a>,
     ) -> Self {
         let (first_col, n_cols) = (cols.start, cols.len());
-        let (selected, scales) = list.select_pairs(
+        let (selected, scales) = list.select_pairs_in(
             rows.clone(),
             |i, j| keep(i, first_col + j),
             |i, j| scale(i, first_col + j, &(positions[i] - positions[first_col + j])),
             true,
+            arena,
         );
         let index = match selected {
             SelectedPairs::List(own) => PairIndex::Own(own),
@@ -495,14 +511,14 @@ impl<S: CoefficientScale> PairRows<S> {
         positions: Arc<[Vector3<f64>]>,
     ) -> Self {
         let index = PairIndex::Own(list);
-        Self::with_index(rows, cols, index, scales, positions)
+        Self::with_index(rows, cols, index, scales.into(), positions)
     }
 
     fn with_index(
         rows: std::ops::Range<usize>,
         cols: std::ops::Range<usize>,
         index: PairIndex,
-        scales: Vec<S>,
+        scales: Lent<'a, S>,
         positions: Arc<[Vector3<f64>]>,
     ) -> Self {
         assert_eq!(index.rows(), rows.len());
@@ -542,12 +558,12 @@ impl<S: CoefficientScale> PairRows<S> {
             PairIndex::Own(list) => list.transpose(cols),
             shared => shared.to_list().transpose(cols),
         };
-        let scales = source.iter().map(|&p| self.scales[p as usize]).collect();
+        let scales: Vec<S> = source.iter().map(|&p| self.scales[p as usize]).collect();
         Self {
             row_offset: self.col_offset,
             col_offset: self.row_offset,
             index: PairIndex::Own(list),
-            scales,
+            scales: scales.into(),
             cols: self.rows(),
             positions: Arc::clone(&self.positions),
         }
@@ -615,7 +631,7 @@ impl<S: CoefficientScale> PairRows<S> {
 
     /// Bytes held, counting neither the shared positions nor a shared list.
     pub fn memory_bytes(&self) -> usize {
-        self.index.memory_bytes() + self.scales.capacity() * std::mem::size_of::<S>()
+        self.index.memory_bytes() + std::mem::size_of_val(&*self.scales)
     }
 }
 
@@ -703,8 +719,20 @@ mod tests {
         let keep = |_: usize, j: usize| j < 30;
         let scale =
             |i: usize, j: usize, d: &Vector3<f64>| AnisoScale::new((i + 2 * j) as f64 * d.norm());
-        let shared = PairRows::build(rows.clone(), cols.clone(), &list, &x, keep, scale);
+        // The shared rows' coefficients lent from a buffer, the others owned.
+        let mut buffer = MemBuffer::new(StackReq::new::<AnisoScale>(list.pairs()));
+        let mut arena = StepArena::new(MemStack::new(&mut buffer));
+        let shared = PairRows::build(
+            rows.clone(),
+            cols.clone(),
+            &list,
+            &x,
+            keep,
+            scale,
+            &mut arena,
+        );
         assert!(shared.shares_list());
+        assert!(matches!(shared.scales, Lent::Stack(_)));
         let (own_list, own_scales) =
             list.select(rows.clone(), keep, |i, j| scale(i, j, &(x[i] - x[j])));
         let own = PairRows::from_shared(rows, cols, own_list, own_scales, Arc::clone(&x));
@@ -784,9 +812,8 @@ mod tests {
     fn rows_that_skip_a_first_pair_keep_a_list_of_their_own() {
         let (list, x, _) = chain(40, 4);
         let keep = |i: usize, j: usize| j < 30 && (i, j) != (10, 6);
-        let rows = PairRows::build(0..30, 0..30, &list, &x, keep, |_, _, _| {
-            AnisoScale::new(1.0)
-        });
+        let unit = |_: usize, _: usize, _: &Vector3<f64>| AnisoScale::new(1.0);
+        let rows = PairRows::build(0..30, 0..30, &list, &x, keep, unit, &mut StepArena::heap());
         assert!(!rows.shares_list());
         assert_eq!(rows.columns(10), &[7, 8, 9, 11, 12, 13, 14]);
     }

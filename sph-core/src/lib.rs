@@ -11,6 +11,7 @@
 //! reads the keys it is handed ([`params::TermKeys`]), below
 //! `Configuration` and in each porous solid or fluid material.
 
+pub mod arena;
 pub mod block;
 pub mod boundary;
 pub mod context;

@@ -31,6 +31,7 @@ use crate::params::ElasticParams;
 use crate::rest::{ElasticSolids, RestTopology};
 use nalgebra::{Matrix3, SMatrix, Vector3};
 use rayon::prelude::*;
+use sph_core::arena::{Lent, StepArena};
 use sph_core::block::{Block, BlockEntry, MemStack, StackReq, SymmetricSum};
 use sph_core::context::StepContext;
 use std::sync::Arc;
@@ -76,13 +77,15 @@ fn isotropic_stress(x: &Matrix3<f64>, mu: f64, lambda: f64) -> Matrix3<f64> {
 /// with `Z_j = V̄_j P_j K_j` and `σ_i = Σ_j V̄_j w_ij`. So a step builds
 /// nothing per pair, and both passes of a product read one stored
 /// gradient per pair, in row order (2 bytes on a lattice: `gradients.rs`).
-pub struct ElasticityBlock {
+///
+/// Its frames may be lent by a [`StepArena`] for `'a`.
+pub struct ElasticityBlock<'a> {
     topology: Arc<RestTopology>,
     /// Slot of solid 0 (the number of fluid particles).
     offset: usize,
     dt: f64,
     /// `K_i = R_i L_i` per solid.
-    frame: Vec<Matrix3<f64>>,
+    frame: Lent<'a, Matrix3<f64>>,
     /// Softened Lamé parameters per solid.
     mu: Vec<f64>,
     lambda: Vec<f64>,
@@ -100,7 +103,7 @@ impl ElasticSolids {
         &self,
         ctx: &StepContext,
         deformation: &[Matrix3<f64>],
-    ) -> Option<ElasticityBlock> {
+    ) -> Option<ElasticityBlock<'static>> {
         let mut stress = deformation.to_vec();
         self.present_stresses(ctx, &mut stress);
         self.block_of_stresses(ctx, &stress)
@@ -140,7 +143,18 @@ impl ElasticSolids {
         &self,
         ctx: &StepContext,
         stress: &[Matrix3<f64>],
-    ) -> Option<ElasticityBlock> {
+    ) -> Option<ElasticityBlock<'static>> {
+        self.block_of_stresses_in(ctx, stress, &mut StepArena::heap())
+    }
+
+    /// [`ElasticSolids::block_of_stresses`] with the per-solid frames from
+    /// `arena`.
+    pub fn block_of_stresses_in<'a>(
+        &self,
+        ctx: &StepContext,
+        stress: &[Matrix3<f64>],
+        arena: &mut StepArena<'a>,
+    ) -> Option<ElasticityBlock<'a>> {
         let n = self.len();
         let topology = &self.topology;
         if n == 0 || topology.list.pairs() == 0 {
@@ -161,14 +175,20 @@ impl ElasticSolids {
                 (mu, lambda)
             })
             .unzip();
+        let mut frame = arena.uninit(n);
+        frame
+            .slots()
+            .par_iter_mut()
+            .enumerate()
+            .for_each(|(s, slot)| {
+                slot.write(self.rotation(s) * topology.correction(s));
+            });
         let mut block = ElasticityBlock {
             topology: Arc::clone(topology),
             offset: particles.n_fluid,
             dt: ctx.dt,
-            frame: (0..n)
-                .into_par_iter()
-                .map(|s| self.rotation(s) * topology.correction(s))
-                .collect(),
+            // SAFETY: every solid's frame was written above.
+            frame: unsafe { frame.assume_init() },
             mu,
             lambda,
             rhs: Vec::new(),
@@ -208,7 +228,7 @@ fn weighted_stress(p: &Matrix3<f64>, frame: &Matrix3<f64>, volume: f64) -> Matri
     p * frame * volume
 }
 
-impl ElasticityBlock {
+impl ElasticityBlock<'_> {
     /// Number of solid slots.
     pub fn len(&self) -> usize {
         self.mu.len()
@@ -286,7 +306,7 @@ fn constitutive_matrix(mu: f64, lambda: f64) -> SMatrix<f64, 9, 9> {
     d
 }
 
-impl Block for ElasticityBlock {
+impl Block for ElasticityBlock<'_> {
     fn name(&self) -> &'static str {
         "elasticity"
     }

@@ -115,7 +115,11 @@ impl Scene {
         ElasticSolids::new(&self.particles, self.kernel)
     }
 
-    fn block(&self, solids: &ElasticSolids, porous: Option<&PorousFields>) -> ElasticityBlock {
+    fn block(
+        &self,
+        solids: &ElasticSolids,
+        porous: Option<&PorousFields>,
+    ) -> ElasticityBlock<'static> {
         solids
             .block(
                 &self.ctx(porous),

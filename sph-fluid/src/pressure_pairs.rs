@@ -171,13 +171,20 @@ impl PairData {
         self.boundary_grad.resize(n, Vector3::zeros());
         self.boundary_flux.clear();
         self.boundary_flux.resize(n, 0.0);
-        PairArrays {
+        let mut arrays = PairArrays {
             offsets: &mut self.offsets,
-            scale: &mut self.scale,
             boundary_grad: &mut self.boundary_grad,
             boundary_flux: &mut self.boundary_flux,
+        };
+        let pairs = arrays.count_pairs(particles, neighborhoods);
+        self.scale.clear();
+        self.scale.reserve(pairs);
+        let room = &mut self.scale.spare_capacity_mut()[..pairs];
+        arrays.fill(particles, neighborhoods, params, density_hat, room);
+        // SAFETY: `fill` wrote every one of the `pairs` slots.
+        unsafe {
+            self.scale.set_len(pairs);
         }
-        .fill(particles, neighborhoods, params, density_hat);
     }
 
     /// The arrays as slices.
@@ -191,35 +198,27 @@ impl PairData {
     }
 }
 
-/// Where [`PairArrays::fill`] writes the pressure pair data: the
-/// per-particle arrays as slices of `n + 1` and `n` entries (a
+/// Where [`PairArrays::fill`] writes the pressure pair data's
+/// per-particle arrays: slices of `n + 1` and `n` entries (a
 /// [`PairData`]'s, or taken from a scratch stack that the pressure solve's
-/// vectors leave room on), and the scales into a vector, cleared and
-/// refilled.
+/// vectors leave room on). The scales go to room of their own, one slot
+/// per pair ([`PairArrays::count_pairs`]).
 pub struct PairArrays<'a> {
     pub offsets: &'a mut [u32],
-    pub scale: &'a mut Vec<f32>,
     pub boundary_grad: &'a mut [Vector3<f64>],
     pub boundary_flux: &'a mut [f64],
 }
 
 impl PairArrays<'_> {
-    /// The pair data of `neighborhoods` at the current positions, and the
-    /// densities (as [`crate::density::densities`]) into `density_hat` if
-    /// given, from one walk over the rows in parallel over chunks, every
-    /// row's pairs written straight into their place (no chunk buffers, no
-    /// copy, no zero fill of the scales).
-    pub fn fill(
-        self,
+    /// The row offsets of the pair data of `neighborhoods`; returns the
+    /// number of pairs, the slots [`PairArrays::fill`] needs for the scales.
+    pub fn count_pairs(
+        &mut self,
         particles: &ParticleSystem,
         neighborhoods: &Neighborhoods,
-        params: &DensityParams,
-        density_hat: Option<&mut [f64]>,
-    ) {
+    ) -> usize {
         let n = particles.n_dynamic();
         assert_eq!(self.offsets.len(), n + 1);
-        assert_eq!(self.boundary_grad.len(), n);
-        assert_eq!(self.boundary_flux.len(), n);
         let counts = (0..n).map(|i| seen_neighbors(particles, neighborhoods, i).len() as u32);
         let mut total = 0u32;
         self.offsets[0] = 0;
@@ -227,11 +226,31 @@ impl PairArrays<'_> {
             total += count;
             *offset = total;
         }
+        total as usize
+    }
+
+    /// The pair data of `neighborhoods` at the current positions, with the
+    /// offsets of [`PairArrays::count_pairs`] and the scales into `scale`
+    /// (every slot written), and the densities (as
+    /// [`crate::density::densities`]) into `density_hat` if given, from one
+    /// walk over the rows in parallel over chunks, every row's pairs written
+    /// straight into their place (no chunk buffers, no copy, no zero fill of
+    /// the scales).
+    pub fn fill(
+        self,
+        particles: &ParticleSystem,
+        neighborhoods: &Neighborhoods,
+        params: &DensityParams,
+        density_hat: Option<&mut [f64]>,
+        scale: &mut [MaybeUninit<f32>],
+    ) {
+        let n = particles.n_dynamic();
+        assert_eq!(self.offsets.len(), n + 1);
+        assert_eq!(self.boundary_grad.len(), n);
+        assert_eq!(self.boundary_flux.len(), n);
         let offsets = &*self.offsets;
         let pairs = offsets[n] as usize;
-        let scale = self.scale;
-        scale.clear();
-        scale.reserve(pairs);
+        assert_eq!(scale.len(), pairs, "one scale slot per pair");
         {
             let mut tasks = Vec::with_capacity(n.div_ceil(ROWS_PER_CHUNK));
             let mut rest = RowsOut {
@@ -240,7 +259,7 @@ impl PairArrays<'_> {
                 density: density_hat,
                 boundary_grad: self.boundary_grad,
                 boundary_flux: self.boundary_flux,
-                scale: &mut scale.spare_capacity_mut()[..pairs],
+                scale,
             };
             while !rest.rows.is_empty() {
                 let rows = ROWS_PER_CHUNK.min(rest.rows.len());
@@ -271,12 +290,10 @@ impl PairArrays<'_> {
                 }
             });
         }
-        // SAFETY: the rows' pair ranges `offsets[i]..offsets[i + 1]` cover
-        // `0..pairs` without overlap, and `row_pairs` visited every pair of
-        // its row (its seen neighbours and its range have the same length).
-        unsafe {
-            scale.set_len(pairs);
-        }
+        // Every slot is written: the rows' pair ranges `offsets[i]..offsets[i
+        // + 1]` cover `0..pairs` without overlap, and `row_pairs` visits every
+        // pair of its row (its seen neighbours and its range have the same
+        // length).
     }
 }
 

@@ -20,6 +20,7 @@
 
 use crate::params::{FluidViscosity, ViscosityOperator};
 use rayon::prelude::*;
+use sph_core::arena::StepArena;
 use sph_core::block::{
     add_streamed_product, AnisoScale, Block, BlockEntry, CoefficientScale, IsoScale, MemStack,
     PairCoefficient, PairRows,
@@ -159,14 +160,21 @@ fn no_slip_wall_factor(ctx: &StepContext, rows: &Range<usize>, i: usize) -> f64 
 }
 
 /// Viscosity between dynamic particles of the same material, in form `F`.
-pub struct ViscosityBlock<F: ViscousForm = Weiler2018> {
-    rows: PairRows<F::Scale>,
+/// Its coefficients may be lent by a [`StepArena`] for `'a`.
+pub struct ViscosityBlock<'a, F: ViscousForm = Weiler2018> {
+    rows: PairRows<'a, F::Scale>,
 }
 
-impl<F: ViscousForm> ViscosityBlock<F> {
+impl<'a, F: ViscousForm> ViscosityBlock<'a, F> {
     /// Pairs among the dynamic particles `rows` of the same material, with
-    /// kinematic viscosity `nu[material]` (pairs with `ν = 0` are dropped).
-    pub fn new(ctx: &StepContext, rows: Range<usize>, nu: &[f64]) -> Self {
+    /// kinematic viscosity `nu[material]` (pairs with `ν = 0` are dropped),
+    /// their coefficients from `arena`.
+    pub fn new(
+        ctx: &StepContext,
+        rows: Range<usize>,
+        nu: &[f64],
+        arena: &mut StepArena<'a>,
+    ) -> Self {
         let viscous = ViscousPairs::<F>::new(ctx, rows.clone(), nu);
         // Columns are dynamic indices (the list's), so they start at 0; only
         // those up to the rows' end can be kept.
@@ -177,6 +185,7 @@ impl<F: ViscousForm> ViscosityBlock<F> {
             &ctx.neighborhoods.positions,
             |i, j| viscous.sees(i, j),
             |i, j, x| viscous.scale(i, j, x),
+            arena,
         );
         Self { rows: pairs }
     }
@@ -232,7 +241,7 @@ fn dynamic_viscosities(ctx: &StepContext, nu: &[f64]) -> Vec<f64> {
         .collect()
 }
 
-impl<F: ViscousForm> Block for ViscosityBlock<F> {
+impl<F: ViscousForm> Block for ViscosityBlock<'_, F> {
     fn name(&self) -> &'static str {
         "viscosity"
     }
@@ -396,24 +405,34 @@ pub fn needs_viscosity(ctx: &StepContext) -> bool {
 /// viscous; per operator the blocks of the materials that use it (pairs
 /// join particles of one material only).
 pub fn viscosity_blocks(ctx: &StepContext) -> Vec<Box<dyn Block>> {
+    viscosity_blocks_in(ctx, &mut StepArena::heap())
+}
+
+/// [`viscosity_blocks`] with their pair coefficients from `arena`.
+pub fn viscosity_blocks_in<'a>(
+    ctx: &StepContext,
+    arena: &mut StepArena<'a>,
+) -> Vec<Box<dyn Block + 'a>> {
     let rows = ctx.particles.fluid_range();
     let mut blocks =
-        viscosity_blocks_of::<Weiler2018>(ctx, rows.clone(), ViscosityOperator::Weiler2018);
+        viscosity_blocks_of::<Weiler2018>(ctx, rows.clone(), ViscosityOperator::Weiler2018, arena);
     blocks.extend(viscosity_blocks_of::<Morris1997>(
         ctx,
         rows,
         ViscosityOperator::Morris1997,
+        arena,
     ));
     blocks
 }
 
 /// The fluid's viscosity blocks in form `F` for the materials whose
 /// `viscosityOperator` is `operator`.
-fn viscosity_blocks_of<F: ViscousForm>(
+fn viscosity_blocks_of<'a, F: ViscousForm>(
     ctx: &StepContext,
     rows: Range<usize>,
     operator: ViscosityOperator,
-) -> Vec<Box<dyn Block>> {
+    arena: &mut StepArena<'a>,
+) -> Vec<Box<dyn Block + 'a>> {
     let table = |value: fn(&FluidViscosity) -> f64| -> Vec<f64> {
         ctx.materials
             .iter()
@@ -426,19 +445,20 @@ fn viscosity_blocks_of<F: ViscousForm>(
     };
     let nu = table(|f| f.viscosity);
     let nu_b = table(|f| f.boundary_viscosity);
-    viscous_blocks::<F>(ctx, rows, &nu, &nu_b)
+    viscous_blocks::<F>(ctx, rows, &nu, &nu_b, arena)
 }
 
 /// Blocks in form `F` for `rows` with per-material kinematic viscosities
 /// `nu` (among the rows) and `nu_b` (against boundaries); a zero viscosity
-/// builds nothing.
-pub fn viscous_blocks<F: ViscousForm>(
+/// builds nothing. The pair coefficients among the rows are taken from `arena`.
+pub fn viscous_blocks<'a, F: ViscousForm>(
     ctx: &StepContext,
     rows: Range<usize>,
     nu: &[f64],
     nu_b: &[f64],
-) -> Vec<Box<dyn Block>> {
-    let mut blocks: Vec<Box<dyn Block>> = Vec::new();
+    arena: &mut StepArena<'a>,
+) -> Vec<Box<dyn Block + 'a>> {
+    let mut blocks: Vec<Box<dyn Block + 'a>> = Vec::new();
     if rows.is_empty() {
         return blocks;
     }
@@ -449,7 +469,12 @@ pub fn viscous_blocks<F: ViscousForm>(
             .any(|&m| table[m as usize] > 0.0)
     };
     if used(nu) {
-        blocks.push(Box::new(ViscosityBlock::<F>::new(ctx, rows.clone(), nu)));
+        blocks.push(Box::new(ViscosityBlock::<F>::new(
+            ctx,
+            rows.clone(),
+            nu,
+            arena,
+        )));
     }
     if !ctx.particles.boundary.is_empty() && used(nu_b) {
         blocks.push(Box::new(BoundaryViscosityBlock::new::<F>(ctx, rows, nu_b)));

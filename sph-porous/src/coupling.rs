@@ -21,8 +21,8 @@ use sph_core::{Matrix3, Vector3};
 
 /// Both rows of a fluid-solid pair coupling and its right-hand side.
 pub(crate) struct CouplingRows {
-    pub(crate) fluid: PairRows,
-    pub(crate) solid: PairRows,
+    pub(crate) fluid: PairRows<'static>,
+    pub(crate) solid: PairRows<'static>,
     /// `b_i` per fluid particle (empty without capillary action).
     fluid_rhs: Vec<Vector3<f64>>,
     /// `b_s` per solid particle (empty without capillary action).
@@ -148,7 +148,7 @@ impl CouplingBlock {
     }
 
     /// The fluid rows (slots `0..n_fluid`) and the solid rows of `A`.
-    pub fn rows(&self) -> (&PairRows, &PairRows) {
+    pub fn rows(&self) -> (&PairRows<'static>, &PairRows<'static>) {
         (&self.rows.fluid, &self.rows.solid)
     }
 

@@ -59,7 +59,7 @@ fn has_both_phases(ctx: &StepContext) -> bool {
 /// and capillary (`C > 0`) as in [`coupling_blocks`], then buoyancy; none
 /// without fluid or without solids. Drag and capillary need `ctx.porous` and
 /// are left out without it.
-pub fn porous_terms(ctx: &StepContext) -> Terms {
+pub fn porous_terms(ctx: &StepContext) -> Terms<'static> {
     let mut terms = Terms::default();
     for block in coupling_blocks(ctx) {
         terms.push_block(block);

@@ -112,7 +112,7 @@ impl FluidSolidPairs {
         &self,
         scales: Vec<PairScale>,
         positions: &Arc<[Vector3<f64>]>,
-    ) -> (PairRows, PairRows) {
+    ) -> (PairRows<'static>, PairRows<'static>) {
         assert_eq!(scales.len(), self.len());
         let (fluid, solid) = (0..self.n_fluid, self.n_fluid..positions.len());
         let solid_rows = PairRows::from_shared(

@@ -442,7 +442,7 @@ fn solid_rows_are_the_transpose_of_the_fluid_rows() {
         let t = fluid.transposed(ns);
         assert_eq!(t.rows(), solid.rows());
         assert!((0..t.rows()).all(|i| t.columns(i) == solid.columns(i)));
-        assert_eq!(t.scales, solid.scales);
+        assert_eq!(t.scales[..], solid.scales[..]);
         assert_eq!(
             (t.row_offset, t.col_offset),
             (solid.row_offset, solid.col_offset)

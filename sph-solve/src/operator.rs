@@ -16,7 +16,7 @@ use sph_core::{Matrix3, Vector3};
 
 /// `M - Δt Σ_blocks A_block` over all dynamic particle slots.
 pub struct SystemOperator<'a> {
-    pub blocks: &'a [Box<dyn Block>],
+    pub blocks: &'a [Box<dyn Block + 'a>],
     /// Mass per slot.
     pub mass: &'a [f64],
     pub dt: f64,
@@ -39,7 +39,7 @@ impl std::fmt::Debug for SystemOperator<'_> {
 
 impl<'a> SystemOperator<'a> {
     pub fn new(
-        blocks: &'a [Box<dyn Block>],
+        blocks: &'a [Box<dyn Block + 'a>],
         mass: &'a [f64],
         dt: f64,
         fixed: Option<&'a [bool]>,

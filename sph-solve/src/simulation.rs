@@ -16,8 +16,9 @@ use crate::terms::{step_terms, System, TermInputs};
 use crate::timers::{PhaseClock, PhaseKind};
 use crate::warm_start::ChangeHistory;
 use crate::workspace::StepWorkspace;
-use faer::dyn_stack::{MemStack, StackReq};
+use faer::dyn_stack::{MemBuffer, MemStack, StackReq};
 use rayon::prelude::*;
+use sph_core::arena::StepArena;
 use sph_core::block::Terms;
 use sph_core::boundary::{boundary_volumes_indexed, update_boundary_volumes, KinematicBoundary};
 use sph_core::context::{PorousFields, StepContext};
@@ -484,11 +485,16 @@ impl Simulation {
         } else {
             0
         };
-        let mut scratch = self
+        // The blocks' arena at the start of the buffer, the deformation
+        // gradients above it while the blocks are built, then the solve's
+        // scratch in their place.
+        let (mut scratch, blocks_room) = self
             .workspace
-            .lend_scratch(StackReq::new::<Matrix3<f64>>(solids));
-        let (mut gradients, _) =
-            MemStack::new(&mut scratch).make_with(solids, |_| Matrix3::zeros());
+            .lend_nonpressure(StackReq::new::<Matrix3<f64>>(solids));
+        let (room, above) = MemStack::new(&mut scratch)
+            .make_aligned_uninit::<u8>(blocks_room.size_bytes(), blocks_room.align_bytes());
+        let mut arena = StepArena::new(MemStack::new(room));
+        let (mut gradients, _) = above.make_with(solids, |_| Matrix3::zeros());
         if let Some(elastic) = self.elastic.as_mut() {
             elastic.update_rotations_into(&self.particles, &mut gradients);
         }
@@ -507,11 +513,14 @@ impl Simulation {
                 elastic: self.elastic.as_ref().map(|e| (e, &gradients[..])),
                 ren2021: self.ren2021.as_ref(),
             };
-            SolvePlan::build(&inputs)
+            SolvePlan::build(&inputs, &mut arena)
         };
         drop(gradients);
+        let blocks_took = arena.needed();
+        let solved = self.solve_nonpressure(plan, dt, !self.settings.gravity_after_solve, above);
         self.workspace.return_scratch(scratch);
-        let reports = self.solve_nonpressure(plan, dt, !self.settings.gravity_after_solve)?;
+        let (reports, solve_took) = solved?;
+        self.workspace.record_nonpressure(blocks_took, solve_took);
         if let Some(explicit) = &self.explicit_viscosity {
             // Streamed from the neighbourhoods after the solve, at the solved
             // velocities.
@@ -669,7 +678,7 @@ impl Simulation {
     /// Every term of the coupled non-pressure system (Eq. 5) for the
     /// current state and the given Δt: for tests and diagnostics of the
     /// operator a step would solve.
-    pub fn coupled_terms(&mut self, dt: f64) -> Terms {
+    pub fn coupled_terms(&mut self, dt: f64) -> Terms<'static> {
         let neighborhoods = self.find_neighborhoods();
         let density_hat = densities(&self.particles, &neighborhoods, &self.density_params);
         let (porous, deformation) = self.porous_fields(&neighborhoods, &density_hat, dt);
@@ -683,7 +692,7 @@ impl Simulation {
             elastic: self.elastic.as_ref().map(|e| (e, &stress[..])),
             ren2021: self.ren2021.as_ref(),
         };
-        step_terms(&inputs, None)
+        step_terms(&inputs, None, &mut StepArena::heap())
     }
 
     /// The non-pressure solves of a step: one system of all blocks
@@ -696,16 +705,22 @@ impl Simulation {
     /// (b + M g)` for `δ` from `Δt (A (v + Δt g) + b)`), whose residual is
     /// still measured against the forces other than gravity. So implicit
     /// drag and gravity balance exactly in steady seepage (Darcy's law).
+    ///
+    /// The solves take their scratch from `stack`; returned with the
+    /// reports is the most scratch a solve took (from a buffer of its own
+    /// where `stack` could not hold it).
     fn solve_nonpressure(
         &mut self,
         plan: SolvePlan,
         dt: f64,
         gravity_in_solve: bool,
-    ) -> Result<SolveReports, StepError> {
+        stack: &mut MemStack,
+    ) -> Result<(SolveReports, StackReq), StepError> {
         let n = self.particles.n_dynamic();
         let warm = self.options.cg_warm_start;
         let mut reports = Vec::new();
         let mut seconds = Vec::new();
+        let mut scratch = StackReq::EMPTY;
         if !matches!(plan, SolvePlan::Split { .. }) {
             self.apply_known_accelerations(dt, gravity_in_solve);
         }
@@ -716,7 +731,10 @@ impl Simulation {
                 // Solved in place of the guess, which reuses the change before last.
                 let mut change = self.changes.take_guess(n, &excluded, warm);
                 let start = std::time::Instant::now();
-                let report = self.solve_system(0, &terms, None, &excluded, dt, &mut change)?;
+                let report =
+                    self.solve_system(0, &terms, None, &excluded, dt, &mut change, stack)?;
+                scratch = scratch.or(report.1);
+                let report = report.0;
                 seconds.push(("coupled", start.elapsed().as_secs_f64()));
                 reports.push(("coupled", report));
                 change
@@ -762,14 +780,16 @@ impl Simulation {
                     // shared vector: each system solves a guess of its own.
                     let mut delta = self.changes.guess(n, &excluded, warm);
                     let start = std::time::Instant::now();
-                    let report = self.solve_system(
+                    let (report, took) = self.solve_system(
                         system,
                         terms,
                         Some(&coupling),
                         &excluded,
                         dt,
                         &mut delta,
+                        stack,
                     )?;
+                    scratch = scratch.or(took);
                     for k in range.filter(|&k| !excluded[k]) {
                         change[k] = delta[k];
                     }
@@ -785,14 +805,17 @@ impl Simulation {
             .zip(change.par_iter())
             .for_each(|(v, d)| *v += d);
         self.changes.record(change);
-        Ok((reports, seconds))
+        Ok(((reports, seconds), scratch))
     }
 
     /// Solve `(M - Δt A) δ = Δt (A v + b + extra)` for the slots not
     /// `excluded` (their rows and columns leave the system), in place of
     /// the starting guess `delta`, which is zero at the excluded slots and
     /// stays so. `system` picks the preconditioner's kept diagonal blocks
-    /// (`diagonals`).
+    /// (`diagonals`). The scratch comes from `stack`, or from a buffer of
+    /// its own if `stack` cannot hold it; returned with the report is what
+    /// it took.
+    #[allow(clippy::too_many_arguments)]
     fn solve_system(
         &mut self,
         system: usize,
@@ -801,12 +824,19 @@ impl Simulation {
         excluded: &[bool],
         dt: f64,
         delta: &mut [Vector3<f64>],
-    ) -> Result<CgReport, StepError> {
+        stack: &mut MemStack,
+    ) -> Result<(CgReport, StackReq), StepError> {
         let set = &self.particles.dynamic;
         let op = SystemOperator::new(terms.blocks(), &set.mass, dt, Some(excluded));
         let v0 = &set.velocity;
         let n = v0.len();
-        let stack = self.workspace.stack(nonpressure_scratch(&op));
+        let req = nonpressure_scratch(&op);
+        let mut own = None;
+        let stack = if stack.can_hold(req) {
+            stack
+        } else {
+            MemStack::new(own.insert(MemBuffer::new(req)))
+        };
         let (mut rhs, stack) = stack.make_with(n, |_| Vector3::zeros());
         let momentum = right_hand_side(terms, extra_force, excluded, set, dt, &mut rhs, stack);
         let mut settings = CgSettings {
@@ -835,7 +865,7 @@ impl Simulation {
             block_names: terms.names(),
             failure,
         })?;
-        Ok(report)
+        Ok((report, req))
     }
 
     fn record_ejected(&mut self, dt: f64) {
@@ -943,26 +973,27 @@ type SolveReports = (Vec<(&'static str, CgReport)>, Vec<(&'static str, f64)>);
 
 /// The terms of a step's non-pressure solve, grouped as the mode solves
 /// them; only the terms the scene uses are built (docs/model.md §3).
-enum SolvePlan {
-    Coupled(Terms),
+/// Their largest arrays are lent by a step arena for `'a`.
+enum SolvePlan<'a> {
+    Coupled(Terms<'a>),
     Split {
-        fluid: Terms,
-        solid: Terms,
+        fluid: Terms<'a>,
+        solid: Terms<'a>,
         /// Drag and capillary: evaluated at the start-of-step velocities.
-        explicit: Terms,
+        explicit: Terms<'a>,
     },
 }
 
-impl SolvePlan {
-    fn build(inputs: &TermInputs) -> Self {
+impl<'a> SolvePlan<'a> {
+    fn build(inputs: &TermInputs, arena: &mut StepArena<'a>) -> Self {
         match inputs.step.settings.mode {
-            SolveMode::Coupled => SolvePlan::Coupled(step_terms(inputs, None)),
+            SolveMode::Coupled => SolvePlan::Coupled(step_terms(inputs, None, arena)),
             // Ren et al. 2021: viscosity and elasticity on their own, the
             // model's forces explicit, as the split mode solves.
             SolveMode::Split | SolveMode::Ren2021 => SolvePlan::Split {
-                fluid: step_terms(inputs, Some(System::Fluid)),
-                solid: step_terms(inputs, Some(System::Solid)),
-                explicit: step_terms(inputs, Some(System::Coupling)),
+                fluid: step_terms(inputs, Some(System::Fluid), arena),
+                solid: step_terms(inputs, Some(System::Solid), arena),
+                explicit: step_terms(inputs, Some(System::Coupling), arena),
             },
         }
     }

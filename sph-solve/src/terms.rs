@@ -9,6 +9,7 @@
 //! `Configuration` and in each porous solid material), with their checks:
 //! [`scene_keys`] is what the scene loader is handed.
 
+use sph_core::arena::StepArena;
 use sph_core::block::Terms;
 use sph_core::context::StepContext;
 use sph_core::params::{FluidMaterialCheck, MaterialsCheck, ParamSpec, ParamsCheck, TermKeys};
@@ -16,7 +17,7 @@ use sph_core::world::SolveMode;
 use sph_core::Matrix3;
 use sph_elastic::{ElasticSolids, ELASTIC_MATERIAL_PARAMS};
 use sph_fluid::params::check_fluid_viscosity;
-use sph_fluid::{needs_viscosity, viscosity_blocks, FLUID_MATERIAL_PARAMS};
+use sph_fluid::{needs_viscosity, viscosity_blocks_in, FLUID_MATERIAL_PARAMS};
 use sph_porous::ren2021::params::{check_biot_modulus, check_moduli};
 use sph_porous::ren2021::{Ren2021Forces, Ren2021State, REN2021_PARAMS};
 use sph_porous::{
@@ -83,8 +84,9 @@ pub struct TermBuilder {
     /// `build` may still find nothing to build, e.g. a viscous material no
     /// particle uses).
     pub needed: fn(&TermInputs) -> bool,
-    /// Push the term's blocks and known forces.
-    pub build: fn(&TermInputs, &mut Terms),
+    /// Push the term's blocks and known forces, their largest arrays taken
+    /// from the arena.
+    pub build: for<'a> fn(&TermInputs, &mut StepArena<'a>, &mut Terms<'a>),
     /// The scene keys below `Configuration` the term reads (declared in its
     /// physics crate).
     pub params: &'static [ParamSpec],
@@ -133,8 +135,8 @@ pub const TERM_BUILDERS: &[TermBuilder] = &[
         system: System::Fluid,
         model: PorousModel::Any,
         needed: |t| needs_viscosity(t.step),
-        build: |t, terms| {
-            for block in viscosity_blocks(t.step) {
+        build: |t, arena, terms| {
+            for block in viscosity_blocks_in(t.step, arena) {
                 terms.push_block(block);
             }
         },
@@ -150,10 +152,10 @@ pub const TERM_BUILDERS: &[TermBuilder] = &[
         system: System::Solid,
         model: PorousModel::Any,
         needed: |t| t.elastic.is_some(),
-        build: |t, terms| {
+        build: |t, arena, terms| {
             let block = t
                 .elastic
-                .and_then(|(solids, stress)| solids.block_of_stresses(t.step, stress));
+                .and_then(|(solids, stress)| solids.block_of_stresses_in(t.step, stress, arena));
             if let Some(block) = block {
                 terms.push_block(Box::new(block));
             }
@@ -170,7 +172,7 @@ pub const TERM_BUILDERS: &[TermBuilder] = &[
         system: System::Solid,
         model: PorousModel::Coupling,
         needed: |t| needs_buoyancy(t.step),
-        build: |t, terms| {
+        build: |t, _, terms| {
             if let Some(force) = buoyancy_force(t.step) {
                 terms.push_force(force);
             }
@@ -187,7 +189,7 @@ pub const TERM_BUILDERS: &[TermBuilder] = &[
         system: System::Coupling,
         model: PorousModel::Coupling,
         needed: |t| needs_coupling(t.step),
-        build: |t, terms| {
+        build: |t, _, terms| {
             for block in coupling_blocks(t.step) {
                 terms.push_block(block);
             }
@@ -204,7 +206,7 @@ pub const TERM_BUILDERS: &[TermBuilder] = &[
         system: System::Coupling,
         model: PorousModel::Ren2021,
         needed: |t| t.ren2021.is_some(),
-        build: |t, terms| {
+        build: |t, _, terms| {
             if let Some(state) = t.ren2021 {
                 terms.push_force(Box::new(Ren2021Forces::new(t.step, state)));
             }
@@ -219,8 +221,13 @@ pub const TERM_BUILDERS: &[TermBuilder] = &[
 ];
 
 /// The terms of `system` (all of them for None) that the scene needs in
-/// its mode's porous model, in the order of [`TERM_BUILDERS`].
-pub fn step_terms(inputs: &TermInputs, system: Option<System>) -> Terms {
+/// its mode's porous model, in the order of [`TERM_BUILDERS`], with their
+/// largest arrays from `arena`.
+pub fn step_terms<'a>(
+    inputs: &TermInputs,
+    system: Option<System>,
+    arena: &mut StepArena<'a>,
+) -> Terms<'a> {
     let mut terms = Terms::default();
     let mode = inputs.step.settings.mode;
     for builder in TERM_BUILDERS {
@@ -228,7 +235,7 @@ pub fn step_terms(inputs: &TermInputs, system: Option<System>) -> Terms {
             && builder.model.in_mode(mode)
             && (builder.needed)(inputs)
         {
-            (builder.build)(inputs, &mut terms);
+            (builder.build)(inputs, arena, &mut terms);
         }
     }
     terms

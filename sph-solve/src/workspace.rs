@@ -1,20 +1,24 @@
 //! The memory a step works in, owned by the simulation and kept from step
 //! to step: arrays are cleared and refilled, and grow only when a step needs
-//! more than the last (a scene's steps need about the same), so that after
-//! the first step none of them is allocated, nor its pages faulted in,
-//! again. What a step still allocates: the blocks of the non-pressure
-//! system, which hold their coefficients from their construction to the end
-//! of the solve, and the scales of pressure pair data too large to hold
-//! (docs/performance.md, "Memory").
+//! more than any before it (a scene's steps need about the same), so that
+//! after the first steps none of them is allocated, nor its pages faulted
+//! in, again.
 //!
-//! - **Scratch** ([`StepWorkspace::stack`], [`StepWorkspace::lend_scratch`]):
-//!   one buffer that the phases of a step take their short-lived arrays
-//!   from in turn, sized by the largest [`StackReq`]: the elastic solids'
-//!   deformation gradients and the stresses made from them while the blocks
-//!   are built; the non-pressure solve's right-hand side and CG vectors;
-//!   then the pressure solve's per-particle arrays, with those of pressure
-//!   pair data built after the non-pressure solve. No phase holds
-//!   another's, so the buffer costs the largest of them, not the sum.
+//! - **Scratch** ([`StepWorkspace::lend_nonpressure`],
+//!   [`StepWorkspace::with_pressure_pairs`]): one buffer that the phases of
+//!   a step take their arrays from in turn. While the non-pressure system
+//!   is built and solved, its start is the blocks' arena
+//!   ([`sph_core::arena::StepArena`]: the viscosity's pair coefficients,
+//!   the elastic solids' frames), sized by what the blocks of any step so
+//!   far took; above it lie first the elastic solids' deformation gradients
+//!   and the stresses made from them while the blocks are built, then the
+//!   non-pressure solve's right-hand side and CG vectors. The pressure
+//!   solve then takes the buffer from its start: the per-particle arrays
+//!   and the per-pair scales of pressure pair data built after the
+//!   non-pressure solve, and the solve's vectors. No phase holds another's,
+//!   so the buffer costs the largest of them, not the sum. A new buffer has
+//!   a little room to spare, and an array for which there is no room (the
+//!   first steps) comes from the heap for that step.
 //! - **Neighbour lists**: refilled in place by the step's search, with the
 //!   copy of the positions that the pair couplings read their directions
 //!   from ([`Neighborhoods::positions`]).
@@ -24,14 +28,13 @@
 //!   in the density walk and kept when it is at most
 //!   [`crate::SimulationOptions::pressure_pairs_held_bytes`]; larger pair
 //!   data (a million particles) is built after the non-pressure solve by a
-//!   walk of its own and not kept, so that the step's memory peak, in the
-//!   CG, never holds it (docs/performance.md, "Memory"). Its per-particle
-//!   arrays are then taken from the scratch stack, beside the pressure
-//!   solve's vectors, which leave room there (the stack is sized by the
-//!   non-pressure solve); its scales, one per pair, are allocated per step.
+//!   walk of its own, on the scratch buffer, so that the step's memory peak,
+//!   in the CG, never holds it beside the blocks (docs/performance.md,
+//!   "Memory").
 //!
 //! The porosity and saturation are computed over the last step's arrays
-//! (`Simulation::porous`).
+//! (`Simulation::porous`). What a step still allocates is small: the
+//! blocks' per-particle arrays, the porous coupling's pairs.
 //!
 //! Nothing here changes a result: every array is written before it is read.
 
@@ -53,31 +56,38 @@ pub struct StepWorkspace {
     pairs: PairData,
     /// Whether `pairs` are this step's (filled with the densities).
     pairs_current: bool,
+    /// The most that a step's blocks took from their arena, and the most
+    /// scratch a non-pressure solve took: the parts of the buffer lent for
+    /// the next non-pressure phase.
+    blocks: StackReq,
+    solve: StackReq,
 }
 
 impl StepWorkspace {
-    /// The scratch stack, grown to hold `req` if it does not.
-    pub fn stack(&mut self, req: StackReq) -> &mut MemStack {
-        grown(&mut self.scratch, req)
-    }
-
-    /// The scratch buffer, grown to hold `req`, lent out until
-    /// [`StepWorkspace::return_scratch`]: for the part of a step that takes
-    /// scratch while it also changes the simulation (the rotations and
-    /// stresses of the elastic solids before the non-pressure solve).
-    pub fn lend_scratch(&mut self, req: StackReq) -> MemBuffer {
+    /// The scratch buffer lent for a step's non-pressure phase, until
+    /// [`StepWorkspace::return_scratch`] (the phase also changes the
+    /// simulation: the rotations of the elastic solids), with the part at
+    /// its start that the blocks' arena gets: room for what the blocks of
+    /// any step so far took, and above it room for `below_solve` (what the
+    /// phase takes while it builds the blocks) or the solve's scratch.
+    pub fn lend_nonpressure(&mut self, below_solve: StackReq) -> (MemBuffer, StackReq) {
+        let blocks = with_headroom(self.blocks);
+        let req = blocks.and(StackReq::any_of(&[below_solve, self.solve]));
         grown_buffer(&mut self.scratch, req);
-        self.scratch.take().expect("grown above")
+        (self.scratch.take().expect("grown above"), blocks)
     }
 
-    /// Take back the buffer of [`StepWorkspace::lend_scratch`].
+    /// Note what a step's blocks took from their arena
+    /// ([`sph_core::arena::StepArena::needed`]) and what its non-pressure
+    /// solve took as scratch, for the next [`StepWorkspace::lend_nonpressure`].
+    pub fn record_nonpressure(&mut self, blocks: StackReq, solve: StackReq) {
+        self.blocks = self.blocks.or(blocks);
+        self.solve = self.solve.or(solve);
+    }
+
+    /// Take back the buffer of [`StepWorkspace::lend_nonpressure`].
     pub fn return_scratch(&mut self, buffer: MemBuffer) {
         self.scratch = Some(buffer);
-    }
-
-    /// Bytes of the scratch buffer.
-    pub fn scratch_bytes(&self) -> usize {
-        self.scratch.as_ref().map_or(0, |b| b.len())
     }
 
     /// `ρ̂` of the current positions, in the spare buffer, with the pressure
@@ -112,8 +122,8 @@ impl StepWorkspace {
     /// `f` with this step's pressure pair data (kept from
     /// [`StepWorkspace::densities`], or built now and dropped after `f`),
     /// the particles and the scratch stack grown to `req`. Pair data built
-    /// now keep their per-particle arrays on the stack as well, below the
-    /// part `f` gets; only the scales, one per pair, take memory of their own.
+    /// now are on the stack as well, below the part `f` gets: the memory
+    /// that the blocks of the non-pressure solve held.
     pub fn with_pressure_pairs<R>(
         &mut self,
         particles: &mut ParticleSystem,
@@ -127,23 +137,29 @@ impl StepWorkspace {
             return f(&pairs, particles, grown(&mut self.scratch, req));
         }
         let n = particles.n_dynamic();
-        let rows = StackReq::all_of(&[
+        // Room for a scale per pair of the list: those of the pair data are
+        // among them.
+        let arrays = StackReq::all_of(&[
             StackReq::new::<u32>(n + 1),
             StackReq::new::<Vector3<f64>>(n),
             StackReq::new::<f64>(n),
+            StackReq::new::<f32>(neighborhoods.dynamic.pairs()),
         ]);
-        let stack = grown(&mut self.scratch, rows.and(req));
+        let stack = grown(&mut self.scratch, arrays.and(req));
         let (mut offsets, stack) = stack.make_with(n + 1, |_| 0u32);
         let (mut boundary_grad, stack) = stack.make_with(n, |_| Vector3::zeros());
         let (mut boundary_flux, stack) = stack.make_with(n, |_| 0.0);
-        let mut scale = Vec::new();
-        PairArrays {
+        let mut arrays = PairArrays {
             offsets: &mut offsets,
-            scale: &mut scale,
             boundary_grad: &mut boundary_grad,
             boundary_flux: &mut boundary_flux,
-        }
-        .fill(particles, neighborhoods, params, None);
+        };
+        let pairs = arrays.count_pairs(particles, neighborhoods);
+        let (room, stack) = stack.make_uninit::<f32>(pairs);
+        arrays.fill(particles, neighborhoods, params, None, room);
+        // SAFETY: `fill` wrote every one of the `pairs` slots, and
+        // `MaybeUninit<f32>` has the layout of `f32`.
+        let scale: &[f32] = unsafe { std::slice::from_raw_parts(room.as_ptr().cast(), pairs) };
         let slices = PairSlices {
             offsets: &offsets,
             scale: &scale,
@@ -161,14 +177,22 @@ fn grown(scratch: &mut Option<MemBuffer>, req: StackReq) -> &mut MemStack {
     MemStack::new(grown_buffer(scratch, req))
 }
 
-/// The buffer of [`grown`].
+/// The buffer of [`grown`]. A new buffer has room for a little more than
+/// `req`, so that needs that vary from step to step by a few pairs do not
+/// replace it again (its pages cost memory only once they are used).
 fn grown_buffer(scratch: &mut Option<MemBuffer>, req: StackReq) -> &mut MemBuffer {
     let fits = scratch
         .as_mut()
         .is_some_and(|buffer| MemStack::new(buffer).can_hold(req));
     if !fits {
         *scratch = None;
-        *scratch = Some(MemBuffer::new(req));
+        *scratch = Some(MemBuffer::new(with_headroom(req)));
     }
     scratch.as_mut().expect("allocated above")
+}
+
+/// `req` and 1/32 more.
+fn with_headroom(req: StackReq) -> StackReq {
+    let bytes = req.size_bytes();
+    StackReq::new_aligned::<u8>(bytes + bytes / 32, req.align_bytes())
 }

@@ -1,5 +1,6 @@
 //! Neighbour lists in compressed-row form.
 
+use crate::arena::{Lent, StepArena};
 use rayon::prelude::*;
 use std::ops::Range;
 
@@ -148,6 +149,21 @@ impl NeighborList {
         value: impl Fn(usize, usize) -> T + Sync,
         allow_prefix: bool,
     ) -> (SelectedPairs, Vec<T>) {
+        let (selected, values) =
+            self.select_pairs_in(rows, keep, value, allow_prefix, &mut StepArena::heap());
+        (selected, values.into_vec())
+    }
+
+    /// [`NeighborList::select_pairs`] with the values in an array from
+    /// `arena` (the column indices, when not a prefix, in a list of their own).
+    pub fn select_pairs_in<'a, T: Copy + Send + Sync>(
+        &self,
+        rows: Range<usize>,
+        keep: impl Fn(usize, usize) -> bool + Sync,
+        value: impl Fn(usize, usize) -> T + Sync,
+        allow_prefix: bool,
+        arena: &mut StepArena<'a>,
+    ) -> (SelectedPairs, Lent<'a, T>) {
         let first = rows.start;
         // Per row: the kept pairs, and whether they are the row's first ones
         // (as many kept as come before the first dropped one).
@@ -175,12 +191,12 @@ impl NeighborList {
         let stored = |n: usize| if prefix { 0 } else { n };
         // Filled below, every pair exactly once (no zeroing pass).
         let mut indices: Vec<u32> = Vec::with_capacity(stored(pairs));
-        let mut values: Vec<T> = Vec::with_capacity(pairs);
+        let mut values = arena.uninit::<T>(pairs);
         // Disjoint output slices, one pair per chunk of rows.
         let mut tasks = Vec::with_capacity(rows.len().div_ceil(ROWS_PER_TASK));
         let (mut index_rest, mut value_rest) = (
             &mut indices.spare_capacity_mut()[..stored(pairs)],
-            &mut values.spare_capacity_mut()[..pairs],
+            values.slots(),
         );
         for start in (0..rows.len()).step_by(ROWS_PER_TASK) {
             let end = (start + ROWS_PER_TASK).min(rows.len());
@@ -224,12 +240,12 @@ impl NeighborList {
         // SAFETY: the chunks' slices cover `0..pairs` (indices: none for a
         // prefix) without overlap, and each chunk wrote all of its slices
         // (asserted above).
-        unsafe {
-            values.set_len(pairs);
+        let values = unsafe {
             if !prefix {
                 indices.set_len(pairs);
             }
-        }
+            values.assume_init()
+        };
         let selected = if prefix {
             SelectedPairs::Prefix(offsets)
         } else {
