@@ -77,6 +77,12 @@ impl<'a> StepArena<'a> {
         unsafe { room.assume_init() }
     }
 
+    /// The buffer's room left, for arrays that end before the arena's (an
+    /// empty stack for an arena over no buffer).
+    pub fn rest(self) -> &'a mut MemStack {
+        self.stack.unwrap_or_else(|| MemStack::new(&mut []))
+    }
+
     /// Everything this arena was asked for, as a request on a buffer (its
     /// own and the heap's arrays alike).
     pub fn needed(&self) -> StackReq {

@@ -9,10 +9,11 @@
 //! reference implementation, `‖r‖ / ‖M v + Δt b‖`, is reported beside it.
 
 use crate::operator::SystemOperator;
-use crate::precond::{ForceDiagonal, Preconditioner, PreconditionerKind};
+use crate::precond::{ForceDiagonal, Preconditioner, PreconditionerKind, SymmetricBlock};
 use crate::rigid_bodies::{CoarseCorrection, RigidBodies};
 use faer::dyn_stack::{MemBuffer, MemStack, StackReq};
 use rayon::prelude::*;
+use sph_core::arena::StepArena;
 use sph_core::reduce::{add_partials, sum_by, CHUNK};
 use sph_core::Vector3;
 
@@ -114,16 +115,18 @@ pub fn solve_change(
 
 /// The scratch [`solve_change_with`] takes from its stack for `op`: the
 /// preconditioner's full blocks while they are summed
-/// ([`ForceDiagonal::scratch`]), then two slot vectors (the product and the
-/// search direction) and the product's own
-/// ([`SystemOperator::product_scratch`]).
+/// ([`ForceDiagonal::scratch`]); then the preconditioner's inverse blocks,
+/// and above them two slot vectors (the product and the search direction)
+/// and the product's own ([`SystemOperator::product_scratch`]).
 pub fn solve_scratch(op: &SystemOperator) -> StackReq {
     StackReq::any_of(&[
         ForceDiagonal::scratch(op),
-        CoarseCorrection::scratch(op),
-        StackReq::new::<Vector3<f64>>(op.slots())
-            .array(2)
-            .and(op.product_scratch()),
+        StackReq::new::<SymmetricBlock>(op.slots()).and(StackReq::any_of(&[
+            CoarseCorrection::scratch(op),
+            StackReq::new::<Vector3<f64>>(op.slots())
+                .array(2)
+                .and(op.product_scratch()),
+        ])),
     ])
 }
 
@@ -163,11 +166,10 @@ pub fn solve_change_with(
             hit_limit: false,
         });
     }
-    let precond = Preconditioner::for_operator(
-        settings.preconditioner,
-        op,
-        diagonal.for_solve(op, refresh_every, stack),
-    );
+    let blocks = diagonal.for_solve(op, refresh_every, stack);
+    let mut arena = StepArena::new(stack);
+    let precond = Preconditioner::for_operator(settings.preconditioner, op, blocks, &mut arena);
+    let stack = arena.rest();
     let coarse = bodies
         .filter(|b| settings.preconditioner == PreconditionerKind::RigidBodies && !b.is_empty())
         .map(|b| CoarseCorrection::new(op, b, stack));

@@ -7,6 +7,7 @@ use faer::matrix_free::{LinOp, Precond};
 use faer::reborrow::ReborrowMut;
 use faer::{MatMut, MatRef, Par};
 use rayon::prelude::*;
+use sph_core::arena::{Lent, StepArena};
 use sph_core::{Matrix3, Vector3};
 
 /// Which preconditioner the non-pressure CG uses.
@@ -33,10 +34,11 @@ impl PreconditionerKind {
     }
 }
 
-/// `P⁻¹` as one symmetric 3×3 block per slot (diagonal for Jacobi).
-#[derive(Clone, Debug)]
-pub struct Preconditioner {
-    inverse: Vec<SymmetricBlock>,
+/// `P⁻¹` as one symmetric 3×3 block per slot (diagonal for Jacobi), on
+/// the solve's scratch stack for `'a` (or owned).
+#[derive(Debug)]
+pub struct Preconditioner<'a> {
+    inverse: Lent<'a, SymmetricBlock>,
 }
 
 /// A symmetric 3×3 block as its six distinct entries `[xx, xy, xz, yy, yz,
@@ -90,24 +92,30 @@ impl SymmetricBlock {
     }
 }
 
-impl Preconditioner {
+impl<'a> Preconditioner<'a> {
     /// For `op` from its force diagonal blocks `a_kk` (this step's, or a
     /// few steps old: [`ForceDiagonal`]), combined with this step's masses,
-    /// `Δt` and fixed slots.
+    /// `Δt` and fixed slots, in an array from `arena`.
     pub fn for_operator(
         kind: PreconditionerKind,
         op: &SystemOperator,
         force_diagonal: &[SymmetricBlock],
+        arena: &mut StepArena<'a>,
     ) -> Self {
         assert_eq!(force_diagonal.len(), op.slots());
-        let inverse = force_diagonal
-            .par_iter()
+        let mut inverse = arena.uninit(force_diagonal.len());
+        inverse
+            .slots()
+            .par_iter_mut()
+            .zip(force_diagonal.par_iter())
             .enumerate()
-            .map(|(k, a)| {
+            .for_each(|(k, (slot, a))| {
                 let a = a.to_matrix();
-                SymmetricBlock::from_matrix(&invert_block(kind, &op.system_diagonal(k, &a)))
-            })
-            .collect();
+                let block = invert_block(kind, &op.system_diagonal(k, &a));
+                slot.write(SymmetricBlock::from_matrix(&block));
+            });
+        // SAFETY: every slot was written above.
+        let inverse = unsafe { inverse.assume_init() };
         Self { inverse }
     }
 
@@ -213,7 +221,7 @@ fn safe_reciprocal(v: f64) -> f64 {
     }
 }
 
-impl LinOp<f64> for Preconditioner {
+impl LinOp<f64> for Preconditioner<'_> {
     fn apply_scratch(&self, _rhs_ncols: usize, _par: Par) -> StackReq {
         StackReq::EMPTY
     }
@@ -241,7 +249,7 @@ impl LinOp<f64> for Preconditioner {
     }
 }
 
-impl Precond<f64> for Preconditioner {
+impl Precond<f64> for Preconditioner<'_> {
     fn apply_in_place_scratch(&self, _rhs_ncols: usize, _par: Par) -> StackReq {
         StackReq::EMPTY
     }

@@ -77,6 +77,8 @@ pub struct UniformGrid {
     /// memory in sequence.
     sorted: Vec<Vector3<f64>>,
     table: CellTable,
+    /// A dense table's array while no table is built (kept for the next).
+    spare_starts: Vec<u32>,
 }
 
 impl UniformGrid {
@@ -93,12 +95,10 @@ impl UniformGrid {
         matches!(self.table, CellTable::Sparse { .. })
     }
 
-    /// Integer cell of a position. `as i64` saturates coordinates beyond the
-    /// `i64` range; saturation is monotone, so cells of neighbours stay at
-    /// most one apart.
+    /// Integer cell of a position ([`cell_at`]).
     #[inline]
     fn cell_of(&self, p: &Vector3<f64>) -> [i64; 3] {
-        [0, 1, 2].map(|a| (p[a] * self.inv_cell).floor() as i64)
+        cell_at(self.inv_cell, p)
     }
 
     /// Appends the original indices of all indexed points at distance
@@ -195,53 +195,61 @@ impl UniformGrid {
     }
 
     /// Counting sort of the points into a dense table over the bounding box
-    /// of cells `low..low + dims`.
+    /// of cells `low..low + dims`, in the arrays of the last build. Each
+    /// point's cell is computed where it is used (twice) rather than
+    /// stored: a division and a floor per axis cost less than a stored
+    /// array's memory.
     fn build_dense(
         &mut self,
         points: &[Vector3<f64>],
-        cells: &[[i64; 3]],
         low: [i64; 3],
         dims: [i64; 3],
         total: usize,
+        mut starts: Vec<u32>,
     ) {
         let [nx, ny, _] = dims;
-        let linear: Vec<usize> = cells
-            .par_iter()
-            .map(|c| {
-                let [x, y, z] = [0, 1, 2].map(|a| c[a] - low[a]);
-                ((z * ny + y) * nx + x) as usize
-            })
-            .collect();
-        let mut starts = vec![0u32; total + 1];
-        for &c in &linear {
-            starts[c + 1] += 1;
+        let inv_cell = self.inv_cell;
+        let linear = |p: &Vector3<f64>| {
+            let c = cell_at(inv_cell, p);
+            let [x, y, z] = [0, 1, 2].map(|a| c[a] - low[a]);
+            ((z * ny + y) * nx + x) as usize
+        };
+        // `starts[c]` counts the points of cells up to `c`: the end of cell
+        // `c`'s run. Filling from the last point back moves each end to its
+        // cell's start, and within a cell the slots hold ascending original
+        // indices (a stable sort, so results are deterministic).
+        starts.clear();
+        starts.resize(total + 1, 0);
+        for p in points {
+            starts[linear(p)] += 1;
         }
-        for c in 0..total {
-            starts[c + 1] += starts[c];
+        let mut sum = 0;
+        for count in &mut starts[..total] {
+            sum += *count;
+            *count = sum;
         }
-        // Filling in index order makes the sort stable: within a cell the
-        // slots hold ascending original indices, so results are deterministic.
-        let mut cursor = starts[..total].to_vec();
+        starts[total] = sum;
         self.order.resize(points.len(), 0);
         self.sorted.resize(points.len(), Vector3::zeros());
-        for (i, &c) in linear.iter().enumerate() {
-            let s = cursor[c] as usize;
-            cursor[c] += 1;
+        for (i, p) in points.iter().enumerate().rev() {
+            let c = linear(p);
+            starts[c] -= 1;
+            let s = starts[c] as usize;
             self.order[s] = i as u32;
-            self.sorted[s] = points[i];
+            self.sorted[s] = *p;
         }
         self.table = CellTable::Dense { low, dims, starts };
     }
 
     /// Sort of the points by cell key into a sparse table.
-    fn build_sparse(&mut self, points: &[Vector3<f64>], cells: &[[i64; 3]]) {
+    fn build_sparse(&mut self, points: &[Vector3<f64>]) {
         // Sorting (key, index) pairs gives the same stable order as the dense
         // table, whatever the sort algorithm does with ties.
-        let mut pairs: Vec<(u64, u32)> = cells
+        let mut pairs: Vec<(u64, u32)> = points
             .par_iter()
             .enumerate()
-            .map(|(i, c)| {
-                let [x, y, z] = c.map(|v| v as u64 & AXIS_MASK);
+            .map(|(i, p)| {
+                let [x, y, z] = self.cell_of(p).map(|v| v as u64 & AXIS_MASK);
                 (pack(x, y, z), i as u32)
             })
             .collect();
@@ -262,6 +270,14 @@ impl UniformGrid {
         starts.push(pairs.len() as u32);
         self.table = CellTable::Sparse { keys, starts };
     }
+}
+
+/// Integer cell of a position for cells `1 / inv_cell` wide. `as i64`
+/// saturates coordinates beyond the `i64` range; saturation is monotone, so
+/// cells of neighbours stay at most one apart.
+#[inline]
+fn cell_at(inv_cell: f64, p: &Vector3<f64>) -> [i64; 3] {
+    [0, 1, 2].map(|a| (p[a] * inv_cell).floor() as i64)
 }
 
 /// Packs cell coordinates (each masked to [`AXIS_BITS`] bits) into one key
@@ -288,7 +304,11 @@ impl NeighborSearch for UniformGrid {
         self.radius = radius;
         self.order.clear();
         self.sorted.clear();
-        self.table = CellTable::Empty;
+        // The dense table's array is refilled by the next dense table.
+        let starts = match std::mem::take(&mut self.table) {
+            CellTable::Dense { starts, .. } => starts,
+            _ => std::mem::take(&mut self.spare_starts),
+        };
         // A radius that is zero, negative or NaN admits no pair under the
         // strict `<` test, so there is nothing to index.
         if points.is_empty() || radius.is_nan() || radius <= 0.0 {
@@ -296,15 +316,22 @@ impl NeighborSearch for UniformGrid {
         }
         // An infinite radius gives inv_cell = 0: one cell holding everything.
         self.inv_cell = 1.0 / (radius * (1.0 + CELL_SLACK));
-        let cells: Vec<[i64; 3]> = points.par_iter().map(|p| self.cell_of(p)).collect();
-        let mut low = cells[0];
-        let mut high = cells[0];
-        for c in &cells {
-            for a in 0..3 {
-                low[a] = low[a].min(c[a]);
-                high[a] = high[a].max(c[a]);
-            }
-        }
+        let first = self.cell_of(&points[0]);
+        let (low, high) = points
+            .par_iter()
+            .map(|p| {
+                let c = self.cell_of(p);
+                (c, c)
+            })
+            .reduce(
+                || (first, first),
+                |(low, high), (l, h)| {
+                    (
+                        [0, 1, 2].map(|a| low[a].min(l[a])),
+                        [0, 1, 2].map(|a| high[a].max(h[a])),
+                    )
+                },
+            );
         // Cells per axis of the bounding box and their product; `None` when
         // that overflows, which is far too many for a dense table anyway.
         let dims = [0, 1, 2].map(|a| high[a].checked_sub(low[a]).and_then(|d| d.checked_add(1)));
@@ -315,9 +342,9 @@ impl NeighborSearch for UniformGrid {
             Some(total) if total <= DENSE_CELLS_PER_POINT * points.len() as u64 => {
                 // Every axis fits, since their product does.
                 let dims = dims.map(|d| d.unwrap_or(1));
-                self.build_dense(points, &cells, low, dims, total as usize);
+                self.build_dense(points, low, dims, total as usize, starts);
             }
-            _ => self.build_sparse(points, &cells),
+            _ => self.build_sparse(points),
         }
     }
 
@@ -342,8 +369,15 @@ impl NeighborSearch for UniformGrid {
         );
     }
 
+    /// Forgets the index, and keeps its arrays for the next build: a
+    /// search over moving points rebuilds it every step, and arrays
+    /// allocated afresh would be faulted in afresh.
     fn release(&mut self) {
-        *self = Self::default();
+        self.order.clear();
+        self.sorted.clear();
+        if let CellTable::Dense { starts, .. } = std::mem::take(&mut self.table) {
+            self.spare_starts = starts;
+        }
     }
 }
 

@@ -126,6 +126,29 @@ fn grid_covers_dense_and_sparse_tables() {
 }
 
 #[test]
+fn a_grid_rebuilt_in_its_own_arrays_finds_what_a_fresh_search_finds() {
+    // Dense, sparse (an outlier), released, then dense again over fewer
+    // and more points: every build refills the arrays of the last.
+    let mut rng = StdRng::seed_from_u64(9);
+    let mut grid = UniformGrid::default();
+    let mut sets = vec![random_points(&mut rng, 800, 0.0, 1.0)];
+    let mut with_outlier = random_points(&mut rng, 300, 0.0, 1.0);
+    with_outlier.push(v(-5e5, 2e5, 1e6));
+    sets.push(with_outlier);
+    sets.push(random_points(&mut rng, 100, 0.2, 0.5));
+    sets.push(random_points(&mut rng, 1200, -1.0, 0.0));
+    for (k, points) in sets.iter().enumerate() {
+        if k == 2 {
+            grid.release();
+            assert_eq!(grid.find(&points[..5], true).pairs(), 0);
+        }
+        grid.build(points, 0.12);
+        assert_eq!(grid.is_sparse(), k == 1);
+        assert_eq!(grid.find(points, true), brute_lists(points, None, 0.12));
+    }
+}
+
+#[test]
 fn all_points_in_one_cell() {
     let mut rng = StdRng::seed_from_u64(9);
     let radius = 0.5;
