@@ -115,20 +115,11 @@ enum TermIndex {
 /// a force placed between two blocks is added between them.
 ///
 /// A block may hold arrays lent by a [`crate::arena::StepArena`] for `'a`.
+#[derive(Default)]
 pub struct Terms<'a> {
     blocks: Vec<Box<dyn Block + 'a>>,
     forces: Vec<Box<dyn KnownForce + 'a>>,
     order: Vec<TermIndex>,
-}
-
-impl Default for Terms<'_> {
-    fn default() -> Self {
-        Self {
-            blocks: Vec::new(),
-            forces: Vec::new(),
-            order: Vec::new(),
-        }
-    }
 }
 
 impl<'a> Terms<'a> {

@@ -731,10 +731,9 @@ impl Simulation {
                 // Solved in place of the guess, which reuses the change before last.
                 let mut change = self.changes.take_guess(n, &excluded, warm);
                 let start = std::time::Instant::now();
-                let report =
+                let (report, took) =
                     self.solve_system(0, &terms, None, &excluded, dt, &mut change, stack)?;
-                scratch = scratch.or(report.1);
-                let report = report.0;
+                scratch = scratch.or(took);
                 seconds.push(("coupled", start.elapsed().as_secs_f64()));
                 reports.push(("coupled", report));
                 change
