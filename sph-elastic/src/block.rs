@@ -147,6 +147,12 @@ impl ElasticSolids {
         self.block_of_stresses_in(ctx, stress, &mut StepArena::heap())
     }
 
+    /// What [`ElasticSolids::block_of_stresses_in`] takes from its arena:
+    /// a frame per solid.
+    pub fn block_arena_bound(&self) -> StackReq {
+        StackReq::new::<Matrix3<f64>>(self.len())
+    }
+
     /// [`ElasticSolids::block_of_stresses`] with the per-solid frames from
     /// `arena`.
     pub fn block_of_stresses_in<'a>(

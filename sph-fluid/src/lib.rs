@@ -20,6 +20,6 @@ pub use params::{FluidViscosity, ViscosityOperator, FLUID_MATERIAL_PARAMS};
 pub use pressure::{PressureReport, PressureScratch, PressureSettings};
 pub use pressure_pairs::{PairArrays, PairData, PairSlices, PressurePairs};
 pub use viscosity::{
-    needs_viscosity, viscosity_blocks, viscosity_blocks_in, viscous_blocks, viscous_forces,
-    BoundaryViscosityBlock, Morris1997, ViscosityBlock, ViscousForm, Weiler2018,
+    needs_viscosity, viscosity_arena_bound, viscosity_blocks, viscosity_blocks_in, viscous_blocks,
+    viscous_forces, BoundaryViscosityBlock, Morris1997, ViscosityBlock, ViscousForm, Weiler2018,
 };

@@ -23,7 +23,7 @@ use rayon::prelude::*;
 use sph_core::arena::StepArena;
 use sph_core::block::{
     add_streamed_product, AnisoScale, Block, BlockEntry, CoefficientScale, IsoScale, MemStack,
-    PairCoefficient, PairRows,
+    PairCoefficient, PairRows, StackReq,
 };
 use sph_core::context::StepContext;
 use sph_core::kernel::CubicKernel;
@@ -401,6 +401,45 @@ pub fn needs_viscosity(ctx: &StepContext) -> bool {
         })
 }
 
+/// At most what [`viscosity_blocks_in`] takes from its arena: one scale
+/// per pair of fluid neighbours for each operator (the pairs it keeps are
+/// among them), so that a step can size the arena before it builds them.
+pub fn viscosity_arena_bound(ctx: &StepContext) -> StackReq {
+    let n_fluid = ctx.particles.n_fluid;
+    let material = &ctx.particles.dynamic.material;
+    // The fluid neighbour pairs of the rows whose material is viscous in `operator`.
+    let pairs = |operator: ViscosityOperator| -> usize {
+        let (nu, _) = operator_viscosities(ctx, operator);
+        ctx.particles
+            .fluid_range()
+            .into_par_iter()
+            .filter(|&i| nu[material[i] as usize] > 0.0)
+            .map(|i| ctx.neighborhoods.split_row(i, n_fluid).0.len())
+            .sum()
+    };
+    StackReq::all_of(&[
+        StackReq::new::<<Weiler2018 as ViscousForm>::Scale>(pairs(ViscosityOperator::Weiler2018)),
+        StackReq::new::<<Morris1997 as ViscousForm>::Scale>(pairs(ViscosityOperator::Morris1997)),
+    ])
+}
+
+/// Per material: the kinematic viscosity among the fluid and against
+/// boundaries of the fluid materials whose `viscosityOperator` is
+/// `operator` (zero for the others).
+fn operator_viscosities(ctx: &StepContext, operator: ViscosityOperator) -> (Vec<f64>, Vec<f64>) {
+    let table = |value: fn(&FluidViscosity) -> f64| -> Vec<f64> {
+        ctx.materials
+            .iter()
+            .map(|m| {
+                FluidViscosity::of(m)
+                    .filter(|f| f.operator == operator)
+                    .map_or(0.0, |f| value(&f))
+            })
+            .collect()
+    };
+    (table(|f| f.viscosity), table(|f| f.boundary_viscosity))
+}
+
 /// The viscosity blocks the fluid needs: none when no fluid material is
 /// viscous; per operator the blocks of the materials that use it (pairs
 /// join particles of one material only).
@@ -433,18 +472,7 @@ fn viscosity_blocks_of<'a, F: ViscousForm>(
     operator: ViscosityOperator,
     arena: &mut StepArena<'a>,
 ) -> Vec<Box<dyn Block + 'a>> {
-    let table = |value: fn(&FluidViscosity) -> f64| -> Vec<f64> {
-        ctx.materials
-            .iter()
-            .map(|m| {
-                FluidViscosity::of(m)
-                    .filter(|f| f.operator == operator)
-                    .map_or(0.0, |f| value(&f))
-            })
-            .collect()
-    };
-    let nu = table(|f| f.viscosity);
-    let nu_b = table(|f| f.boundary_viscosity);
+    let (nu, nu_b) = operator_viscosities(ctx, operator);
     viscous_blocks::<F>(ctx, rows, &nu, &nu_b, arena)
 }
 

@@ -12,7 +12,7 @@ use crate::precond::ForceDiagonal;
 use crate::precond::PreconditionerKind;
 use crate::rigid_bodies::RigidBodies;
 use crate::stats::{RunStats, StepReport};
-use crate::terms::{step_terms, System, TermInputs};
+use crate::terms::{step_terms, step_terms_arena_bound, System, TermInputs};
 use crate::timers::{PhaseClock, PhaseKind};
 use crate::warm_start::ChangeHistory;
 use crate::workspace::StepWorkspace;
@@ -485,12 +485,24 @@ impl Simulation {
         } else {
             0
         };
-        // The blocks' arena at the start of the buffer, the deformation
-        // gradients above it while the blocks are built, then the solve's
-        // scratch in their place.
-        let (mut scratch, blocks_room) = self
-            .workspace
-            .lend_nonpressure(StackReq::new::<Matrix3<f64>>(solids));
+        // The blocks' arena at the start of the buffer, sized before they
+        // are built, the deformation gradients above it while they are
+        // built, then the solve's scratch in their place.
+        let blocks_bound = {
+            let ctx = self.context(neighborhoods, density_hat, self.porous.as_ref(), dt);
+            let inputs = TermInputs {
+                step: &ctx,
+                elastic: self.elastic.as_ref().map(|e| (e, &[][..])),
+                ren2021: self.ren2021.as_ref(),
+            };
+            step_terms_arena_bound(&inputs, None)
+        };
+        let slots = self.particles.n_dynamic();
+        let (mut scratch, blocks_room) = self.workspace.lend_nonpressure(
+            blocks_bound,
+            StackReq::new::<Matrix3<f64>>(solids),
+            StackReq::new::<Vector3<f64>>(slots).array(FIRST_SOLVE_VECTORS),
+        );
         let (room, above) = MemStack::new(&mut scratch)
             .make_aligned_uninit::<u8>(blocks_room.size_bytes(), blocks_room.align_bytes());
         let mut arena = StepArena::new(MemStack::new(room));
@@ -679,6 +691,14 @@ impl Simulation {
     /// current state and the given Δt: for tests and diagnostics of the
     /// operator a step would solve.
     pub fn coupled_terms(&mut self, dt: f64) -> Terms<'static> {
+        self.coupled_terms_in_arena(dt).0
+    }
+
+    /// [`Simulation::coupled_terms`], with what their construction took
+    /// from its arena and the bound a step sizes the arena by before it
+    /// builds them ([`crate::terms::step_terms_arena_bound`]): for tests
+    /// that the bound holds.
+    pub fn coupled_terms_in_arena(&mut self, dt: f64) -> (Terms<'static>, StackReq, StackReq) {
         let neighborhoods = self.find_neighborhoods();
         let density_hat = densities(&self.particles, &neighborhoods, &self.density_params);
         let (porous, deformation) = self.porous_fields(&neighborhoods, &density_hat, dt);
@@ -692,7 +712,9 @@ impl Simulation {
             elastic: self.elastic.as_ref().map(|e| (e, &stress[..])),
             ren2021: self.ren2021.as_ref(),
         };
-        step_terms(&inputs, None, &mut StepArena::heap())
+        let mut arena = StepArena::heap();
+        let terms = step_terms(&inputs, None, &mut arena);
+        (terms, arena.needed(), step_terms_arena_bound(&inputs, None))
     }
 
     /// The non-pressure solves of a step: one system of all blocks
@@ -1030,6 +1052,14 @@ fn integrate(set: &mut ParticleSet, acceleration: &[Vector3<f64>], dt: f64) {
             }
         });
 }
+
+/// Slot vectors' worth of scratch reserved for the first non-pressure
+/// solve, before any has said what it takes: more than any operator here
+/// needs (the right-hand side, the preconditioner's inverse blocks, two CG
+/// vectors and a product's scratch, at most the elastic product's two
+/// per-solid arrays: 192 bytes per slot). The room a solve does not use is
+/// never touched, and a solve that needs more takes a buffer of its own.
+const FIRST_SOLVE_VECTORS: usize = 8;
 
 /// The scratch of a pressure solve over `n` particles: three scalars and
 /// two vectors per particle ([`PressureScratch`]).

@@ -10,14 +10,16 @@
 //! [`scene_keys`] is what the scene loader is handed.
 
 use sph_core::arena::StepArena;
-use sph_core::block::Terms;
+use sph_core::block::{StackReq, Terms};
 use sph_core::context::StepContext;
 use sph_core::params::{FluidMaterialCheck, MaterialsCheck, ParamSpec, ParamsCheck, TermKeys};
 use sph_core::world::SolveMode;
 use sph_core::Matrix3;
 use sph_elastic::{ElasticSolids, ELASTIC_MATERIAL_PARAMS};
 use sph_fluid::params::check_fluid_viscosity;
-use sph_fluid::{needs_viscosity, viscosity_blocks_in, FLUID_MATERIAL_PARAMS};
+use sph_fluid::{
+    needs_viscosity, viscosity_arena_bound, viscosity_blocks_in, FLUID_MATERIAL_PARAMS,
+};
 use sph_porous::ren2021::params::{check_biot_modulus, check_moduli};
 use sph_porous::ren2021::{Ren2021Forces, Ren2021State, REN2021_PARAMS};
 use sph_porous::{
@@ -87,6 +89,10 @@ pub struct TermBuilder {
     /// Push the term's blocks and known forces, their largest arrays taken
     /// from the arena.
     pub build: for<'a> fn(&TermInputs, &mut StepArena<'a>, &mut Terms<'a>),
+    /// At most what `build` takes from the arena, so that a step sizes the
+    /// arena before it builds the terms (the inputs' elastic stresses may
+    /// be empty: a bound does not read them).
+    pub arena_bound: fn(&TermInputs) -> StackReq,
     /// The scene keys below `Configuration` the term reads (declared in its
     /// physics crate).
     pub params: &'static [ParamSpec],
@@ -140,6 +146,7 @@ pub const TERM_BUILDERS: &[TermBuilder] = &[
                 terms.push_block(block);
             }
         },
+        arena_bound: |t| viscosity_arena_bound(t.step),
         params: &[],
         material_params: &[],
         fluid_material_params: FLUID_MATERIAL_PARAMS,
@@ -160,6 +167,10 @@ pub const TERM_BUILDERS: &[TermBuilder] = &[
                 terms.push_block(Box::new(block));
             }
         },
+        arena_bound: |t| {
+            t.elastic
+                .map_or(StackReq::EMPTY, |(solids, _)| solids.block_arena_bound())
+        },
         params: &[],
         material_params: ELASTIC_MATERIAL_PARAMS,
         fluid_material_params: &[],
@@ -177,6 +188,7 @@ pub const TERM_BUILDERS: &[TermBuilder] = &[
                 terms.push_force(force);
             }
         },
+        arena_bound: |_| StackReq::EMPTY,
         params: &[],
         material_params: &[],
         fluid_material_params: &[],
@@ -194,6 +206,7 @@ pub const TERM_BUILDERS: &[TermBuilder] = &[
                 terms.push_block(block);
             }
         },
+        arena_bound: |_| StackReq::EMPTY,
         params: COUPLING_PARAMS,
         material_params: &[],
         fluid_material_params: &[],
@@ -211,6 +224,7 @@ pub const TERM_BUILDERS: &[TermBuilder] = &[
                 terms.push_force(Box::new(Ren2021Forces::new(t.step, state)));
             }
         },
+        arena_bound: |_| StackReq::EMPTY,
         params: REN2021_PARAMS,
         material_params: &[],
         fluid_material_params: &[],
@@ -219,6 +233,29 @@ pub const TERM_BUILDERS: &[TermBuilder] = &[
         check_fluid_material: None,
     },
 ];
+
+/// At most what [`step_terms`] takes from its arena for `system` (all
+/// systems for None).
+pub fn step_terms_arena_bound(inputs: &TermInputs, system: Option<System>) -> StackReq {
+    let bounds: Vec<StackReq> = scene_terms(inputs, system)
+        .map(|builder| (builder.arena_bound)(inputs))
+        .collect();
+    StackReq::all_of(&bounds)
+}
+
+/// The entries of [`TERM_BUILDERS`] for `system` (all for None) that the
+/// scene needs in its mode's porous model, in order.
+fn scene_terms<'t>(
+    inputs: &'t TermInputs,
+    system: Option<System>,
+) -> impl Iterator<Item = &'static TermBuilder> + 't {
+    let mode = inputs.step.settings.mode;
+    TERM_BUILDERS.iter().filter(move |builder| {
+        system.is_none_or(|s| s == builder.system)
+            && builder.model.in_mode(mode)
+            && (builder.needed)(inputs)
+    })
+}
 
 /// The terms of `system` (all of them for None) that the scene needs in
 /// its mode's porous model, in the order of [`TERM_BUILDERS`], with their
@@ -229,14 +266,8 @@ pub fn step_terms<'a>(
     arena: &mut StepArena<'a>,
 ) -> Terms<'a> {
     let mut terms = Terms::default();
-    let mode = inputs.step.settings.mode;
-    for builder in TERM_BUILDERS {
-        if system.is_none_or(|s| s == builder.system)
-            && builder.model.in_mode(mode)
-            && (builder.needed)(inputs)
-        {
-            (builder.build)(inputs, arena, &mut terms);
-        }
+    for builder in scene_terms(inputs, system) {
+        (builder.build)(inputs, arena, &mut terms);
     }
     terms
 }

@@ -67,12 +67,26 @@ impl StepWorkspace {
     /// The scratch buffer lent for a step's non-pressure phase, until
     /// [`StepWorkspace::return_scratch`] (the phase also changes the
     /// simulation: the rotations of the elastic solids), with the part at
-    /// its start that the blocks' arena gets: room for what the blocks of
-    /// any step so far took, and above it room for `below_solve` (what the
-    /// phase takes while it builds the blocks) or the solve's scratch.
-    pub fn lend_nonpressure(&mut self, below_solve: StackReq) -> (MemBuffer, StackReq) {
-        let blocks = with_headroom(self.blocks);
-        let req = blocks.and(StackReq::any_of(&[below_solve, self.solve]));
+    /// its start that the blocks' arena gets: room for `blocks_bound` (at
+    /// most what this step's blocks take) and for what the blocks of any
+    /// step so far took, and above it room for `below_solve` (what the
+    /// phase takes while it builds the blocks) or the solve's scratch: as
+    /// much as any solve so far took, or `first_solve` before the first.
+    /// Room the step does not use costs no memory, since its pages are
+    /// never touched.
+    pub fn lend_nonpressure(
+        &mut self,
+        blocks_bound: StackReq,
+        below_solve: StackReq,
+        first_solve: StackReq,
+    ) -> (MemBuffer, StackReq) {
+        let blocks = blocks_bound.or(self.blocks);
+        let solve = if self.solve == StackReq::EMPTY {
+            first_solve
+        } else {
+            self.solve
+        };
+        let req = blocks.and(StackReq::any_of(&[below_solve, solve]));
         grown_buffer(&mut self.scratch, req);
         (self.scratch.take().expect("grown above"), blocks)
     }

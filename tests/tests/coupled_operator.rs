@@ -188,6 +188,42 @@ fn the_term_list_builds_what_each_scene_needs_in_its_order() {
     assert_eq!(dry.coupled_terms(1e-3).names(), ["elasticity"]);
 }
 
+/// A step sizes its blocks' arena by the terms' bounds before it builds
+/// them (`TermBuilder::arena_bound`): what the blocks take must fit, with
+/// either viscosity operator, with and without fluid.
+#[test]
+fn the_arena_bound_holds_what_the_blocks_take() {
+    let coarse = SceneOverrides {
+        particle_radius: Some(0.08),
+        ..Default::default()
+    };
+    let mut scene = scene_json(&scene_path("capillary"));
+    let mut scenes = vec![scene.clone()];
+    scene["Materials"][0]["PIISPH"]["viscosityOperator"] = json!("morris1997");
+    scenes.push(scene.clone());
+    scene["FluidBlocks"]
+        .as_array_mut()
+        .expect("blocks")
+        .retain(|b| b["id"] != "fluid");
+    scenes.push(scene);
+    for scene in &scenes {
+        let mut sim = simulation_from_json("capillary", scene, coarse.clone());
+        run_until(&mut sim, 0.02);
+        let (terms, took, bound) = sim.coupled_terms_in_arena(1e-3);
+        assert!(!terms.blocks().is_empty());
+        assert!(
+            took.size_bytes() > 0,
+            "the blocks took nothing from the arena"
+        );
+        assert!(
+            took.size_bytes() <= bound.size_bytes(),
+            "took {} bytes, bound {}",
+            took.size_bytes(),
+            bound.size_bytes()
+        );
+    }
+}
+
 /// The rigid motions of a stiff free body, which block-Jacobi cannot see,
 /// solved exactly besides it (`rigid_bodies.rs`): the CG reaches the same
 /// direct solution in fewer iterations.
