@@ -16,9 +16,12 @@
 //!   solve then takes the buffer from its start: the per-particle arrays
 //!   and the per-pair scales of pressure pair data built after the
 //!   non-pressure solve, and the solve's vectors. No phase holds another's,
-//!   so the buffer costs the largest of them, not the sum. A new buffer has
-//!   a little room to spare, and an array for which there is no room (the
-//!   first steps) comes from the heap for that step.
+//!   so the buffer costs the largest of them, not the sum. The blocks'
+//!   part is sized before they are built, by the terms' bounds
+//!   (`TermBuilder::arena_bound`); the first solve, before any has said
+//!   what it takes, gets generous room, whose unused pages are never
+//!   touched. A new buffer has a little room to spare, and an array for
+//!   which there is still no room comes from the heap for that step.
 //! - **Neighbour lists**: refilled in place by the step's search, with the
 //!   copy of the positions that the pair couplings read their directions
 //!   from ([`Neighborhoods::positions`]).
