@@ -25,8 +25,6 @@ pub struct StepArena<'a> {
     stack: Option<&'a mut MemStack>,
     /// Everything asked for, in order, as the buffer would lay it out.
     needed: StackReq,
-    /// Bytes given from the heap because the buffer had no room.
-    from_heap: usize,
 }
 
 impl<'a> StepArena<'a> {
@@ -35,7 +33,6 @@ impl<'a> StepArena<'a> {
         Self {
             stack: Some(stack),
             needed: StackReq::EMPTY,
-            from_heap: 0,
         }
     }
 
@@ -44,7 +41,6 @@ impl<'a> StepArena<'a> {
         StepArena {
             stack: None,
             needed: StackReq::EMPTY,
-            from_heap: 0,
         }
     }
 
@@ -61,20 +57,9 @@ impl<'a> StepArena<'a> {
             }
             stack => {
                 self.stack = stack;
-                self.from_heap += len * std::mem::size_of::<T>();
                 Uninit::Heap(Vec::with_capacity(len))
             }
         }
-    }
-
-    /// `len` values `f(0), f(1), ...`.
-    pub fn filled<T: Copy>(&mut self, len: usize, mut f: impl FnMut(usize) -> T) -> Lent<'a, T> {
-        let mut room = self.uninit(len);
-        for (k, slot) in room.slots().iter_mut().enumerate() {
-            slot.write(f(k));
-        }
-        // SAFETY: every slot was written above.
-        unsafe { room.assume_init() }
     }
 
     /// The buffer's room left, for arrays that end before the arena's (an
@@ -87,11 +72,6 @@ impl<'a> StepArena<'a> {
     /// own and the heap's arrays alike).
     pub fn needed(&self) -> StackReq {
         self.needed
-    }
-
-    /// Bytes it gave from the heap, for want of room on its buffer.
-    pub fn heap_bytes(&self) -> usize {
-        self.from_heap
     }
 }
 
@@ -188,43 +168,50 @@ impl<T> DerefMut for Lent<'_, T> {
     }
 }
 
-impl<T: Clone> Clone for Lent<'static, T> {
-    fn clone(&self) -> Self {
-        Lent::Heap(self.to_vec())
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
     use dyn_stack::MemBuffer;
 
+    /// `len` values `f(0), f(1), ...` from `arena`.
+    fn filled<'a>(
+        arena: &mut StepArena<'a>,
+        len: usize,
+        f: impl Fn(usize) -> f64,
+    ) -> Lent<'a, f64> {
+        let mut room = arena.uninit(len);
+        for (k, slot) in room.slots().iter_mut().enumerate() {
+            slot.write(f(k));
+        }
+        // SAFETY: every slot was written above.
+        unsafe { room.assume_init() }
+    }
+
     #[test]
     fn arrays_come_from_the_buffer_while_it_has_room_then_from_the_heap() {
         let mut buffer = MemBuffer::new(StackReq::new::<f64>(10));
         let mut arena = StepArena::new(MemStack::new(&mut buffer));
-        let first = arena.filled(6, |k| k as f64);
-        let second = arena.filled(6, |k| 10.0 + k as f64);
+        let first = filled(&mut arena, 6, |k| k as f64);
+        let second = filled(&mut arena, 6, |k| 10.0 + k as f64);
         assert!(matches!(first, Lent::Stack(_)));
         assert!(matches!(second, Lent::Heap(_)));
         assert_eq!(&first[..], &[0.0, 1.0, 2.0, 3.0, 4.0, 5.0]);
         assert_eq!(second[5], 15.0);
-        assert_eq!(arena.heap_bytes(), 6 * 8);
         // A buffer sized by what was asked holds both.
         let mut sized = MemBuffer::new(arena.needed());
         let mut arena = StepArena::new(MemStack::new(&mut sized));
-        let a = arena.filled(6, |k| k as f64);
-        let b = arena.filled(6, |k| k as f64);
+        let a = filled(&mut arena, 6, |k| k as f64);
+        let b = filled(&mut arena, 6, |k| k as f64);
         assert!(matches!((&a, &b), (Lent::Stack(_), Lent::Stack(_))));
-        assert_eq!(arena.heap_bytes(), 0);
+        assert_eq!(a[..], b[..]);
     }
 
     #[test]
     fn a_heap_arena_owns_every_array() {
         let mut arena = StepArena::heap();
-        let values = arena.filled(3, |k| k as u32 * 2);
+        let values = filled(&mut arena, 3, |k| k as f64 * 2.0);
         assert!(matches!(values, Lent::Heap(_)));
-        assert_eq!(&values[..], &[0, 2, 4]);
-        assert_eq!(arena.needed(), StackReq::new::<u32>(3));
+        assert_eq!(&values[..], &[0.0, 2.0, 4.0]);
+        assert_eq!(arena.needed(), StackReq::new::<f64>(3));
     }
 }
