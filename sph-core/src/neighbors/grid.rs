@@ -73,9 +73,10 @@ pub struct UniformGrid {
     /// Original index of the point in each slot (slots are sorted by cell,
     /// and by original index within a cell).
     order: Vec<u32>,
-    /// Position of the point in each slot, so that scanning a cell reads
-    /// memory in sequence.
-    sorted: Vec<Vector3<f64>>,
+    /// Position of the point in each slot, one array per axis, so that
+    /// scanning a cell reads memory in sequence and its distances are
+    /// computed several at a time ([`scan_run`]).
+    sorted: SortedPoints,
     table: CellTable,
     /// A dense table's array while no table is built (kept for the next).
     spare_starts: Vec<u32>,
@@ -108,25 +109,16 @@ impl UniformGrid {
         let r2 = self.radius * self.radius;
         // No point has the index u32::MAX (build admits at most that many).
         let skip = skip.unwrap_or(u32::MAX);
+        let query = [q.x, q.y, q.z];
         let mut scan = |from: u32, to: u32| {
-            let (from, to) = (from as usize, to as usize);
-            // Branch-free compaction: every candidate is written and the
-            // length advances only for a neighbour. Whether a candidate is
-            // one follows no pattern a branch predictor could learn, and the
-            // mispredictions cost more than the writes (a third of the
-            // search time on a lattice, measured).
-            let start = out.len();
-            out.resize(start + (to - from), 0);
-            let slots = &mut out[start..];
-            let mut kept = 0;
-            for (p, &j) in self.sorted[from..to].iter().zip(&self.order[from..to]) {
-                // The same expression as the brute-force reference, so that
-                // pairs at a distance equal to the radius are decided alike.
-                let hit = (q - p).norm_squared() < r2;
-                slots[kept] = j;
-                kept += (hit & (j != skip)) as usize;
-            }
-            out.truncate(start + kept);
+            let run = RunPoints {
+                x: &self.sorted.x,
+                y: &self.sorted.y,
+                z: &self.sorted.z,
+                order: &self.order,
+                slots: from as usize..to as usize,
+            };
+            scan_run(&run, query, r2, skip, out);
         };
         let c = self.cell_of(q);
         match &self.table {
@@ -230,13 +222,13 @@ impl UniformGrid {
         }
         starts[total] = sum;
         self.order.resize(points.len(), 0);
-        self.sorted.resize(points.len(), Vector3::zeros());
+        self.sorted.resize(points.len());
         for (i, p) in points.iter().enumerate().rev() {
             let c = linear(p);
             starts[c] -= 1;
             let s = starts[c] as usize;
             self.order[s] = i as u32;
-            self.sorted[s] = *p;
+            self.sorted.set(s, p);
         }
         self.table = CellTable::Dense { low, dims, starts };
     }
@@ -256,9 +248,10 @@ impl UniformGrid {
         pairs.par_sort_unstable();
         self.order.clear();
         self.order.extend(pairs.iter().map(|&(_, i)| i));
-        self.sorted.clear();
-        self.sorted
-            .extend(self.order.iter().map(|&i| points[i as usize]));
+        self.sorted.resize(points.len());
+        for (s, &i) in self.order.iter().enumerate() {
+            self.sorted.set(s, &points[i as usize]);
+        }
         let mut keys = Vec::new();
         let mut starts = Vec::new();
         for (s, &(key, _)) in pairs.iter().enumerate() {
@@ -270,6 +263,227 @@ impl UniformGrid {
         starts.push(pairs.len() as u32);
         self.table = CellTable::Sparse { keys, starts };
     }
+}
+
+/// Cell-sorted positions, one array per axis.
+#[derive(Clone, Debug, Default)]
+struct SortedPoints {
+    x: Vec<f64>,
+    y: Vec<f64>,
+    z: Vec<f64>,
+}
+
+impl SortedPoints {
+    fn clear(&mut self) {
+        self.x.clear();
+        self.y.clear();
+        self.z.clear();
+    }
+
+    fn resize(&mut self, len: usize) {
+        for axis in [&mut self.x, &mut self.y, &mut self.z] {
+            axis.resize(len, 0.0);
+        }
+    }
+
+    #[inline]
+    fn set(&mut self, slot: usize, p: &Vector3<f64>) {
+        self.x[slot] = p.x;
+        self.y[slot] = p.y;
+        self.z[slot] = p.z;
+    }
+}
+
+/// One run of consecutive slots, `slots`, of the cell-sorted arrays
+/// (positions per axis and original indices, all of one length).
+struct RunPoints<'a> {
+    x: &'a [f64],
+    y: &'a [f64],
+    z: &'a [f64],
+    order: &'a [u32],
+    slots: std::ops::Range<usize>,
+}
+
+/// Distances tested per chunk of [`scan_run`]: a multiple of every vector
+/// width (2 f64 lanes with SSE2, 4 with AVX2), and the eight 32-bit
+/// indices of one AVX2 register.
+const SCAN_LANES: usize = 8;
+
+/// Appends the original indices of the run's points closer than `sqrt(r2)`
+/// to `q` (except `skip`) to `out`, in slot order. With AVX2 (checked at
+/// run time) a chunk is tested and packed in vector registers; the
+/// expression and its rounding are the same either way.
+fn scan_run(run: &RunPoints, q: [f64; 3], r2: f64, skip: u32, out: &mut Vec<u32>) {
+    #[cfg(target_arch = "x86_64")]
+    {
+        if std::is_x86_feature_detected!("avx2") && std::is_x86_feature_detected!("popcnt") {
+            // SAFETY: the CPU has both features the function enables.
+            return unsafe { scan_run_avx2(run, q, r2, skip, out) };
+        }
+    }
+    scan_run_portable(run, q, r2, skip, out)
+}
+
+/// [`scan_run`] with AVX2: eight candidates per step, their distances
+/// four at a time, and the hits packed to the front of the eight with one
+/// permutation ([`LEFT_PACK`]) and stored at once. The distance is the
+/// portable expression lane by lane (no fused multiply-add), so both
+/// versions keep the same points.
+///
+/// # Safety
+///
+/// The CPU must support AVX2.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,popcnt")]
+unsafe fn scan_run_avx2(run: &RunPoints, q: [f64; 3], r2: f64, skip: u32, out: &mut Vec<u32>) {
+    use std::arch::x86_64::*;
+    let std::ops::Range {
+        start: from,
+        end: to,
+    } = run.slots.clone();
+    let total = run.order.len();
+    assert!(from <= to && to <= total && [run.x, run.y, run.z].iter().all(|a| a.len() == total));
+    let start = out.len();
+    // A chunk always stores eight indices, the last one of a run past its end.
+    out.reserve(to - from + SCAN_LANES);
+    let (qx, qy, qz) = (
+        _mm256_set1_pd(q[0]),
+        _mm256_set1_pd(q[1]),
+        _mm256_set1_pd(q[2]),
+    );
+    let limit = _mm256_set1_pd(r2);
+    let skipped = _mm256_set1_epi32(skip as i32);
+    let mut kept = 0;
+    let mut c = from;
+    // Chunks may reach past the run into the next slots (their lanes are
+    // masked off), but not past the arrays' end: the rest goes lane by lane.
+    while c < to && c + SCAN_LANES <= total {
+        // Hit bits of lanes c..c + 4 and c + 4..c + 8.
+        let mut hits = 0;
+        for half in 0..2 {
+            let k = c + 4 * half;
+            // SAFETY: k + 4 <= c + 8 <= total, the length of every array.
+            let (x, y, z) = unsafe {
+                (
+                    _mm256_loadu_pd(run.x.as_ptr().add(k)),
+                    _mm256_loadu_pd(run.y.as_ptr().add(k)),
+                    _mm256_loadu_pd(run.z.as_ptr().add(k)),
+                )
+            };
+            let (dx, dy, dz) = (
+                _mm256_sub_pd(qx, x),
+                _mm256_sub_pd(qy, y),
+                _mm256_sub_pd(qz, z),
+            );
+            let d2 = _mm256_add_pd(
+                _mm256_add_pd(_mm256_mul_pd(dx, dx), _mm256_mul_pd(dy, dy)),
+                _mm256_mul_pd(dz, dz),
+            );
+            let below = _mm256_cmp_pd::<_CMP_LT_OQ>(d2, limit);
+            hits |= (_mm256_movemask_pd(below) as usize) << (4 * half);
+        }
+        // SAFETY: c + 8 <= total.
+        let order = unsafe { _mm256_loadu_si256(run.order.as_ptr().add(c).cast()) };
+        let is_skip = _mm256_movemask_ps(_mm256_castsi256_ps(_mm256_cmpeq_epi32(order, skipped)));
+        let in_run = if to - c >= SCAN_LANES {
+            (1 << SCAN_LANES) - 1
+        } else {
+            (1 << (to - c)) - 1
+        };
+        let hits = hits & !(is_skip as usize) & in_run;
+        // SAFETY: the table row is 8 bytes.
+        let lanes = unsafe { _mm_loadl_epi64(LEFT_PACK[hits].as_ptr().cast()) };
+        let packed = _mm256_permutevar8x32_epi32(order, _mm256_cvtepu8_epi32(lanes));
+        // SAFETY: `kept` counts hits before slot c, so kept + 8 <=
+        // (c - from) + 8 < (to - from) + 8: within the capacity reserved.
+        unsafe { _mm256_storeu_si256(out.as_mut_ptr().add(start + kept).cast(), packed) };
+        kept += hits.count_ones() as usize;
+        c += SCAN_LANES;
+    }
+    // SAFETY: the first `kept` slots after `start` were written above.
+    unsafe { out.set_len(start + kept) };
+    if c < to {
+        let tail = RunPoints {
+            slots: c..to,
+            ..*run
+        };
+        scan_run_portable(&tail, q, r2, skip, out);
+    }
+}
+
+/// For each 8-bit hit mask, the lanes of its set bits in ascending order
+/// (the rest 0): the permutation that packs a chunk's hits to its front.
+#[cfg(target_arch = "x86_64")]
+const LEFT_PACK: [[u8; SCAN_LANES]; 1 << SCAN_LANES] = {
+    let mut table = [[0u8; SCAN_LANES]; 1 << SCAN_LANES];
+    let mut mask = 0;
+    while mask < table.len() {
+        let (mut lane, mut next) = (0, 0);
+        while lane < SCAN_LANES {
+            if mask & (1 << lane) != 0 {
+                table[mask][next] = lane as u8;
+                next += 1;
+            }
+            lane += 1;
+        }
+        mask += 1;
+    }
+    table
+};
+
+/// [`scan_run`] for any CPU. Each chunk first computes its distances
+/// (independent lanes, which the compiler vectorises), then compacts the
+/// hits without a branch: every candidate is written and the length
+/// advances only for a neighbour. Whether a candidate is one follows no
+/// pattern a branch predictor could learn, and the mispredictions cost
+/// more than the writes (a third of the search time on a lattice,
+/// measured).
+#[inline(always)]
+fn scan_run_portable(run: &RunPoints, q: [f64; 3], r2: f64, skip: u32, out: &mut Vec<u32>) {
+    let range = run.slots.clone();
+    let (x, y, z) = (
+        &run.x[range.clone()],
+        &run.y[range.clone()],
+        &run.z[range.clone()],
+    );
+    let order = &run.order[range];
+    let len = order.len();
+    let start = out.len();
+    out.reserve(len);
+    let room = &mut out.spare_capacity_mut()[..len];
+    let mut kept = 0;
+    // `(q - p).norm_squared()` of the brute-force reference, term by term
+    // in its order, so that pairs at a distance equal to the radius are
+    // decided alike.
+    let hit = |x: f64, y: f64, z: f64| {
+        let (dx, dy, dz) = (q[0] - x, q[1] - y, q[2] - z);
+        dx * dx + dy * dy + dz * dz < r2
+    };
+    let chunks = len / SCAN_LANES * SCAN_LANES;
+    let lanes = |a: &'_ [f64], c: usize| -> [f64; SCAN_LANES] {
+        a[c..c + SCAN_LANES].try_into().expect("a whole chunk")
+    };
+    for c in (0..chunks).step_by(SCAN_LANES) {
+        let (xc, yc, zc) = (lanes(x, c), lanes(y, c), lanes(z, c));
+        let mut hits = [false; SCAN_LANES];
+        for k in 0..SCAN_LANES {
+            hits[k] = hit(xc[k], yc[k], zc[k]);
+        }
+        for (&j, is_hit) in order[c..c + SCAN_LANES].iter().zip(hits) {
+            // SAFETY: `kept` counts hits among the candidates before this
+            // one, so it is at most this candidate's index, below `len`.
+            unsafe { room.get_unchecked_mut(kept) }.write(j);
+            kept += (is_hit & (j != skip)) as usize;
+        }
+    }
+    for k in chunks..len {
+        let j = order[k];
+        room[kept].write(j);
+        kept += (hit(x[k], y[k], z[k]) & (j != skip)) as usize;
+    }
+    // SAFETY: slots `start..start + kept` were written above (every slot up
+    // to the last kept one was), within the reserved capacity.
+    unsafe { out.set_len(start + kept) };
 }
 
 /// Integer cell of a position for cells `1 / inv_cell` wide. `as i64`
@@ -408,4 +622,66 @@ where
         }
         (lengths, indices)
     });
+}
+
+#[cfg(test)]
+mod scan_tests {
+    use super::*;
+    use rand::rngs::StdRng;
+    use rand::{Rng, SeedableRng};
+
+    /// The chunked scan (both compilations) keeps exactly the points the
+    /// brute-force test keeps, in slot order, appended after what `out`
+    /// held: at every run length around the chunk width (whole chunks and
+    /// a tail), for runs inside longer arrays whose other slots are all
+    /// hits (a chunk reaching past the run must not keep them) and runs
+    /// that end the arrays, with points at exactly the radius and the
+    /// skipped index.
+    #[test]
+    fn a_chunked_scan_keeps_what_the_brute_force_test_keeps_at_every_run_length() {
+        let mut rng = StdRng::seed_from_u64(7);
+        let q = Vector3::new(0.3, -0.2, 0.1);
+        let radius = 0.25;
+        let r2 = radius * radius;
+        for len in 0..4 * SCAN_LANES + 3 {
+            for (before, after) in [(0, 0), (3, 11), (5, 2)] {
+                let mut points = vec![q; before];
+                points.extend((0..len).map(|k| match k % 5 {
+                    // On the sphere along an axis: excluded by `<`.
+                    0 => q + Vector3::new(radius, 0.0, 0.0),
+                    _ => q + Vector3::from_fn(|_, _| rng.gen_range(-0.3..0.3)),
+                }));
+                points.extend(std::iter::repeat(q).take(after));
+                let order: Vec<u32> = (0..points.len() as u32).map(|k| 3 * k + 1).collect();
+                let slots = before..before + len;
+                let skip = order.get(before + len / 2).copied().unwrap_or(u32::MAX);
+                let xyz = |a: usize| points.iter().map(|p| p[a]).collect::<Vec<f64>>();
+                let (x, y, z) = (xyz(0), xyz(1), xyz(2));
+                let run = RunPoints {
+                    x: &x,
+                    y: &y,
+                    z: &z,
+                    order: &order,
+                    slots: slots.clone(),
+                };
+                let expected: Vec<u32> = [9, 9]
+                    .into_iter()
+                    .chain(
+                        points[slots.clone()]
+                            .iter()
+                            .zip(&order[slots])
+                            .filter(|(p, &j)| (q - *p).norm_squared() < r2 && j != skip)
+                            .map(|(_, &j)| j),
+                    )
+                    .collect();
+                let query = [q.x, q.y, q.z];
+                let mut dispatched = vec![9, 9];
+                scan_run(&run, query, r2, skip, &mut dispatched);
+                assert_eq!(dispatched, expected, "run of {len} after {before}");
+                let mut portable = vec![9, 9];
+                scan_run_portable(&run, query, r2, skip, &mut portable);
+                assert_eq!(portable, expected, "run of {len} after {before}, portable");
+            }
+        }
+    }
 }
