@@ -80,6 +80,8 @@ pub struct UniformGrid {
     table: CellTable,
     /// A dense table's array while no table is built (kept for the next).
     spare_starts: Vec<u32>,
+    /// Whether this CPU runs the AVX2 scan ([`ScanKind::detect`], at build).
+    scan: ScanKind,
 }
 
 impl UniformGrid {
@@ -118,7 +120,7 @@ impl UniformGrid {
                 order: &self.order,
                 slots: from as usize..to as usize,
             };
-            scan_run(&run, query, r2, skip, out);
+            scan_run(self.scan, &run, query, r2, skip, out);
         };
         let c = self.cell_of(q);
         match &self.table {
@@ -309,19 +311,43 @@ struct RunPoints<'a> {
 /// indices of one AVX2 register.
 const SCAN_LANES: usize = 8;
 
-/// Appends the original indices of the run's points closer than `sqrt(r2)`
-/// to `q` (except `skip`) to `out`, in slot order. With AVX2 (checked at
-/// run time) a chunk is tested and packed in vector registers; the
-/// expression and its rounding are the same either way.
-fn scan_run(run: &RunPoints, q: [f64; 3], r2: f64, skip: u32, out: &mut Vec<u32>) {
+/// Which compilation of the scan this CPU runs.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+enum ScanKind {
+    /// [`scan_run_portable`].
+    #[default]
+    Portable,
+    /// [`scan_run_avx2`]: only made by [`ScanKind::detect`] on a CPU with
+    /// AVX2 and POPCNT.
     #[cfg(target_arch = "x86_64")]
-    {
-        if std::is_x86_feature_detected!("avx2") && std::is_x86_feature_detected!("popcnt") {
-            // SAFETY: the CPU has both features the function enables.
-            return unsafe { scan_run_avx2(run, q, r2, skip, out) };
+    Avx2,
+}
+
+impl ScanKind {
+    /// The fastest scan this CPU supports.
+    fn detect() -> Self {
+        #[cfg(target_arch = "x86_64")]
+        {
+            if std::is_x86_feature_detected!("avx2") && std::is_x86_feature_detected!("popcnt") {
+                return ScanKind::Avx2;
+            }
         }
+        ScanKind::Portable
     }
-    scan_run_portable(run, q, r2, skip, out)
+}
+
+/// Appends the original indices of the run's points closer than `sqrt(r2)`
+/// to `q` (except `skip`) to `out`, in slot order. With AVX2 a chunk is
+/// tested and packed in vector registers; the expression and its rounding
+/// are the same either way.
+fn scan_run(kind: ScanKind, run: &RunPoints, q: [f64; 3], r2: f64, skip: u32, out: &mut Vec<u32>) {
+    match kind {
+        // SAFETY: `Avx2` is made only where the CPU has both features the
+        // function enables.
+        #[cfg(target_arch = "x86_64")]
+        ScanKind::Avx2 => unsafe { scan_run_avx2(run, q, r2, skip, out) },
+        ScanKind::Portable => scan_run_portable(run, q, r2, skip, out),
+    }
 }
 
 /// [`scan_run`] with AVX2: eight candidates per step, their distances
@@ -516,6 +542,7 @@ impl NeighborSearch for UniformGrid {
             "neighbour search indexes at most u32::MAX points"
         );
         self.radius = radius;
+        self.scan = ScanKind::detect();
         self.order.clear();
         self.sorted.clear();
         // The dense table's array is refilled by the next dense table.
@@ -676,7 +703,7 @@ mod scan_tests {
                     .collect();
                 let query = [q.x, q.y, q.z];
                 let mut dispatched = vec![9, 9];
-                scan_run(&run, query, r2, skip, &mut dispatched);
+                scan_run(ScanKind::detect(), &run, query, r2, skip, &mut dispatched);
                 assert_eq!(dispatched, expected, "run of {len} after {before}");
                 let mut portable = vec![9, 9];
                 scan_run_portable(&run, query, r2, skip, &mut portable);
