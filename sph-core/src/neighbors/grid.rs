@@ -358,7 +358,7 @@ fn scan_run(kind: ScanKind, run: &RunPoints, q: [f64; 3], r2: f64, skip: u32, ou
 ///
 /// # Safety
 ///
-/// The CPU must support AVX2.
+/// The CPU must support AVX2 and POPCNT.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2,popcnt")]
 unsafe fn scan_run_avx2(run: &RunPoints, q: [f64; 3], r2: f64, skip: u32, out: &mut Vec<u32>) {
