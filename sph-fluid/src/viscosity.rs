@@ -408,8 +408,12 @@ pub fn viscosity_arena_bound(ctx: &StepContext) -> StackReq {
     let n_fluid = ctx.particles.n_fluid;
     let material = &ctx.particles.dynamic.material;
     // The fluid neighbour pairs of the rows whose material is viscous in `operator`.
+    // An operator no material uses takes nothing: its rows are not walked.
     let pairs = |operator: ViscosityOperator| -> usize {
         let (nu, _) = operator_viscosities(ctx, operator);
+        if nu.iter().all(|&v| v <= 0.0) {
+            return 0;
+        }
         ctx.particles
             .fluid_range()
             .into_par_iter()
