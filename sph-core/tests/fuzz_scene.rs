@@ -105,6 +105,7 @@ const KEYS: &[&str] = &[
     "bloating",
     "softeningVolume",
     "softeningShear",
+    "hourglassStiffness",
     "fixedBoxMin",
     "fixedBoxMax",
     "denseMode",

@@ -228,6 +228,15 @@ fn material_laws(ctx: &StepContext) -> Vec<Option<ElasticParams>> {
         .collect()
 }
 
+/// `out[offset + s] += forces[s]`: a solid block's right-hand side over
+/// the slots.
+pub(crate) fn add_solid_forces(forces: &[Vector3<f64>], offset: usize, out: &mut [Vector3<f64>]) {
+    out[offset..offset + forces.len()]
+        .par_iter_mut()
+        .zip(forces.par_iter())
+        .for_each(|(o, r)| *o += r);
+}
+
 /// `Z = V̄ P K` of a stress `P` with the frame `K = R L` and rest volume `V̄`.
 #[inline]
 fn weighted_stress(p: &Matrix3<f64>, frame: &Matrix3<f64>, volume: f64) -> Matrix3<f64> {
@@ -349,10 +358,7 @@ impl Block for ElasticityBlock<'_> {
     }
 
     fn add_rhs(&self, out: &mut [Vector3<f64>]) {
-        out[self.offset..self.offset + self.len()]
-            .par_iter_mut()
-            .zip(self.rhs.par_iter())
-            .for_each(|(o, r)| *o += r);
+        add_solid_forces(&self.rhs, self.offset, out);
     }
 
     fn add_diagonal(&self, out: &mut [Matrix3<f64>]) {

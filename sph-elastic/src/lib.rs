@@ -3,9 +3,11 @@
 //! kernel correction `L`, rotations extracted each step (Müller et al. 2016,
 //! warm-started), the velocity part in the operator and the present
 //! deformation in the right-hand side, with saturation-dependent softening
-//! and bloating; fixed particles leave the system. The material keys it
-//! reads (Young's modulus, Poisson's ratio, bloating, softening) are
-//! declared here ([`params`]).
+//! and bloating; fixed particles leave the system. Beside it, the optional
+//! control of the zero-energy modes that first-order elasticity leaves
+//! free ([`hourglass`]). The material keys they read (Young's modulus,
+//! Poisson's ratio, bloating, softening, the zero-energy-mode stiffness)
+//! are declared here ([`params`]).
 //!
 //! Depends only on `sph-core` (the block trait, particles, materials); never
 //! on the fluid, porous or solver crates.
@@ -18,12 +20,14 @@
 pub mod block;
 mod frames;
 mod gradients;
+pub mod hourglass;
 mod palette;
 pub mod params;
 pub mod rest;
 pub mod rotation;
 
 pub use block::{lame, saturated_lame, ElasticityBlock};
-pub use params::{ElasticParams, ELASTIC_MATERIAL_PARAMS};
+pub use hourglass::{needs_hourglass_control, HourglassBlock};
+pub use params::{ElasticParams, ELASTIC_MATERIAL_PARAMS, HOURGLASS_MATERIAL_PARAMS};
 pub use rest::ElasticSolids;
 pub use rotation::extract_rotation;

@@ -65,6 +65,29 @@ pub const SOFTENING_VOLUME: ParamSpec = ParamSpec::number(
     "σ_vol: the relative change of the volume modulus at full saturation",
 );
 
+/// `0 ≤ α ≤` [`MAX_HOURGLASS_STIFFNESS`]: the stiffness of the
+/// zero-energy-mode control relative to the shear modulus (`hourglass.rs`).
+pub const HOURGLASS_STIFFNESS: ParamSpec = ParamSpec::number(
+    SECTION,
+    "hourglassStiffness",
+    0.0,
+    "",
+    ParamRange::Within {
+        min: Bound::Included(0.0),
+        max: Bound::Included(MAX_HOURGLASS_STIFFNESS),
+        below: "must not be negative",
+        above: "must be at most 100",
+    },
+    "α: the stiffness against the deformations the elasticity cannot see (zero-energy modes), relative to the shear modulus; 0 leaves them free",
+);
+
+/// Largest [`HOURGLASS_STIFFNESS`]: beyond it the control outweighs the
+/// elasticity it stabilises by orders of magnitude.
+pub const MAX_HOURGLASS_STIFFNESS: f64 = 100.0;
+
+/// The material keys of the zero-energy-mode control.
+pub const HOURGLASS_MATERIAL_PARAMS: &[ParamSpec] = &[HOURGLASS_STIFFNESS];
+
 /// Every material key of the elasticity, in the order they are read.
 pub const ELASTIC_MATERIAL_PARAMS: &[ParamSpec] = &[
     YOUNGS_MODULUS,

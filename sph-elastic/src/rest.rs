@@ -148,7 +148,8 @@ impl RestTopology {
 #[derive(Debug)]
 pub struct ElasticSolids {
     pub(crate) topology: Arc<RestTopology>,
-    rest_position: Vec<Vector3<f64>>,
+    /// Shared with the steps' zero-energy-mode blocks (`hourglass.rs`).
+    pub(crate) rest_position: Arc<[Vector3<f64>]>,
     rotation: Vec<UnitQuaternion<f64>>,
     /// Iteration budget of the rotation extraction per update.
     pub rotation_iterations: usize,
@@ -259,7 +260,7 @@ impl ElasticSolids {
 
         Self {
             topology: Arc::new(topology),
-            rest_position,
+            rest_position: rest_position.into(),
             rotation: vec![UnitQuaternion::identity(); n],
             rotation_iterations: DEFAULT_ROTATION_ITERATIONS,
         }
@@ -402,7 +403,7 @@ impl ElasticSolids {
             + t.volume.capacity() * 8
             + t.kernel_gradient.memory_bytes()
             + t.frames.memory_bytes()
-            + (t.volume_gradient_sum.capacity() + self.rest_position.capacity()) * vector
+            + (t.volume_gradient_sum.capacity() + self.rest_position.len()) * vector
             + self.rotation.capacity() * std::mem::size_of::<UnitQuaternion<f64>>()
     }
 }

@@ -14,7 +14,8 @@ use sph_core::material::{Material, MaterialKind, Materials, SolidParams};
 use sph_core::neighborhoods::Neighborhoods;
 use sph_core::particles::{BoundarySet, ParticleSet, ParticleSystem};
 use sph_core::world::Settings;
-use sph_elastic::{lame, ElasticParams, ElasticSolids, ElasticityBlock};
+use sph_elastic::params::HOURGLASS_STIFFNESS;
+use sph_elastic::{lame, ElasticParams, ElasticSolids, ElasticityBlock, HourglassBlock};
 
 const R: f64 = 0.02;
 const SPACING: f64 = 2.0 * R;
@@ -449,23 +450,31 @@ fn rotations_of_a_stretched_rotation_are_recovered() {
     }
 }
 
-#[test]
-fn matrix_free_product_equals_assembled_energy_form() {
-    let (sc, solids, porous) = rotated_softened_scene(5);
-    let block = sc.block(&solids, Some(&porous));
-    let dense = Dense::assemble(&block, sc.slots());
-    for seed in 0..3 {
-        let v = random_vectors(10 + seed, sc.slots());
-        let free = product(&block, &v);
+/// The matrix-free product of `block` equals its assembled entries on
+/// three random vectors (from `seed` on), leaves the fluid rows untouched
+/// and has `vᵀ A v < 0`.
+fn assert_product_matches_entries(block: &dyn Block, slots: usize, seed: u64) -> Dense {
+    let dense = Dense::assemble(block, slots);
+    for seed in seed..seed + 3 {
+        let v = random_vectors(seed, slots);
+        let free = product(block, &v);
         let assembled = dense.multiply(&v);
         let scale = norm(&free);
         assert!(scale > 0.0);
         for (k, (a, b)) in free.iter().zip(&assembled).enumerate() {
             assert!((a - b).norm() <= 1e-10 * scale, "slot {k}: {a} vs {b}");
         }
-        // Fluid rows untouched.
         assert!(free[..N_FLUID].iter().all(|f| *f == Vector3::zeros()));
+        assert!(dot(&v, &free) < 0.0, "vᵀ A v = {}", dot(&v, &free));
     }
+    dense
+}
+
+#[test]
+fn matrix_free_product_equals_assembled_energy_form() {
+    let (sc, solids, porous) = rotated_softened_scene(5);
+    let block = sc.block(&solids, Some(&porous));
+    assert_product_matches_entries(&block, sc.slots(), 10);
 }
 
 #[test]
@@ -876,4 +885,141 @@ fn no_solids_no_block() {
     assert!(solids
         .block(&ctx, &solids.deformation_gradients(&particles))
         .is_none());
+}
+
+/// A softened solid with the zero-energy-mode control at `alpha`.
+fn hourglass_params(alpha: f64) -> SolidParams {
+    let mut params = elastic(ElasticParams {
+        softening_shear: -0.4,
+        ..Default::default()
+    });
+    params.params.set_number(&HOURGLASS_STIFFNESS, alpha);
+    params
+}
+
+/// [`rotated_scene`]'s rigidly moved, wiggled and saturated solids with the
+/// zero-energy-mode control.
+fn hourglass_scene(seed: u64, wiggle: f64) -> (Scene, ElasticSolids, PorousFields) {
+    let (mut sc, solids, porous) = rotated_scene(seed, wiggle);
+    sc.set_params(hourglass_params(0.7));
+    (sc, solids, porous)
+}
+
+fn hourglass_block(sc: &Scene, solids: &ElasticSolids, porous: &PorousFields) -> HourglassBlock {
+    solids
+        .hourglass_block(&sc.ctx(Some(porous)))
+        .expect("the material asks for the control")
+}
+
+/// Three derivations of one operator (matrix-free force sum, closed-form
+/// diagonal, explicit coefficients of each pair's error) agree, and the
+/// operator is symmetric and negative semi-definite, as the Hessian of an
+/// energy is.
+#[test]
+fn hourglass_product_and_diagonal_equal_the_assembled_energy_form() {
+    let (sc, solids, porous) = hourglass_scene(31, 0.02);
+    let block = hourglass_block(&sc, &solids, &porous);
+    let dense = assert_product_matches_entries(&block, sc.slots(), 40);
+    let largest = dense.largest();
+    let mut diagonal = vec![Matrix3::zeros(); sc.slots()];
+    block.add_diagonal(&mut diagonal);
+    for (k, d) in diagonal.iter().enumerate() {
+        let expected = dense.block(k, k);
+        assert!(
+            (d - expected).norm() <= 1e-10 * largest,
+            "slot {k}: {d} vs {expected}"
+        );
+    }
+    let mut asym = 0.0f64;
+    for r in 0..dense.n {
+        for c in 0..r {
+            asym = asym.max((dense.get(r, c) - dense.get(c, r)).abs());
+        }
+    }
+    assert!(asym <= 1e-13 * largest, "asymmetry {asym} of {largest}");
+}
+
+/// The control resists only what the deformation gradient cannot see:
+/// every affine velocity field (translation, rotation, uniform strain) and
+/// a rigidly moved rest state feel no force, momentum is conserved, and a
+/// wiggle is pulled back.
+#[test]
+fn hourglass_control_leaves_affine_motions_free_and_conserves_momentum() {
+    let (sc, solids, porous) = hourglass_scene(32, 0.0);
+    let block = hourglass_block(&sc, &solids, &porous);
+    let reference = norm(&product(&block, &random_vectors(33, sc.slots())));
+    let strain = Matrix3::new(0.3, -0.2, 0.5, 0.1, -0.4, 0.2, 0.7, 0.3, 0.1);
+    let c = sc.solid_center();
+    let fields: Vec<Box<dyn Fn(&Vector3<f64>) -> Vector3<f64>>> = vec![
+        Box::new(|_| Vector3::new(0.4, -1.0, 0.7)),
+        Box::new(move |x| Vector3::new(0.5, 0.8, -0.3).cross(&(x - c))),
+        Box::new(move |x| strain * (x - c)),
+    ];
+    for field in &fields {
+        let v: Vec<Vector3<f64>> = sc.particles.dynamic.position.iter().map(field).collect();
+        let f = product(&block, &v);
+        assert!(norm(&f) <= 1e-9 * reference, "{} vs {reference}", norm(&f));
+    }
+    // A rigidly moved rest state: no force of the present displacement.
+    let b = rhs(&block, sc.slots());
+    let scale = block.len() as f64 * reference;
+    assert!(norm(&b) <= 1e-9 * scale, "rigid rhs {}", norm(&b));
+    // A wiggled one: pulled back, with no net force.
+    let (sc, solids, porous) = hourglass_scene(34, 0.05);
+    let block = hourglass_block(&sc, &solids, &porous);
+    let b = rhs(&block, sc.slots());
+    assert!(norm(&b) > 0.0);
+    for f in [b, product(&block, &random_vectors(35, sc.slots()))] {
+        let total: Vector3<f64> = f.iter().sum();
+        let magnitude: f64 = f.iter().map(|x| x.norm()).sum();
+        assert!(total.norm() <= 1e-12 * magnitude, "Σ f = {total}");
+    }
+}
+
+/// On a lattice the first-order elasticity sees no deformation in a field
+/// that alternates from particle to particle (a zero-energy mode), so
+/// only the mass holds it inside the body; the control resists it there.
+#[test]
+fn a_checkerboard_is_free_inside_the_elasticity_and_the_control_resists_it() {
+    let mut sc = scene(36, 9, 1, 0.0, SolidParams::default());
+    sc.set_params(hourglass_params(1.0));
+    let solids = sc.solids();
+    let elasticity = sc.block(&solids, None);
+    let control = solids
+        .hourglass_block(&sc.ctx(None))
+        .expect("the material asks for the control");
+    let offset = sc.particles.n_fluid;
+    let alternating: Vec<Vector3<f64>> = (0..sc.slots())
+        .map(|k| match k.checked_sub(offset) {
+            Some(s) => {
+                let [a, b, c] = sc.lattice[s];
+                Vector3::x() * if (a + b + c) % 2 == 0 { 1.0 } else { -1.0 }
+            }
+            None => Vector3::zeros(),
+        })
+        .collect();
+    // Rows whose neighbours all have full neighbourhoods (three spacings
+    // from the surface) feel nothing from the checkerboard's elasticity;
+    // the control pulls each of them back, as strongly as the elasticity
+    // pulls the surface rows that do see the pattern.
+    let f = product(&elasticity, &alternating);
+    let g = product(&control, &alternating);
+    let surface = max_norm(&f);
+    let interior: Vec<usize> = (0..solids.len())
+        .filter(|&s| sc.lattice[s].iter().all(|&a| (3..6).contains(&a)))
+        .collect();
+    assert_eq!(interior.len(), 27);
+    for s in interior {
+        let k = offset + s;
+        assert!(
+            f[k].norm() <= 1e-9 * surface,
+            "interior solid {s}: {}",
+            f[k]
+        );
+        assert!(
+            g[k].dot(&alternating[k]) < -0.1 * surface,
+            "interior solid {s}: control {} against the elasticity's {surface} at the surface",
+            g[k]
+        );
+    }
 }

@@ -15,7 +15,9 @@ use sph_core::context::StepContext;
 use sph_core::params::{FluidMaterialCheck, MaterialsCheck, ParamSpec, ParamsCheck, TermKeys};
 use sph_core::world::SolveMode;
 use sph_core::Matrix3;
-use sph_elastic::{ElasticSolids, ELASTIC_MATERIAL_PARAMS};
+use sph_elastic::{
+    needs_hourglass_control, ElasticSolids, ELASTIC_MATERIAL_PARAMS, HOURGLASS_MATERIAL_PARAMS,
+};
 use sph_fluid::params::check_fluid_viscosity;
 use sph_fluid::{
     needs_viscosity, viscosity_arena_bound, viscosity_blocks_in, FLUID_MATERIAL_PARAMS,
@@ -173,6 +175,27 @@ pub const TERM_BUILDERS: &[TermBuilder] = &[
         },
         params: &[],
         material_params: ELASTIC_MATERIAL_PARAMS,
+        fluid_material_params: &[],
+        check: None,
+        check_materials: None,
+        check_fluid_material: None,
+    },
+    TermBuilder {
+        name: "hourglass control",
+        system: System::Solid,
+        model: PorousModel::Any,
+        needed: |t| t.elastic.is_some() && needs_hourglass_control(t.step),
+        build: |t, _, terms| {
+            let block = t
+                .elastic
+                .and_then(|(solids, _)| solids.hourglass_block(t.step));
+            if let Some(block) = block {
+                terms.push_block(Box::new(block));
+            }
+        },
+        arena_bound: |_| StackReq::EMPTY,
+        params: &[],
+        material_params: HOURGLASS_MATERIAL_PARAMS,
         fluid_material_params: &[],
         check: None,
         check_materials: None,

@@ -26,12 +26,19 @@ fn porous_state_with(stiffer: f64) -> Simulation {
 
 /// [`porous_state_with`] solved with the scene's `preconditioner`.
 fn porous_state_of(stiffer: f64, preconditioner: &str) -> Simulation {
-    porous_state_at(stiffer, preconditioner, 1e-4)
+    porous_state_at(stiffer, preconditioner, 1e-4, 0.0)
 }
 
-/// [`porous_state_of`] with the CG's tolerance `tolerance`.
-fn porous_state_at(stiffer: f64, preconditioner: &str, tolerance: f64) -> Simulation {
+/// [`porous_state_of`] with the CG's tolerance `tolerance` and the solid's
+/// zero-energy-mode control `hourglass` (0: none).
+fn porous_state_at(
+    stiffer: f64,
+    preconditioner: &str,
+    tolerance: f64,
+    hourglass: f64,
+) -> Simulation {
     let mut scene = scene_json(&scene_path("capillary"));
+    scene["Materials"][1]["PIISPH"]["hourglassStiffness"] = json!(hourglass);
     scene["Configuration"]["PIISPH"]["preconditioner"] = json!(preconditioner);
     scene["Configuration"]["PIISPH"]["cgTolerance"] = json!(tolerance);
     let modulus = &mut scene["Materials"][1]["PIISPH"]["youngsModulus"];
@@ -286,7 +293,7 @@ fn rigid_body_coarse_correction_reaches_the_direct_solution_in_fewer_iterations(
 #[test]
 fn rigid_bodies_key_solves_a_stiff_blocks_motion_that_block_jacobi_leaves() {
     let run = |preconditioner: &str, tolerance: f64| {
-        let mut sim = porous_state_at(1e4, preconditioner, tolerance);
+        let mut sim = porous_state_at(1e4, preconditioner, tolerance, 0.0);
         let mut iterations = 0;
         for _ in 0..5 {
             let report = sim.step().expect("step");
@@ -315,4 +322,34 @@ fn rigid_bodies_key_solves_a_stiff_blocks_motion_that_block_jacobi_leaves() {
         off_rigid < 0.2 * off_block_jacobi,
         "at 1e-4: rigid-bodies {off_rigid}, block-Jacobi {off_block_jacobi} m/s off"
     );
+}
+
+/// The slowest motions of a stiff free block besides its rigid ones are
+/// the zero-energy modes of the first-order elasticity (particle-scale
+/// patterns that only the mass holds), so the control that stiffens them
+/// (`hourglassStiffness`) cuts the CG's iterations; measured here over five
+/// steps of the capillary block at 8 cm with E 10⁴ times the scene's, 55
+/// iterations without the control and 32 with α = 1 under rigid-bodies, 42
+/// and 37 under block-Jacobi.
+#[test]
+fn zero_energy_mode_control_cuts_a_stiff_blocks_cg_iterations() {
+    let iterations = |preconditioner: &str, hourglass: f64| {
+        let mut sim = porous_state_at(1e4, preconditioner, 1e-4, hourglass);
+        (0..5)
+            .map(|_| {
+                let report = sim.step().expect("step");
+                report.cg.iter().map(|(_, r)| r.iterations).sum::<usize>()
+            })
+            .sum::<usize>()
+    };
+    for (preconditioner, at_most) in [("block-jacobi", 0.95), ("rigid-bodies", 0.75)] {
+        let (free, controlled) = (
+            iterations(preconditioner, 0.0),
+            iterations(preconditioner, 1.0),
+        );
+        assert!(
+            controlled as f64 <= at_most * free as f64,
+            "{preconditioner}: {controlled} iterations with the control, {free} without"
+        );
+    }
 }

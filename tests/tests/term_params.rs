@@ -188,6 +188,8 @@ fn invalid_elastic_material_parameters() {
         ("poissonsRatio", json!(-1.0), "-1.0"),
         ("youngsModulus", json!(0), "0"),
         ("youngsModulus", json!("nan"), "\"nan\""),
+        ("hourglassStiffness", json!(-0.5), "-0.5"),
+        ("hourglassStiffness", json!(1000), "1000"),
     ] {
         let mut v = small();
         v["Materials"][1]["PIISPH"][key] = value;
