@@ -66,21 +66,20 @@ pub struct HourglassBlock {
     /// `α_i μ_i(S)` per solid (0 where the row holds no energy).
     stiffness: Vec<f64>,
     /// `φ_ij = V̄_i V̄_j W(x⁰_ij) / |x⁰_ij|²` per rest pair, in row order
-    /// (symmetric: row `k` holds `φ_ki = φ_ik`), so that `κ_ij = α_i μ_i φ_ij`.
-    weight: Vec<f64>,
+    /// (symmetric: row `k` holds `φ_ki = φ_ik`), so that `κ_ij = α_i μ_i φ_ij`;
+    /// a rest quantity, made once ([`ElasticSolids`] keeps it).
+    weight: Arc<[f64]>,
     /// Forces of the present displacement per solid.
     rhs: Vec<Vector3<f64>>,
 }
 
-/// Per-row sums of one evaluation of the force.
+/// Per-row sums of one evaluation of the force that its neighbours read.
 #[derive(Clone, Copy, Default)]
 struct RowSums {
     /// `G_i(u)`.
     gradient: Matrix3<f64>,
     /// `M_i L_i` (so that `M_i c_ik = V̄_k (M_i L_i) w_ik`).
     moment: Matrix3<f64>,
-    /// `s_i - M_i ĉ_i`.
-    own: Vector3<f64>,
 }
 
 impl ElasticSolids {
@@ -95,41 +94,54 @@ impl ElasticSolids {
             "the solid particles changed since the elastic rest state was built"
         );
         let topology = &self.topology;
+        // Per material: α and the elastic law (None for fluids).
+        let laws: Vec<Option<(f64, ElasticParams)>> = ctx
+            .materials
+            .iter()
+            .map(|m| {
+                m.solid_params().map(|s| {
+                    (
+                        s.params.number(&HOURGLASS_STIFFNESS),
+                        ElasticParams::of(&s.params),
+                    )
+                })
+            })
+            .collect();
         let stiffness: Vec<f64> = (0..n)
             .into_par_iter()
             .map(|s| {
                 let k = particles.n_fluid + s;
-                let solid = ctx
-                    .materials
-                    .get(particles.dynamic.material[k])
-                    .solid_params();
-                let Some(solid) = solid else { return 0.0 };
-                let alpha = solid.params.number(&HOURGLASS_STIFFNESS);
+                let Some((alpha, law)) = &laws[particles.dynamic.material[k] as usize] else {
+                    return 0.0;
+                };
                 let invertible =
                     (topology.rest_frame(s) - Matrix3::identity()).abs().max() <= INVERTIBLE_FRAME;
-                if alpha == 0.0 || !invertible || topology.list.row(s).is_empty() {
+                if *alpha == 0.0 || !invertible || topology.list.row(s).is_empty() {
                     return 0.0;
                 }
                 let saturation = ctx.porous.map_or(0.0, |p| p.saturation[k]);
-                let (mu, _, _) = saturated_lame(&ElasticParams::of(&solid.params), saturation);
+                let (mu, _, _) = saturated_lame(law, saturation);
                 alpha * mu
             })
             .collect();
         if stiffness.iter().all(|&k| k == 0.0) {
             return None;
         }
-        let rest = &self.rest_position;
-        let (kernel, volume) = (ctx.kernel, &topology.volume);
-        let weight: Vec<f64> = (0..n)
-            .into_par_iter()
-            .flat_map_iter(|i| {
-                topology.list.row(i).iter().map(move |&j| {
-                    let j = j as usize;
-                    let r2 = (rest[j] - rest[i]).norm_squared();
-                    volume[i] * volume[j] * kernel.w(r2.sqrt()) / r2
+        let weight = Arc::clone(self.pair_weight.get_or_init(|| {
+            let rest = &self.rest_position;
+            let (kernel, volume) = (ctx.kernel, &topology.volume);
+            (0..n)
+                .into_par_iter()
+                .flat_map_iter(|i| {
+                    topology.list.row(i).iter().map(move |&j| {
+                        let j = j as usize;
+                        let r2 = (rest[j] - rest[i]).norm_squared();
+                        volume[i] * volume[j] * kernel.w(r2.sqrt()) / r2
+                    })
                 })
-            })
-            .collect();
+                .collect::<Vec<f64>>()
+                .into()
+        }));
         let mut block = HourglassBlock {
             topology: Arc::clone(topology),
             rest_position: Arc::clone(&self.rest_position),
@@ -217,33 +229,37 @@ impl HourglassBlock {
         scale: f64,
     ) {
         let t = &self.topology;
-        rows.par_iter_mut().enumerate().for_each(|(i, row)| {
-            let kappa = self.stiffness[i];
-            if kappa == 0.0 {
-                *row = RowSums::default();
-                return;
-            }
-            // G_i(u) = B_i(u) L_iᵀ.
-            let gradient = t.outer_sum(i, |k| u[k] - u[i]) * t.correction(i).transpose();
-            let (mut sum, mut moment) = (Vector3::zeros(), Matrix3::zeros());
-            for (&j, &phi) in t.list.row(i).iter().zip(self.weights(i)) {
-                let j = j as usize;
-                let y = self.arm(i, j);
-                let e = (u[j] - u[i]) - gradient * y;
-                sum += e * (kappa * phi);
-                moment += e * (kappa * phi) * y.transpose();
-            }
-            let corrected_moment = moment * t.correction(i);
-            *row = RowSums {
-                gradient,
-                moment: corrected_moment,
-                // s_i - M_i ĉ_i with ĉ_i = L_i σ_i.
-                own: sum - corrected_moment * t.volume_gradient_sum[i],
-            };
-        });
+        // Each row's own part `s_i - M_i ĉ_i` goes straight to `out`.
+        rows.par_iter_mut()
+            .zip(out.par_iter_mut())
+            .enumerate()
+            .for_each(|(i, (row, o))| {
+                let kappa = self.stiffness[i];
+                if kappa == 0.0 {
+                    *row = RowSums::default();
+                    return;
+                }
+                // G_i(u) = B_i(u) L_iᵀ.
+                let gradient = t.outer_sum(i, |k| u[k] - u[i]) * t.correction(i).transpose();
+                let (mut sum, mut moment) = (Vector3::zeros(), Matrix3::zeros());
+                for (&j, &phi) in t.list.row(i).iter().zip(self.weights(i)) {
+                    let j = j as usize;
+                    let y = self.arm(i, j);
+                    let e = (u[j] - u[i]) - gradient * y;
+                    sum += e * (kappa * phi);
+                    moment += e * (kappa * phi) * y.transpose();
+                }
+                let corrected_moment = moment * t.correction(i);
+                // ĉ_i = L_i σ_i.
+                *o += (sum - corrected_moment * t.volume_gradient_sum[i]) * scale;
+                *row = RowSums {
+                    gradient,
+                    moment: corrected_moment,
+                };
+            });
         let rows = &*rows;
         out.par_iter_mut().enumerate().for_each(|(k, o)| {
-            let (mut f, mut moment_sum) = (rows[k].own, Vector3::zeros());
+            let (mut f, mut moment_sum) = (Vector3::zeros(), Vector3::zeros());
             self.for_each_reverse_pair(k, |i, w_ki, kappa, phi, y| {
                 let e = (u[k] - u[i]) - rows[i].gradient * y;
                 // M_i c_ik with c_ik = -V̄_k L_i w_ki.

@@ -38,7 +38,7 @@ use sph_core::kernel::CubicKernel;
 use sph_core::neighbors::{NeighborList, NeighborSearch, SearchKind};
 use sph_core::particles::ParticleSystem;
 use sph_core::reduce::interleaved_sum;
-use std::sync::Arc;
+use std::sync::{Arc, OnceLock};
 
 /// A kernel correction whose matrix has `|det| ≤` this is singular (the
 /// matrix is dimensionless and close to `I` in a full neighbourhood).
@@ -150,6 +150,9 @@ pub struct ElasticSolids {
     pub(crate) topology: Arc<RestTopology>,
     /// Shared with the steps' zero-energy-mode blocks (`hourglass.rs`).
     pub(crate) rest_position: Arc<[Vector3<f64>]>,
+    /// The zero-energy-mode control's rest pair weights (`hourglass.rs`),
+    /// made the first time a step asks for the control.
+    pub(crate) pair_weight: OnceLock<Arc<[f64]>>,
     rotation: Vec<UnitQuaternion<f64>>,
     /// Iteration budget of the rotation extraction per update.
     pub rotation_iterations: usize,
@@ -261,6 +264,7 @@ impl ElasticSolids {
         Self {
             topology: Arc::new(topology),
             rest_position: rest_position.into(),
+            pair_weight: OnceLock::new(),
             rotation: vec![UnitQuaternion::identity(); n],
             rotation_iterations: DEFAULT_ROTATION_ITERATIONS,
         }
@@ -404,6 +408,7 @@ impl ElasticSolids {
             + t.kernel_gradient.memory_bytes()
             + t.frames.memory_bytes()
             + (t.volume_gradient_sum.capacity() + self.rest_position.len()) * vector
+            + self.pair_weight.get().map_or(0, |w| w.len() * 8)
             + self.rotation.capacity() * std::mem::size_of::<UnitQuaternion<f64>>()
     }
 }
