@@ -10,7 +10,8 @@
 //! system's blocks and known forces together.
 
 use crate::arena::{Lent, StepArena};
-use crate::neighbors::{NeighborList, SelectedPairs};
+use crate::neighbors::{NeighborList, RowValues, SelectedPairs};
+use crate::pair_chunk::{PairChunk, PAIR_CHUNK};
 pub use dyn_stack::{MemBuffer, MemStack, StackReq};
 use nalgebra::{Matrix3, Vector3};
 use rayon::prelude::*;
@@ -469,11 +470,48 @@ impl<'a, S: CoefficientScale> PairRows<'a, S> {
         scale: impl Fn(usize, usize, &Vector3<f64>) -> S + Sync,
         arena: &mut StepArena<'a>,
     ) -> Self {
+        let first_col = cols.start;
+        let scales = |i: usize, columns: &[u32], chunk: &mut PairChunk, out: &mut RowValues<S>| {
+            for (&j, x) in columns.iter().zip(chunk.x()) {
+                out.push(scale(i, first_col + j as usize, x));
+            }
+        };
+        Self::build_by_chunks(rows, cols, list, positions, keep, scales, arena)
+    }
+
+    /// [`PairRows::build`] with the coefficients made up to
+    /// [`PAIR_CHUNK`] pairs of a row at a time: `scales(i, columns, chunk,
+    /// out)` pushes to `out` one coefficient per pair of row `i` with the
+    /// column particles `columns` (of the column set: slot `cols.start +
+    /// j`), whose directions `x_i - x_j` `chunk` holds, in their order, so
+    /// that a chunk's kernel weights can be computed in vector lanes
+    /// ([`PairChunk`]).
+    pub fn build_by_chunks(
+        rows: std::ops::Range<usize>,
+        cols: std::ops::Range<usize>,
+        list: &Arc<NeighborList>,
+        positions: &Arc<[Vector3<f64>]>,
+        keep: impl Fn(usize, usize) -> bool + Sync,
+        scales: impl Fn(usize, &[u32], &mut PairChunk, &mut RowValues<S>) + Sync,
+        arena: &mut StepArena<'a>,
+    ) -> Self {
         let (first_col, n_cols) = (cols.start, cols.len());
+        let fill_row =
+            |chunk: &mut PairChunk, i: usize, columns: &[u32], out: &mut RowValues<S>| {
+                let xi = positions[i];
+                for columns in columns.chunks(PAIR_CHUNK) {
+                    chunk.fill(
+                        columns
+                            .iter()
+                            .map(|&j| xi - positions[first_col + j as usize]),
+                    );
+                    scales(i, columns, chunk, out);
+                }
+            };
         let (selected, scales) = list.select_pairs_in(
             rows.clone(),
             |i, j| keep(i, first_col + j),
-            |i, j| scale(i, first_col + j, &(positions[i] - positions[first_col + j])),
+            fill_row,
             true,
             arena,
         );
@@ -797,6 +835,43 @@ mod tests {
         terms.add_rhs(&mut out);
         assert_eq!(out, vec![Vector3::new(3.0, 0.0, 0.0); 2]);
         assert!(!terms.is_empty() && Terms::default().is_empty());
+    }
+
+    #[test]
+    fn rows_longer_than_a_chunk_get_each_pair_its_own_coefficient() {
+        // Rows of up to 80 pairs (more than a chunk), the columns below 150:
+        // shared prefixes for most rows, the last rows a list of their own.
+        let (list, x, v) = chain(200, 40);
+        let (rows, cols) = (0..190, 0..150);
+        let keep = |i: usize, j: usize| j < 150 && (i < 150 || !j.is_multiple_of(3));
+        let scale = |i: usize, j: usize, d: &Vector3<f64>| {
+            AnisoScale::new((i + 2 * j) as f64 * d.norm_squared())
+        };
+        let by_chunks =
+            |i: usize, columns: &[u32], chunk: &mut PairChunk, out: &mut RowValues<AnisoScale>| {
+                assert!(columns.len() <= PAIR_CHUNK);
+                for (&j, r2) in columns.iter().zip(chunk.r2()) {
+                    out.push(AnisoScale::new((i + 2 * j as usize) as f64 * r2));
+                }
+            };
+        let chunked = PairRows::build_by_chunks(
+            rows.clone(),
+            cols.clone(),
+            &list,
+            &x,
+            keep,
+            by_chunks,
+            &mut StepArena::heap(),
+        );
+        let (own_list, own_scales) =
+            list.select(rows.clone(), keep, |i, j| scale(i, j, &(x[i] - x[j])));
+        assert!(own_list.row(50).len() > PAIR_CHUNK);
+        let own = PairRows::from_shared(rows, cols, own_list, own_scales, Arc::clone(&x));
+        assert_eq!(&*chunked.scales, &*own.scales);
+        let (mut a, mut b) = (vec![Vector3::zeros(); 200], vec![Vector3::zeros(); 200]);
+        chunked.add_product(&v, &mut a);
+        own.add_product(&v, &mut b);
+        assert_eq!(a, b);
     }
 
     #[test]

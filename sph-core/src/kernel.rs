@@ -49,15 +49,20 @@ impl CubicKernel {
         self.k
     }
 
-    /// `W(r)` for a distance `r ≥ 0`.
-    #[inline]
+    /// `W(r)` for a distance `r ≥ 0`. Both pieces are computed and one is
+    /// selected, without a branch: whether a pair lies within `h/2`
+    /// follows no pattern a branch predictor could learn, and a loop of
+    /// selects runs in vector lanes ([`Self::w_and_grad_scales`]).
+    #[inline(always)]
     pub fn w(&self, r: f64) -> f64 {
         let q = r * self.inv_h;
+        let a = 1.0 - q;
+        let inner = self.k * (6.0 * q * q * (q - 1.0) + 1.0);
+        let outer = 2.0 * self.k * a * a * a;
         if q <= 0.5 {
-            self.k * (6.0 * q * q * (q - 1.0) + 1.0)
+            inner
         } else if q <= 1.0 {
-            let a = 1.0 - q;
-            2.0 * self.k * a * a * a
+            outer
         } else {
             0.0
         }
@@ -102,13 +107,61 @@ impl CubicKernel {
         x * self.grad_scale_at(r2, r)
     }
 
-    /// `W'(r)/r` given `r2 = r²`: zero at `r = 0` and outside the support.
-    #[inline]
+    /// `W'(r)/r` given `r2 = r²`: zero at `r = 0` and outside the support
+    /// (selected, without a branch, as in [`Self::w`]).
+    #[inline(always)]
     fn grad_scale_at(&self, r2: f64, r: f64) -> f64 {
-        if r2 <= 1e-24 * self.h * self.h || r2 > self.h * self.h {
-            return 0.0;
+        let c = self.grad_factor(r) / r;
+        if self.outside(r2) {
+            0.0
+        } else {
+            c
         }
-        self.grad_factor(r) / r
+    }
+
+    /// Whether a pair at squared distance `r2` has no gradient: at `r = 0`
+    /// (a particle and itself) or outside the support.
+    #[inline(always)]
+    fn outside(&self, r2: f64) -> bool {
+        r2 <= 1e-24 * self.h * self.h || r2 > self.h * self.h
+    }
+
+    /// `w[k] = W(r_k)` and `c[k] = W'(r_k)/r_k` at the squared distances
+    /// `r2[k]`: [`Self::w_and_grad_scale`] bit for bit, four pairs at a
+    /// time where the CPU has AVX2 (two with the SSE2 every x86-64 has).
+    /// A row's pairs walked a chunk at a time cost a fraction of one at a
+    /// time, whose square root and division are most of a pair's work.
+    pub fn w_and_grad_scales(&self, r2: &[f64], w: &mut [f64], c: &mut [f64]) {
+        assert!(r2.len() == w.len() && r2.len() == c.len());
+        #[cfg(target_arch = "x86_64")]
+        if std::is_x86_feature_detected!("avx2") {
+            // SAFETY: the CPU has the one feature the function enables.
+            return unsafe { self.w_and_grad_scales_avx2(r2, w, c) };
+        }
+        self.w_and_grad_scales_lanes(r2, w, c);
+    }
+
+    /// [`Self::w_and_grad_scales`] compiled for AVX2.
+    ///
+    /// # Safety
+    ///
+    /// The CPU must support AVX2.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    unsafe fn w_and_grad_scales_avx2(&self, r2: &[f64], w: &mut [f64], c: &mut [f64]) {
+        self.w_and_grad_scales_lanes(r2, w, c);
+    }
+
+    /// The loop of [`Self::w_and_grad_scales`], vectorised at the caller's
+    /// target features (no fused multiply-add either way: the rounding is
+    /// the scalar's).
+    #[inline(always)]
+    fn w_and_grad_scales_lanes(&self, r2: &[f64], w: &mut [f64], c: &mut [f64]) {
+        for ((w, c), &r2) in w.iter_mut().zip(c.iter_mut()).zip(r2) {
+            let r = r2.sqrt();
+            *w = self.w(r);
+            *c = self.grad_scale_at(r2, r);
+        }
     }
 
     /// The weight `w ≥ 0` of the kernel form of Weiler et al. 2018 used by
@@ -116,24 +169,71 @@ impl CubicKernel {
     /// `((v_i - v_j)·x_ij) / (|x_ij|² + 0.01h²) ∇W_ij = -w x_ij x_ijᵀ (v_i - v_j)`.
     #[inline]
     pub fn viscous_weight(&self, x: &Vector3<f64>) -> f64 {
-        let r2 = x.norm_squared();
-        if r2 <= 1e-24 * self.h * self.h || r2 > self.h * self.h {
-            return 0.0;
-        }
-        let r = r2.sqrt();
-        // One division per pair (this runs for every viscosity and drag pair).
-        -self.grad_factor(r) / (r * (r2 + 0.01 * self.h * self.h))
+        self.viscous_weight_at(x.norm_squared())
     }
 
-    /// `dW/dr` at distance `r` (non-positive).
-    #[inline]
+    /// [`Self::viscous_weight`] at `r2 = |x|²`, its cut-offs selected
+    /// without a branch as in [`Self::w`].
+    #[inline(always)]
+    fn viscous_weight_at(&self, r2: f64) -> f64 {
+        let r = r2.sqrt();
+        // One division per pair (this runs for every viscosity and drag pair).
+        let w = -self.grad_factor(r) / (r * (r2 + 0.01 * self.h * self.h));
+        if self.outside(r2) {
+            0.0
+        } else {
+            w
+        }
+    }
+
+    /// `weight[k] =` [`Self::viscous_weight`] at squared distance `r2[k]`,
+    /// bit for bit, four pairs at a time where the CPU has AVX2 (two with
+    /// the SSE2 every x86-64 has): a pair coupling's coefficients made a
+    /// chunk of its row at a time cost a fraction of one pair at a time,
+    /// whose square root and division are most of a pair's work.
+    pub fn viscous_weights(&self, r2: &[f64], weight: &mut [f64]) {
+        assert_eq!(r2.len(), weight.len());
+        #[cfg(target_arch = "x86_64")]
+        if std::is_x86_feature_detected!("avx2") {
+            // SAFETY: the CPU has the one feature the function enables.
+            return unsafe { self.viscous_weights_avx2(r2, weight) };
+        }
+        self.viscous_weights_lanes(r2, weight);
+    }
+
+    /// [`Self::viscous_weights`] compiled for AVX2.
+    ///
+    /// # Safety
+    ///
+    /// The CPU must support AVX2.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    unsafe fn viscous_weights_avx2(&self, r2: &[f64], weight: &mut [f64]) {
+        self.viscous_weights_lanes(r2, weight);
+    }
+
+    /// The loop of [`Self::viscous_weights`], for the compiler to vectorise
+    /// at the caller's target features (no fused multiply-add either way:
+    /// the rounding is the scalar's).
+    #[inline(always)]
+    fn viscous_weights_lanes(&self, r2: &[f64], weight: &mut [f64]) {
+        for (w, &r2) in weight.iter_mut().zip(r2) {
+            *w = self.viscous_weight_at(r2);
+        }
+    }
+
+    /// `dW/dr` at distance `r` (non-positive), its pieces selected
+    /// without a branch as in [`Self::w`].
+    #[inline(always)]
     pub fn grad_factor(&self, r: f64) -> f64 {
         let q = r * self.inv_h;
+        let a = 1.0 - q;
+        let inner = self.l * q * (3.0 * q - 2.0);
+        let outer = -self.l * a * a;
         if q <= 0.5 {
-            self.l * q * (3.0 * q - 2.0)
+            inner
         } else if q <= 1.0 {
-            let a = 1.0 - q;
-            -self.l * a * a
+            outer
         } else {
             0.0
         }
@@ -261,5 +361,67 @@ mod tests {
         assert_eq!(kernel.grad(&Vector3::new(1.1, 0.0, 0.0)), Vector3::zeros());
         assert_eq!(kernel.grad(&Vector3::zeros()), Vector3::zeros());
         assert_relative_eq!(kernel.w(0.0), kernel.w0());
+    }
+
+    /// The kernel written piece by piece with branches, as Eq. 1 of
+    /// docs/model.md reads: `(W, c, w)` at squared distance `r2`.
+    fn piecewise(kernel: &CubicKernel, r2: f64) -> (f64, f64, f64) {
+        let (h, k) = (kernel.h(), kernel.w0());
+        let l = 6.0 * k / h;
+        let r = r2.sqrt();
+        let q = r * (1.0 / h);
+        let (w, slope) = if q <= 0.5 {
+            (k * (6.0 * q * q * (q - 1.0) + 1.0), l * q * (3.0 * q - 2.0))
+        } else if q <= 1.0 {
+            let a = 1.0 - q;
+            (2.0 * k * a * a * a, -l * a * a)
+        } else {
+            (0.0, 0.0)
+        };
+        if r2 <= 1e-24 * h * h || r2 > h * h {
+            return (w, 0.0, 0.0);
+        }
+        (w, slope / r, -slope / (r * (r2 + 0.01 * h * h)))
+    }
+
+    #[test]
+    fn batched_kernels_are_bitwise_the_piecewise_definition() {
+        let kernel = CubicKernel::new(0.04);
+        let h = kernel.h();
+        // Spread over the support and past it, with the pieces' seams, the
+        // support's edge and a particle and itself.
+        let mut r2: Vec<f64> = (0..1000)
+            .map(|k| {
+                let r = 1.1 * h * ((k * 7919 % 1000) as f64 / 1000.0);
+                r * r
+            })
+            .collect();
+        let half = 0.5 * h;
+        r2.extend([
+            0.0,
+            1e-30,
+            half * half,
+            h * h,
+            h * h * (1.0 + 1e-15),
+            4.0 * h * h,
+        ]);
+        let n = r2.len();
+        let (mut w, mut c, mut v) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
+        kernel.w_and_grad_scales(&r2, &mut w, &mut c);
+        kernel.viscous_weights(&r2, &mut v);
+        for k in 0..n {
+            let (pw, pc, pv) = piecewise(&kernel, r2[k]);
+            assert_eq!((w[k], c[k], v[k]), (pw, pc, pv), "r2 = {}", r2[k]);
+            let x = Vector3::new(r2[k].sqrt(), 0.0, 0.0);
+            if x.norm_squared() == r2[k] {
+                assert_eq!(kernel.w_and_grad_scale(&x), (pw, pc));
+                assert_eq!(kernel.viscous_weight(&x), pv);
+            }
+        }
+        // The portable lanes give the same as whatever this CPU dispatched to.
+        let (mut w2, mut c2, mut v2) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
+        kernel.w_and_grad_scales_lanes(&r2, &mut w2, &mut c2);
+        kernel.viscous_weights_lanes(&r2, &mut v2);
+        assert_eq!((w, c, v), (w2, c2, v2));
     }
 }

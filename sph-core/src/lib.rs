@@ -19,6 +19,7 @@ pub mod kernel;
 pub mod material;
 pub mod neighborhoods;
 pub mod neighbors;
+pub mod pair_chunk;
 pub mod params;
 pub mod particles;
 pub mod reduce;

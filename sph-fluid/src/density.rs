@@ -14,6 +14,7 @@ use rayon::prelude::*;
 use sph_core::kernel::CubicKernel;
 use sph_core::material::{Materials, VolumeFactors};
 use sph_core::neighborhoods::Neighborhoods;
+use sph_core::pair_chunk::{PairChunk, PAIR_CHUNK};
 use sph_core::particles::ParticleSystem;
 use sph_core::Vector3;
 
@@ -100,9 +101,9 @@ pub fn densities_into(
         .par_iter_mut()
         .with_min_len(ROWS_PER_TASK)
         .enumerate()
-        .for_each(|(i, out)| {
-            let pairs = row_pairs(particles, neighborhoods, params, i, |_, _, _| {});
-            *out = row_boundary(particles, neighborhoods, params, i, pairs).0;
+        .for_each_init(PairChunk::default, |chunk, (i, out)| {
+            let pairs = row_pairs(particles, neighborhoods, params, i, chunk, |_, _, _| {});
+            *out = row_boundary(particles, neighborhoods, params, i, pairs, chunk).0;
         });
 }
 
@@ -111,13 +112,15 @@ pub fn densities_into(
 /// (`∇W_ij = c_ij x_ij`,
 /// [`CubicKernel::w_and_grad_scale`]) to `visit`: the one place a pair's
 /// factors and kernel are evaluated. (What a caller ignores, the sum or
-/// the gradient scales, is pure arithmetic the optimiser may drop.)
+/// the gradient scales, costs little: a chunk's kernels are computed in
+/// vector lanes.)
 #[inline(always)]
 pub(crate) fn row_pairs(
     particles: &ParticleSystem,
     neighborhoods: &Neighborhoods,
     params: &DensityParams,
     i: usize,
+    chunk: &mut PairChunk,
     mut visit: impl FnMut(usize, f64, f64),
 ) -> f64 {
     let set = &particles.dynamic;
@@ -130,15 +133,16 @@ pub(crate) fn row_pairs(
         params.factors.self_factor(set.material[i])
     };
     let mut rho = c_i * v0 * kernel.w0();
-    for (k, &j) in seen_neighbors(particles, neighborhoods, i)
-        .iter()
-        .enumerate()
-    {
-        let j = j as usize;
-        let f = params.pair_factors(particles, i, j).0;
-        let (w, grad_scale) = kernel.w_and_grad_scale(&(xi - set.position[j]));
-        rho += f * v0 * w;
-        visit(k, f, grad_scale);
+    let seen = seen_neighbors(particles, neighborhoods, i);
+    for (columns, first) in seen.chunks(PAIR_CHUNK).zip((0..).step_by(PAIR_CHUNK)) {
+        chunk.fill(columns.iter().map(|&j| xi - set.position[j as usize]));
+        let (w, c) = chunk.w_and_grad_scales(&kernel);
+        for (k, &j) in columns.iter().enumerate() {
+            let j = j as usize;
+            let f = params.pair_factors(particles, i, j).0;
+            rho += f * v0 * w[k];
+            visit(first + k, f, c[k]);
+        }
     }
     rho
 }
@@ -152,6 +156,7 @@ pub(crate) fn row_boundary(
     params: &DensityParams,
     i: usize,
     pairs: f64,
+    chunk: &mut PairChunk,
 ) -> (f64, Vector3<f64>, f64) {
     let boundary = &particles.boundary;
     let kernel = params.kernel;
@@ -159,13 +164,17 @@ pub(crate) fn row_boundary(
     let mut rho = pairs;
     let mut grad_sum = Vector3::zeros();
     let mut flux = 0.0;
-    for &b in neighborhoods.boundary.row(i) {
-        let b = b as usize;
-        let (w, grad) = kernel.w_and_grad(&(xi - boundary.position[b]));
-        rho += boundary.volume[b] * w;
-        let g = grad * boundary.volume[b];
-        grad_sum += g;
-        flux += boundary.velocity[b].dot(&g);
+    for walls in neighborhoods.boundary.row(i).chunks(PAIR_CHUNK) {
+        chunk.fill(walls.iter().map(|&b| xi - boundary.position[b as usize]));
+        let (w, c) = chunk.w_and_grad_scales(&kernel);
+        for (k, b) in walls.iter().enumerate() {
+            let volume = boundary.volume[*b as usize];
+            rho += volume * w[k];
+            let g = xi - boundary.position[*b as usize];
+            let g = g * c[k] * volume;
+            grad_sum += g;
+            flux += boundary.velocity[*b as usize].dot(&g);
+        }
     }
     (rho, grad_sum, flux)
 }

@@ -22,6 +22,7 @@ use crate::density::{row_boundary, row_pairs, seen_neighbors, DensityParams};
 use rayon::prelude::*;
 use sph_core::neighborhoods::Neighborhoods;
 use sph_core::neighbors::NeighborList;
+use sph_core::pair_chunk::PairChunk;
 use sph_core::particles::ParticleSystem;
 use sph_core::Vector3;
 use std::mem::MaybeUninit;
@@ -270,20 +271,28 @@ impl PairArrays<'_> {
                 rest = tail;
             }
             tasks.into_par_iter().for_each(|mut task| {
+                let mut chunk = PairChunk::default();
                 for i in task.rows.clone() {
                     let local = i - task.rows.start;
                     let pairs = offsets[i] as usize - task.first_pair
                         ..offsets[i + 1] as usize - task.first_pair;
                     let scales = &mut task.scale[pairs];
-                    let rho = row_pairs(particles, neighborhoods, params, i, |k, f, c| {
-                        scales[k].write((c * (f * params.volume0)) as f32);
-                    });
+                    let rho = row_pairs(
+                        particles,
+                        neighborhoods,
+                        params,
+                        i,
+                        &mut chunk,
+                        |k, f, c| {
+                            scales[k].write((c * (f * params.volume0)) as f32);
+                        },
+                    );
                     let density;
                     (
                         density,
                         task.boundary_grad[local],
                         task.boundary_flux[local],
-                    ) = row_boundary(particles, neighborhoods, params, i, rho);
+                    ) = row_boundary(particles, neighborhoods, params, i, rho, &mut chunk);
                     if let Some(out) = &mut task.density {
                         out[local] = density;
                     }

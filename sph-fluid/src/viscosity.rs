@@ -27,6 +27,8 @@ use sph_core::block::{
 };
 use sph_core::context::StepContext;
 use sph_core::kernel::CubicKernel;
+use sph_core::neighbors::RowValues;
+use sph_core::pair_chunk::PairChunk;
 use sph_core::{Matrix3, Vector3};
 use std::marker::PhantomData;
 use std::ops::Range;
@@ -44,8 +46,9 @@ pub trait ViscousForm: Send + Sync + 'static {
     const FACTOR: f64;
     /// `K_ij` at `x = x_i - x_j` for the pair's `s`.
     fn coefficient(kernel: &CubicKernel, s: f64, x: Vector3<f64>) -> PairCoefficient;
-    /// `K_ij` as a stored pair keeps it.
-    fn stored(kernel: &CubicKernel, s: f64, x: &Vector3<f64>) -> Self::Scale;
+    /// `K_ij` as a stored pair keeps it, from the pair's `s`, its kernel
+    /// weight `w` ([`CubicKernel::viscous_weight`]) and `r2 = |x_ij|²`.
+    fn stored(s: f64, w: f64, r2: f64) -> Self::Scale;
     /// The factor on the wall term of fluid particle `i` (whose viscous
     /// neighbours are the `rows` of its material): 1, the wall particles'
     /// own velocity, unless the form extrapolates it.
@@ -71,8 +74,8 @@ impl ViscousForm for Weiler2018 {
     }
 
     #[inline]
-    fn stored(kernel: &CubicKernel, s: f64, x: &Vector3<f64>) -> AnisoScale {
-        AnisoScale::new(s * kernel.viscous_weight(x))
+    fn stored(s: f64, w: f64, _r2: f64) -> AnisoScale {
+        AnisoScale::new(s * w)
     }
 }
 
@@ -94,8 +97,8 @@ impl ViscousForm for Morris1997 {
     }
 
     #[inline]
-    fn stored(kernel: &CubicKernel, s: f64, x: &Vector3<f64>) -> IsoScale {
-        IsoScale::new(s * kernel.viscous_weight(x) * x.norm_squared())
+    fn stored(s: f64, w: f64, r2: f64) -> IsoScale {
+        IsoScale::new(s * w * r2)
     }
 
     fn wall_factor(ctx: &StepContext, rows: &Range<usize>, i: usize) -> f64 {
@@ -178,13 +181,13 @@ impl<'a, F: ViscousForm> ViscosityBlock<'a, F> {
         let viscous = ViscousPairs::<F>::new(ctx, rows.clone(), nu);
         // Columns are dynamic indices (the list's), so they start at 0; only
         // those up to the rows' end can be kept.
-        let pairs = PairRows::build(
+        let pairs = PairRows::build_by_chunks(
             rows.clone(),
             0..rows.end,
             &ctx.neighborhoods.dynamic,
             &ctx.neighborhoods.positions,
             |i, j| viscous.sees(i, j),
-            |i, j, x| viscous.scale(i, j, x),
+            |i, columns, chunk, out| viscous.scales(i, columns, chunk, out),
             arena,
         );
         Self { rows: pairs }
@@ -226,9 +229,33 @@ impl<'a, F: ViscousForm> ViscousPairs<'a, F> {
     /// `K_ij` for a pair `i`, `j` ([`Self::sees`]) at `x = x_i - x_j`.
     #[inline]
     fn scale(&self, i: usize, j: usize, x: &Vector3<f64>) -> F::Scale {
+        let s = self.row_factor(i) * self.volume[j];
+        F::stored(s, self.ctx.kernel.viscous_weight(x), x.norm_squared())
+    }
+
+    /// [`Self::scale`] for a chunk of row `i`'s pairs with the particles
+    /// `columns`, whose directions `chunk` holds, their kernel weights in
+    /// vector lanes ([`PairChunk::viscous_weights`]): the same coefficients
+    /// bit for bit.
+    fn scales(
+        &self,
+        i: usize,
+        columns: &[u32],
+        chunk: &mut PairChunk,
+        out: &mut RowValues<F::Scale>,
+    ) {
+        let factor = self.row_factor(i);
+        let (r2, weights) = chunk.viscous_weights(&self.ctx.kernel);
+        for ((&j, &w), &r2) in columns.iter().zip(weights).zip(r2) {
+            out.push(F::stored(factor * self.volume[j as usize], w, r2));
+        }
+    }
+
+    /// `FACTOR μ V_i` of row `i`: `s = FACTOR μ V_i V_j`.
+    #[inline]
+    fn row_factor(&self, i: usize) -> f64 {
         let mu = self.mu[self.ctx.particles.dynamic.material[i] as usize];
-        let s = F::FACTOR * mu * self.volume[i] * self.volume[j];
-        F::stored(&self.ctx.kernel, s, x)
+        F::FACTOR * mu * self.volume[i]
     }
 }
 

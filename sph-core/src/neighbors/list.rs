@@ -2,6 +2,7 @@
 
 use crate::arena::{Lent, StepArena};
 use rayon::prelude::*;
+use std::mem::MaybeUninit;
 use std::ops::Range;
 
 /// Rows handled by one parallel task of the list passes here and in
@@ -30,6 +31,36 @@ pub enum SelectedPairs {
     Prefix(Vec<u32>),
     /// A list of their own.
     List(NeighborList),
+}
+
+/// The value slots of one row's kept pairs in [`NeighborList::select_pairs_in`],
+/// written in pair order by [`RowValues::push`]; the selection checks that
+/// every slot was written before it reads them.
+pub struct RowValues<'s, T> {
+    slots: &'s mut [MaybeUninit<T>],
+    written: usize,
+}
+
+impl<'s, T> RowValues<'s, T> {
+    fn new(slots: &'s mut [MaybeUninit<T>]) -> Self {
+        Self { slots, written: 0 }
+    }
+
+    /// The next pair's value.
+    #[inline]
+    pub fn push(&mut self, value: T) {
+        self.slots[self.written].write(value);
+        self.written += 1;
+    }
+
+    /// Panics unless every slot was written.
+    fn assert_full(&self) {
+        assert_eq!(
+            self.written,
+            self.slots.len(),
+            "a row's values must be one per kept pair"
+        );
+    }
 }
 
 impl NeighborList {
@@ -149,18 +180,28 @@ impl NeighborList {
         value: impl Fn(usize, usize) -> T + Sync,
         allow_prefix: bool,
     ) -> (SelectedPairs, Vec<T>) {
+        let fill_row = |_: &mut (), i: usize, columns: &[u32], out: &mut RowValues<T>| {
+            for &j in columns {
+                out.push(value(i, j as usize));
+            }
+        };
         let (selected, values) =
-            self.select_pairs_in(rows, keep, value, allow_prefix, &mut StepArena::heap());
+            self.select_pairs_in(rows, keep, fill_row, allow_prefix, &mut StepArena::heap());
         (selected, values.into_vec())
     }
 
     /// [`NeighborList::select_pairs`] with the values in an array from
-    /// `arena` (the column indices, when not a prefix, in a list of their own).
-    pub fn select_pairs_in<'a, T: Copy + Send + Sync>(
+    /// `arena` (the column indices, when not a prefix, in a list of their
+    /// own), made a row at a time: `fill_row(scratch, i, columns, out)`
+    /// pushes to `out` the values of row `i`'s kept pairs, whose column
+    /// indices are `columns`, one each in their order (so that a row's
+    /// values can be computed in vector lanes), with a `scratch` made once
+    /// per parallel task.
+    pub fn select_pairs_in<'a, T: Copy + Send + Sync, C: Default>(
         &self,
         rows: Range<usize>,
         keep: impl Fn(usize, usize) -> bool + Sync,
-        value: impl Fn(usize, usize) -> T + Sync,
+        fill_row: impl Fn(&mut C, usize, &[u32], &mut RowValues<T>) + Sync,
         allow_prefix: bool,
         arena: &mut StepArena<'a>,
     ) -> (SelectedPairs, Lent<'a, T>) {
@@ -211,24 +252,36 @@ impl NeighborList {
             .into_par_iter()
             .for_each(|(local, index_out, value_out)| {
                 let mut p = 0;
+                let mut scratch = C::default();
                 for k in local.clone() {
                     let i = first + k;
                     let row = self.row(i);
+                    let kept = (offsets_ref[k + 1] - offsets_ref[k]) as usize;
+                    let mut values = RowValues::new(&mut value_out[p..p + kept]);
                     if prefix {
-                        let kept = (offsets_ref[k + 1] - offsets_ref[k]) as usize;
-                        for &j in &row[..kept] {
-                            value_out[p].write(value(i, j as usize));
-                            p += 1;
-                        }
+                        fill_row(&mut scratch, i, &row[..kept], &mut values);
+                        values.assert_full();
+                        p += kept;
                         continue;
                     }
+                    let indices = &mut index_out[p..p + kept];
+                    let mut written = 0;
                     for &j in row {
                         if keep(i, j as usize) {
-                            index_out[p].write(j);
-                            value_out[p].write(value(i, j as usize));
-                            p += 1;
+                            indices[written].write(j);
+                            written += 1;
                         }
                     }
+                    assert_eq!(
+                        written, kept,
+                        "keep must decide a pair alike in both passes"
+                    );
+                    // SAFETY: the loop above wrote all `kept` indices.
+                    let columns =
+                        unsafe { std::slice::from_raw_parts(indices.as_ptr().cast::<u32>(), kept) };
+                    fill_row(&mut scratch, i, columns, &mut values);
+                    values.assert_full();
+                    p += kept;
                 }
                 // The count pass kept the same pairs: the slices are full.
                 assert_eq!(
@@ -238,8 +291,9 @@ impl NeighborList {
                 );
             });
         // SAFETY: the chunks' slices cover `0..pairs` (indices: none for a
-        // prefix) without overlap, and each chunk wrote all of its slices
-        // (asserted above).
+        // prefix) without overlap, and each chunk wrote all of its indices
+        // and values (asserted above: a full `RowValues` has written every
+        // slot it was given).
         let values = unsafe {
             if !prefix {
                 indices.set_len(pairs);

@@ -18,7 +18,7 @@ pub use brute::BruteForce;
 pub use grid::UniformGrid;
 #[cfg(any(test, feature = "kdtree"))]
 pub use kdtree::KdTreeSearch;
-pub use list::{concat, offsets_of, NeighborList, SelectedPairs};
+pub use list::{concat, offsets_of, NeighborList, RowValues, SelectedPairs};
 pub use morton::morton_order;
 pub use packed::PackedList;
 pub use verlet::{SkinnedSearch, DEFAULT_CANDIDATE_BUDGET, DEFAULT_SKIN, MIN_CALLS_PER_SEARCH};
