@@ -45,6 +45,16 @@ impl DensityParams {
         }
     }
 
+    /// Whether `f(j,i) ρ⁰_j/ρ⁰_i` ([`Self::pair_factors`]) is 1 for every
+    /// pair of `particles`: all of them fluid (`f = 1`), none with a free
+    /// fraction, and every material of one rest density. The pressure's
+    /// pair terms then need no lookup per pair.
+    pub fn back_factors_are_one(&self, particles: &ParticleSystem) -> bool {
+        particles.n_fluid == particles.n_dynamic()
+            && particles.dynamic.free_fraction.is_empty()
+            && self.density_ratio.iter().all(|&ratio| ratio == 1.0)
+    }
+
     /// `f(i,j)` and `f(j,i) ρ⁰_j/ρ⁰_i` for dynamic particles `i`, `j` (docs/model.md §2),
     /// a fluid neighbour's `f` times its free fraction `α_j` where the
     /// particles have one (docs/ren2021.md).
@@ -202,7 +212,7 @@ const ROWS_PER_TASK: usize = 512;
 #[cfg(test)]
 pub(crate) mod tests {
     use super::*;
-    use sph_core::material::{Material, MaterialKind, SolidParams};
+    use sph_core::material::{Material, MaterialId, MaterialKind, SolidParams};
     use sph_core::neighbors::BruteForce;
     use sph_core::particles::{BoundarySet, ParticleSet};
 
@@ -273,6 +283,47 @@ pub(crate) mod tests {
             Neighborhoods::find(&particles, kernel.h(), &mut search, Some(&boundary_search));
         let params = DensityParams::new(kernel, r, &materials);
         (particles, neighborhoods, params)
+    }
+
+    /// The pressure's shortcut holds exactly where every pair's back factor
+    /// is 1: water alone, not with solids, two fluids of other rest
+    /// densities, or free fractions.
+    #[test]
+    fn back_factors_are_one_only_for_fluid_of_one_rest_density() {
+        let (particles, _, params) = overlapping_phases();
+        assert!(!params.back_factors_are_one(&particles));
+        let water_only = |densities: &[f64], free_fraction: bool| {
+            let mut fluid = ParticleSet::default();
+            for (k, _) in densities.iter().enumerate() {
+                fluid.push(
+                    k as MaterialId,
+                    0,
+                    Vector3::new(k as f64 * 0.01, 0.0, 0.0),
+                    1.0,
+                );
+            }
+            if free_fraction {
+                fluid.free_fraction = vec![1.0; densities.len()];
+            }
+            let particles =
+                ParticleSystem::new(fluid, ParticleSet::default(), BoundarySet::default());
+            let materials = Materials::new(
+                densities
+                    .iter()
+                    .map(|&d| Material::fluid("fluid", d, sph_core::params::TermParams::default()))
+                    .collect(),
+            );
+            let params =
+                DensityParams::new(CubicKernel::for_particle_radius(0.005), 0.005, &materials);
+            let all_one = (0..particles.n_dynamic()).all(|i| {
+                (0..particles.n_dynamic()).all(|j| params.pair_factors(&particles, i, j).1 == 1.0)
+            });
+            (params.back_factors_are_one(&particles), all_one)
+        };
+        assert_eq!(water_only(&[1000.0], false), (true, true));
+        assert_eq!(water_only(&[1000.0, 1000.0], false), (true, true));
+        assert_eq!(water_only(&[1000.0, 800.0], false), (false, false));
+        assert!(!water_only(&[1000.0], true).0);
     }
 
     /// The densities against `ρ̂_i = c_i V⁰ W_0 + Σ_j f(i,j) V⁰ W_ij +

@@ -276,15 +276,23 @@ fn pressure_acceleration(
     let set = &particles.dynamic;
     let (pressure, position) = (&set.pressure, &set.position);
     let (fixed, free_fraction) = (&set.fixed, &set.free_fraction);
+    let unit_back = pairs.params.back_factors_are_one(particles);
     out.par_iter_mut().enumerate().for_each(|(i, a)| {
         if fixed[i] {
             *a = Vector3::zeros();
             return;
         }
         let mut sum = gradient_sum[i] * pressure[i];
-        for (j, x, s) in pairs.terms(i, position) {
-            let back = pairs.back_factor(particles, i, j);
-            sum += x * (s * back * pressure[j]);
+        if unit_back {
+            // `s * 1 * p = s * p` exactly: the same sum as below.
+            for (j, x, s) in pairs.terms(i, position) {
+                sum += x * (s * pressure[j]);
+            }
+        } else {
+            for (j, x, s) in pairs.terms(i, position) {
+                let back = pairs.back_factor(particles, i, j);
+                sum += x * (s * back * pressure[j]);
+            }
         }
         *a = match free_fraction.get(i) {
             Some(&alpha) => -sum * alpha,
