@@ -180,8 +180,8 @@ pub(crate) fn row_boundary(
         for (k, b) in walls.iter().enumerate() {
             let volume = boundary.volume[*b as usize];
             rho += volume * w[k];
-            let g = xi - boundary.position[*b as usize];
-            let g = g * c[k] * volume;
+            let x = xi - boundary.position[*b as usize];
+            let g = x * c[k] * volume;
             grad_sum += g;
             flux += boundary.velocity[*b as usize].dot(&g);
         }
