@@ -133,28 +133,10 @@ impl CubicKernel {
     /// time, whose square root and division are most of a pair's work.
     pub fn w_and_grad_scales(&self, r2: &[f64], w: &mut [f64], c: &mut [f64]) {
         assert!(r2.len() == w.len() && r2.len() == c.len());
-        #[cfg(target_arch = "x86_64")]
-        if std::is_x86_feature_detected!("avx2") {
-            // SAFETY: the CPU has the one feature the function enables.
-            return unsafe { self.w_and_grad_scales_avx2(r2, w, c) };
-        }
-        self.w_and_grad_scales_lanes(r2, w, c);
+        in_vector_lanes(|| self.w_and_grad_scales_lanes(r2, w, c));
     }
 
-    /// [`Self::w_and_grad_scales`] compiled for AVX2.
-    ///
-    /// # Safety
-    ///
-    /// The CPU must support AVX2.
-    #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx2")]
-    unsafe fn w_and_grad_scales_avx2(&self, r2: &[f64], w: &mut [f64], c: &mut [f64]) {
-        self.w_and_grad_scales_lanes(r2, w, c);
-    }
-
-    /// The loop of [`Self::w_and_grad_scales`], vectorised at the caller's
-    /// target features (no fused multiply-add either way: the rounding is
-    /// the scalar's).
+    /// The loop of [`Self::w_and_grad_scales`] ([`in_vector_lanes`]).
     #[inline(always)]
     fn w_and_grad_scales_lanes(&self, r2: &[f64], w: &mut [f64], c: &mut [f64]) {
         for ((w, c), &r2) in w.iter_mut().zip(c.iter_mut()).zip(r2) {
@@ -193,28 +175,10 @@ impl CubicKernel {
     /// whose square root and division are most of a pair's work.
     pub fn viscous_weights(&self, r2: &[f64], weight: &mut [f64]) {
         assert_eq!(r2.len(), weight.len());
-        #[cfg(target_arch = "x86_64")]
-        if std::is_x86_feature_detected!("avx2") {
-            // SAFETY: the CPU has the one feature the function enables.
-            return unsafe { self.viscous_weights_avx2(r2, weight) };
-        }
-        self.viscous_weights_lanes(r2, weight);
+        in_vector_lanes(|| self.viscous_weights_lanes(r2, weight));
     }
 
-    /// [`Self::viscous_weights`] compiled for AVX2.
-    ///
-    /// # Safety
-    ///
-    /// The CPU must support AVX2.
-    #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx2")]
-    unsafe fn viscous_weights_avx2(&self, r2: &[f64], weight: &mut [f64]) {
-        self.viscous_weights_lanes(r2, weight);
-    }
-
-    /// The loop of [`Self::viscous_weights`], for the compiler to vectorise
-    /// at the caller's target features (no fused multiply-add either way:
-    /// the rounding is the scalar's).
+    /// The loop of [`Self::viscous_weights`] ([`in_vector_lanes`]).
     #[inline(always)]
     fn viscous_weights_lanes(&self, r2: &[f64], weight: &mut [f64]) {
         for (w, &r2) in weight.iter_mut().zip(r2) {
@@ -238,6 +202,32 @@ impl CubicKernel {
             0.0
         }
     }
+}
+
+/// Runs `lanes`, a loop over pairs for the compiler to vectorise,
+/// compiled for AVX2 where the CPU has it (checked at run time; the check
+/// is one cached load), else at the build's own target (SSE2 on x86-64).
+/// Without fused multiply-adds either way, so the rounding is the same.
+#[inline(always)]
+fn in_vector_lanes(lanes: impl FnOnce()) {
+    #[cfg(target_arch = "x86_64")]
+    if std::is_x86_feature_detected!("avx2") {
+        // SAFETY: the CPU has the one feature the function enables.
+        return unsafe { with_avx2(lanes) };
+    }
+    lanes()
+}
+
+/// `lanes` compiled for AVX2 (inlined here, so its loop is vectorised
+/// with the feature).
+///
+/// # Safety
+///
+/// The CPU must support AVX2.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn with_avx2(lanes: impl FnOnce()) {
+    lanes()
 }
 
 #[cfg(test)]

@@ -282,23 +282,38 @@ fn pressure_acceleration(
             *a = Vector3::zeros();
             return;
         }
-        let mut sum = gradient_sum[i] * pressure[i];
-        if unit_back {
-            // `s * 1 * p = s * p` exactly: the same sum as below.
-            for (j, x, s) in pairs.terms(i, position) {
-                sum += x * (s * pressure[j]);
-            }
+        let own = gradient_sum[i] * pressure[i];
+        // `s * 1 * p = s * p` exactly: the same sum without a lookup.
+        let sum = if unit_back {
+            back_weighted_sum(own, pairs, i, position, pressure, |_| 1.0)
         } else {
-            for (j, x, s) in pairs.terms(i, position) {
-                let back = pairs.back_factor(particles, i, j);
-                sum += x * (s * back * pressure[j]);
-            }
-        }
+            let back = |j| pairs.back_factor(particles, i, j);
+            back_weighted_sum(own, pairs, i, position, pressure, back)
+        };
         *a = match free_fraction.get(i) {
             Some(&alpha) => -sum * alpha,
             None => -sum,
         };
     });
+}
+
+/// `start + Σ_j back(j) s_ij p̃_j (x_i - x_j)` over row `i`'s pressure
+/// pairs, added in row order: the pressure acceleration's sum, with the
+/// back factor `f(j,i) ρ⁰_j/ρ⁰_i` as `back(j)`.
+#[inline(always)]
+fn back_weighted_sum(
+    start: Vector3<f64>,
+    pairs: &PressurePairs<'_>,
+    i: usize,
+    position: &[Vector3<f64>],
+    pressure: &[f64],
+    back: impl Fn(usize) -> f64,
+) -> Vector3<f64> {
+    let mut sum = start;
+    for (j, x, s) in pairs.terms(i, position) {
+        sum += x * (s * back(j) * pressure[j]);
+    }
+    sum
 }
 
 #[cfg(test)]
