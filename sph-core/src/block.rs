@@ -10,6 +10,7 @@
 //! system's blocks and known forces together.
 
 use crate::arena::{Lent, StepArena};
+use crate::lanes::{row_sum, Lanes, RowSum};
 use crate::neighbors::{NeighborList, RowValues, SelectedPairs};
 use crate::pair_chunk::{PairChunk, PAIR_CHUNK};
 pub use dyn_stack::{MemBuffer, MemStack, StackReq};
@@ -263,6 +264,26 @@ pub trait CoefficientScale: Copy + Send + Sync + std::fmt::Debug {
 
     /// `K w` at direction `x` (the product's pair term).
     fn apply(&self, x: &Vector3<f64>, w: &Vector3<f64>) -> Vector3<f64>;
+
+    /// `Σ_j K_ij (v_j - v_i)` over one row's pairs, in row order: the
+    /// product's row. `columns` index `positions` and `v` (the column
+    /// set's), `scales` holds one coefficient per pair, `xi`, `vi` are the
+    /// row particle's position and velocity.
+    #[inline]
+    fn row_force(
+        xi: &Vector3<f64>,
+        vi: &Vector3<f64>,
+        columns: &[u32],
+        scales: &[Self],
+        positions: &[Vector3<f64>],
+        v: &[Vector3<f64>],
+    ) -> Vector3<f64> {
+        let pairs = columns.iter().zip(scales).map(|(&j, s)| {
+            let j = j as usize;
+            (xi - positions[j], *s, v[j])
+        });
+        pair_force(*vi, pairs)
+    }
 }
 
 /// Both scalars (16 bytes per pair instead of 40 with the direction).
@@ -316,6 +337,58 @@ impl CoefficientScale for AnisoScale {
     #[inline]
     fn apply(&self, x: &Vector3<f64>, w: &Vector3<f64>) -> Vector3<f64> {
         x * (f64::from(self.0) * x.dot(w))
+    }
+
+    /// In vector registers ([`crate::lanes`]), bit for bit the sum of
+    /// [`AnisoScale::apply`] over the pairs.
+    #[inline]
+    fn row_force(
+        xi: &Vector3<f64>,
+        vi: &Vector3<f64>,
+        columns: &[u32],
+        scales: &[Self],
+        positions: &[Vector3<f64>],
+        v: &[Vector3<f64>],
+    ) -> Vector3<f64> {
+        row_sum(&AnisoRow {
+            xi,
+            vi,
+            columns,
+            scales,
+            positions,
+            v,
+        })
+    }
+}
+
+/// A row of [`AnisoScale`] pairs: `Σ_j a_ij x (x·(v_j - v_i))` with
+/// `x = x_i - x_j` ([`CoefficientScale::row_force`]).
+struct AnisoRow<'a> {
+    xi: &'a Vector3<f64>,
+    vi: &'a Vector3<f64>,
+    columns: &'a [u32],
+    scales: &'a [AnisoScale],
+    positions: &'a [Vector3<f64>],
+    v: &'a [Vector3<f64>],
+}
+
+impl RowSum for AnisoRow<'_> {
+    type Output = Vector3<f64>;
+
+    #[inline(always)]
+    fn sum<L: Lanes>(&self) -> Vector3<f64> {
+        let (xi, vi) = (L::load(self.xi), L::load(self.vi));
+        // Of one length, so that one range check covers both reads.
+        let n = self.positions.len().min(self.v.len());
+        let (positions, v) = (&self.positions[..n], &self.v[..n]);
+        let mut f = L::zero();
+        for (&j, a) in self.columns.iter().zip(self.scales) {
+            let j = j as usize;
+            let x = xi.sub(L::load(&positions[j]));
+            let w = L::load(&v[j]).sub(vi);
+            f = f.add(x.scale(f64::from(a.0) * x.dot(w)));
+        }
+        f.to_vector()
     }
 }
 
@@ -623,10 +696,13 @@ impl<'a, S: CoefficientScale> PairRows<'a, S> {
     /// `out_i += Σ_j K_ij (v_j - v_i)` for this set's rows.
     pub fn add_product(&self, v: &[Vector3<f64>], out: &mut [Vector3<f64>]) {
         let rows = &mut out[self.row_offset..self.row_offset + self.rows()];
+        let columns = self.col_offset..self.col_offset + self.cols;
+        let (positions, v_columns) = (&self.positions[columns.clone()], &v[columns]);
         rows.par_iter_mut().enumerate().for_each(|(i, out_i)| {
-            let vi = v[self.row_offset + i];
-            let pairs = self.row_pairs(i);
-            *out_i += pair_force(vi, pairs.map(|(j, x, s)| (x, *s, v[self.col_offset + j])));
+            let (row, start) = self.index.row(i);
+            let k = self.row_offset + i;
+            let scales = &self.scales[start..start + row.len()];
+            *out_i += S::row_force(&self.positions[k], &v[k], row, scales, positions, v_columns);
         });
     }
 
@@ -882,5 +958,65 @@ mod tests {
         let rows = PairRows::build(0..30, 0..30, &list, &x, keep, unit, &mut StepArena::heap());
         assert!(!rows.shares_list());
         assert_eq!(rows.columns(10), &[7, 8, 9, 11, 12, 13, 14]);
+    }
+
+    /// The product's row of [`AnisoScale`] pairs in vector lanes is the
+    /// sum of [`AnisoScale::apply`] over the pairs bit for bit, on this
+    /// CPU's lanes and on the portable ones: rows of every length up to
+    /// past a cache line of pairs, repeated columns, zero and negative
+    /// scales, and a pair of a particle with itself (no force, no NaN).
+    #[test]
+    fn aniso_rows_in_vector_lanes_are_the_pair_terms_summed_in_order() {
+        use rand::rngs::StdRng;
+        use rand::{Rng, SeedableRng};
+        let mut rng = StdRng::seed_from_u64(11);
+        let n = 300;
+        let mut random = |s: f64| {
+            Vector3::new(
+                rng.gen_range(-s..s),
+                rng.gen_range(-s..s),
+                rng.gen_range(-s..s),
+            )
+        };
+        let positions: Vec<Vector3<f64>> = (0..n).map(|_| random(0.1)).collect();
+        let v: Vec<Vector3<f64>> = (0..n).map(|_| random(3.0)).collect();
+        let bits = |f: Vector3<f64>| f.map(f64::to_bits);
+        let mut rng = StdRng::seed_from_u64(12);
+        for len in 0..90 {
+            let i = rng.gen_range(0..n);
+            let mut columns: Vec<u32> = (0..len).map(|_| rng.gen_range(0..n as u32)).collect();
+            if len > 3 {
+                columns[2] = i as u32;
+            }
+            let scales: Vec<AnisoScale> = (0..len)
+                .map(|k| match k % 7 {
+                    0 => 0.0,
+                    1 => -rng.gen_range(0.0..1e3),
+                    _ => rng.gen_range(0.0..1e3),
+                })
+                .map(AnisoScale)
+                .collect();
+            let row = AnisoRow {
+                xi: &positions[i],
+                vi: &v[i],
+                columns: &columns,
+                scales: &scales,
+                positions: &positions,
+                v: &v,
+            };
+            let mut definition = Vector3::zeros();
+            for (&j, a) in columns.iter().zip(&scales) {
+                let j = j as usize;
+                definition += a.apply(&(positions[i] - positions[j]), &(v[j] - v[i]));
+            }
+            let dispatched =
+                AnisoScale::row_force(&positions[i], &v[i], &columns, &scales, &positions, &v);
+            assert_eq!(bits(dispatched), bits(definition), "row of {len} pairs");
+            assert_eq!(
+                bits(row.sum::<crate::lanes::Components>()),
+                bits(definition),
+                "row of {len} pairs"
+            );
+        }
     }
 }

@@ -16,6 +16,7 @@ pub mod block;
 pub mod boundary;
 pub mod context;
 pub mod kernel;
+pub mod lanes;
 pub mod material;
 pub mod neighborhoods;
 pub mod neighbors;

@@ -36,19 +36,62 @@ pub fn sum_indexed(n: usize, f: impl Fn(usize) -> f64 + Sync) -> f64 {
 /// two sums halve that chain. The order of the additions is fixed, so the
 /// result is as deterministic as a plain sum (it rounds differently).
 #[inline]
-pub fn interleaved_sum<T>(mut terms: impl Iterator<Item = T>) -> T
+pub fn interleaved_sum<T>(terms: impl Iterator<Item = T>) -> T
 where
-    T: Default + std::ops::AddAssign + std::ops::Add<Output = T>,
+    T: Clone + Default + std::ops::Add<Output = T>,
 {
-    let (mut odd, mut even) = (T::default(), T::default());
-    while let Some(term) = terms.next() {
-        odd += term;
-        match terms.next() {
-            Some(term) => even += term,
+    interleaved_fold(terms, &Plain)
+}
+
+/// The terms, zero and addition of an [`interleaved_fold`]: methods rather
+/// than closures, so that they are inlined into the loop wherever it is
+/// compiled (in a [`crate::lanes::row_sum`], with AVX2).
+pub trait Interleave<P> {
+    type Sum: Clone;
+    fn zero(&self) -> Self::Sum;
+    fn term(&self, item: P) -> Self::Sum;
+    fn add(&self, a: Self::Sum, b: Self::Sum) -> Self::Sum;
+}
+
+/// The terms themselves, added with `+`.
+struct Plain;
+
+impl<T: Clone + Default + std::ops::Add<Output = T>> Interleave<T> for Plain {
+    type Sum = T;
+
+    #[inline(always)]
+    fn zero(&self) -> T {
+        T::default()
+    }
+
+    #[inline(always)]
+    fn term(&self, item: T) -> T {
+        item
+    }
+
+    #[inline(always)]
+    fn add(&self, a: T, b: T) -> T {
+        a + b
+    }
+}
+
+/// [`interleaved_sum`] of `fold.term(item)` over `items`, with the zero and
+/// the addition of `fold`: for sums of values without the operator traits
+/// (vector registers, `sph_core::lanes`).
+#[inline(always)]
+pub fn interleaved_fold<P, F: Interleave<P>>(
+    mut items: impl Iterator<Item = P>,
+    fold: &F,
+) -> F::Sum {
+    let (mut odd, mut even) = (fold.zero(), fold.zero());
+    while let Some(item) = items.next() {
+        odd = fold.add(odd, fold.term(item));
+        match items.next() {
+            Some(item) => even = fold.add(even, fold.term(item)),
             None => break,
         }
     }
-    odd + even
+    fold.add(odd, even)
 }
 
 /// The sums of per-chunk partial sums (several at once), added in chunk

@@ -35,9 +35,11 @@ use crate::rotation::{extract_rotation, DEFAULT_ROTATION_ITERATIONS};
 use nalgebra::{Matrix3, UnitQuaternion, Vector3};
 use rayon::prelude::*;
 use sph_core::kernel::CubicKernel;
+use sph_core::lanes::{row_sum, Lanes, RowSum};
 use sph_core::neighbors::{NeighborList, NeighborSearch, SearchKind};
 use sph_core::particles::ParticleSystem;
-use sph_core::reduce::interleaved_sum;
+use sph_core::reduce::{interleaved_fold, Interleave};
+use std::marker::PhantomData;
 use std::sync::{Arc, OnceLock};
 
 /// A kernel correction whose matrix has `|det| ≤` this is singular (the
@@ -79,9 +81,7 @@ impl RestTopology {
         &self.frames.get(i).rest_frame
     }
 
-    /// `f(j, w_ij)` for the rest neighbours `j` of row `i`, in row order:
-    /// the one place that reads the stored gradients (the storage is
-    /// matched once per row, not per pair).
+    /// `f(j, w_ij)` for the rest neighbours `j` of row `i`, in row order.
     #[inline]
     pub(crate) fn for_each_pair(&self, i: usize, mut f: impl FnMut(usize, Vector3<f64>)) {
         let row = self.list.row(i);
@@ -100,26 +100,16 @@ impl RestTopology {
     }
 
     /// `Σ_j term(j, w_ij)` over the rest neighbours of row `i`, in two
-    /// interleaved partial sums ([`interleaved_sum`]): the sums of the
+    /// interleaved partial sums ([`sph_core::reduce::interleaved_sum`]): the sums of the
     /// elastic passes wait on their running sum, not on their terms (on
     /// Porous_Climb, timed in one run against one running sum, the
     /// outer-product pass took 9-18 % less time, the force pass 2-20 %).
     #[inline]
     fn pair_sum<T>(&self, i: usize, term: impl Fn(usize, Vector3<f64>) -> T) -> T
     where
-        T: Default + std::ops::AddAssign + std::ops::Add<Output = T>,
+        T: Clone + Default + std::ops::Add<Output = T>,
     {
-        let row = self.list.row(i);
-        match self.kernel_gradient.row(self.list.row_start(i), row.len()) {
-            RowGradients::Palette { values, index } => interleaved_sum(
-                row.iter()
-                    .zip(index)
-                    .map(|(&j, &k)| term(j as usize, values[k as usize])),
-            ),
-            RowGradients::PerPair(w) => {
-                interleaved_sum(row.iter().zip(w).map(|(&j, w)| term(j as usize, w.cast())))
-            }
-        }
+        self.row_pairs(i).fold(&Terms(term))
     }
 
     /// `B_i(u) = Σ_j V̄_j u(j) ⊗ w_ij`: every rest-gradient sum of row `i`
@@ -132,15 +122,183 @@ impl RestTopology {
     /// `Σ_j u_j ⊗ w_ij` over row `i` for values already weighted by their
     /// volume (`u_j = V̄_j v_j`): with `σ_i`, `B_i(v) = Σ_j u_j ⊗ w_ij -
     /// v_i ⊗ σ_i` needs no per-pair volume or difference.
+    /// In vector registers ([`sph_core::lanes`]): the CG's product runs it
+    /// every iteration, bit for bit `pair_sum` of `u_j wᵀ`.
     #[inline]
     pub(crate) fn weighted_outer_sum(&self, i: usize, u: &[Vector3<f64>]) -> Matrix3<f64> {
-        self.pair_sum(i, |j, w| u[j] * w.transpose())
+        row_sum(&OuterRow {
+            pairs: self.row_pairs(i),
+            u,
+        })
     }
 
-    /// `Σ_j Z_j w_ij` over row `i`.
+    /// `Σ_j Z_j w_ij` over row `i`, in vector registers as
+    /// [`RestTopology::weighted_outer_sum`] (bit for bit `pair_sum` of
+    /// `Z_j w`).
     #[inline]
     pub(crate) fn weighted_sum(&self, i: usize, z: &[Matrix3<f64>]) -> Vector3<f64> {
-        self.pair_sum(i, |j, w| z[j] * w)
+        row_sum(&StressRow {
+            pairs: self.row_pairs(i),
+            z,
+        })
+    }
+
+    /// Row `i`'s rest neighbours and their stored gradients.
+    #[inline]
+    fn row_pairs(&self, i: usize) -> RowPairs<'_> {
+        let row = self.list.row(i);
+        RowPairs {
+            row,
+            gradients: self.kernel_gradient.row(self.list.row_start(i), row.len()),
+        }
+    }
+}
+
+/// A row's rest neighbours with their gradients `w_ij`, as stored.
+struct RowPairs<'a> {
+    row: &'a [u32],
+    gradients: RowGradients<'a>,
+}
+
+impl RowPairs<'_> {
+    /// The interleaved sum ([`interleaved_fold`]) of `fold`'s terms over
+    /// `(j, w_ij)` in row order: the sums' one reading of the stored
+    /// gradients, matched once per row, not per pair (each form its own
+    /// loop).
+    #[inline(always)]
+    fn fold<F: Interleave<(usize, Vector3<f64>)>>(&self, fold: &F) -> F::Sum {
+        match self.gradients {
+            RowGradients::Palette { values, index } => interleaved_fold(
+                self.row
+                    .iter()
+                    .zip(index)
+                    .map(|(&j, &k)| (j as usize, values[k as usize])),
+                fold,
+            ),
+            RowGradients::PerPair(w) => interleaved_fold(
+                self.row.iter().zip(w).map(|(&j, w)| (j as usize, w.cast())),
+                fold,
+            ),
+        }
+    }
+}
+
+/// `term(j, w_ij)` added with `+` ([`RestTopology::pair_sum`]).
+struct Terms<F>(F);
+
+impl<T, F> Interleave<(usize, Vector3<f64>)> for Terms<F>
+where
+    T: Clone + Default + std::ops::Add<Output = T>,
+    F: Fn(usize, Vector3<f64>) -> T,
+{
+    type Sum = T;
+
+    #[inline(always)]
+    fn zero(&self) -> T {
+        T::default()
+    }
+
+    #[inline(always)]
+    fn term(&self, (j, w): (usize, Vector3<f64>)) -> T {
+        (self.0)(j, w)
+    }
+
+    #[inline(always)]
+    fn add(&self, a: T, b: T) -> T {
+        a + b
+    }
+}
+
+/// `Σ_j u_j ⊗ w_ij`, column by column, in two interleaved partial sums.
+struct OuterRow<'a> {
+    pairs: RowPairs<'a>,
+    u: &'a [Vector3<f64>],
+}
+
+impl RowSum for OuterRow<'_> {
+    type Output = Matrix3<f64>;
+
+    #[inline(always)]
+    fn sum<L: Lanes>(&self) -> Matrix3<f64> {
+        let [c0, c1, c2] = self.pairs.fold(&OuterTerms::<L> {
+            u: self.u,
+            lanes: PhantomData,
+        });
+        Matrix3::from_columns(&[c0.to_vector(), c1.to_vector(), c2.to_vector()])
+    }
+}
+
+/// [`OuterRow`]'s terms in lanes `L`: `u_j ⊗ w` as the columns `u_j w_c`.
+struct OuterTerms<'a, L> {
+    u: &'a [Vector3<f64>],
+    lanes: PhantomData<L>,
+}
+
+impl<L: Lanes> Interleave<(usize, Vector3<f64>)> for OuterTerms<'_, L> {
+    type Sum = [L; 3];
+
+    #[inline(always)]
+    fn zero(&self) -> [L; 3] {
+        [L::zero(); 3]
+    }
+
+    #[inline(always)]
+    fn term(&self, (j, w): (usize, Vector3<f64>)) -> [L; 3] {
+        let u = L::load(&self.u[j]);
+        [u.scale(w.x), u.scale(w.y), u.scale(w.z)]
+    }
+
+    #[inline(always)]
+    fn add(&self, a: [L; 3], b: [L; 3]) -> [L; 3] {
+        [a[0].add(b[0]), a[1].add(b[1]), a[2].add(b[2])]
+    }
+}
+
+/// `Σ_j Z_j w_ij` in two interleaved partial sums.
+struct StressRow<'a> {
+    pairs: RowPairs<'a>,
+    z: &'a [Matrix3<f64>],
+}
+
+impl RowSum for StressRow<'_> {
+    type Output = Vector3<f64>;
+
+    #[inline(always)]
+    fn sum<L: Lanes>(&self) -> Vector3<f64> {
+        let terms = StressTerms::<L> {
+            z: self.z,
+            lanes: PhantomData,
+        };
+        self.pairs.fold(&terms).to_vector()
+    }
+}
+
+/// [`StressRow`]'s terms in lanes `L`: `Z_j w = (z₀ w₀ + z₁ w₁) + z₂ w₂`
+/// by the columns `z_c` of `Z_j`.
+struct StressTerms<'a, L> {
+    z: &'a [Matrix3<f64>],
+    lanes: PhantomData<L>,
+}
+
+impl<L: Lanes> Interleave<(usize, Vector3<f64>)> for StressTerms<'_, L> {
+    type Sum = L;
+
+    #[inline(always)]
+    fn zero(&self) -> L {
+        L::zero()
+    }
+
+    #[inline(always)]
+    fn term(&self, (j, w): (usize, Vector3<f64>)) -> L {
+        let z = &self.z[j];
+        let first = L::load_column(z, 0).scale(w.x);
+        let second = L::load_column(z, 1).scale(w.y);
+        first.add(second).add(L::load_column(z, 2).scale(w.z))
+    }
+
+    #[inline(always)]
+    fn add(&self, a: L, b: L) -> L {
+        a.add(b)
     }
 }
 
@@ -422,5 +580,63 @@ fn invert_correction(m: &Matrix3<f64>) -> Matrix3<f64> {
     match m.try_inverse() {
         Some(inv) if inv.iter().all(|x| x.is_finite()) => inv,
         _ => Matrix3::identity(),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::gradients::MAX_PALETTE;
+    use rand::rngs::StdRng;
+    use rand::{Rng, SeedableRng};
+
+    /// The product's two row sums in vector lanes are [`RestTopology::pair_sum`]
+    /// of their terms (`u_j wᵀ`, `Z_j w`) bit for bit, with the gradients kept
+    /// as a palette and one per pair, over rows of every length to 40 with
+    /// values of no pattern.
+    #[test]
+    fn elastic_row_sums_in_vector_lanes_are_the_pair_sums_bit_for_bit() {
+        let mut rng = StdRng::seed_from_u64(5);
+        let n = 300;
+        let rows: Vec<Vec<u32>> = (0..n)
+            .map(|i| (0..i % 41).map(|_| rng.gen_range(0..n as u32)).collect())
+            .collect();
+        let pairs: usize = rows.iter().map(Vec::len).sum();
+        let list = NeighborList::from_rows(&rows);
+        let mut vector = |s: f64| {
+            Vector3::new(
+                rng.gen_range(-s..s),
+                rng.gen_range(-s..s),
+                rng.gen_range(-s..s),
+            )
+        };
+        let u: Vec<Vector3<f64>> = (0..n).map(|_| vector(2.0)).collect();
+        let z: Vec<Matrix3<f64>> = (0..n)
+            .map(|_| Matrix3::from_columns(&[vector(1e3), vector(1.0), vector(1e-2)]))
+            .collect();
+        let few: Vec<Vector3<f32>> = (0..7).map(|_| vector(50.0).cast()).collect();
+        let palette: Vec<Vector3<f32>> = (0..pairs).map(|k| few[k * 5 % 7]).collect();
+        let own: Vec<Vector3<f32>> = (0..pairs).map(|_| vector(50.0).cast()).collect();
+        assert!(pairs > MAX_PALETTE);
+        for (gradients, shared) in [(palette, true), (own, false)] {
+            let topology = RestTopology {
+                list: list.clone(),
+                kernel_gradient: RestGradients::new(gradients),
+                ..Default::default()
+            };
+            assert_eq!(topology.kernel_gradient.palette_len().is_some(), shared);
+            let bits3 = |m: Matrix3<f64>| m.map(f64::to_bits);
+            let bits = |v: Vector3<f64>| v.map(f64::to_bits);
+            for i in 0..n {
+                let outer = topology.pair_sum(i, |j, w| u[j] * w.transpose());
+                assert_eq!(
+                    bits3(topology.weighted_outer_sum(i, &u)),
+                    bits3(outer),
+                    "row {i}"
+                );
+                let force = topology.pair_sum(i, |j, w| z[j] * w);
+                assert_eq!(bits(topology.weighted_sum(i, &z)), bits(force), "row {i}");
+            }
+        }
     }
 }

@@ -11,6 +11,7 @@
 
 use crate::pressure_pairs::PressurePairs;
 use rayon::prelude::*;
+use sph_core::lanes::{row_sum, Lanes, RowSum};
 use sph_core::particles::ParticleSystem;
 use sph_core::reduce::CHUNK;
 use sph_core::Vector3;
@@ -200,11 +201,15 @@ impl PressureScratch<'_> {
                         //   = a_i·(gradient sum) - Σ_j g_ij·a_j,
                         // the pair sum kept per component (no reduction
                         // per pair).
-                        let mut gathered = Vector3::zeros();
-                        for (j, x, s) in pairs.terms(i, position) {
-                            gathered += x.component_mul(&acc[j]) * s;
-                        }
-                        *ap = dt2 * (acc[i].dot(&gradient_sum[i]) - gathered.sum());
+                        let (columns, scales) = pairs.row(i);
+                        let gathered = row_sum(&GatheredRow {
+                            xi: &position[i],
+                            columns,
+                            scales,
+                            position,
+                            acceleration: acc,
+                        });
+                        *ap = dt2 * (acc[i].dot(&gradient_sum[i]) - gathered);
                         if held(i) {
                             continue;
                         }
@@ -299,7 +304,8 @@ fn pressure_acceleration(
 
 /// `start + Σ_j back(j) s_ij p̃_j (x_i - x_j)` over row `i`'s pressure
 /// pairs, added in row order: the pressure acceleration's sum, with the
-/// back factor `f(j,i) ρ⁰_j/ρ⁰_i` as `back(j)`.
+/// back factor `f(j,i) ρ⁰_j/ρ⁰_i` as `back(j)`, in vector lanes
+/// ([`sph_core::lanes`]).
 #[inline(always)]
 fn back_weighted_sum(
     start: Vector3<f64>,
@@ -309,11 +315,77 @@ fn back_weighted_sum(
     pressure: &[f64],
     back: impl Fn(usize) -> f64,
 ) -> Vector3<f64> {
-    let mut sum = start;
-    for (j, x, s) in pairs.terms(i, position) {
-        sum += x * (s * back(j) * pressure[j]);
+    let (columns, scales) = pairs.row(i);
+    row_sum(&BackWeightedRow {
+        start: &start,
+        xi: &position[i],
+        columns,
+        scales,
+        position,
+        pressure,
+        back,
+    })
+}
+
+/// The pair sum of [`back_weighted_sum`].
+struct BackWeightedRow<'a, B> {
+    start: &'a Vector3<f64>,
+    xi: &'a Vector3<f64>,
+    columns: &'a [u32],
+    scales: &'a [f32],
+    position: &'a [Vector3<f64>],
+    pressure: &'a [f64],
+    back: B,
+}
+
+impl<B: Fn(usize) -> f64> RowSum for BackWeightedRow<'_, B> {
+    type Output = Vector3<f64>;
+
+    #[inline(always)]
+    fn sum<L: Lanes>(&self) -> Vector3<f64> {
+        let xi = L::load(self.xi);
+        // Of one length, so that one range check covers both reads.
+        let n = self.position.len().min(self.pressure.len());
+        let (position, pressure) = (&self.position[..n], &self.pressure[..n]);
+        let mut sum = L::load(self.start);
+        for (&j, &s) in self.columns.iter().zip(self.scales) {
+            let j = j as usize;
+            let x = xi.sub(L::load(&position[j]));
+            sum = sum.add(x.scale(f64::from(s) * (self.back)(j) * pressure[j]));
+        }
+        sum.to_vector()
     }
-    sum
+}
+
+/// `Σ_j s_ij (x_i - x_j)·a_j` over row `i`'s pressure pairs, kept per
+/// component over the row and summed at its end (no reduction per pair):
+/// the pair part of `(A p)_i`.
+struct GatheredRow<'a> {
+    xi: &'a Vector3<f64>,
+    columns: &'a [u32],
+    scales: &'a [f32],
+    position: &'a [Vector3<f64>],
+    acceleration: &'a [Vector3<f64>],
+}
+
+impl RowSum for GatheredRow<'_> {
+    type Output = f64;
+
+    #[inline(always)]
+    fn sum<L: Lanes>(&self) -> f64 {
+        let xi = L::load(self.xi);
+        // Of one length, so that one range check covers both reads.
+        let n = self.position.len().min(self.acceleration.len());
+        let (position, acceleration) = (&self.position[..n], &self.acceleration[..n]);
+        let mut gathered = L::zero();
+        for (&j, &s) in self.columns.iter().zip(self.scales) {
+            let j = j as usize;
+            let x = xi.sub(L::load(&position[j]));
+            let a = L::load(&acceleration[j]);
+            gathered = gathered.add(x.mul(a).scale(f64::from(s)));
+        }
+        gathered.sum()
+    }
 }
 
 #[cfg(test)]
