@@ -8,14 +8,21 @@
 //! three products per vector; with the three components in the lanes of a
 //! 256-bit register (loaded from the `Vector3<f64>` arrays with a
 //! three-lane mask: the fourth lane is neither read nor used) it is one of
-//! each, about half the instructions per pair.
+//! each.
 //!
 //! A sum is written once, generic over [`Lanes`] ([`RowSum`]), and run by
 //! [`row_sum`] in AVX2 registers where the CPU has them (checked at run
-//! time), else one component at a time ([`Components`]). The two forms agree bit for bit: the same
-//! products and sums in the same order, the dot product as
-//! `(a₀b₀ + a₁b₁) + a₂b₂` and no fused multiply-adds, so a result does not
-//! depend on the CPU it was computed on.
+//! time), else one component at a time ([`Components`]). The two forms
+//! agree bit for bit: the same products and sums in the same order, the
+//! dot product as `(a₀b₀ + a₁b₁) + a₂b₂` and no fused multiply-adds, so a
+//! result does not depend on the CPU it was computed on.
+//!
+//! What a sum does per pair must be in its loop or in `#[inline(always)]`
+//! functions and methods it calls: a closure holding register arithmetic
+//! is compiled apart from the loop, without AVX2, and called per pair
+//! (hence `sph_core::reduce::Interleave`).
+//!
+//! Needs nalgebra's vectors alone.
 
 use nalgebra::{Matrix3, Vector3};
 
