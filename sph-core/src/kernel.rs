@@ -1,5 +1,6 @@
 //! Cubic spline kernel (docs/model.md §1).
 
+use crate::lanes::in_vector_lanes;
 use nalgebra::Vector3;
 use std::f64::consts::PI;
 
@@ -136,7 +137,7 @@ impl CubicKernel {
         in_vector_lanes(|| self.w_and_grad_scales_lanes(r2, w, c));
     }
 
-    /// The loop of [`Self::w_and_grad_scales`] ([`in_vector_lanes`]).
+    /// The loop of [`Self::w_and_grad_scales`] ([`crate::lanes::in_vector_lanes`]).
     #[inline(always)]
     fn w_and_grad_scales_lanes(&self, r2: &[f64], w: &mut [f64], c: &mut [f64]) {
         for ((w, c), &r2) in w.iter_mut().zip(c.iter_mut()).zip(r2) {
@@ -178,7 +179,7 @@ impl CubicKernel {
         in_vector_lanes(|| self.viscous_weights_lanes(r2, weight));
     }
 
-    /// The loop of [`Self::viscous_weights`] ([`in_vector_lanes`]).
+    /// The loop of [`Self::viscous_weights`] ([`crate::lanes::in_vector_lanes`]).
     #[inline(always)]
     fn viscous_weights_lanes(&self, r2: &[f64], weight: &mut [f64]) {
         for (w, &r2) in weight.iter_mut().zip(r2) {
@@ -202,32 +203,6 @@ impl CubicKernel {
             0.0
         }
     }
-}
-
-/// Runs `lanes`, a loop over pairs for the compiler to vectorise,
-/// compiled for AVX2 where the CPU has it (checked at run time; the check
-/// is one cached load), else at the build's own target (SSE2 on x86-64).
-/// Without fused multiply-adds either way, so the rounding is the same.
-#[inline(always)]
-fn in_vector_lanes(lanes: impl FnOnce()) {
-    #[cfg(target_arch = "x86_64")]
-    if std::is_x86_feature_detected!("avx2") {
-        // SAFETY: the CPU has the one feature the function enables.
-        return unsafe { with_avx2(lanes) };
-    }
-    lanes()
-}
-
-/// `lanes` compiled for AVX2 (inlined here, so its loop is vectorised
-/// with the feature).
-///
-/// # Safety
-///
-/// The CPU must support AVX2.
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2")]
-unsafe fn with_avx2(lanes: impl FnOnce()) {
-    lanes()
 }
 
 #[cfg(test)]

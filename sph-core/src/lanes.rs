@@ -22,6 +22,10 @@
 //! is compiled apart from the loop, without AVX2, and called per pair
 //! (hence `sph_core::reduce::Interleave`).
 //!
+//! The module also holds the run-time choice of AVX2 for the loops the
+//! compiler vectorises by itself ([`in_vector_lanes`], the kernels of a
+//! chunk of pairs, `crate::kernel`): the pair loops' one dispatch.
+//!
 //! Needs nalgebra's vectors alone.
 
 use nalgebra::{Matrix3, Vector3};
@@ -121,6 +125,32 @@ pub fn row_sum<R: RowSum>(row: &R) -> R::Output {
         return unsafe { avx2::row_sum(row) };
     }
     row.sum::<Components>()
+}
+
+/// Runs `lanes`, a loop over pairs for the compiler to vectorise,
+/// compiled for AVX2 where the CPU has it (checked at run time; the check
+/// is one cached load), else at the build's own target (SSE2 on x86-64).
+/// Without fused multiply-adds either way, so the rounding is the same.
+#[inline(always)]
+pub(crate) fn in_vector_lanes(lanes: impl FnOnce()) {
+    #[cfg(target_arch = "x86_64")]
+    if std::is_x86_feature_detected!("avx2") {
+        // SAFETY: the CPU has the one feature the function enables.
+        return unsafe { with_avx2(lanes) };
+    }
+    lanes()
+}
+
+/// `lanes` compiled for AVX2 (inlined here, so its loop is vectorised
+/// with the feature).
+///
+/// # Safety
+///
+/// The CPU must support AVX2.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn with_avx2(lanes: impl FnOnce()) {
+    lanes()
 }
 
 #[cfg(target_arch = "x86_64")]
