@@ -98,7 +98,10 @@ impl<'n> PressurePairs<'n> {
         }
     }
 
-    /// Row `i`'s neighbours with their gradient scales `s_ij`.
+    /// Row `i`'s neighbours with their gradient scales `s_ij`: the one
+    /// place the solve's passes read the pair data (the iterations' pair
+    /// sums take it as it is, to hold a pair in vector registers,
+    /// `sph_core::lanes`).
     #[inline]
     pub fn row(&self, i: usize) -> (&'n [u32], &'n [f32]) {
         let data = self.data;
@@ -128,9 +131,9 @@ impl<'n> PressurePairs<'n> {
     }
 
     /// Row `i`'s pairs as `(j, x_i - x_j, s_ij)` at `position` (the
-    /// step's), with `f(i,j) V⁰ ∇W_ij = s_ij (x_i - x_j)`: the one place the
-    /// solve's passes read the pair data (each applies `s_ij` where it costs
-    /// the fewest products).
+    /// step's), with `f(i,j) V⁰ ∇W_ij = s_ij (x_i - x_j)`, from
+    /// [`PressurePairs::row`] (each pass applies `s_ij` where it costs the
+    /// fewest products).
     #[inline]
     pub fn terms<'a>(
         &'a self,
